@@ -1,0 +1,33 @@
+//! The environment interface.
+//!
+//! Environments write observations into caller-owned buffers, so a sampler can reuse one buffer
+//! per worker for the whole run.
+
+use crate::Rng;
+
+/// What one environment step returns besides the observation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Step {
+    /// The task reward of this step.
+    pub reward: f64,
+    /// The episode ended (task success, robot fell, no objects left). Path-length cut-offs are
+    /// the sampler's business and are not reported here.
+    pub done: bool,
+    /// Centre of mass (x, y) of the robot after the step, the space of the MI bonus and of the
+    /// visitation plots.
+    pub com: [f64; 2],
+}
+
+/// A reinforcement-learning environment with continuous actions in `[-1, 1]^action_dim`.
+pub trait Env: Send {
+    /// Length of the observation vector.
+    fn obs_dim(&self) -> usize;
+    /// Length of the action vector.
+    fn action_dim(&self) -> usize;
+    /// Starts a new episode, drawing the start state from `rng`; writes the first observation.
+    fn reset(&mut self, rng: &mut Rng, obs: &mut [f64]);
+    /// Applies `action` (policy space, not yet scaled or clipped) and writes the next observation.
+    fn step(&mut self, action: &[f64], obs: &mut [f64]) -> Step;
+    /// Centre of mass (x, y) of the robot in the current state.
+    fn com(&self) -> [f64; 2];
+}

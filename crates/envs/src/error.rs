@@ -1,0 +1,25 @@
+//! Errors of the environment crate.
+
+/// Errors raised while building models and environments.
+#[derive(Debug, thiserror::Error)]
+pub enum EnvError {
+    /// An unknown robot name.
+    #[error("unknown robot `{0}` (known: swimmer, snake)")]
+    UnknownRobot(String),
+    /// MuJoCo rejected a model.
+    #[error("MuJoCo could not compile the {robot} model: {message}")]
+    Model {
+        /// Robot name.
+        robot: String,
+        /// MuJoCo's message.
+        message: String,
+    },
+    /// A body the code relies on is missing from the model.
+    #[error("the {robot} model has no body named `{body}`")]
+    MissingBody {
+        /// Robot name.
+        robot: String,
+        /// Body name.
+        body: String,
+    },
+}

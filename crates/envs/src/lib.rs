@@ -1,0 +1,19 @@
+//! MuJoCo robots and tasks of snn4hrl.
+//!
+//! * [`Robot`]: the robots of the paper (Swimmer, Snake), their MJCF models (written for this
+//!   project from SPEC §2, in `assets/`), observations and heading.
+//! * [`Sim`]: one `MjData` over a shared `MjModel`, stepped `frame_skip` times per action.
+//! * [`PretrainEnv`]: the skill pre-training task (SPEC §2.5): reward = speed of the centre of
+//!   mass minus a control cost, no termination.
+//!
+//! Environments never see a policy; hierarchies wrap environments in `snn4hrl-algo`.
+
+mod error;
+mod robots;
+mod sim;
+mod tasks;
+
+pub use error::EnvError;
+pub use robots::{ObservationKind, Robot};
+pub use sim::Sim;
+pub use tasks::pretrain::{PretrainConfig, PretrainEnv};

@@ -1,0 +1,107 @@
+//! One simulation instance: an `MjData` over a shared `MjModel`.
+//!
+//! A step sets the controls, runs `frame_skip` × `mj_step`, then `mj_forward` and
+//! `mj_subtreeVel` so that the centre of mass and its velocity belong to the new state
+//! (`mj_step` leaves position-stage quantities one state behind, and fills `subtree_linvel`
+//! only when a sensor asks for it; SPEC §1).
+
+use std::sync::Arc;
+
+use mujoco_rs::prelude::{MjData, MjModel};
+use snn4hrl_core::Rng;
+
+/// A MuJoCo state stepped in control intervals of `frame_skip` physics steps.
+pub struct Sim {
+    data: MjData<Arc<MjModel>>,
+    frame_skip: usize,
+    root_body: usize,
+}
+
+impl Sim {
+    /// A fresh state of `model`; `root_body` is the body whose subtree is the robot.
+    pub fn new(model: Arc<MjModel>, frame_skip: usize, root_body: usize) -> Self {
+        let mut data = MjData::new(model);
+        data.forward();
+        Sim { data, frame_skip, root_body }
+    }
+
+    /// The model.
+    pub fn model(&self) -> &MjModel {
+        self.data.model()
+    }
+
+    /// The MuJoCo state, read-only.
+    pub fn data(&self) -> &MjData<Arc<MjModel>> {
+        &self.data
+    }
+
+    /// Physics steps per control step.
+    pub fn frame_skip(&self) -> usize {
+        self.frame_skip
+    }
+
+    /// Resets to `qpos0 + N(0, pos_noise²)`, `qvel = N(0, vel_noise²)` (rllab `MujocoEnv`).
+    pub fn reset_with_noise(&mut self, rng: &mut Rng, pos_noise: f64, vel_noise: f64) {
+        self.data.reset();
+        let nq = self.data.qpos().len();
+        let qpos0: Vec<f64> = self.data.model().qpos0().to_vec();
+        let qpos = self.data.qpos_mut();
+        for i in 0..nq {
+            qpos[i] = qpos0[i] + pos_noise * rng.normal();
+        }
+        for v in self.data.qvel_mut() {
+            *v = vel_noise * rng.normal();
+        }
+        self.refresh();
+    }
+
+    /// Sets the state directly (tests, diagnostics) and recomputes derived quantities.
+    pub fn set_state(&mut self, qpos: &[f64], qvel: &[f64]) {
+        self.data.qpos_mut().copy_from_slice(qpos);
+        self.data.qvel_mut().copy_from_slice(qvel);
+        self.refresh();
+    }
+
+    /// Applies `ctrl` and advances one control step.
+    pub fn step(&mut self, ctrl: &[f64]) {
+        self.data.ctrl_mut().copy_from_slice(ctrl);
+        for _ in 0..self.frame_skip {
+            self.data.step();
+        }
+        self.refresh();
+    }
+
+    /// Advances `frame_skip` raw `mj_step`s with `ctrl` and nothing else (the physics floor
+    /// measured by `snn4hrl bench`).
+    pub fn step_raw(&mut self, ctrl: &[f64]) {
+        self.data.ctrl_mut().copy_from_slice(ctrl);
+        for _ in 0..self.frame_skip {
+            self.data.step();
+        }
+    }
+
+    fn refresh(&mut self) {
+        self.data.forward();
+        self.data.subtree_vel();
+    }
+
+    /// Centre of mass of the robot (subtree of the root body), world frame.
+    pub fn com(&self) -> [f64; 3] {
+        self.data.subtree_com()[self.root_body]
+    }
+
+    /// Linear velocity of the robot's centre of mass, world frame.
+    pub fn com_velocity(&self) -> [f64; 3] {
+        self.data.subtree_linvel()[self.root_body]
+    }
+
+    /// Generalised positions.
+    pub fn qpos(&self) -> &[f64] {
+        self.data.qpos()
+    }
+
+    /// Generalised velocities.
+    pub fn qvel(&self) -> &[f64] {
+        self.data.qvel()
+    }
+}

@@ -1,0 +1,2 @@
+//! Tasks: what a robot is asked to do.
+pub mod pretrain;
