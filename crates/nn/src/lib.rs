@@ -1,0 +1,23 @@
+//! Neural networks of snn4hrl, in `f64`, written by hand on `matrixmultiply`.
+//!
+//! * [`Mlp`]: tanh hidden layers, linear output, Glorot-uniform weights, zero biases
+//!   (SPEC §3). Batched [`Mlp::forward`], vector-Jacobian product [`Mlp::vjp`] (backprop into
+//!   the parameters) and Jacobian-vector product [`Mlp::jvp`] (forward-mode in a parameter
+//!   direction), plus an allocation-free batch-1 [`Mlp::forward_one`] for sampling.
+//! * [`gaussian`]: diagonal-Gaussian log-likelihood, KL and entropy.
+//! * [`GaussianPolicy`]: mean from an MLP, a state-independent `log_std`; optionally a
+//!   Stochastic Neural Network: a one-hot latent integrated by concatenation `[o, z]` or
+//!   bilinearly `[o, z, vec(o ⊗ z)]` (paper §4.1).
+//!
+//! Parameters live in one flat `Vec<f64>` owned by the caller, so TRPO can treat them as a
+//! vector. The shape contract of every batched routine is row-major `n × width`.
+
+mod activation;
+pub mod gaussian;
+mod matmul;
+mod mlp;
+mod policy;
+
+pub use activation::tanh;
+pub use mlp::{Mlp, MlpCache, MlpScratch};
+pub use policy::{GaussianPolicy, LatentIntegration, MIN_LOG_STD, PolicySpec};

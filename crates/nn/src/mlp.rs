@@ -1,0 +1,337 @@
+//! Multi-layer perceptron with tanh hidden layers and a linear output layer.
+//!
+//! Layer `l` maps `x_l (n × d_l)` to `x_{l+1} = f_l(x_l · W_l + b_l)` with `f = tanh` for hidden
+//! layers and the identity for the output. Parameter layout in the flat vector, layer by layer:
+//! `W_l` row-major `d_l × d_{l+1}`, then `b_l` (`d_{l+1}`).
+//!
+//! Derivatives (`y = x W + b`, `h = tanh(y)`, `dh/dy = 1 − h²`):
+//! * VJP, given `ḡ = ∂L/∂out`: `δ_L = ḡ`; for each layer from the top, `∂L/∂W = xᵀ δ`,
+//!   `∂L/∂b = Σ_rows δ`, `δ_below = (δ Wᵀ) ⊙ (1 − x²)`.
+//! * JVP in parameter direction `v = (dW_l, db_l)`: `ẋ_0 = 0`,
+//!   `ẏ = ẋ W + x dW + db`, `ẋ_{l+1} = ẏ ⊙ (1 − x_{l+1}²)` (identity on the output).
+
+use snn4hrl_core::Rng;
+
+use crate::activation::tanh;
+use crate::matmul::gemm;
+
+/// Shape of an MLP; parameters are passed in as a flat slice.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Mlp {
+    sizes: Vec<usize>,
+    /// Offset of `W_l` in the flat parameters; `b_l` follows it.
+    offsets: Vec<usize>,
+    n_params: usize,
+}
+
+/// Activations of one batched forward pass, kept for [`Mlp::vjp`] and [`Mlp::jvp`].
+#[derive(Clone, Debug, Default)]
+pub struct MlpCache {
+    n: usize,
+    /// `acts[l]` is the output of layer `l` (`n × d_{l+1}`); the last is the network output.
+    acts: Vec<Vec<f64>>,
+}
+
+impl MlpCache {
+    /// Number of rows of the last forward pass.
+    pub fn rows(&self) -> usize {
+        self.n
+    }
+    /// The network output of the last forward pass (`n × d_out`).
+    pub fn output(&self) -> &[f64] {
+        self.acts.last().map(|a| a.as_slice()).unwrap_or(&[])
+    }
+}
+
+/// Work buffers for [`Mlp::vjp`], [`Mlp::jvp`] and [`Mlp::forward_one`], reused across calls.
+#[derive(Clone, Debug, Default)]
+pub struct MlpScratch {
+    a: Vec<f64>,
+    b: Vec<f64>,
+}
+
+impl Mlp {
+    /// An MLP `input → hidden[0] → … → output`.
+    pub fn new(input: usize, hidden: &[usize], output: usize) -> Self {
+        let mut sizes = vec![input];
+        sizes.extend_from_slice(hidden);
+        sizes.push(output);
+        let mut offsets = Vec::with_capacity(sizes.len() - 1);
+        let mut n = 0;
+        for w in sizes.windows(2) {
+            offsets.push(n);
+            n += w[0] * w[1] + w[1];
+        }
+        Mlp { sizes, offsets, n_params: n }
+    }
+
+    /// Layer widths, input first.
+    pub fn sizes(&self) -> &[usize] {
+        &self.sizes
+    }
+
+    /// Input width.
+    pub fn input_dim(&self) -> usize {
+        self.sizes[0]
+    }
+
+    /// Output width.
+    pub fn output_dim(&self) -> usize {
+        *self.sizes.last().expect("an MLP has an output layer")
+    }
+
+    /// Number of parameters.
+    pub fn param_count(&self) -> usize {
+        self.n_params
+    }
+
+    fn layers(&self) -> usize {
+        self.sizes.len() - 1
+    }
+
+    fn max_width(&self) -> usize {
+        *self.sizes.iter().max().expect("non-empty")
+    }
+
+    /// `(W_l, b_l)` views of the flat parameters.
+    fn layer<'p>(&self, params: &'p [f64], l: usize) -> (&'p [f64], &'p [f64]) {
+        let (din, dout) = (self.sizes[l], self.sizes[l + 1]);
+        let o = self.offsets[l];
+        (&params[o..o + din * dout], &params[o + din * dout..o + din * dout + dout])
+    }
+
+    /// Glorot-uniform weights `U(±√(6/(fan_in+fan_out)))`, zero biases (SPEC §3).
+    pub fn init(&self, rng: &mut Rng, params: &mut [f64]) {
+        assert_eq!(params.len(), self.n_params);
+        for l in 0..self.layers() {
+            let (din, dout) = (self.sizes[l], self.sizes[l + 1]);
+            let limit = (6.0 / (din + dout) as f64).sqrt();
+            let o = self.offsets[l];
+            for w in &mut params[o..o + din * dout] {
+                *w = rng.uniform_range(-limit, limit);
+            }
+            params[o + din * dout..o + din * dout + dout].fill(0.0);
+        }
+    }
+
+    /// Batched forward pass over `n` rows of `input` (`n × d_in`), activations into `cache`.
+    pub fn forward(&self, params: &[f64], input: &[f64], n: usize, cache: &mut MlpCache) {
+        assert_eq!(params.len(), self.n_params, "MLP parameter count");
+        assert_eq!(input.len(), n * self.input_dim(), "MLP input shape");
+        cache.n = n;
+        cache.acts.resize_with(self.layers(), Vec::new);
+        for l in 0..self.layers() {
+            let (din, dout) = (self.sizes[l], self.sizes[l + 1]);
+            let (w, b) = self.layer(params, l);
+            let (below, rest) = cache.acts.split_at_mut(l);
+            let x: &[f64] = if l == 0 { input } else { &below[l - 1] };
+            let y = &mut rest[0];
+            y.resize(n * dout, 0.0);
+            for row in y.chunks_exact_mut(dout) {
+                row.copy_from_slice(b);
+            }
+            gemm(n, din, dout, x, false, w, false, 1.0, y);
+            if l + 1 < self.layers() {
+                for v in y.iter_mut() {
+                    *v = tanh(*v);
+                }
+            }
+        }
+    }
+
+    /// Vector-Jacobian product: accumulates `(∂out/∂θ)ᵀ d_out` into `grad` (`+=`).
+    /// `input` and `cache` must be those of the forward pass at `params`.
+    pub fn vjp(
+        &self,
+        params: &[f64],
+        input: &[f64],
+        cache: &MlpCache,
+        d_out: &[f64],
+        grad: &mut [f64],
+        scratch: &mut MlpScratch,
+    ) {
+        let n = cache.n;
+        assert_eq!(d_out.len(), n * self.output_dim(), "VJP cotangent shape");
+        assert_eq!(grad.len(), self.n_params, "VJP gradient length");
+        let MlpScratch { a: delta, b: below_delta } = scratch;
+        delta.clear();
+        delta.extend_from_slice(d_out);
+        for l in (0..self.layers()).rev() {
+            let (din, dout) = (self.sizes[l], self.sizes[l + 1]);
+            let x: &[f64] = if l == 0 { input } else { &cache.acts[l - 1] };
+            let o = self.offsets[l];
+            let (gw, gb) = grad[o..o + din * dout + dout].split_at_mut(din * dout);
+            gemm(din, n, dout, x, true, delta, false, 1.0, gw);
+            for row in delta.chunks_exact(dout) {
+                for (g, d) in gb.iter_mut().zip(row) {
+                    *g += d;
+                }
+            }
+            if l > 0 {
+                let (w, _) = self.layer(params, l);
+                below_delta.resize(n * din, 0.0);
+                gemm(n, dout, din, delta, false, w, true, 0.0, below_delta);
+                for (d, h) in below_delta.iter_mut().zip(x) {
+                    *d *= 1.0 - h * h;
+                }
+                std::mem::swap(delta, below_delta);
+            }
+        }
+    }
+
+    /// Jacobian-vector product: writes `(∂out/∂θ) v` (`n × d_out`) into `d_out`.
+    /// `input` and `cache` must be those of the forward pass at `params`.
+    pub fn jvp(
+        &self,
+        params: &[f64],
+        input: &[f64],
+        cache: &MlpCache,
+        v: &[f64],
+        d_out: &mut [f64],
+        scratch: &mut MlpScratch,
+    ) {
+        let n = cache.n;
+        assert_eq!(v.len(), self.n_params, "JVP direction length");
+        assert_eq!(d_out.len(), n * self.output_dim(), "JVP output shape");
+        let MlpScratch { a: tangent, b: next } = scratch;
+        for l in 0..self.layers() {
+            let (din, dout) = (self.sizes[l], self.sizes[l + 1]);
+            let x: &[f64] = if l == 0 { input } else { &cache.acts[l - 1] };
+            let (w, _) = self.layer(params, l);
+            let (dw, db) = self.layer(v, l);
+            next.resize(n * dout, 0.0);
+            for row in next.chunks_exact_mut(dout) {
+                row.copy_from_slice(db);
+            }
+            gemm(n, din, dout, x, false, dw, false, 1.0, next);
+            if l > 0 {
+                gemm(n, din, dout, tangent, false, w, false, 1.0, next);
+            }
+            if l + 1 < self.layers() {
+                for (t, h) in next.iter_mut().zip(&cache.acts[l]) {
+                    *t *= 1.0 - h * h;
+                }
+            }
+            std::mem::swap(tangent, next);
+        }
+        d_out.copy_from_slice(&tangent[..n * self.output_dim()]);
+    }
+
+    /// Forward pass of one input row without allocation (sampling hot path).
+    pub fn forward_one(&self, params: &[f64], x: &[f64], scratch: &mut MlpScratch, out: &mut [f64]) {
+        debug_assert_eq!(x.len(), self.input_dim());
+        let width = self.max_width();
+        let MlpScratch { a: cur, b: next } = scratch;
+        cur.resize(width, 0.0);
+        next.resize(width, 0.0);
+        cur[..x.len()].copy_from_slice(x);
+        for l in 0..self.layers() {
+            let (din, dout) = (self.sizes[l], self.sizes[l + 1]);
+            let (w, b) = self.layer(params, l);
+            let y = &mut next[..dout];
+            y.copy_from_slice(b);
+            for i in 0..din {
+                let xi = cur[i];
+                let wrow = &w[i * dout..(i + 1) * dout];
+                for (yj, wj) in y.iter_mut().zip(wrow) {
+                    *yj += xi * wj;
+                }
+            }
+            if l + 1 < self.layers() {
+                for v in y.iter_mut() {
+                    *v = tanh(*v);
+                }
+            }
+            std::mem::swap(cur, next);
+        }
+        out.copy_from_slice(&cur[..self.output_dim()]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn setup() -> (Mlp, Vec<f64>, Vec<f64>, usize) {
+        let mlp = Mlp::new(4, &[5, 3], 2);
+        let mut rng = Rng::new(1);
+        let mut p = vec![0.0; mlp.param_count()];
+        mlp.init(&mut rng, &mut p);
+        // Non-zero biases so their derivatives are exercised too.
+        for v in p.iter_mut() {
+            *v += 0.1 * rng.normal();
+        }
+        let n = 7;
+        let x: Vec<f64> = (0..n * 4).map(|_| rng.normal()).collect();
+        (mlp, p, x, n)
+    }
+
+    #[test]
+    fn param_count_and_init() {
+        // (4·5+5) + (5·3+3) + (3·2+2) = 25 + 18 + 8 = 51.
+        let mlp = Mlp::new(4, &[5, 3], 2);
+        assert_eq!(mlp.param_count(), 51);
+        let mut p = vec![1.0; 51];
+        mlp.init(&mut Rng::new(0), &mut p);
+        let limit0 = (6.0f64 / 9.0).sqrt();
+        assert!(p[..20].iter().all(|w| w.abs() <= limit0));
+        assert!(p[20..25].iter().all(|b| *b == 0.0));
+    }
+
+    #[test]
+    fn forward_one_matches_batched() {
+        let (mlp, p, x, n) = setup();
+        let mut cache = MlpCache::default();
+        mlp.forward(&p, &x, n, &mut cache);
+        let mut s = MlpScratch::default();
+        for r in 0..n {
+            let mut out = [0.0; 2];
+            mlp.forward_one(&p, &x[r * 4..(r + 1) * 4], &mut s, &mut out);
+            for j in 0..2 {
+                assert!((out[j] - cache.output()[r * 2 + j]).abs() < 1e-13);
+            }
+        }
+    }
+
+    #[test]
+    fn vjp_and_jvp_match_finite_differences() {
+        let (mlp, p, x, n) = setup();
+        let mut rng = Rng::new(2);
+        let g: Vec<f64> = (0..n * 2).map(|_| rng.normal()).collect();
+        let v: Vec<f64> = (0..p.len()).map(|_| rng.normal()).collect();
+        let mut cache = MlpCache::default();
+        let mut s = MlpScratch::default();
+        mlp.forward(&p, &x, n, &mut cache);
+        let mut grad = vec![0.0; p.len()];
+        mlp.vjp(&p, &x, &cache, &g, &mut grad, &mut s);
+        let mut jv = vec![0.0; n * 2];
+        mlp.jvp(&p, &x, &cache, &v, &mut jv, &mut s);
+        // Central differences of out(p + εv): (out₊ − out₋)/2ε ≈ J v, and gᵀ(J v) ≈ gradᵀ v.
+        let eps = 1e-6;
+        let out_at = |q: &[f64]| {
+            let mut c = MlpCache::default();
+            mlp.forward(q, &x, n, &mut c);
+            c.output().to_vec()
+        };
+        let plus: Vec<f64> = p.iter().zip(&v).map(|(a, b)| a + eps * b).collect();
+        let minus: Vec<f64> = p.iter().zip(&v).map(|(a, b)| a - eps * b).collect();
+        let (op, om) = (out_at(&plus), out_at(&minus));
+        for i in 0..n * 2 {
+            let fd = (op[i] - om[i]) / (2.0 * eps);
+            assert!((fd - jv[i]).abs() < 1e-7, "jvp[{i}] {} vs fd {fd}", jv[i]);
+        }
+        let gjv: f64 = g.iter().zip(&jv).map(|(a, b)| a * b).sum();
+        let gradv: f64 = grad.iter().zip(&v).map(|(a, b)| a * b).sum();
+        assert!((gjv - gradv).abs() < 1e-10 * gjv.abs().max(1.0), "{gjv} vs {gradv}");
+        // Per-coordinate check of the VJP on a few parameters.
+        for k in [0, 7, 24, 30, 50] {
+            let mut e = vec![0.0; p.len()];
+            e[k] = 1.0;
+            let pp: Vec<f64> = p.iter().zip(&e).map(|(a, b)| a + eps * b).collect();
+            let pm: Vec<f64> = p.iter().zip(&e).map(|(a, b)| a - eps * b).collect();
+            let (op, om) = (out_at(&pp), out_at(&pm));
+            let fd: f64 = (0..n * 2).map(|i| g[i] * (op[i] - om[i]) / (2.0 * eps)).sum();
+            assert!((fd - grad[k]).abs() < 1e-7, "grad[{k}] {} vs fd {fd}", grad[k]);
+        }
+    }
+}

@@ -1,0 +1,251 @@
+//! Gaussian MLP policies, flat or as a Stochastic Neural Network (paper §4.1, SPEC §3).
+//!
+//! `π(a | o, z) = N(μ_θ(x), diag(exp(log_std)²))` where the MLP input `x` is built from the
+//! observation `o` and the one-hot latent `z ∈ {0,1}^K`:
+//!
+//! | integration | input `x` | width |
+//! |---|---|---|
+//! | [`LatentIntegration::None`] | `o` | `d` |
+//! | [`LatentIntegration::Concat`] | `[o, z]` | `d + K` |
+//! | [`LatentIntegration::Bilinear`] | `[o, z, vec(o ⊗ z)]`, `vec[i·K + j] = o_i z_j` | `d + K + dK` |
+//!
+//! The latent is part of the input, so TRPO sees a plain Gaussian policy. Flat parameter layout:
+//! `[MLP parameters…, log_std (action_dim)]`; `log_std` starts at 0 (σ = 1) and is floored at
+//! [`MIN_LOG_STD`] = ln 10⁻⁶ wherever it is used.
+
+use std::fmt;
+use std::str::FromStr;
+
+use snn4hrl_core::Rng;
+
+use crate::{Mlp, MlpScratch};
+
+/// Floor of the log standard deviation, `ln(1e-6)` (SPEC §3).
+pub const MIN_LOG_STD: f64 = -13.815_510_557_964_274;
+
+/// How the latent enters the network.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LatentIntegration {
+    /// No latent: a flat Gaussian policy.
+    None,
+    /// `[o, z]`.
+    Concat,
+    /// `[o, z, vec(o ⊗ z)]`.
+    Bilinear,
+}
+
+impl FromStr for LatentIntegration {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "none" => Ok(LatentIntegration::None),
+            "concat" => Ok(LatentIntegration::Concat),
+            "bilinear" => Ok(LatentIntegration::Bilinear),
+            _ => Err(format!("unknown latent integration `{s}` (known: none, concat, bilinear)")),
+        }
+    }
+}
+
+impl fmt::Display for LatentIntegration {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            LatentIntegration::None => "none",
+            LatentIntegration::Concat => "concat",
+            LatentIntegration::Bilinear => "bilinear",
+        })
+    }
+}
+
+/// Everything that fixes a policy's shape.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct PolicySpec {
+    /// Observation length `d`.
+    pub obs_dim: usize,
+    /// Action length.
+    pub action_dim: usize,
+    /// Hidden layer widths (paper: `[32, 32]`).
+    pub hidden: Vec<usize>,
+    /// Number of latent categories `K` (0 for a flat policy).
+    pub latent_dim: usize,
+    /// How the latent enters (`None` iff `latent_dim == 0`).
+    pub integration: LatentIntegration,
+}
+
+impl PolicySpec {
+    /// Width of the MLP input.
+    pub fn input_dim(&self) -> usize {
+        let (d, k) = (self.obs_dim, self.latent_dim);
+        match self.integration {
+            LatentIntegration::None => d,
+            LatentIntegration::Concat => d + k,
+            LatentIntegration::Bilinear => d + k + d * k,
+        }
+    }
+}
+
+/// A Gaussian MLP policy with a state-independent `log_std`.
+#[derive(Clone, Debug)]
+pub struct GaussianPolicy {
+    spec: PolicySpec,
+    mlp: Mlp,
+}
+
+impl GaussianPolicy {
+    /// The policy of `spec`.
+    pub fn new(spec: PolicySpec) -> Self {
+        assert_eq!(
+            spec.latent_dim == 0,
+            spec.integration == LatentIntegration::None,
+            "a latent needs an integration and an integration needs a latent"
+        );
+        let mlp = Mlp::new(spec.input_dim(), &spec.hidden, spec.action_dim);
+        GaussianPolicy { spec, mlp }
+    }
+
+    /// The shape.
+    pub fn spec(&self) -> &PolicySpec {
+        &self.spec
+    }
+
+    /// The mean network.
+    pub fn mlp(&self) -> &Mlp {
+        &self.mlp
+    }
+
+    /// Total number of parameters (MLP + log_std).
+    pub fn param_count(&self) -> usize {
+        self.mlp.param_count() + self.spec.action_dim
+    }
+
+    /// Fresh parameters: Glorot MLP, `log_std = 0`.
+    pub fn init_params(&self, rng: &mut Rng) -> Vec<f64> {
+        let mut p = vec![0.0; self.param_count()];
+        let m = self.mlp.param_count();
+        self.mlp.init(rng, &mut p[..m]);
+        p
+    }
+
+    /// Splits flat parameters into (MLP, raw log_std).
+    pub fn split<'p>(&self, params: &'p [f64]) -> (&'p [f64], &'p [f64]) {
+        params.split_at(self.mlp.param_count())
+    }
+
+    /// The log_std in use (floored at [`MIN_LOG_STD`]) written into `out`.
+    pub fn log_std(&self, params: &[f64], out: &mut [f64]) {
+        let (_, raw) = self.split(params);
+        for (o, r) in out.iter_mut().zip(raw) {
+            *o = r.max(MIN_LOG_STD);
+        }
+    }
+
+    /// Writes the MLP input for observation `obs` and latent `latent` (ignored for flat policies).
+    pub fn build_input(&self, obs: &[f64], latent: usize, out: &mut [f64]) {
+        let (d, k) = (self.spec.obs_dim, self.spec.latent_dim);
+        out[..d].copy_from_slice(obs);
+        if self.spec.integration == LatentIntegration::None {
+            return;
+        }
+        debug_assert!(latent < k);
+        let z = &mut out[d..d + k];
+        z.fill(0.0);
+        z[latent] = 1.0;
+        if self.spec.integration == LatentIntegration::Bilinear {
+            let outer = &mut out[d + k..d + k + d * k];
+            outer.fill(0.0);
+            for i in 0..d {
+                outer[i * k + latent] = obs[i];
+            }
+        }
+    }
+
+    /// MLP inputs for `n` rows of observations and their latents (`n × input_dim`).
+    pub fn build_inputs(&self, obs: &[f64], latents: &[usize], out: &mut Vec<f64>) {
+        let (d, w) = (self.spec.obs_dim, self.spec.input_dim());
+        let n = latents.len();
+        out.resize(n * w, 0.0);
+        for t in 0..n {
+            self.build_input(&obs[t * d..(t + 1) * d], latents[t], &mut out[t * w..(t + 1) * w]);
+        }
+    }
+
+    /// Mean action for one MLP input.
+    pub fn mean_one(&self, params: &[f64], input: &[f64], scratch: &mut MlpScratch, mean: &mut [f64]) {
+        let (net, _) = self.split(params);
+        self.mlp.forward_one(net, input, scratch, mean);
+    }
+
+    /// Samples `a = μ + σ ⊙ ε`, `ε ~ N(0, I)`, for one MLP input; also returns the mean in `mean`.
+    pub fn sample(
+        &self,
+        params: &[f64],
+        input: &[f64],
+        rng: &mut Rng,
+        scratch: &mut MlpScratch,
+        mean: &mut [f64],
+        action: &mut [f64],
+    ) {
+        self.mean_one(params, input, scratch, mean);
+        let (_, raw) = self.split(params);
+        for i in 0..action.len() {
+            action[i] = mean[i] + raw[i].max(MIN_LOG_STD).exp() * rng.normal();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spec(integration: LatentIntegration, k: usize) -> PolicySpec {
+        PolicySpec { obs_dim: 8, action_dim: 2, hidden: vec![32, 32], latent_dim: k, integration }
+    }
+
+    #[test]
+    fn input_widths() {
+        // Swimmer ego obs 8, K = 6: flat 8, concat 14, bilinear 8 + 6 + 48 = 62 (SPEC §3).
+        assert_eq!(spec(LatentIntegration::None, 0).input_dim(), 8);
+        assert_eq!(spec(LatentIntegration::Concat, 6).input_dim(), 14);
+        assert_eq!(spec(LatentIntegration::Bilinear, 6).input_dim(), 62);
+    }
+
+    #[test]
+    fn bilinear_input_is_o_z_outer() {
+        let p = GaussianPolicy::new(PolicySpec {
+            obs_dim: 2,
+            action_dim: 1,
+            hidden: vec![4],
+            latent_dim: 3,
+            integration: LatentIntegration::Bilinear,
+        });
+        let mut x = vec![9.0; p.spec().input_dim()];
+        p.build_input(&[2.0, -3.0], 1, &mut x);
+        // [o, z, vec(o ⊗ z)] with vec[i·K + j] = o_i z_j:
+        assert_eq!(x, vec![2.0, -3.0, 0.0, 1.0, 0.0, 0.0, 2.0, 0.0, 0.0, -3.0, 0.0]);
+    }
+
+    #[test]
+    fn samples_have_the_policy_std() {
+        let p = GaussianPolicy::new(spec(LatentIntegration::Concat, 6));
+        let mut rng = Rng::new(4);
+        let mut params = p.init_params(&mut rng);
+        let m = p.mlp().param_count();
+        params[m] = (0.5f64).ln(); // σ₀ = 0.5
+        params[m + 1] = -100.0; // below the floor: σ₁ = 1e-6
+        let mut x = vec![0.0; p.spec().input_dim()];
+        p.build_input(&[0.1; 8], 2, &mut x);
+        let (mut mean, mut a) = ([0.0; 2], [0.0; 2]);
+        let mut s = MlpScratch::default();
+        let mut sq = [0.0; 2];
+        let n = 20_000;
+        for _ in 0..n {
+            p.sample(&params, &x, &mut rng, &mut s, &mut mean, &mut a);
+            for i in 0..2 {
+                sq[i] += (a[i] - mean[i]).powi(2);
+            }
+        }
+        let sd0 = (sq[0] / n as f64).sqrt();
+        let sd1 = (sq[1] / n as f64).sqrt();
+        assert!((sd0 - 0.5).abs() < 0.01, "{sd0}");
+        assert!((sd1 - 1e-6).abs() < 3e-8, "{sd1}");
+    }
+}
