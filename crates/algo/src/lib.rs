@@ -1,0 +1,19 @@
+//! Learning algorithms of snn4hrl: everything between the environment and the CLI.
+//!
+//! * [`sampler`]: parallel whole-path sampling, bitwise independent of the thread count.
+//! * [`gae`]: advantages and discounted returns; [`baseline`]: rllab's linear feature baseline.
+//! * [`cg`], [`objective`], [`trpo`]: Trust Region Policy Optimization (SPEC §5).
+//! * [`mi_bonus`]: the mutual-information bonus on a grid over the CoM (paper §4.3).
+//! * [`trainer`]: the pre-training loop (paper Algorithm 1).
+
+pub mod baseline;
+pub mod cg;
+pub mod gae;
+pub mod mi_bonus;
+pub mod objective;
+pub mod sampler;
+pub mod trainer;
+pub mod trpo;
+
+pub use trainer::{IterationStats, Trainer, TrainerConfig};
+pub use trpo::{TrpoConfig, TrpoStats};

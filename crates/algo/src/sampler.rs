@@ -1,0 +1,190 @@
+//! Parallel path sampler with results independent of the thread count.
+//!
+//! Path `p` of iteration `i` draws every random number (latent, reset noise, action noise) from
+//! its own stream `Rng::stream(&[seed, i, p])`, so its content does not depend on which worker
+//! ran it. Workers claim path indices in order; the batch is the shortest prefix of paths
+//! `0, 1, …` whose lengths sum to at least `batch_size` (rllab: whole paths until the batch is
+//! full). A worker stops claiming once the finished paths plus the paths under way could fill the
+//! batch; paths sampled past the prefix are dropped. Hence any number of threads gives the same
+//! batch, bit for bit.
+
+use std::sync::Mutex;
+
+use snn4hrl_core::{Batch, Env, PathSlice, Rng};
+use snn4hrl_nn::{GaussianPolicy, MlpScratch};
+
+/// What the sampler needs from a policy: a per-path latent and an action per step.
+pub trait PathPolicy: Sync {
+    /// Per-worker buffers.
+    type Scratch: Default + Send;
+    /// Draws the latent of a new path (0 for policies without one).
+    fn begin_path(&self, rng: &mut Rng) -> usize;
+    /// Samples an action for `obs` under `latent`.
+    fn act(&self, obs: &[f64], latent: usize, rng: &mut Rng, scratch: &mut Self::Scratch, action: &mut [f64]);
+}
+
+/// A [`GaussianPolicy`] with its parameters; the latent of an SNN is uniform over `K`.
+pub struct GaussianActor<'a> {
+    /// The policy.
+    pub policy: &'a GaussianPolicy,
+    /// Its flat parameters.
+    pub params: &'a [f64],
+    /// `Some(z)`: every path uses latent `z` (visitation of one skill); `None`: uniform.
+    pub fixed_latent: Option<usize>,
+}
+
+/// Buffers of [`GaussianActor`].
+#[derive(Default)]
+pub struct GaussianScratch {
+    input: Vec<f64>,
+    mean: Vec<f64>,
+    mlp: MlpScratch,
+}
+
+impl PathPolicy for GaussianActor<'_> {
+    type Scratch = GaussianScratch;
+
+    fn begin_path(&self, rng: &mut Rng) -> usize {
+        let k = self.policy.spec().latent_dim;
+        match self.fixed_latent {
+            Some(z) => z,
+            None if k > 0 => rng.below(k),
+            None => 0,
+        }
+    }
+
+    fn act(&self, obs: &[f64], latent: usize, rng: &mut Rng, s: &mut GaussianScratch, action: &mut [f64]) {
+        s.input.resize(self.policy.spec().input_dim(), 0.0);
+        s.mean.resize(action.len(), 0.0);
+        self.policy.build_input(obs, latent, &mut s.input);
+        self.policy.sample(self.params, &s.input, rng, &mut s.mlp, &mut s.mean, action);
+    }
+}
+
+/// What to sample.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SampleRequest {
+    /// Run seed.
+    pub seed: u64,
+    /// Iteration (part of each path's stream name).
+    pub iteration: u64,
+    /// Minimum number of steps in the batch.
+    pub batch_size: usize,
+    /// Paths are cut after this many steps.
+    pub max_path_length: usize,
+}
+
+#[derive(Default)]
+struct Claims {
+    next: usize,
+    finished_steps: usize,
+    in_progress: usize,
+}
+
+/// One environment per worker thread, reused across iterations.
+pub struct Sampler<E: Env> {
+    envs: Vec<E>,
+}
+
+impl<E: Env> Sampler<E> {
+    /// A sampler with one worker per environment given.
+    pub fn new(envs: Vec<E>) -> Self {
+        assert!(!envs.is_empty(), "a sampler needs at least one environment");
+        Sampler { envs }
+    }
+
+    /// Number of worker threads.
+    pub fn threads(&self) -> usize {
+        self.envs.len()
+    }
+
+    /// The first environment (dimensions, diagnostics).
+    pub fn env(&self) -> &E {
+        &self.envs[0]
+    }
+
+    /// Samples one batch (see the module docs for the ordering guarantee).
+    pub fn sample<P: PathPolicy>(&mut self, policy: &P, req: SampleRequest) -> Batch {
+        assert!(req.batch_size > 0 && req.max_path_length > 0);
+        let (obs_dim, action_dim) = (self.envs[0].obs_dim(), self.envs[0].action_dim());
+        let claims = Mutex::new(Claims::default());
+        let results: Mutex<Vec<(usize, Batch)>> = Mutex::new(Vec::new());
+        let claim = |finished: Option<usize>| -> Option<usize> {
+            let mut c = claims.lock().expect("sampler lock");
+            if let Some(len) = finished {
+                c.finished_steps += len;
+                c.in_progress -= 1;
+            }
+            if c.finished_steps + c.in_progress * req.max_path_length >= req.batch_size {
+                return None;
+            }
+            c.in_progress += 1;
+            c.next += 1;
+            Some(c.next - 1)
+        };
+        std::thread::scope(|scope| {
+            for env in self.envs.iter_mut() {
+                let (claim, results) = (&claim, &results);
+                scope.spawn(move || {
+                    let mut scratch = P::Scratch::default();
+                    let mut finished = None;
+                    while let Some(p) = claim(finished) {
+                        let path = sample_path(env, policy, &mut scratch, req, p as u64, obs_dim, action_dim);
+                        finished = Some(path.len());
+                        results.lock().expect("sampler lock").push((p, path));
+                    }
+                });
+            }
+        });
+        let mut paths = results.into_inner().expect("sampler lock");
+        paths.sort_by_key(|(p, _)| *p);
+        let mut batch = Batch::new(obs_dim, action_dim);
+        for (_, path) in &paths {
+            if batch.len() >= req.batch_size {
+                break;
+            }
+            batch.append(path);
+        }
+        batch
+    }
+}
+
+/// Samples path `p` of `req.iteration` from its own random stream.
+fn sample_path<E: Env, P: PathPolicy>(
+    env: &mut E,
+    policy: &P,
+    scratch: &mut P::Scratch,
+    req: SampleRequest,
+    p: u64,
+    obs_dim: usize,
+    action_dim: usize,
+) -> Batch {
+    let mut rng = Rng::stream(&[req.seed, req.iteration, p]);
+    let latent = policy.begin_path(&mut rng);
+    let mut b = Batch::new(obs_dim, action_dim);
+    let cap = req.max_path_length;
+    b.obs.reserve(cap * obs_dim);
+    b.actions.reserve(cap * action_dim);
+    let mut obs = vec![0.0; obs_dim];
+    let mut next = vec![0.0; obs_dim];
+    let mut action = vec![0.0; action_dim];
+    env.reset(&mut rng, &mut obs);
+    let mut terminated = false;
+    for t in 0..cap {
+        policy.act(&obs, latent, &mut rng, scratch, &mut action);
+        let step = env.step(&action, &mut next);
+        b.obs.extend_from_slice(&obs);
+        b.actions.extend_from_slice(&action);
+        b.rewards.push(step.reward);
+        b.com.push(step.com);
+        b.latents.push(latent);
+        b.time.push(t);
+        std::mem::swap(&mut obs, &mut next);
+        if step.done {
+            terminated = true;
+            break;
+        }
+    }
+    b.paths.push(PathSlice { start: 0, end: b.len(), terminated });
+    b
+}

@@ -1,0 +1,233 @@
+//! The TRPO training loop of pre-training (paper Algorithm 1), one iteration at a time, always in
+//! the same order: **sample → bonus → advantages → baseline fit → update → statistics**.
+//!
+//! 1. sample a batch of whole paths with the current policy (one latent per path for an SNN);
+//! 2. if `α_H > 0`, add `α_H · log p̂(z | c)` to every reward (the true return is kept apart);
+//! 3. advantages by GAE with the baseline fitted on the previous iteration, centred and scaled;
+//! 4. fit the linear baseline on this batch's discounted returns (used next iteration);
+//! 5. one TRPO update.
+
+use std::time::Instant;
+
+use snn4hrl_core::{Batch, Env};
+use snn4hrl_nn::GaussianPolicy;
+
+use crate::baseline::LinearFeatureBaseline;
+use crate::gae;
+use crate::mi_bonus::add_mi_bonus;
+use crate::objective::GaussianObjective;
+use crate::sampler::{GaussianActor, SampleRequest, Sampler};
+use crate::trpo::{TrpoConfig, TrpoStats, trpo_step};
+
+/// Settings of a training run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrainerConfig {
+    /// Run seed: parameters are initialised from it and every path's stream is derived from it.
+    pub seed: u64,
+    /// Minimum steps per batch (paper: 50,000).
+    pub batch_size: usize,
+    /// Maximum path length (paper: 500).
+    pub max_path_length: usize,
+    /// Discount γ (0.99).
+    pub discount: f64,
+    /// GAE λ (1.0).
+    pub gae_lambda: f64,
+    /// TRPO settings.
+    pub trpo: TrpoConfig,
+    /// MI bonus coefficient α_H (0 disables it).
+    pub mi_bonus_coef: f64,
+    /// Cells per unit length of the bonus grid.
+    pub mesh_density: f64,
+}
+
+/// Everything logged about one iteration (rllab names in the CSV; see `snn4hrl-cli`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct IterationStats {
+    /// Iteration index (0-based).
+    pub iteration: u64,
+    /// Mean undiscounted return including the MI bonus.
+    pub average_return: f64,
+    /// Mean undiscounted return of the task reward alone.
+    pub true_average_return: f64,
+    /// Standard deviation of the returns (with bonus).
+    pub std_return: f64,
+    /// Maximum return (with bonus).
+    pub max_return: f64,
+    /// Minimum return (with bonus).
+    pub min_return: f64,
+    /// Mean discounted return from the start state (with bonus).
+    pub average_discounted_return: f64,
+    /// Paths in the batch.
+    pub num_trajs: usize,
+    /// Policy entropy before the update.
+    pub entropy: f64,
+    /// `exp(entropy)`.
+    pub perplexity: f64,
+    /// `1 − Var(R − V)/Var(R)` of the baseline used for the advantages.
+    pub explained_variance: f64,
+    /// TRPO update summary.
+    pub trpo: TrpoStats,
+    /// Mean true return of the paths of each latent (empty for flat policies; NaN if absent).
+    pub latent_true_returns: Vec<f64>,
+    /// Distinct cells of the bonus grid visited by the batch.
+    pub visited_cells: usize,
+    /// Grid estimate of I(Z; C) over the batch, nats (0 for flat policies).
+    pub mutual_information: f64,
+    /// Environment steps so far, this batch included.
+    pub env_steps: u64,
+    /// Seconds spent sampling.
+    pub sample_seconds: f64,
+    /// Seconds spent in bonus, advantages, baseline and update.
+    pub update_seconds: f64,
+}
+
+/// State of a TRPO run over environments `E`.
+pub struct Trainer<E: Env> {
+    /// The policy shape.
+    pub policy: GaussianPolicy,
+    /// Current parameters.
+    pub params: Vec<f64>,
+    /// The baseline fitted on the last batch.
+    pub baseline: LinearFeatureBaseline,
+    /// Next iteration to run.
+    pub iteration: u64,
+    /// Environment steps so far.
+    pub env_steps: u64,
+    config: TrainerConfig,
+    sampler: Sampler<E>,
+}
+
+impl<E: Env> Trainer<E> {
+    /// A fresh run: parameters drawn from `Rng::stream(&[seed, u64::MAX])`.
+    pub fn new(policy: GaussianPolicy, config: TrainerConfig, envs: Vec<E>) -> Self {
+        let mut rng = snn4hrl_core::Rng::stream(&[config.seed, u64::MAX]);
+        let params = policy.init_params(&mut rng);
+        let baseline = LinearFeatureBaseline::new(policy.spec().obs_dim);
+        Trainer { policy, params, baseline, iteration: 0, env_steps: 0, config, sampler: Sampler::new(envs) }
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &TrainerConfig {
+        &self.config
+    }
+
+    /// Worker threads.
+    pub fn threads(&self) -> usize {
+        self.sampler.threads()
+    }
+
+    /// Samples one batch with the current policy (no update).
+    pub fn sample(&mut self, iteration: u64) -> Batch {
+        let actor = GaussianActor { policy: &self.policy, params: &self.params, fixed_latent: None };
+        let req = SampleRequest {
+            seed: self.config.seed,
+            iteration,
+            batch_size: self.config.batch_size,
+            max_path_length: self.config.max_path_length,
+        };
+        self.sampler.sample(&actor, req)
+    }
+
+    /// Runs one iteration and returns its statistics.
+    pub fn iterate(&mut self) -> IterationStats {
+        let t0 = Instant::now();
+        let batch = self.sample(self.iteration);
+        let sample_seconds = t0.elapsed().as_secs_f64();
+        let t1 = Instant::now();
+        let cfg = &self.config;
+        let k = self.policy.spec().latent_dim;
+        let n = batch.len();
+
+        // 2. MI bonus on a copy of the rewards; the batch keeps the task rewards.
+        let mut rewards = batch.rewards.clone();
+        let grid = add_mi_bonus(
+            &mut rewards,
+            &batch.com,
+            &batch.latents,
+            k.max(1),
+            cfg.mesh_density,
+            if k > 0 { cfg.mi_bonus_coef } else { 0.0 },
+        );
+
+        // 3. Advantages with last iteration's baseline.
+        let mut values = Vec::with_capacity(n);
+        self.baseline.predict(&batch.obs, &batch.time, &mut values);
+        let mut adv = Vec::with_capacity(n);
+        gae::advantages(&rewards, &values, &batch.paths, cfg.discount, cfg.gae_lambda, &mut adv);
+        let mut returns = Vec::with_capacity(n);
+        gae::discounted_returns(&rewards, &batch.paths, cfg.discount, &mut returns);
+        let explained_variance = explained_variance(&values, &returns);
+        gae::normalize(&mut adv);
+
+        // 4. Baseline fit for the next iteration.
+        self.baseline.fit(&batch.obs, &batch.time, &returns);
+
+        // 5. TRPO.
+        let mut inputs = Vec::new();
+        self.policy.build_inputs(&batch.obs, &batch.latents, &mut inputs);
+        let old = self.params.clone();
+        let mut obj = GaussianObjective::new(&self.policy, &old, &inputs, &batch.actions, &adv, self.sampler.threads());
+        let entropy = obj.old_entropy();
+        let trpo = trpo_step(&mut obj, &mut self.params, &cfg.trpo);
+        let update_seconds = t1.elapsed().as_secs_f64();
+
+        // Statistics.
+        let path_sum = |r: &[f64], p: &snn4hrl_core::PathSlice| r[p.start..p.end].iter().sum::<f64>();
+        let rets: Vec<f64> = batch.paths.iter().map(|p| path_sum(&rewards, p)).collect();
+        let true_rets: Vec<f64> = batch.paths.iter().map(|p| path_sum(&batch.rewards, p)).collect();
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        let avg = mean(&rets);
+        let std = (rets.iter().map(|r| (r - avg).powi(2)).sum::<f64>() / rets.len() as f64).sqrt();
+        let disc: Vec<f64> = batch.paths.iter().map(|p| returns[p.start]).collect();
+        let latent_true_returns = (0..k)
+            .map(|z| {
+                let v: Vec<f64> = batch
+                    .paths
+                    .iter()
+                    .zip(&true_rets)
+                    .filter(|(p, _)| batch.latents[p.start] == z)
+                    .map(|(_, r)| *r)
+                    .collect();
+                if v.is_empty() { f64::NAN } else { mean(&v) }
+            })
+            .collect();
+        self.env_steps += n as u64;
+        let stats = IterationStats {
+            iteration: self.iteration,
+            average_return: avg,
+            true_average_return: mean(&true_rets),
+            std_return: std,
+            max_return: rets.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+            min_return: rets.iter().cloned().fold(f64::INFINITY, f64::min),
+            average_discounted_return: mean(&disc),
+            num_trajs: batch.paths.len(),
+            entropy,
+            perplexity: entropy.exp(),
+            explained_variance,
+            trpo,
+            latent_true_returns,
+            visited_cells: grid.visited_cells(),
+            mutual_information: if k > 0 { grid.mutual_information() } else { 0.0 },
+            env_steps: self.env_steps,
+            sample_seconds,
+            update_seconds,
+        };
+        self.iteration += 1;
+        stats
+    }
+}
+
+/// `1 − Var(y − ŷ)/Var(y)` (rllab's `explained_variance_1d`; 0 when `Var(y) = 0`... unless ŷ = y).
+pub fn explained_variance(pred: &[f64], y: &[f64]) -> f64 {
+    let n = y.len() as f64;
+    let mean = |v: &mut dyn Iterator<Item = f64>| v.sum::<f64>() / n;
+    let my = mean(&mut y.iter().copied());
+    let vy = mean(&mut y.iter().map(|v| (v - my).powi(2)));
+    let md = mean(&mut y.iter().zip(pred).map(|(a, b)| a - b));
+    let vd = mean(&mut y.iter().zip(pred).map(|(a, b)| (a - b - md).powi(2)));
+    if vy < 1e-8 {
+        if vd < 1e-8 { 1.0 } else { 0.0 }
+    } else {
+        1.0 - vd / vy
+    }
+}
