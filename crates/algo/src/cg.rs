@@ -7,6 +7,9 @@
 pub struct CgOutcome {
     /// The approximate solution.
     pub x: Vec<f64>,
+    /// `A x`, accumulated from the products CG computed anyway (`A x = Σ αᵢ A pᵢ`), so the
+    /// caller needs no extra product for `xᵀAx`.
+    pub ax: Vec<f64>,
     /// Iterations run.
     pub iterations: usize,
     /// `‖r‖²` at the end.
@@ -22,6 +25,7 @@ pub fn conjugate_gradient(
 ) -> CgOutcome {
     let n = b.len();
     let mut x = vec![0.0; n];
+    let mut ax = vec![0.0; n];
     let mut r = b.to_vec();
     let mut p = b.to_vec();
     let mut ap = vec![0.0; n];
@@ -36,6 +40,7 @@ pub fn conjugate_gradient(
         let alpha = rr / pap;
         for i in 0..n {
             x[i] += alpha * p[i];
+            ax[i] += alpha * ap[i];
             r[i] -= alpha * ap[i];
         }
         let rr_new: f64 = r.iter().map(|v| v * v).sum();
@@ -46,7 +51,7 @@ pub fn conjugate_gradient(
         rr = rr_new;
         done += 1;
     }
-    CgOutcome { x, iterations: done, residual_sq: rr }
+    CgOutcome { x, ax, iterations: done, residual_sq: rr }
 }
 
 #[cfg(test)]
@@ -68,6 +73,8 @@ mod tests {
         );
         assert!((out.x[0] - 1.0 / 11.0).abs() < 1e-12 && (out.x[1] - 7.0 / 11.0).abs() < 1e-12);
         assert!(out.iterations <= 3, "stops on the tolerance: {}", out.iterations);
+        // A x = b at the solution, and the accumulated A x agrees.
+        assert!((out.ax[0] - 1.0).abs() < 1e-12 && (out.ax[1] - 2.0).abs() < 1e-12, "{:?}", out.ax);
     }
 
     #[test]
@@ -85,5 +92,9 @@ mod tests {
         );
         assert_eq!(out.iterations, 10);
         assert!(out.residual_sq > 1e-10);
+        // The accumulated A x equals a direct product even when CG stops early.
+        for i in 0..50 {
+            assert!((out.ax[i] - (i + 1) as f64 * out.x[i]).abs() < 1e-12);
+        }
     }
 }

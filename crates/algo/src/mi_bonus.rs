@@ -7,14 +7,14 @@
 //!
 //! `I(Z; C) = H(Z) − H(Z | C)`, both from the same counts, is at most `ln K` nats.
 
-use std::collections::HashMap;
+use std::collections::BTreeMap;
 
 /// Visitation counts per grid cell and latent.
 #[derive(Clone, Debug)]
 pub struct VisitationGrid {
     latent_dim: usize,
     mesh_density: f64,
-    counts: HashMap<(i64, i64), Vec<u32>>,
+    counts: BTreeMap<(i64, i64), Vec<u32>>,
     total: usize,
 }
 
@@ -22,7 +22,7 @@ impl VisitationGrid {
     /// Counts the steps with centres of mass `com` and latents `latents`.
     pub fn new(com: &[[f64; 2]], latents: &[usize], latent_dim: usize, mesh_density: f64) -> Self {
         assert!(latent_dim > 0 && mesh_density > 0.0);
-        let mut g = VisitationGrid { latent_dim, mesh_density, counts: HashMap::new(), total: 0 };
+        let mut g = VisitationGrid { latent_dim, mesh_density, counts: BTreeMap::new(), total: 0 };
         for (c, &z) in com.iter().zip(latents) {
             g.counts.entry(g.cell(*c)).or_insert_with(|| vec![0; latent_dim])[z] += 1;
             g.total += 1;

@@ -11,7 +11,7 @@
 //! Rows are cut into chunks of a fixed size ([`CHUNK_ROWS`]) and partial sums are reduced in
 //! chunk order, so every number is the same whatever the thread count.
 
-use snn4hrl_nn::{GaussianPolicy, MIN_LOG_STD, MlpCache, MlpScratch, gaussian};
+use snn4hrl_nn::{GaussianPolicy, Input, MIN_LOG_STD, MlpCache, MlpScratch, gaussian};
 
 /// Rows per chunk of parallel work (fixed so results do not depend on the thread count).
 pub const CHUNK_ROWS: usize = 2048;
@@ -29,7 +29,7 @@ struct Chunk {
 /// The surrogate objective of one TRPO update.
 pub struct GaussianObjective<'a> {
     policy: &'a GaussianPolicy,
-    inputs: &'a [f64],
+    inputs: Input<'a>,
     actions: &'a [f64],
     advantages: &'a [f64],
     old_params: Vec<f64>,
@@ -44,7 +44,7 @@ impl<'a> GaussianObjective<'a> {
     pub fn new(
         policy: &'a GaussianPolicy,
         old_params: &[f64],
-        inputs: &'a [f64],
+        inputs: Input<'a>,
         actions: &'a [f64],
         advantages: &'a [f64],
         threads: usize,
@@ -52,7 +52,7 @@ impl<'a> GaussianObjective<'a> {
         let n = advantages.len();
         let w = policy.spec().input_dim();
         let ad = policy.spec().action_dim;
-        assert_eq!(inputs.len(), n * w, "objective inputs shape");
+        assert_eq!(inputs.len(w), n, "objective input rows");
         assert_eq!(actions.len(), n * ad, "objective actions shape");
         let chunks = (0..n.div_ceil(CHUNK_ROWS))
             .map(|c| Chunk {
@@ -82,7 +82,7 @@ impl<'a> GaussianObjective<'a> {
         let (inputs, actions, ls) = (obj.inputs, obj.actions, obj.old_log_std.clone());
         let logps = par_map(&mut obj.chunks, obj.threads, |c| {
             let rows = c.end - c.start;
-            policy.mlp().forward(net, &inputs[c.start * w..c.end * w], rows, &mut c.old);
+            policy.mlp().forward(net, inputs.rows(c.start, c.end, w), rows, &mut c.old);
             let mean = c.old.output();
             (0..rows)
                 .map(|r| gaussian::log_likelihood(&actions[(c.start + r) * ad..][..ad], &mean[r * ad..][..ad], &ls))
@@ -112,7 +112,7 @@ impl<'a> GaussianObjective<'a> {
         let (old_ls, old_logp) = (&self.old_log_std, &self.old_logp);
         let parts = par_map(&mut self.chunks, self.threads, |c| {
             let rows = c.end - c.start;
-            policy.mlp().forward(net, &inputs[c.start * w..c.end * w], rows, &mut c.eval);
+            policy.mlp().forward(net, inputs.rows(c.start, c.end, w), rows, &mut c.eval);
             let (mean, old_mean) = (c.eval.output(), c.old.output());
             let (mut loss, mut kl) = (0.0, 0.0);
             for r in 0..rows {
@@ -153,7 +153,7 @@ impl<'a> GaussianObjective<'a> {
             }
             c.grad.clear();
             c.grad.resize(n_net, 0.0);
-            policy.mlp().vjp(net, &inputs[c.start * w..c.end * w], &c.old, &c.d_out, &mut c.grad, &mut c.scratch);
+            policy.mlp().vjp(net, inputs.rows(c.start, c.end, w), &c.old, &c.d_out, &mut c.grad, &mut c.scratch);
             (std::mem::take(&mut c.grad), g_ls)
         });
         let mut g = vec![0.0; n_net + ad];
@@ -184,7 +184,7 @@ impl<'a> GaussianObjective<'a> {
         let v_net = &v[..n_net];
         let parts = par_map(&mut self.chunks, self.threads, |c| {
             let rows = c.end - c.start;
-            let x = &inputs[c.start * w..c.end * w];
+            let x = inputs.rows(c.start, c.end, w);
             c.d_out.resize(rows * ad, 0.0);
             policy.mlp().jvp(net, x, &c.old, v_net, &mut c.d_out, &mut c.scratch);
             for r in 0..rows {
@@ -227,7 +227,7 @@ impl<'a> GaussianObjective<'a> {
         let old_ls = &self.old_log_std;
         let parts = par_map(&mut self.chunks, self.threads, |c| {
             let rows = c.end - c.start;
-            let x = &inputs[c.start * w..c.end * w];
+            let x = inputs.rows(c.start, c.end, w);
             policy.mlp().forward(net, x, rows, &mut c.eval);
             let (mean, old_mean) = (c.eval.output(), c.old.output());
             c.d_out.resize(rows * ad, 0.0);
@@ -284,7 +284,7 @@ mod tests {
     struct Fixture {
         policy: GaussianPolicy,
         params: Vec<f64>,
-        inputs: Vec<f64>,
+        inputs: snn4hrl_nn::SparseRows,
         actions: Vec<f64>,
         adv: Vec<f64>,
     }
@@ -304,8 +304,8 @@ mod tests {
         params[m + 1] = 0.2;
         let obs: Vec<f64> = (0..n * 3).map(|_| rng.normal()).collect();
         let lat: Vec<usize> = (0..n).map(|_| rng.below(2)).collect();
-        let mut inputs = Vec::new();
-        policy.build_inputs(&obs, &lat, &mut inputs);
+        let mut inputs = snn4hrl_nn::SparseRows::default();
+        policy.build_sparse_inputs(&obs, &lat, &mut inputs);
         let actions: Vec<f64> = (0..n * 2).map(|_| rng.normal()).collect();
         let adv: Vec<f64> = (0..n).map(|_| rng.normal()).collect();
         Fixture { policy, params, inputs, actions, adv }
@@ -318,7 +318,7 @@ mod tests {
     #[test]
     fn gradient_matches_finite_differences_of_the_loss() {
         let f = fixture(50);
-        let mut obj = GaussianObjective::new(&f.policy, &f.params, &f.inputs, &f.actions, &f.adv, 1);
+        let mut obj = GaussianObjective::new(&f.policy, &f.params, f.inputs.view(), &f.actions, &f.adv, 1);
         let g = obj.gradient();
         let mut rng = Rng::new(3);
         let v: Vec<f64> = (0..g.len()).map(|_| rng.normal()).collect();
@@ -335,7 +335,7 @@ mod tests {
     #[test]
     fn fisher_vector_product_matches_finite_differences_of_kl_gradient() {
         let f = fixture(40);
-        let mut obj = GaussianObjective::new(&f.policy, &f.params, &f.inputs, &f.actions, &f.adv, 1);
+        let mut obj = GaussianObjective::new(&f.policy, &f.params, f.inputs.view(), &f.actions, &f.adv, 1);
         let mut rng = Rng::new(4);
         let v: Vec<f64> = (0..f.params.len()).map(|_| rng.normal()).collect();
         let mut fv = vec![0.0; v.len()];
@@ -366,8 +366,8 @@ mod tests {
     fn thread_count_does_not_change_any_number() {
         // 5000 rows = 3 chunks; 1 and 3 threads must agree bit for bit.
         let f = fixture(5000);
-        let mut a = GaussianObjective::new(&f.policy, &f.params, &f.inputs, &f.actions, &f.adv, 1);
-        let mut b = GaussianObjective::new(&f.policy, &f.params, &f.inputs, &f.actions, &f.adv, 3);
+        let mut a = GaussianObjective::new(&f.policy, &f.params, f.inputs.view(), &f.actions, &f.adv, 1);
+        let mut b = GaussianObjective::new(&f.policy, &f.params, f.inputs.view(), &f.actions, &f.adv, 3);
         assert_eq!(a.gradient(), b.gradient());
         let v = a.gradient();
         let (mut fa, mut fb) = (vec![0.0; v.len()], vec![0.0; v.len()]);

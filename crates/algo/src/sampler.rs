@@ -17,20 +17,29 @@ use snn4hrl_nn::{GaussianPolicy, MlpScratch};
 pub trait PathPolicy: Sync {
     /// Per-worker buffers.
     type Scratch: Default + Send;
-    /// Draws the latent of a new path (0 for policies without one).
-    fn begin_path(&self, rng: &mut Rng) -> usize;
+    /// Draws the latent of path number `path` (0 for policies without one).
+    fn begin_path(&self, path: u64, rng: &mut Rng) -> usize;
     /// Samples an action for `obs` under `latent`.
     fn act(&self, obs: &[f64], latent: usize, rng: &mut Rng, scratch: &mut Self::Scratch, action: &mut [f64]);
 }
 
-/// A [`GaussianPolicy`] with its parameters; the latent of an SNN is uniform over `K`.
+/// How an SNN's latent is chosen for each path.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LatentChoice {
+    /// Uniform over the K categories, from the path's stream (training; paper §4.1).
+    Uniform,
+    /// Path `p` uses latent `p mod K` (visitation plots: equal rollouts per skill).
+    RoundRobin,
+}
+
+/// A [`GaussianPolicy`] with its parameters.
 pub struct GaussianActor<'a> {
     /// The policy.
     pub policy: &'a GaussianPolicy,
     /// Its flat parameters.
     pub params: &'a [f64],
-    /// `Some(z)`: every path uses latent `z` (visitation of one skill); `None`: uniform.
-    pub fixed_latent: Option<usize>,
+    /// How latents are chosen (ignored by flat policies).
+    pub latents: LatentChoice,
 }
 
 /// Buffers of [`GaussianActor`].
@@ -44,12 +53,12 @@ pub struct GaussianScratch {
 impl PathPolicy for GaussianActor<'_> {
     type Scratch = GaussianScratch;
 
-    fn begin_path(&self, rng: &mut Rng) -> usize {
+    fn begin_path(&self, path: u64, rng: &mut Rng) -> usize {
         let k = self.policy.spec().latent_dim;
-        match self.fixed_latent {
-            Some(z) => z,
-            None if k > 0 => rng.below(k),
-            None => 0,
+        match self.latents {
+            _ if k == 0 => 0,
+            LatentChoice::Uniform => rng.below(k),
+            LatentChoice::RoundRobin => (path % k as u64) as usize,
         }
     }
 
@@ -149,6 +158,11 @@ impl<E: Env> Sampler<E> {
     }
 }
 
+/// The random stream of path `p` of iteration `iteration` of run `seed`.
+pub fn path_rng(seed: u64, iteration: u64, p: u64) -> Rng {
+    Rng::stream(&[seed, iteration, p])
+}
+
 /// Samples path `p` of `req.iteration` from its own random stream.
 fn sample_path<E: Env, P: PathPolicy>(
     env: &mut E,
@@ -159,8 +173,8 @@ fn sample_path<E: Env, P: PathPolicy>(
     obs_dim: usize,
     action_dim: usize,
 ) -> Batch {
-    let mut rng = Rng::stream(&[req.seed, req.iteration, p]);
-    let latent = policy.begin_path(&mut rng);
+    let mut rng = path_rng(req.seed, req.iteration, p);
+    let latent = policy.begin_path(p, &mut rng);
     let mut b = Batch::new(obs_dim, action_dim);
     let cap = req.max_path_length;
     b.obs.reserve(cap * obs_dim);

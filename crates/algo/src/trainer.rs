@@ -10,13 +10,13 @@
 use std::time::Instant;
 
 use snn4hrl_core::{Batch, Env};
-use snn4hrl_nn::GaussianPolicy;
+use snn4hrl_nn::{GaussianPolicy, SparseRows};
 
 use crate::baseline::LinearFeatureBaseline;
 use crate::gae;
 use crate::mi_bonus::add_mi_bonus;
 use crate::objective::GaussianObjective;
-use crate::sampler::{GaussianActor, SampleRequest, Sampler};
+use crate::sampler::{GaussianActor, LatentChoice, SampleRequest, Sampler};
 use crate::trpo::{TrpoConfig, TrpoStats, trpo_step};
 
 /// Settings of a training run.
@@ -118,7 +118,7 @@ impl<E: Env> Trainer<E> {
 
     /// Samples one batch with the current policy (no update).
     pub fn sample(&mut self, iteration: u64) -> Batch {
-        let actor = GaussianActor { policy: &self.policy, params: &self.params, fixed_latent: None };
+        let actor = GaussianActor { policy: &self.policy, params: &self.params, latents: LatentChoice::Uniform };
         let req = SampleRequest {
             seed: self.config.seed,
             iteration,
@@ -163,10 +163,10 @@ impl<E: Env> Trainer<E> {
         self.baseline.fit(&batch.obs, &batch.time, &returns);
 
         // 5. TRPO.
-        let mut inputs = Vec::new();
-        self.policy.build_inputs(&batch.obs, &batch.latents, &mut inputs);
+        let mut inputs = SparseRows::default();
+        self.policy.build_sparse_inputs(&batch.obs, &batch.latents, &mut inputs);
         let old = self.params.clone();
-        let mut obj = GaussianObjective::new(&self.policy, &old, &inputs, &batch.actions, &adv, self.sampler.threads());
+        let mut obj = GaussianObjective::new(&self.policy, &old, inputs.view(), &batch.actions, &adv, self.sampler.threads());
         let entropy = obj.old_entropy();
         let trpo = trpo_step(&mut obj, &mut self.params, &cfg.trpo);
         let update_seconds = t1.elapsed().as_secs_f64();

@@ -1,7 +1,8 @@
 //! Trust Region Policy Optimization, one update (Schulman et al. 2015; rllab's
 //! `ConjugateGradientOptimizer`, SPEC §5).
 //!
-//! 1. `g = ∇L(θ₀)`; 2. `d ≈ F⁻¹ g` by conjugate gradient on `F + damping·I`;
+//! 1. `g = ∇L(θ₀)`; 2. `d ≈ F⁻¹ g` by conjugate gradient on `F + damping·I` (which also
+//! yields `F d`, so `dᵀFd` costs no extra product);
 //! 3. full step `s = √(2δ / (dᵀFd + 1e-8)) · d`; 4. backtracking over `θ₀ − βᵏ s`,
 //! `k = 0 … max_backtracks−1`: accept the first with `L < L(θ₀)` and `KL̄ ≤ δ` (and both finite);
 //! if none passes, keep `θ₀`.
@@ -64,9 +65,7 @@ pub fn trpo_step(obj: &mut GaussianObjective<'_>, params: &mut [f64], cfg: &Trpo
     let damping = cfg.cg_damping;
     let cg = conjugate_gradient(|v, out| obj.fisher_vector_product(v, damping, out), &g, cfg.cg_iters, cfg.cg_residual_tol);
     let d = cg.x;
-    let mut fd = vec![0.0; d.len()];
-    obj.fisher_vector_product(&d, damping, &mut fd);
-    let shs: f64 = d.iter().zip(&fd).map(|(a, b)| a * b).sum();
+    let shs: f64 = d.iter().zip(&cg.ax).map(|(a, b)| a * b).sum();
     let step = (2.0 * cfg.max_kl / (shs + 1e-8)).sqrt();
     let mut candidate = vec![0.0; old.len()];
     let mut ratio = 1.0;
@@ -117,7 +116,7 @@ mod tests {
         crate::gae::normalize(&mut adv);
         let old = params.clone();
         let cfg = TrpoConfig::default();
-        let mut obj = GaussianObjective::new(&policy, &old, &inputs, &actions, &adv, 2);
+        let mut obj = GaussianObjective::new(&policy, &old, snn4hrl_nn::Input::Dense(&inputs), &actions, &adv, 2);
         let stats = trpo_step(&mut obj, &mut params, &cfg);
         assert!(stats.accepted);
         assert!(stats.loss_after < stats.loss_before);
@@ -141,7 +140,7 @@ mod tests {
         let actions: Vec<f64> = (0..10).map(|_| rng.normal()).collect();
         let adv = vec![0.0; 10];
         let old = params.clone();
-        let mut obj = GaussianObjective::new(&policy, &old, &inputs, &actions, &adv, 1);
+        let mut obj = GaussianObjective::new(&policy, &old, snn4hrl_nn::Input::Dense(&inputs), &actions, &adv, 1);
         let stats = trpo_step(&mut obj, &mut params, &TrpoConfig::default());
         assert!(!stats.accepted);
         assert_eq!(params, old);

@@ -16,4 +16,4 @@ mod tasks;
 pub use error::EnvError;
 pub use robots::{ObservationKind, Robot};
 pub use sim::Sim;
-pub use tasks::pretrain::{PretrainConfig, PretrainEnv};
+pub use tasks::pretrain::{PretrainConfig, PretrainEnv, scale_action, speed_reward};

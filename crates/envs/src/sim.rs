@@ -80,7 +80,9 @@ impl Sim {
         }
     }
 
-    fn refresh(&mut self) {
+    /// Recomputes positions, the CoM and its velocity for the current state (after
+    /// [`Sim::step_raw`]).
+    pub fn refresh(&mut self) {
         self.data.forward();
         self.data.subtree_vel();
     }

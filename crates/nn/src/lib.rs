@@ -14,10 +14,12 @@
 
 mod activation;
 pub mod gaussian;
+mod input;
 mod matmul;
 mod mlp;
 mod policy;
 
 pub use activation::tanh;
+pub use input::{Input, SparseRows};
 pub use mlp::{Mlp, MlpCache, MlpScratch};
 pub use policy::{GaussianPolicy, LatentIntegration, MIN_LOG_STD, PolicySpec};

@@ -9,10 +9,14 @@
 //!   `∂L/∂b = Σ_rows δ`, `δ_below = (δ Wᵀ) ⊙ (1 − x²)`.
 //! * JVP in parameter direction `v = (dW_l, db_l)`: `ẋ_0 = 0`,
 //!   `ẏ = ẋ W + x dW + db`, `ẋ_{l+1} = ẏ ⊙ (1 − x_{l+1}²)` (identity on the output).
+//!
+//! The first layer also takes [`Input::Sparse`] rows, multiplied entry by entry; every other
+//! product is a dense `matrixmultiply` GEMM.
 
 use snn4hrl_core::Rng;
 
 use crate::activation::tanh;
+use crate::input::Input;
 use crate::matmul::gemm;
 
 /// Shape of an MLP; parameters are passed in as a flat slice.
@@ -115,22 +119,22 @@ impl Mlp {
     }
 
     /// Batched forward pass over `n` rows of `input` (`n × d_in`), activations into `cache`.
-    pub fn forward(&self, params: &[f64], input: &[f64], n: usize, cache: &mut MlpCache) {
+    pub fn forward(&self, params: &[f64], input: Input<'_>, n: usize, cache: &mut MlpCache) {
         assert_eq!(params.len(), self.n_params, "MLP parameter count");
-        assert_eq!(input.len(), n * self.input_dim(), "MLP input shape");
+        assert_eq!(input.len(self.input_dim()), n, "MLP input rows");
         cache.n = n;
         cache.acts.resize_with(self.layers(), Vec::new);
         for l in 0..self.layers() {
             let (din, dout) = (self.sizes[l], self.sizes[l + 1]);
             let (w, b) = self.layer(params, l);
             let (below, rest) = cache.acts.split_at_mut(l);
-            let x: &[f64] = if l == 0 { input } else { &below[l - 1] };
             let y = &mut rest[0];
             y.resize(n * dout, 0.0);
             for row in y.chunks_exact_mut(dout) {
                 row.copy_from_slice(b);
             }
-            gemm(n, din, dout, x, false, w, false, 1.0, y);
+            let x = if l == 0 { input } else { Input::Dense(&below[l - 1]) };
+            times_weights(x, n, din, dout, w, y);
             if l + 1 < self.layers() {
                 for v in y.iter_mut() {
                     *v = tanh(*v);
@@ -144,7 +148,7 @@ impl Mlp {
     pub fn vjp(
         &self,
         params: &[f64],
-        input: &[f64],
+        input: Input<'_>,
         cache: &MlpCache,
         d_out: &[f64],
         grad: &mut [f64],
@@ -158,10 +162,10 @@ impl Mlp {
         delta.extend_from_slice(d_out);
         for l in (0..self.layers()).rev() {
             let (din, dout) = (self.sizes[l], self.sizes[l + 1]);
-            let x: &[f64] = if l == 0 { input } else { &cache.acts[l - 1] };
             let o = self.offsets[l];
             let (gw, gb) = grad[o..o + din * dout + dout].split_at_mut(din * dout);
-            gemm(din, n, dout, x, true, delta, false, 1.0, gw);
+            let x = if l == 0 { input } else { Input::Dense(&cache.acts[l - 1]) };
+            add_transposed_times(x, n, din, dout, delta, gw);
             for row in delta.chunks_exact(dout) {
                 for (g, d) in gb.iter_mut().zip(row) {
                     *g += d;
@@ -171,7 +175,7 @@ impl Mlp {
                 let (w, _) = self.layer(params, l);
                 below_delta.resize(n * din, 0.0);
                 gemm(n, dout, din, delta, false, w, true, 0.0, below_delta);
-                for (d, h) in below_delta.iter_mut().zip(x) {
+                for (d, h) in below_delta.iter_mut().zip(&cache.acts[l - 1]) {
                     *d *= 1.0 - h * h;
                 }
                 std::mem::swap(delta, below_delta);
@@ -184,7 +188,7 @@ impl Mlp {
     pub fn jvp(
         &self,
         params: &[f64],
-        input: &[f64],
+        input: Input<'_>,
         cache: &MlpCache,
         v: &[f64],
         d_out: &mut [f64],
@@ -196,14 +200,14 @@ impl Mlp {
         let MlpScratch { a: tangent, b: next } = scratch;
         for l in 0..self.layers() {
             let (din, dout) = (self.sizes[l], self.sizes[l + 1]);
-            let x: &[f64] = if l == 0 { input } else { &cache.acts[l - 1] };
             let (w, _) = self.layer(params, l);
             let (dw, db) = self.layer(v, l);
             next.resize(n * dout, 0.0);
             for row in next.chunks_exact_mut(dout) {
                 row.copy_from_slice(db);
             }
-            gemm(n, din, dout, x, false, dw, false, 1.0, next);
+            let x = if l == 0 { input } else { Input::Dense(&cache.acts[l - 1]) };
+            times_weights(x, n, din, dout, dw, next);
             if l > 0 {
                 gemm(n, din, dout, tangent, false, w, false, 1.0, next);
             }
@@ -248,6 +252,42 @@ impl Mlp {
     }
 }
 
+/// `y += x · w` for `n` input rows (`w` is `din × dout`).
+fn times_weights(x: Input<'_>, n: usize, din: usize, dout: usize, w: &[f64], y: &mut [f64]) {
+    match x {
+        Input::Dense(x) => gemm(n, din, dout, x, false, w, false, 1.0, y),
+        Input::Sparse { nnz, index, value } => {
+            for r in 0..n {
+                let yr = &mut y[r * dout..(r + 1) * dout];
+                for j in r * nnz..(r + 1) * nnz {
+                    let (c, v) = (index[j] as usize, value[j]);
+                    for (yk, wk) in yr.iter_mut().zip(&w[c * dout..(c + 1) * dout]) {
+                        *yk += v * wk;
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// `g += xᵀ · delta` for `n` input rows (`g` is `din × dout`).
+fn add_transposed_times(x: Input<'_>, n: usize, din: usize, dout: usize, delta: &[f64], g: &mut [f64]) {
+    match x {
+        Input::Dense(x) => gemm(din, n, dout, x, true, delta, false, 1.0, g),
+        Input::Sparse { nnz, index, value } => {
+            for r in 0..n {
+                let dr = &delta[r * dout..(r + 1) * dout];
+                for j in r * nnz..(r + 1) * nnz {
+                    let (c, v) = (index[j] as usize, value[j]);
+                    for (gk, dk) in g[c * dout..(c + 1) * dout].iter_mut().zip(dr) {
+                        *gk += v * dk;
+                    }
+                }
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -267,6 +307,41 @@ mod tests {
     }
 
     #[test]
+    fn sparse_input_matches_dense() {
+        // Rows stored with 3 entries each, one column repeated (entries add): the dense row is
+        // the sum of the stored entries at their columns.
+        let (mlp, p, _, _) = setup();
+        let n = 5;
+        let nnz = 3;
+        let mut rng = Rng::new(6);
+        let index: Vec<u32> = (0..n * nnz).map(|j| [0u32, 2, 2, 3, 1][j % 5]).collect();
+        let value: Vec<f64> = (0..n * nnz).map(|_| rng.normal()).collect();
+        let mut dense = vec![0.0; n * 4];
+        for r in 0..n {
+            for j in 0..nnz {
+                dense[r * 4 + index[r * nnz + j] as usize] += value[r * nnz + j];
+            }
+        }
+        let sparse = Input::Sparse { nnz, index: &index, value: &value };
+        let (mut cd, mut cs) = (MlpCache::default(), MlpCache::default());
+        mlp.forward(&p, Input::Dense(&dense), n, &mut cd);
+        mlp.forward(&p, sparse, n, &mut cs);
+        let close = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-13);
+        assert!(close(cd.output(), cs.output()));
+        let g: Vec<f64> = (0..n * 2).map(|_| rng.normal()).collect();
+        let v: Vec<f64> = (0..p.len()).map(|_| rng.normal()).collect();
+        let mut s = MlpScratch::default();
+        let (mut gd, mut gs) = (vec![0.0; p.len()], vec![0.0; p.len()]);
+        mlp.vjp(&p, Input::Dense(&dense), &cd, &g, &mut gd, &mut s);
+        mlp.vjp(&p, sparse, &cs, &g, &mut gs, &mut s);
+        assert!(close(&gd, &gs));
+        let (mut jd, mut js) = (vec![0.0; n * 2], vec![0.0; n * 2]);
+        mlp.jvp(&p, Input::Dense(&dense), &cd, &v, &mut jd, &mut s);
+        mlp.jvp(&p, sparse, &cs, &v, &mut js, &mut s);
+        assert!(close(&jd, &js));
+    }
+
+    #[test]
     fn param_count_and_init() {
         // (4·5+5) + (5·3+3) + (3·2+2) = 25 + 18 + 8 = 51.
         let mlp = Mlp::new(4, &[5, 3], 2);
@@ -282,7 +357,7 @@ mod tests {
     fn forward_one_matches_batched() {
         let (mlp, p, x, n) = setup();
         let mut cache = MlpCache::default();
-        mlp.forward(&p, &x, n, &mut cache);
+        mlp.forward(&p, Input::Dense(&x), n, &mut cache);
         let mut s = MlpScratch::default();
         for r in 0..n {
             let mut out = [0.0; 2];
@@ -301,16 +376,16 @@ mod tests {
         let v: Vec<f64> = (0..p.len()).map(|_| rng.normal()).collect();
         let mut cache = MlpCache::default();
         let mut s = MlpScratch::default();
-        mlp.forward(&p, &x, n, &mut cache);
+        mlp.forward(&p, Input::Dense(&x), n, &mut cache);
         let mut grad = vec![0.0; p.len()];
-        mlp.vjp(&p, &x, &cache, &g, &mut grad, &mut s);
+        mlp.vjp(&p, Input::Dense(&x), &cache, &g, &mut grad, &mut s);
         let mut jv = vec![0.0; n * 2];
-        mlp.jvp(&p, &x, &cache, &v, &mut jv, &mut s);
+        mlp.jvp(&p, Input::Dense(&x), &cache, &v, &mut jv, &mut s);
         // Central differences of out(p + εv): (out₊ − out₋)/2ε ≈ J v, and gᵀ(J v) ≈ gradᵀ v.
         let eps = 1e-6;
         let out_at = |q: &[f64]| {
             let mut c = MlpCache::default();
-            mlp.forward(q, &x, n, &mut c);
+            mlp.forward(q, Input::Dense(&x), n, &mut c);
             c.output().to_vec()
         };
         let plus: Vec<f64> = p.iter().zip(&v).map(|(a, b)| a + eps * b).collect();

@@ -18,7 +18,7 @@ use std::str::FromStr;
 
 use snn4hrl_core::Rng;
 
-use crate::{Mlp, MlpScratch};
+use crate::{Mlp, MlpScratch, SparseRows};
 
 /// Floor of the log standard deviation, `ln(1e-6)` (SPEC §3).
 pub const MIN_LOG_STD: f64 = -13.815_510_557_964_274;
@@ -168,6 +168,34 @@ impl GaussianPolicy {
         }
     }
 
+    /// The MLP inputs of `n` rows as sparse rows: flat `d` entries (the observation), concat
+    /// `d + 1` (observation, the latent's one), bilinear `2d + 1` (observation, the latent's one,
+    /// `o_i` at column `d + K + i·K + z`). Same values as [`GaussianPolicy::build_inputs`].
+    pub fn build_sparse_inputs(&self, obs: &[f64], latents: &[usize], out: &mut SparseRows) {
+        let (d, k) = (self.spec.obs_dim, self.spec.latent_dim);
+        let nnz = match self.spec.integration {
+            LatentIntegration::None => d,
+            LatentIntegration::Concat => d + 1,
+            LatentIntegration::Bilinear => 2 * d + 1,
+        };
+        out.nnz = nnz;
+        out.index.clear();
+        out.value.clear();
+        for (t, &z) in latents.iter().enumerate() {
+            let o = &obs[t * d..(t + 1) * d];
+            out.index.extend(0..d as u32);
+            out.value.extend_from_slice(o);
+            if self.spec.integration != LatentIntegration::None {
+                out.index.push((d + z) as u32);
+                out.value.push(1.0);
+            }
+            if self.spec.integration == LatentIntegration::Bilinear {
+                out.index.extend((0..d).map(|i| (d + k + i * k + z) as u32));
+                out.value.extend_from_slice(o);
+            }
+        }
+    }
+
     /// Mean action for one MLP input.
     pub fn mean_one(&self, params: &[f64], input: &[f64], scratch: &mut MlpScratch, mean: &mut [f64]) {
         let (net, _) = self.split(params);
@@ -221,6 +249,27 @@ mod tests {
         p.build_input(&[2.0, -3.0], 1, &mut x);
         // [o, z, vec(o ⊗ z)] with vec[i·K + j] = o_i z_j:
         assert_eq!(x, vec![2.0, -3.0, 0.0, 1.0, 0.0, 0.0, 2.0, 0.0, 0.0, -3.0, 0.0]);
+    }
+
+    #[test]
+    fn sparse_inputs_equal_dense_inputs() {
+        for (integration, k) in [(LatentIntegration::None, 0), (LatentIntegration::Concat, 3), (LatentIntegration::Bilinear, 3)] {
+            let p = GaussianPolicy::new(PolicySpec { obs_dim: 2, action_dim: 1, hidden: vec![4], latent_dim: k, integration });
+            let obs = [1.0, -2.0, 0.5, 3.0];
+            let lat = [2, 0];
+            let mut dense = Vec::new();
+            p.build_inputs(&obs, if k > 0 { &lat } else { &[0, 0] }, &mut dense);
+            let mut sparse = SparseRows::default();
+            p.build_sparse_inputs(&obs, if k > 0 { &lat } else { &[0, 0] }, &mut sparse);
+            let w = p.spec().input_dim();
+            let mut rebuilt = vec![0.0; 2 * w];
+            for r in 0..2 {
+                for j in 0..sparse.nnz {
+                    rebuilt[r * w + sparse.index[r * sparse.nnz + j] as usize] += sparse.value[r * sparse.nnz + j];
+                }
+            }
+            assert_eq!(rebuilt, dense, "{integration}");
+        }
     }
 
     #[test]

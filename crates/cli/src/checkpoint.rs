@@ -1,0 +1,129 @@
+//! Policy checkpoints: a versioned JSON document (`checkpoint.json` in a run directory).
+//!
+//! ```text
+//! { "format": "snn4hrl-checkpoint", "version": 1,
+//!   "robot": "swimmer", "obs_dim": 8, "action_dim": 2,
+//!   "policy": { "hidden": [32, 32], "num_skills": 6, "integration": "bilinear" },
+//!   "iterations_done": 12, "env_steps": 600000,
+//!   "params": [...],            // GaussianPolicy layout: MLP layers, then log_std
+//!   "baseline": [...] | null }  // linear feature baseline weights
+//! ```
+//! Floats are written with shortest round-trip formatting and parsed exactly, so a loaded policy
+//! is bit-identical to the saved one.
+
+use std::path::Path;
+
+use anyhow::Result;
+use serde::{Deserialize, Serialize};
+use snn4hrl_nn::PolicySpec;
+
+use crate::error::InputError;
+use crate::run_dir::write_atomic;
+
+/// Magic string of the format.
+pub const FORMAT: &str = "snn4hrl-checkpoint";
+/// Current version.
+pub const VERSION: u32 = 1;
+
+/// Policy architecture as stored.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PolicyHeader {
+    /// Hidden widths.
+    pub hidden: Vec<usize>,
+    /// K (0 for flat policies).
+    pub num_skills: usize,
+    /// `none`, `concat` or `bilinear`.
+    pub integration: String,
+}
+
+/// A saved policy.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Checkpoint {
+    /// Always [`FORMAT`].
+    pub format: String,
+    /// Format version.
+    pub version: u32,
+    /// Robot name.
+    pub robot: String,
+    /// Observation length.
+    pub obs_dim: usize,
+    /// Action length.
+    pub action_dim: usize,
+    /// Architecture.
+    pub policy: PolicyHeader,
+    /// Iterations completed when saved.
+    pub iterations_done: u64,
+    /// Environment steps when saved.
+    pub env_steps: u64,
+    /// Flat policy parameters.
+    pub params: Vec<f64>,
+    /// Baseline weights.
+    pub baseline: Option<Vec<f64>>,
+}
+
+impl Checkpoint {
+    /// A checkpoint of `params` for `spec`.
+    pub fn new(robot: &str, spec: &PolicySpec, iterations_done: u64, env_steps: u64, params: &[f64], baseline: Option<&[f64]>) -> Self {
+        Checkpoint {
+            format: FORMAT.into(),
+            version: VERSION,
+            robot: robot.into(),
+            obs_dim: spec.obs_dim,
+            action_dim: spec.action_dim,
+            policy: PolicyHeader {
+                hidden: spec.hidden.clone(),
+                num_skills: spec.latent_dim,
+                integration: spec.integration.to_string(),
+            },
+            iterations_done,
+            env_steps,
+            params: params.to_vec(),
+            baseline: baseline.map(|b| b.to_vec()),
+        }
+    }
+
+    /// Writes atomically. Refuses non-finite parameters (the previous checkpoint stays).
+    pub fn save(&self, path: &Path) -> Result<()> {
+        if let Some(i) = self.params.iter().position(|p| !p.is_finite()) {
+            anyhow::bail!("refusing to write a checkpoint with a non-finite parameter (index {i})");
+        }
+        write_atomic(path, serde_json::to_string(self)?.as_bytes())
+    }
+
+    /// Reads and checks a checkpoint against the expected policy shape.
+    pub fn load(path: &Path, robot: &str, spec: &PolicySpec, param_count: usize) -> Result<Self, InputError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| InputError::new(format!("cannot read checkpoint {}: {e}", path.display())))?;
+        let ck: Checkpoint = serde_json::from_str(&text)
+            .map_err(|e| InputError::new(format!("checkpoint {} is corrupt or not a checkpoint: {e}", path.display())))?;
+        let fail = |why: String| Err(InputError::new(format!("checkpoint {}: {why}", path.display())));
+        if ck.format != FORMAT {
+            return fail(format!("format `{}` is not `{FORMAT}`", ck.format));
+        }
+        if ck.version != VERSION {
+            return fail(format!("format version {} is not supported (this build reads version {VERSION})", ck.version));
+        }
+        if ck.robot != robot {
+            return fail(format!("saved for robot `{}`, the run is for `{robot}`", ck.robot));
+        }
+        if ck.obs_dim != spec.obs_dim || ck.action_dim != spec.action_dim {
+            return fail(format!(
+                "dimensions obs {} / action {} do not match the run's obs {} / action {}",
+                ck.obs_dim, ck.action_dim, spec.obs_dim, spec.action_dim
+            ));
+        }
+        let want = PolicyHeader { hidden: spec.hidden.clone(), num_skills: spec.latent_dim, integration: spec.integration.to_string() };
+        if ck.policy != want {
+            return fail(format!("architecture {:?} does not match the run's {:?}", ck.policy, want));
+        }
+        if ck.params.len() != param_count {
+            return fail(format!("holds {} parameters, the architecture needs {param_count}", ck.params.len()));
+        }
+        if ck.params.iter().any(|p| !p.is_finite()) {
+            return fail("holds a non-finite parameter".into());
+        }
+        Ok(ck)
+    }
+}

@@ -1,0 +1,143 @@
+//! `snn4hrl visit`: the paper's visitation plot (Figures 2–3) of a trained policy and a table
+//! per latent.
+//!
+//! Rollouts start at the origin (the usual reset noise), rollout `r` runs latent `r mod K`, and
+//! actions are sampled from the policy. The table gives, per latent, the mean final CoM
+//! displacement (distance of the mean final position and its direction, and the mean distance),
+//! the mean true return, and the grid estimate of I(Z; C) over all rollouts (max ln K).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Result;
+use snn4hrl_algo::mi_bonus::VisitationGrid;
+use snn4hrl_algo::sampler::{GaussianActor, LatentChoice, SampleRequest, Sampler};
+use snn4hrl_nn::GaussianPolicy;
+
+use crate::checkpoint::Checkpoint;
+use crate::config::RunParams;
+use crate::error::InputError;
+use crate::plot::{self, ColouredPath};
+use crate::setup;
+
+/// Arguments of `snn4hrl visit`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// A run directory written by `snn4hrl pretrain`.
+    pub run_dir: PathBuf,
+    /// Number of rollouts.
+    #[arg(long, default_value_t = 100)]
+    pub rollouts: usize,
+    /// Steps per rollout.
+    #[arg(long, default_value_t = 500)]
+    pub steps: usize,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Output PNG (default: RUN_DIR/visitation.png).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// Per-latent summary.
+pub struct LatentRow {
+    /// Latent index.
+    pub latent: usize,
+    /// Rollouts of this latent.
+    pub rollouts: usize,
+    /// Mean final CoM (x, y).
+    pub mean_final: [f64; 2],
+    /// Mean distance of the final CoM from the start.
+    pub mean_distance: f64,
+    /// Mean true return.
+    pub mean_return: f64,
+}
+
+/// What `visit` found.
+pub struct VisitReport {
+    /// One row per latent (one row for flat policies).
+    pub rows: Vec<LatentRow>,
+    /// Grid estimate of I(Z; C), nats.
+    pub mutual_information: f64,
+    /// Number of latents K.
+    pub num_skills: usize,
+    /// Mesh density of the grid.
+    pub mesh_density: f64,
+}
+
+impl VisitReport {
+    /// Prints the table.
+    pub fn print(&self) {
+        println!("latent  rollouts  final CoM (mean)       distance  direction  mean |final|  true return");
+        for r in &self.rows {
+            let d = (r.mean_final[0].powi(2) + r.mean_final[1].powi(2)).sqrt();
+            let dir = r.mean_final[1].atan2(r.mean_final[0]).to_degrees();
+            println!(
+                "{:>6}  {:>8}  ({:>8.3}, {:>8.3})  {:>8.3}  {:>8.1}°  {:>12.3}  {:>11.3}",
+                r.latent, r.rollouts, r.mean_final[0], r.mean_final[1], d, dir, r.mean_distance, r.mean_return
+            );
+        }
+        if self.num_skills > 1 {
+            println!(
+                "I(Z; C) grid estimate (mesh {}): {:.3} nats (max ln {} = {:.3})",
+                self.mesh_density,
+                self.mutual_information,
+                self.num_skills,
+                (self.num_skills as f64).ln()
+            );
+        }
+    }
+}
+
+/// Runs `snn4hrl visit`.
+pub fn run(args: Args) -> Result<()> {
+    if args.rollouts == 0 || args.steps == 0 {
+        return Err(InputError::new("--rollouts and --steps must be ≥ 1").into());
+    }
+    let out = args.out.clone().unwrap_or_else(|| args.run_dir.join("visitation.png"));
+    let report = analyse(&args.run_dir, args.rollouts, args.steps, setup::threads(args.threads), &out)?;
+    report.print();
+    println!("visitation plot: {}", out.display());
+    Ok(())
+}
+
+/// Rolls out the policy of `run_dir`, draws `out_png` and returns the table.
+pub fn analyse(run_dir: &Path, rollouts: usize, steps: usize, threads: usize, out_png: &Path) -> Result<VisitReport> {
+    let params = RunParams::load(run_dir)?;
+    let resolved = params.config.resolve()?;
+    let policy = GaussianPolicy::new(resolved.policy.clone());
+    let ck = Checkpoint::load(&run_dir.join("checkpoint.json"), &params.config.robot, policy.spec(), policy.param_count())?;
+    let mut sampler = Sampler::new(setup::envs(resolved.task, threads)?);
+    let actor = GaussianActor { policy: &policy, params: &ck.params, latents: LatentChoice::RoundRobin };
+    // Stream names distinct from training's (iteration u64::MAX − 1 is never trained).
+    let req = SampleRequest { seed: params.config.seed, iteration: u64::MAX - 1, batch_size: rollouts * steps, max_path_length: steps };
+    let batch = sampler.sample(&actor, req);
+    let k = params.config.num_skills;
+    let paths: Vec<ColouredPath> = batch
+        .paths
+        .iter()
+        .map(|p| ColouredPath { latent: batch.latents[p.start], points: batch.com[p.start..p.end].to_vec() })
+        .collect();
+    let rows = (0..k.max(1))
+        .map(|z| {
+            let mine: Vec<_> = batch.paths.iter().filter(|p| batch.latents[p.start] == z).collect();
+            let n = mine.len().max(1) as f64;
+            let mut mean_final = [0.0; 2];
+            let (mut dist, mut ret) = (0.0, 0.0);
+            for p in &mine {
+                let c = batch.com[p.end - 1];
+                mean_final[0] += c[0] / n;
+                mean_final[1] += c[1] / n;
+                dist += (c[0] * c[0] + c[1] * c[1]).sqrt() / n;
+                ret += batch.rewards[p.start..p.end].iter().sum::<f64>() / n;
+            }
+            LatentRow { latent: z, rollouts: mine.len(), mean_final, mean_distance: dist, mean_return: ret }
+        })
+        .collect();
+    let grid = VisitationGrid::new(&batch.com, &batch.latents, k.max(1), params.config.mesh_density);
+    let title = format!(
+        "{} — {} rollouts × {} steps, iteration {}",
+        params.preset, rollouts, steps, ck.iterations_done
+    );
+    plot::visitation_png(out_png, &title, &paths, k)?;
+    Ok(VisitReport { rows, mutual_information: grid.mutual_information(), num_skills: k, mesh_density: params.config.mesh_density })
+}

@@ -1,0 +1,278 @@
+//! The experiment configuration: one serde struct, written to `params.json`, with `--set`
+//! overrides and validation.
+
+use serde::{Deserialize, Serialize};
+use snn4hrl_algo::{TrainerConfig, TrpoConfig};
+use snn4hrl_envs::{ObservationKind, PretrainConfig, Robot};
+use snn4hrl_nn::{LatentIntegration, PolicySpec};
+
+use crate::error::InputError;
+
+/// Everything that defines a pre-training run. Defaults are the paper's (SPEC §3–§5, §7).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExperimentConfig {
+    /// Robot: `swimmer` or `snake`.
+    pub robot: String,
+    /// Observation: `ego` (`qpos[2:], qvel`; default) or `full` (`qpos, qvel, com`).
+    pub observation: String,
+    /// Latent integration: `none` (flat Gaussian policy), `concat` or `bilinear`.
+    pub integration: String,
+    /// Number of skills K (paper: 6; 0 for a flat policy).
+    #[serde(alias = "latent_dim")]
+    pub num_skills: usize,
+    /// Hidden layer widths (paper: [32, 32]; code: [64, 64]).
+    pub hidden_sizes: Vec<usize>,
+    /// Minimum environment steps per iteration (paper: 50,000).
+    pub batch_size: usize,
+    /// Maximum path length (paper: 500).
+    pub max_path_length: usize,
+    /// TRPO iterations (code: 500).
+    pub n_iterations: usize,
+    /// Discount γ (0.99).
+    pub discount: f64,
+    /// GAE λ (1.0, rllab default).
+    pub gae_lambda: f64,
+    /// KL trust region δ (0.01).
+    #[serde(alias = "step_size")]
+    pub max_kl: f64,
+    /// Conjugate-gradient iterations (10).
+    pub cg_iters: usize,
+    /// Fisher damping (1e-5).
+    pub cg_damping: f64,
+    /// Line-search backtracking factor (0.8).
+    pub backtrack_ratio: f64,
+    /// Line-search steps (15).
+    pub max_backtracks: usize,
+    /// MI bonus coefficient α_H (0 = no bonus).
+    #[serde(alias = "snn_H_bonus")]
+    pub mi_bonus_coef: f64,
+    /// Bonus grid cells per unit length (paper: 10; code: 5).
+    pub mesh_density: f64,
+    /// Control cost coefficient (0.005).
+    pub ctrl_cost_coef: f64,
+    /// Run seed.
+    pub seed: u64,
+}
+
+impl Default for ExperimentConfig {
+    fn default() -> Self {
+        ExperimentConfig {
+            robot: "swimmer".into(),
+            observation: "ego".into(),
+            integration: "bilinear".into(),
+            num_skills: 6,
+            hidden_sizes: vec![32, 32],
+            batch_size: 50_000,
+            max_path_length: 500,
+            n_iterations: 500,
+            discount: 0.99,
+            gae_lambda: 1.0,
+            max_kl: 0.01,
+            cg_iters: 10,
+            cg_damping: 1e-5,
+            backtrack_ratio: 0.8,
+            max_backtracks: 15,
+            mi_bonus_coef: 0.0,
+            mesh_density: 10.0,
+            ctrl_cost_coef: 0.005,
+            seed: 1,
+        }
+    }
+}
+
+/// The typed pieces a run is built from.
+pub struct Resolved {
+    /// Robot.
+    pub robot: Robot,
+    /// Task settings.
+    pub task: PretrainConfig,
+    /// Policy shape.
+    pub policy: PolicySpec,
+    /// Trainer settings.
+    pub trainer: TrainerConfig,
+}
+
+impl ExperimentConfig {
+    /// Applies one `key=value` override. The value is read as JSON when it parses as JSON
+    /// (`3`, `0.01`, `[64,64]`, `true`), otherwise as a string (`robot=snake`).
+    pub fn set(&mut self, assignment: &str) -> Result<(), InputError> {
+        let (key, value) = assignment
+            .split_once('=')
+            .ok_or_else(|| InputError::new(format!("--set `{assignment}`: expected key=value")))?;
+        let key = key.trim();
+        let mut json = serde_json::to_value(&*self).expect("config serialises");
+        let map = json.as_object_mut().expect("config is an object");
+        let canonical = match key {
+            "latent_dim" => "num_skills",
+            "step_size" => "max_kl",
+            "snn_H_bonus" => "mi_bonus_coef",
+            k => k,
+        };
+        if !map.contains_key(canonical) {
+            let mut keys: Vec<&String> = map.keys().collect();
+            keys.sort();
+            let keys: Vec<&str> = keys.iter().map(|s| s.as_str()).collect();
+            return Err(InputError::new(format!("--set: unknown key `{key}` (known: {})", keys.join(", "))));
+        }
+        let parsed = serde_json::from_str(value.trim())
+            .unwrap_or_else(|_| serde_json::Value::String(value.trim().to_string()));
+        map.insert(canonical.to_string(), parsed);
+        *self = serde_json::from_value(json)
+            .map_err(|e| InputError::new(format!("--set {key}={value}: {e}")))?;
+        Ok(())
+    }
+
+    /// Checks every value and builds the typed pieces.
+    pub fn resolve(&self) -> Result<Resolved, InputError> {
+        let bad = |msg: String| Err(InputError::new(msg));
+        let robot: Robot = self.robot.parse().map_err(|e: snn4hrl_envs::EnvError| InputError::new(e.to_string()))?;
+        let observation: ObservationKind = self.observation.parse().map_err(InputError::new)?;
+        let integration: LatentIntegration = self.integration.parse().map_err(InputError::new)?;
+        if integration == LatentIntegration::None && self.num_skills != 0 {
+            return bad(format!("integration `none` is a flat policy: num_skills must be 0, not {}", self.num_skills));
+        }
+        if integration != LatentIntegration::None && self.num_skills == 0 {
+            return bad(format!("integration `{integration}` needs num_skills ≥ 1 (paper: 6)"));
+        }
+        if self.hidden_sizes.is_empty() || self.hidden_sizes.contains(&0) {
+            return bad(format!("hidden_sizes must be non-empty widths ≥ 1, got {:?}", self.hidden_sizes));
+        }
+        if self.batch_size == 0 {
+            return bad("batch_size must be ≥ 1".into());
+        }
+        if self.max_path_length == 0 {
+            return bad("max_path_length must be ≥ 1".into());
+        }
+        let unit = |name: &str, v: f64, lo_open: bool| -> Result<(), InputError> {
+            let ok = v.is_finite() && if lo_open { v > 0.0 } else { v >= 0.0 } && v <= 1.0;
+            if ok { Ok(()) } else { Err(InputError::new(format!("{name} must be in {}0, 1], got {v}", if lo_open { "(" } else { "[" }))) }
+        };
+        unit("discount", self.discount, false)?;
+        unit("gae_lambda", self.gae_lambda, false)?;
+        unit("backtrack_ratio", self.backtrack_ratio, true)?;
+        if !(self.max_kl.is_finite() && self.max_kl > 0.0) {
+            return bad(format!("max_kl must be > 0, got {}", self.max_kl));
+        }
+        if self.cg_iters == 0 || self.max_backtracks == 0 {
+            return bad("cg_iters and max_backtracks must be ≥ 1".into());
+        }
+        if !(self.cg_damping.is_finite() && self.cg_damping >= 0.0) {
+            return bad(format!("cg_damping must be ≥ 0, got {}", self.cg_damping));
+        }
+        if !(self.mi_bonus_coef.is_finite() && self.mi_bonus_coef >= 0.0) {
+            return bad(format!("mi_bonus_coef must be ≥ 0, got {}", self.mi_bonus_coef));
+        }
+        if self.mi_bonus_coef > 0.0 && self.num_skills == 0 {
+            return bad("mi_bonus_coef > 0 needs a latent (num_skills ≥ 1)".into());
+        }
+        if !(self.mesh_density.is_finite() && self.mesh_density > 0.0) {
+            return bad(format!("mesh_density must be > 0, got {}", self.mesh_density));
+        }
+        if !(self.ctrl_cost_coef.is_finite() && self.ctrl_cost_coef >= 0.0) {
+            return bad(format!("ctrl_cost_coef must be ≥ 0, got {}", self.ctrl_cost_coef));
+        }
+        let mut task = PretrainConfig::new(robot);
+        task.observation = observation;
+        task.ctrl_cost_coef = self.ctrl_cost_coef;
+        let policy = PolicySpec {
+            obs_dim: robot.obs_dim(observation),
+            action_dim: robot.nu(),
+            hidden: self.hidden_sizes.clone(),
+            latent_dim: self.num_skills,
+            integration,
+        };
+        let trainer = TrainerConfig {
+            seed: self.seed,
+            batch_size: self.batch_size,
+            max_path_length: self.max_path_length,
+            discount: self.discount,
+            gae_lambda: self.gae_lambda,
+            trpo: TrpoConfig {
+                max_kl: self.max_kl,
+                cg_iters: self.cg_iters,
+                cg_damping: self.cg_damping,
+                cg_residual_tol: 1e-10,
+                backtrack_ratio: self.backtrack_ratio,
+                max_backtracks: self.max_backtracks,
+            },
+            mi_bonus_coef: self.mi_bonus_coef,
+            mesh_density: self.mesh_density,
+        };
+        Ok(Resolved { robot, task, policy, trainer })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn set_parses_json_and_strings_and_aliases() {
+        let mut c = ExperimentConfig::default();
+        c.set("batch_size=1000").unwrap();
+        c.set("robot=snake").unwrap();
+        c.set("hidden_sizes=[64,64]").unwrap();
+        c.set("snn_H_bonus=0.05").unwrap();
+        assert_eq!((c.batch_size, c.robot.as_str(), c.mi_bonus_coef), (1000, "snake", 0.05));
+        assert_eq!(c.hidden_sizes, vec![64, 64]);
+    }
+
+    #[test]
+    fn set_rejects_unknown_keys_and_wrong_types() {
+        let mut c = ExperimentConfig::default();
+        let e = c.set("batch=3").unwrap_err().to_string();
+        assert!(e.contains("unknown key `batch`"), "{e}");
+        let e = c.set("batch_size=many").unwrap_err().to_string();
+        assert!(e.contains("batch_size"), "{e}");
+        assert!(c.set("no_equals_sign").is_err());
+        assert_eq!(c, ExperimentConfig::default(), "a failed --set changes nothing");
+    }
+
+    #[test]
+    fn resolve_rejects_out_of_range_values() {
+        for (k, v) in [
+            ("batch_size", "0"),
+            ("num_skills", "0"),
+            ("max_kl", "0"),
+            ("mesh_density", "-1"),
+            ("max_path_length", "0"),
+            ("discount", "1.5"),
+            ("robot", "\"octopus\""),
+            ("integration", "\"sideways\""),
+        ] {
+            let mut c = ExperimentConfig::default();
+            c.set(&format!("{k}={v}")).unwrap();
+            assert!(c.resolve().is_err(), "{k}={v} must be rejected");
+        }
+        assert!(ExperimentConfig::default().resolve().is_ok());
+    }
+
+    #[test]
+    fn unknown_fields_in_json_are_rejected() {
+        let e = serde_json::from_str::<ExperimentConfig>(r#"{"robot":"swimmer","bogus":1}"#).unwrap_err();
+        assert!(e.to_string().contains("unknown field `bogus`"), "{e}");
+    }
+}
+
+/// What `params.json` holds: the preset a run started from and the resolved configuration.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunParams {
+    /// Preset name.
+    pub preset: String,
+    /// Version of snn4hrl that wrote the run.
+    pub snn4hrl_version: String,
+    /// The configuration after `--seed` and `--set`.
+    pub config: ExperimentConfig,
+}
+
+impl RunParams {
+    /// Reads `DIR/params.json`.
+    pub fn load(dir: &std::path::Path) -> Result<Self, InputError> {
+        let path = dir.join("params.json");
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| InputError::new(format!("{} is not a run directory: cannot read {}: {e}", dir.display(), path.display())))?;
+        serde_json::from_str(&text).map_err(|e| InputError::new(format!("{} is malformed: {e}", path.display())))
+    }
+}

@@ -1,0 +1,52 @@
+//! `snn4hrl`: Stochastic Neural Networks for Hierarchical RL on MuJoCo robots.
+//!
+//! Exit codes: 0 success, 1 failure of the program, 2 bad input (unknown preset, malformed
+//! config, out-of-range value, unusable run directory or checkpoint).
+
+mod checkpoint;
+mod commands;
+mod config;
+mod error;
+mod plot;
+mod presets;
+mod progress;
+mod run_dir;
+mod setup;
+
+use clap::{Parser, Subcommand};
+
+/// Stochastic Neural Networks for Hierarchical Reinforcement Learning (Florensa, Duan & Abbeel,
+/// ICLR 2017) on MuJoCo robots.
+#[derive(Parser)]
+#[command(name = "snn4hrl", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// List every preset with a one-line description and the source of its numbers.
+    Presets,
+    /// Pre-train skills (or a flat policy) on the CoM-speed proxy reward with TRPO.
+    Pretrain(commands::pretrain::Args),
+    /// Visitation plot and per-skill table of a trained policy.
+    Visit(commands::visit::Args),
+    /// Environment steps per second: raw physics, sampling, full TRPO iterations.
+    Bench(commands::bench::Args),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Presets => commands::presets::run(),
+        Command::Pretrain(a) => commands::pretrain::run(a),
+        Command::Visit(a) => commands::visit::run(a),
+        Command::Bench(a) => commands::bench::run(a),
+    };
+    if let Err(e) = result {
+        let input = e.downcast_ref::<error::InputError>().is_some();
+        eprintln!("error: {e:#}");
+        std::process::exit(if input { 2 } else { 1 });
+    }
+}

@@ -1,0 +1,122 @@
+//! Figures: the visitation plot of paper Figure 2/3 (CoM paths coloured by latent).
+//!
+//! Drawn with `plotters` into `NAME.tmp.png` and renamed into place, so a figure appears whole.
+//! Text uses DejaVu Sans, loaded at run time (Debian package `fonts-dejavu-core`, which
+//! `scripts/setup.sh` installs).
+
+use std::path::Path;
+use std::sync::OnceLock;
+
+use anyhow::{Context, Result, anyhow};
+use plotters::prelude::*;
+use plotters::style::{FontStyle, register_font};
+
+/// Tableau-10 colours: latent `z` is drawn in `PALETTE[z % 10]`.
+pub const PALETTE: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
+
+const FONT_PATHS: [&str; 3] = [
+    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
+    "/usr/local/share/fonts/DejaVuSans.ttf",
+];
+
+fn ensure_font() -> Result<()> {
+    static LOADED: OnceLock<Result<(), String>> = OnceLock::new();
+    LOADED
+        .get_or_init(|| {
+            let path = FONT_PATHS.iter().find(|p| Path::new(p).exists()).ok_or_else(|| {
+                format!("no DejaVuSans.ttf found (looked in {}); run scripts/setup.sh or `apt-get install fonts-dejavu-core`", FONT_PATHS.join(", "))
+            })?;
+            let bytes = std::fs::read(path).map_err(|e| format!("cannot read {path}: {e}"))?;
+            let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+            register_font("sans-serif", FontStyle::Normal, bytes).map_err(|_| format!("{path} is not a usable font"))
+        })
+        .clone()
+        .map_err(|e| anyhow!(e))
+}
+
+/// One CoM path and the latent (skill) that drove it.
+pub struct ColouredPath {
+    /// Latent index (colour).
+    pub latent: usize,
+    /// CoM (x, y) at every step.
+    pub points: Vec<[f64; 2]>,
+}
+
+/// Square bounds that fit every point with a 5 % margin (at least ±1).
+fn bounds(paths: &[ColouredPath]) -> (f64, f64, f64, f64) {
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    for p in paths {
+        for q in &p.points {
+            x0 = x0.min(q[0]);
+            x1 = x1.max(q[0]);
+            y0 = y0.min(q[1]);
+            y1 = y1.max(q[1]);
+        }
+    }
+    if !x0.is_finite() {
+        return (-1.0, 1.0, -1.0, 1.0);
+    }
+    let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+    let half = ((x1 - x0).max(y1 - y0) / 2.0 * 1.05).max(1.0);
+    (cx - half, cx + half, cy - half, cy + half)
+}
+
+/// Draws the paths, coloured by latent, with equal axes, into the PNG `out`.
+pub fn visitation_png(out: &Path, title: &str, paths: &[ColouredPath], num_latents: usize) -> Result<()> {
+    ensure_font()?;
+    let tmp = out.with_extension("tmp.png");
+    {
+        let root = BitMapBackend::new(&tmp, (900, 900)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let (x0, x1, y0, y1) = bounds(paths);
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 26))
+            .margin(20)
+            .x_label_area_size(50)
+            .y_label_area_size(60)
+            .build_cartesian_2d(x0..x1, y0..y1)?;
+        chart
+            .configure_mesh()
+            .x_desc("CoM x")
+            .y_desc("CoM y")
+            .label_style(("sans-serif", 16))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()?;
+        for z in 0..num_latents.max(1) {
+            let colour = PALETTE[z % PALETTE.len()];
+            let mut first = true;
+            for p in paths.iter().filter(|p| p.latent == z) {
+                let series = chart.draw_series(LineSeries::new(p.points.iter().map(|q| (q[0], q[1])), colour.stroke_width(1)))?;
+                if first && num_latents > 1 {
+                    series.label(format!("latent {z}")).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(3)));
+                    first = false;
+                }
+            }
+        }
+        chart.draw_series(std::iter::once(Circle::new((0.0, 0.0), 4, BLACK.filled())))?;
+        if num_latents > 1 {
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 16))
+                .position(SeriesLabelPosition::UpperRight)
+                .draw()?;
+        }
+        root.present().with_context(|| format!("cannot write {}", tmp.display()))?;
+    }
+    std::fs::rename(&tmp, out).with_context(|| format!("cannot move {} to {}", tmp.display(), out.display()))?;
+    Ok(())
+}

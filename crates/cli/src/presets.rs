@@ -1,0 +1,98 @@
+//! Named configurations. Each cites where its numbers come from; the paper's values are the
+//! defaults and the released code's values are the `*-code` variants (SPEC's rule).
+
+use crate::config::ExperimentConfig;
+use crate::error::InputError;
+
+/// A named configuration.
+pub struct Preset {
+    /// Name used with `--preset`.
+    pub name: String,
+    /// One line on what it trains.
+    pub description: String,
+    /// Where its numbers come from.
+    pub source: &'static str,
+    /// The configuration.
+    pub config: ExperimentConfig,
+}
+
+const PAPER: &str = "paper §5 + appendix A (2×32 tanh, batch 50k, path 500, K 6, δ 0.01, γ 0.99)";
+const CODE: &str = "released code florensacc/snn4hrl (64×64, mesh 5, α_H 0.05)";
+
+/// Every preset, in display order.
+pub fn all() -> Vec<Preset> {
+    let mut out = Vec::new();
+    for robot in ["swimmer", "snake"] {
+        // Paper: Swimmer figures use α_H = 0.01; the Snake appendix pre-trains with α_H = 0.05.
+        let paper_alpha = if robot == "swimmer" { 0.01 } else { 0.05 };
+        let variants: [(&str, &str, usize, f64, String); 4] = [
+            ("trpo", "none", 0, 0.0, format!("flat Gaussian policy trained with TRPO on the {robot} speed reward")),
+            ("snn-concat", "concat", 6, 0.0, format!("SNN, latent concatenated to the observation, no MI bonus ({robot})")),
+            ("snn-bilinear", "bilinear", 6, 0.0, format!("SNN with bilinear integration, no MI bonus ({robot})")),
+            ("snn-bilinear-mi", "bilinear", 6, paper_alpha, format!("SNN, bilinear integration, MI bonus α_H = {paper_alpha}, mesh 10 ({robot})")),
+        ];
+        for (suffix, integration, k, alpha, description) in variants {
+            let base = ExperimentConfig {
+                robot: robot.into(),
+                integration: integration.into(),
+                num_skills: k,
+                mi_bonus_coef: alpha,
+                ..ExperimentConfig::default()
+            };
+            let code = ExperimentConfig {
+                hidden_sizes: vec![64, 64],
+                mesh_density: 5.0,
+                mi_bonus_coef: if alpha > 0.0 { 0.05 } else { 0.0 },
+                ..base.clone()
+            };
+            out.push(Preset { name: format!("{robot}-{suffix}"), description: description.clone(), source: PAPER, config: base });
+            let code_description = description.replace(&format!("α_H = {paper_alpha}, mesh 10"), "α_H = 0.05, mesh 5");
+            out.push(Preset {
+                name: format!("{robot}-{suffix}-code"),
+                description: format!("{code_description}, 64×64"),
+                source: CODE,
+                config: code,
+            });
+        }
+    }
+    out
+}
+
+/// The preset called `name`.
+pub fn find(name: &str) -> Result<Preset, InputError> {
+    let presets = all();
+    let names: Vec<String> = presets.iter().map(|p| p.name.clone()).collect();
+    presets
+        .into_iter()
+        .find(|p| p.name == name)
+        .ok_or_else(|| InputError::new(format!("unknown preset `{name}`; `snn4hrl presets` lists them ({})", names.join(", "))))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_preset_resolves_and_names_are_unique() {
+        let ps = all();
+        let mut names: Vec<&str> = ps.iter().map(|p| p.name.as_str()).collect();
+        names.sort();
+        names.dedup();
+        assert_eq!(names.len(), ps.len());
+        for p in &ps {
+            p.config.resolve().unwrap_or_else(|e| panic!("{}: {e}", p.name));
+        }
+    }
+
+    #[test]
+    fn paper_and_code_values() {
+        let p = find("swimmer-snn-bilinear-mi").unwrap().config;
+        assert_eq!((p.hidden_sizes.clone(), p.mesh_density, p.mi_bonus_coef), (vec![32, 32], 10.0, 0.01));
+        assert_eq!((p.batch_size, p.max_path_length, p.num_skills, p.max_kl, p.discount), (50_000, 500, 6, 0.01, 0.99));
+        let c = find("swimmer-snn-bilinear-mi-code").unwrap().config;
+        assert_eq!((c.hidden_sizes.clone(), c.mesh_density, c.mi_bonus_coef), (vec![64, 64], 5.0, 0.05));
+        assert_eq!(find("snake-snn-bilinear-mi").unwrap().config.mi_bonus_coef, 0.05);
+        assert_eq!(find("swimmer-trpo").unwrap().config.num_skills, 0);
+        assert!(find("swimmer-nope").is_err());
+    }
+}

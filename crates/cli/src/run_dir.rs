@@ -1,0 +1,81 @@
+//! Run directories and atomic file writes.
+//!
+//! Every file is written to `NAME.tmp`, flushed, fsynced and renamed over `NAME`, so a reader
+//! (or a run killed mid-write) sees the old file or the new one, never a torn one.
+
+use std::fs::{self, File, OpenOptions};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+
+use crate::error::InputError;
+
+/// Writes `bytes` to `path` atomically.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let tmp = path.with_extension(match path.extension() {
+        Some(e) => format!("{}.tmp", e.to_string_lossy()),
+        None => "tmp".into(),
+    });
+    let mut f = File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
+    f.write_all(bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
+    f.sync_all().with_context(|| format!("cannot sync {}", tmp.display()))?;
+    drop(f);
+    fs::rename(&tmp, path).with_context(|| format!("cannot rename {} to {}", tmp.display(), path.display()))?;
+    if let Some(dir) = path.parent()
+        && let Ok(d) = File::open(dir)
+    {
+        let _ = d.sync_all();
+    }
+    Ok(())
+}
+
+/// Creates a fresh run directory. An existing non-empty directory is refused unless `force`.
+pub fn create(dir: &Path, force: bool) -> Result<PathBuf> {
+    if dir.exists() {
+        let non_empty = fs::read_dir(dir).map(|mut d| d.next().is_some()).unwrap_or(true);
+        if non_empty && !force {
+            return Err(InputError::new(format!(
+                "run directory {} already exists and is not empty; pass --force to overwrite it or choose another --out",
+                dir.display()
+            ))
+            .into());
+        }
+    }
+    fs::create_dir_all(dir).map_err(|e| InputError::new(format!("cannot create run directory {}: {e}", dir.display())))?;
+    // Probe writability now rather than after the first iteration.
+    let probe = dir.join(".write-probe");
+    File::create(&probe).map_err(|e| InputError::new(format!("run directory {} is not writable: {e}", dir.display())))?;
+    let _ = fs::remove_file(&probe);
+    Ok(dir.to_path_buf())
+}
+
+/// An append-only CSV log: header once, then one complete row per call, flushed and fsynced.
+pub struct CsvLog {
+    file: File,
+    columns: usize,
+}
+
+impl CsvLog {
+    /// Creates `path` with the given header.
+    pub fn create(path: &Path, header: &[String]) -> Result<Self> {
+        let mut file = OpenOptions::new()
+            .create(true)
+            .write(true)
+            .truncate(true)
+            .open(path)
+            .with_context(|| format!("cannot create {}", path.display()))?;
+        writeln!(file, "{}", header.join(",")).with_context(|| format!("cannot write {}", path.display()))?;
+        file.sync_all()?;
+        Ok(CsvLog { file, columns: header.len() })
+    }
+
+    /// Appends one row (written with a single `write` call of the whole line).
+    pub fn append(&mut self, row: &[String]) -> Result<()> {
+        assert_eq!(row.len(), self.columns, "CSV row width");
+        let line = format!("{}\n", row.join(","));
+        self.file.write_all(line.as_bytes()).context("cannot append to progress.csv")?;
+        self.file.sync_data().context("cannot sync progress.csv")?;
+        Ok(())
+    }
+}
