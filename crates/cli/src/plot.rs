@@ -98,7 +98,7 @@ pub fn visitation_png(out: &Path, title: &str, paths: &[ColouredPath], num_laten
             let colour = PALETTE[z % PALETTE.len()];
             let mut first = true;
             for p in paths.iter().filter(|p| p.latent == z) {
-                let series = chart.draw_series(LineSeries::new(p.points.iter().map(|q| (q[0], q[1])), colour.stroke_width(1)))?;
+                let series = chart.draw_series(LineSeries::new(p.points.iter().map(|q| (q[0], q[1])), colour.stroke_width(2)))?;
                 if first && num_latents > 1 {
                     series.label(format!("latent {z}")).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(3)));
                     first = false;

@@ -61,6 +61,3 @@ pub fn row(s: &IterationStats, elapsed: f64) -> Vec<String> {
     r.extend([s.env_steps.to_string(), format!("{:.3}", s.sample_seconds), format!("{:.3}", s.update_seconds), format!("{elapsed:.3}")]);
     r
 }
-
-/// Columns that depend on the wall clock (excluded when comparing runs for determinism).
-pub const TIMING_COLUMNS: [&str; 3] = ["SampleTime", "UpdateTime", "Time"];

@@ -1,0 +1,184 @@
+//! End-to-end checks of the `snn4hrl` binary on tiny budgets: every output file of `pretrain`,
+//! `visit` on the result, determinism (same seed twice, 1 vs 2 threads), and clear errors with
+//! exit code 2 that leave existing files alone.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_snn4hrl");
+/// Wall-clock columns of progress.csv, excluded when comparing runs.
+const TIMING_COLUMNS: [&str; 3] = ["SampleTime", "UpdateTime", "Time"];
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("snn4hrl-test-{}-{name}", std::process::id()));
+    let _ = fs::remove_dir_all(&d);
+    d
+}
+
+fn run(args: &[&str]) -> Output {
+    Command::new(BIN).args(args).output().expect("the snn4hrl binary runs")
+}
+
+fn tiny_pretrain(out: &Path, preset: &str, threads: &str, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "pretrain", "--preset", preset, "--seed", "3", "--threads", threads,
+        "--set", "batch_size=600", "--set", "max_path_length=100", "--set", "n_iterations=3",
+        "--visit-rollouts", "6", "--out", out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    run(&args)
+}
+
+/// progress.csv rows without the timing columns.
+fn csv_without_timing(path: &Path) -> Vec<Vec<String>> {
+    let text = fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let keep: Vec<usize> = (0..header.len()).filter(|&i| !TIMING_COLUMNS.contains(&header[i])).collect();
+    lines.map(|l| {
+        let cells: Vec<&str> = l.split(',').collect();
+        keep.iter().map(|&i| cells[i].to_string()).collect()
+    }).collect()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn pretrain_writes_every_output_and_visit_reads_it() {
+    let dir = scratch("smoke");
+    let o = tiny_pretrain(&dir, "swimmer-snn-bilinear-mi", "2", &[]);
+    assert!(o.status.success(), "pretrain failed: {}", stderr(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("visitation plot:"), "{stdout}");
+    assert!(stdout.contains("I(Z; C) grid estimate"), "{stdout}");
+
+    let params: serde_json::Value = serde_json::from_str(&fs::read_to_string(dir.join("params.json")).unwrap()).unwrap();
+    assert_eq!(params["preset"], "swimmer-snn-bilinear-mi");
+    assert_eq!(params["config"]["batch_size"], 600);
+    assert_eq!(params["config"]["mi_bonus_coef"], 0.01);
+    assert_eq!(params["config"]["seed"], 3);
+
+    let csv = fs::read_to_string(dir.join("progress.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    for col in ["Iteration", "AverageReturn", "TrueAverageReturn", "StdReturn", "MaxReturn", "MinReturn",
+        "AverageDiscountedReturn", "NumTrajs", "Entropy", "Perplexity", "ExplainedVariance", "LossBefore",
+        "LossAfter", "MeanKL", "dLoss", "VisitedCells", "EnvSteps", "Time", "TrueAverageReturn_latent5"] {
+        assert!(header.contains(&col), "missing column {col}");
+    }
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 3);
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!(r.len(), header.len());
+        assert_eq!(r[col("Iteration")], i.to_string());
+        // 600 steps of paths of 100 → 6 paths, 600 steps per iteration.
+        assert_eq!(r[col("NumTrajs")], "6");
+        assert_eq!(r[col("EnvSteps")], ((i + 1) * 600).to_string());
+        let true_ret: f64 = r[col("TrueAverageReturn")].parse().unwrap();
+        let ret: f64 = r[col("AverageReturn")].parse().unwrap();
+        assert!(true_ret.is_finite() && ret < true_ret, "the MI bonus is ≤ 0 and lowers the return");
+        let kl: f64 = r[col("MeanKL")].parse().unwrap();
+        assert!((0.0..=0.01).contains(&kl), "KL {kl} within δ");
+    }
+
+    let ck: serde_json::Value = serde_json::from_str(&fs::read_to_string(dir.join("checkpoint.json")).unwrap()).unwrap();
+    assert_eq!(ck["format"], "snn4hrl-checkpoint");
+    assert_eq!(ck["iterations_done"], 3);
+    assert_eq!(ck["obs_dim"], 8);
+    // (62·32+32) + (32·32+32) + (32·2+2) + 2 (log_std) = 2016 + 1056 + 66 + 2 = 3140 parameters.
+    assert_eq!(ck["params"].as_array().unwrap().len(), 3140);
+
+    let png = fs::read(dir.join("visitation.png")).unwrap();
+    assert!(png.len() > 10_000 && png.starts_with(b"\x89PNG\r\n\x1a\n"), "visitation.png is a real PNG");
+    assert!(!dir.join("visitation.tmp.png").exists() && !dir.join("checkpoint.json.tmp").exists());
+
+    let out_png = dir.join("again.png");
+    let o = run(&["visit", dir.to_str().unwrap(), "--rollouts", "12", "--steps", "50", "--out", out_png.to_str().unwrap()]);
+    assert!(o.status.success(), "visit failed: {}", stderr(&o));
+    let table = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(table.lines().filter(|l| l.trim_start().starts_with(|c: char| c.is_ascii_digit())).count(), 6, "{table}");
+    assert!(fs::read(&out_png).unwrap().starts_with(b"\x89PNG"));
+    fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn same_seed_same_rows_for_any_thread_count() {
+    let (a, b, c) = (scratch("det-a"), scratch("det-b"), scratch("det-c"));
+    for (dir, threads) in [(&a, "1"), (&b, "1"), (&c, "2")] {
+        let o = tiny_pretrain(dir, "snake-snn-bilinear-mi", threads, &[]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let rows = csv_without_timing(&a.join("progress.csv"));
+    assert_eq!(rows.len(), 3);
+    assert_eq!(rows, csv_without_timing(&b.join("progress.csv")), "same seed twice");
+    assert_eq!(rows, csv_without_timing(&c.join("progress.csv")), "1 thread vs 2 threads");
+    let ck = |d: &Path| fs::read_to_string(d.join("checkpoint.json")).unwrap();
+    assert_eq!(ck(&a), ck(&c), "identical final policies");
+    // A different seed gives different rows (the comparison above can fail).
+    let d = scratch("det-d");
+    let o = run(&["pretrain", "--preset", "snake-snn-bilinear-mi", "--seed", "4", "--set", "batch_size=600",
+        "--set", "max_path_length=100", "--set", "n_iterations=3", "--visit-rollouts", "6", "--out", d.to_str().unwrap()]);
+    assert!(o.status.success());
+    assert_ne!(rows, csv_without_timing(&d.join("progress.csv")));
+    for dir in [a, b, c, d] {
+        fs::remove_dir_all(dir).unwrap();
+    }
+}
+
+#[test]
+fn bad_input_is_a_clear_error_with_exit_code_2_and_changes_nothing() {
+    let dir = scratch("bad");
+    fs::create_dir_all(&dir).unwrap();
+    fs::write(dir.join("keep.txt"), "precious").unwrap();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["pretrain", "--preset", "swimmer-nope"], "unknown preset `swimmer-nope`"),
+        (vec!["pretrain", "--preset", "swimmer-trpo", "--set", "batch=3"], "unknown key `batch`"),
+        (vec!["pretrain", "--preset", "swimmer-trpo", "--set", "batch_size=lots"], "batch_size"),
+        (vec!["pretrain", "--preset", "swimmer-trpo", "--set", "batch_size=0"], "batch_size must be ≥ 1"),
+        (vec!["pretrain", "--preset", "swimmer-snn-bilinear", "--set", "num_skills=0"], "needs num_skills ≥ 1"),
+        (vec!["pretrain", "--preset", "swimmer-trpo", "--set", "max_kl=-1"], "max_kl must be > 0"),
+        (vec!["pretrain", "--preset", "swimmer-snn-bilinear", "--set", "mesh_density=0"], "mesh_density must be > 0"),
+        (vec!["pretrain", "--preset", "swimmer-trpo", "--set", "robot=octopus"], "unknown robot `octopus`"),
+        (vec!["pretrain", "--preset", "swimmer-trpo", "--out", dir.to_str().unwrap()], "already exists and is not empty"),
+        (vec!["visit", dir.to_str().unwrap()], "not a run directory"),
+    ];
+    for (args, want) in cases {
+        let o = run(&args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: expected `{want}` in: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
+    }
+    let names: Vec<_> = fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(names, vec![std::ffi::OsString::from("keep.txt")], "nothing written into the directory");
+    assert_eq!(fs::read_to_string(dir.join("keep.txt")).unwrap(), "precious");
+
+    // A corrupt checkpoint in an otherwise valid run directory.
+    let run_dir = scratch("corrupt");
+    let o = tiny_pretrain(&run_dir, "swimmer-trpo", "1", &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let full = fs::read_to_string(run_dir.join("checkpoint.json")).unwrap();
+    fs::write(run_dir.join("checkpoint.json"), &full[..full.len() / 2]).unwrap();
+    let o = run(&["visit", run_dir.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("corrupt"), "{}", stderr(&o));
+    fs::remove_dir_all(&dir).unwrap();
+    fs::remove_dir_all(&run_dir).unwrap();
+}
+
+#[test]
+fn presets_lists_paper_and_code_variants() {
+    let o = run(&["presets"]);
+    assert!(o.status.success());
+    let s = String::from_utf8_lossy(&o.stdout);
+    for name in ["swimmer-trpo ", "swimmer-snn-concat ", "swimmer-snn-bilinear ", "swimmer-snn-bilinear-mi ",
+        "swimmer-snn-bilinear-mi-code ", "snake-trpo ", "snake-snn-bilinear-mi ", "snake-snn-bilinear-mi-code "] {
+        assert!(s.lines().any(|l| l.starts_with(name)), "missing {name}");
+    }
+    assert!(s.lines().all(|l| l.contains('[')), "every preset names its source");
+}

@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Prepares a fresh Debian machine for snn4hrl: the system packages it needs (pkg-config, the
+# DejaVu font for plot labels, python3 + pip to fetch MuJoCo), then MuJoCo 3.17.0 itself.
+#
+# Usage: scripts/setup.sh [MUJOCO_PREFIX]
+#   As root the default prefix is /usr/local (found by pkg-config with no environment).
+#   Without root, missing system packages are reported (not installed) and MuJoCo goes into the
+#   prefix you pass (the Makefile passes ./.mujoco and sets PKG_CONFIG_PATH and an rpath).
+# Idempotent: a second run installs nothing.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+missing=()
+command -v pkg-config >/dev/null 2>&1 || missing+=(pkg-config)
+command -v python3 >/dev/null 2>&1 || missing+=(python3)
+python3 -m pip --version >/dev/null 2>&1 || missing+=(python3-pip)
+[ -f /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf ] || missing+=(fonts-dejavu-core)
+if [ ${#missing[@]} -gt 0 ]; then
+    if [ "$(id -u)" = 0 ]; then
+        echo "setup: installing ${missing[*]}"
+        export DEBIAN_FRONTEND=noninteractive
+        apt-get update -q >/dev/null
+        apt-get install -y -q "${missing[@]}" >/dev/null
+    else
+        echo "setup: error: missing system packages: ${missing[*]} (install them with apt-get as root)" >&2
+        exit 1
+    fi
+fi
+
+if [ "$(id -u)" = 0 ]; then default_prefix=/usr/local; else default_prefix="$PWD/.mujoco"; fi
+scripts/install-mujoco.sh "${1:-$default_prefix}"
