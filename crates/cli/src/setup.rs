@@ -6,10 +6,15 @@ use snn4hrl_envs::{PretrainConfig, PretrainEnv};
 use snn4hrl_nn::GaussianPolicy;
 
 use crate::config::Resolved;
+use crate::error::InputError;
 
-/// Worker threads: `requested`, or every core.
-pub fn threads(requested: Option<usize>) -> usize {
-    requested.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)).max(1)
+/// Worker threads: `requested` (≥ 1), or every core.
+pub fn threads(requested: Option<usize>) -> Result<usize, InputError> {
+    match requested {
+        Some(0) => Err(InputError::new("--threads must be ≥ 1")),
+        Some(n) => Ok(n),
+        None => Ok(std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)),
+    }
 }
 
 /// `n` pre-training environments sharing one compiled model.

@@ -1,9 +1,11 @@
 //! One simulation instance: an `MjData` over a shared `MjModel`.
 //!
-//! A step sets the controls, runs `frame_skip` × `mj_step`, then `mj_forward` and
-//! `mj_subtreeVel` so that the centre of mass and its velocity belong to the new state
-//! (`mj_step` leaves position-stage quantities one state behind, and fills `subtree_linvel`
-//! only when a sensor asks for it; SPEC §1).
+//! A step sets the controls, runs `frame_skip` × `mj_step`, then recomputes the stages the
+//! tasks read — `mj_kinematics`, `mj_comPos`, `mj_comVel`, `mj_subtreeVel` — so that the centre
+//! of mass and its velocity belong to the new state (`mj_step` leaves position-stage quantities
+//! one state behind, and fills `subtree_linvel` only when a sensor asks for it; SPEC §1). This is
+//! the part of `mj_forward` those quantities depend on, without collision, constraint and
+//! acceleration stages that the next `mj_step` recomputes anyway.
 
 use std::sync::Arc;
 
@@ -22,7 +24,9 @@ impl Sim {
     pub fn new(model: Arc<MjModel>, frame_skip: usize, root_body: usize) -> Self {
         let mut data = MjData::new(model);
         data.forward();
-        Sim { data, frame_skip, root_body }
+        let mut sim = Sim { data, frame_skip, root_body };
+        sim.refresh();
+        sim
     }
 
     /// The model.
@@ -83,7 +87,9 @@ impl Sim {
     /// Recomputes positions, the CoM and its velocity for the current state (after
     /// [`Sim::step_raw`]).
     pub fn refresh(&mut self) {
-        self.data.forward();
+        self.data.kinematics();
+        self.data.com_pos();
+        self.data.com_vel();
         self.data.subtree_vel();
     }
 

@@ -53,7 +53,7 @@ pub fn run(args: Args) -> Result<()> {
     let mut config = presets::find(&args.preset)?.config;
     config.batch_size = args.steps;
     let resolved = config.resolve()?;
-    let all = setup::threads(args.threads);
+    let all = setup::threads(args.threads)?;
     let mut counts = vec![1];
     if all > 1 {
         counts.push(all);

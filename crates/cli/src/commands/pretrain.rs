@@ -51,7 +51,7 @@ pub fn run(args: Args) -> Result<()> {
     }
     let resolved = config.resolve()?;
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("runs/{}-seed{}", preset.name, config.seed)));
-    let threads = setup::threads(args.threads);
+    let threads = setup::threads(args.threads)?;
     let mut trainer = setup::trainer(&resolved, threads)?;
     let dir = run_dir::create(&out, args.force)?;
     let params = RunParams { preset: preset.name.clone(), snn4hrl_version: env!("CARGO_PKG_VERSION").into(), config: config.clone() };

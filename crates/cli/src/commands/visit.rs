@@ -94,7 +94,7 @@ pub fn run(args: Args) -> Result<()> {
         return Err(InputError::new("--rollouts and --steps must be ≥ 1").into());
     }
     let out = args.out.clone().unwrap_or_else(|| args.run_dir.join("visitation.png"));
-    let report = analyse(&args.run_dir, args.rollouts, args.steps, setup::threads(args.threads), &out)?;
+    let report = analyse(&args.run_dir, args.rollouts, args.steps, setup::threads(args.threads)?, &out)?;
     report.print();
     println!("visitation plot: {}", out.display());
     Ok(())
