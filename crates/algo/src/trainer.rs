@@ -75,6 +75,11 @@ pub struct IterationStats {
     pub mutual_information: f64,
     /// Environment steps so far, this batch included.
     pub env_steps: u64,
+    /// This iteration's update was rejected because of a non-finite observation, action, reward,
+    /// advantage, gradient or step; the parameters and the baseline were kept.
+    pub nonfinite: bool,
+    /// Iterations rejected that way so far, this one included.
+    pub nonfinite_updates: u64,
     /// Seconds spent sampling.
     pub sample_seconds: f64,
     /// Seconds spent in bonus, advantages, baseline and update.
@@ -93,6 +98,8 @@ pub struct Trainer<E: Env> {
     pub iteration: u64,
     /// Environment steps so far.
     pub env_steps: u64,
+    /// Iterations whose update was rejected for non-finite values, so far.
+    pub nonfinite_updates: u64,
     config: TrainerConfig,
     sampler: Sampler<E>,
 }
@@ -103,7 +110,7 @@ impl<E: Env> Trainer<E> {
         let mut rng = snn4hrl_core::Rng::stream(&[config.seed, u64::MAX]);
         let params = policy.init_params(&mut rng);
         let baseline = LinearFeatureBaseline::new(policy.spec().obs_dim);
-        Trainer { policy, params, baseline, iteration: 0, env_steps: 0, config, sampler: Sampler::new(envs) }
+        Trainer { policy, params, baseline, iteration: 0, env_steps: 0, nonfinite_updates: 0, config, sampler: Sampler::new(envs) }
     }
 
     /// The settings.
@@ -158,17 +165,37 @@ impl<E: Env> Trainer<E> {
         gae::discounted_returns(&rewards, &batch.paths, cfg.discount, &mut returns);
         let explained_variance = explained_variance(&values, &returns);
         gae::normalize(&mut adv);
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        let data_finite = finite(&batch.obs) && finite(&batch.actions) && finite(&rewards) && finite(&adv);
 
-        // 4. Baseline fit for the next iteration.
-        self.baseline.fit(&batch.obs, &batch.time, &returns);
-
-        // 5. TRPO.
         let mut inputs = SparseRows::default();
         self.policy.build_sparse_inputs(&batch.obs, &batch.latents, &mut inputs);
         let old = self.params.clone();
         let mut obj = GaussianObjective::new(&self.policy, &old, inputs.view(), &batch.actions, &adv, self.sampler.threads());
         let entropy = obj.old_entropy();
-        let trpo = trpo_step(&mut obj, &mut self.params, &cfg.trpo);
+        let trpo = if data_finite {
+            // 4. Baseline fit for the next iteration; 5. TRPO.
+            self.baseline.fit(&batch.obs, &batch.time, &returns);
+            trpo_step(&mut obj, &mut self.params, &cfg.trpo)
+        } else {
+            TrpoStats {
+                loss_before: f64::NAN,
+                loss_after: f64::NAN,
+                mean_kl: 0.0,
+                accepted: false,
+                backtracks: 0,
+                cg_iterations: 0,
+                nonfinite: true,
+            }
+        };
+        if !finite(&self.params) {
+            // Unreachable by construction (only finite candidates are accepted); kept as a guard.
+            self.params = old;
+        }
+        let nonfinite = trpo.nonfinite;
+        if nonfinite {
+            self.nonfinite_updates += 1;
+        }
         let update_seconds = t1.elapsed().as_secs_f64();
 
         // Statistics.
@@ -209,6 +236,8 @@ impl<E: Env> Trainer<E> {
             visited_cells: grid.visited_cells(),
             mutual_information: if k > 0 { grid.mutual_information() } else { 0.0 },
             env_steps: self.env_steps,
+            nonfinite,
+            nonfinite_updates: self.nonfinite_updates,
             sample_seconds,
             update_seconds,
         };

@@ -5,7 +5,8 @@
 //! yields `F d`, so `dᵀFd` costs no extra product);
 //! 3. full step `s = √(2δ / (dᵀFd + 1e-8)) · d`; 4. backtracking over `θ₀ − βᵏ s`,
 //! `k = 0 … max_backtracks−1`: accept the first with `L < L(θ₀)` and `KL̄ ≤ δ` (and both finite);
-//! if none passes, keep `θ₀`.
+//! if none passes, keep `θ₀`. A non-finite loss, gradient or direction keeps `θ₀` without trying
+//! a step (reported as [`TrpoStats::nonfinite`]).
 
 use crate::cg::conjugate_gradient;
 use crate::objective::GaussianObjective;
@@ -55,6 +56,8 @@ pub struct TrpoStats {
     pub backtracks: usize,
     /// CG iterations run.
     pub cg_iterations: usize,
+    /// The gradient or the search direction was not finite: no step was tried.
+    pub nonfinite: bool,
 }
 
 /// Performs one TRPO update of `params` (which must be the objective's `θ₀`).
@@ -67,6 +70,17 @@ pub fn trpo_step(obj: &mut GaussianObjective<'_>, params: &mut [f64], cfg: &Trpo
     let d = cg.x;
     let shs: f64 = d.iter().zip(&cg.ax).map(|(a, b)| a * b).sum();
     let step = (2.0 * cfg.max_kl / (shs + 1e-8)).sqrt();
+    if !loss_before.is_finite() || !step.is_finite() || g.iter().chain(&d).any(|v| !v.is_finite()) {
+        return TrpoStats {
+            loss_before,
+            loss_after: loss_before,
+            mean_kl: 0.0,
+            accepted: false,
+            backtracks: 0,
+            cg_iterations: cg.iterations,
+            nonfinite: true,
+        };
+    }
     let mut candidate = vec![0.0; old.len()];
     let mut ratio = 1.0;
     for k in 0..cfg.max_backtracks {
@@ -74,9 +88,17 @@ pub fn trpo_step(obj: &mut GaussianObjective<'_>, params: &mut [f64], cfg: &Trpo
             candidate[i] = old[i] - ratio * step * d[i];
         }
         let (loss, kl) = obj.loss_and_kl(&candidate);
-        if loss.is_finite() && kl.is_finite() && loss < loss_before && kl <= cfg.max_kl && step.is_finite() {
+        if loss.is_finite() && kl.is_finite() && loss < loss_before && kl <= cfg.max_kl {
             params.copy_from_slice(&candidate);
-            return TrpoStats { loss_before, loss_after: loss, mean_kl: kl, accepted: true, backtracks: k, cg_iterations: cg.iterations };
+            return TrpoStats {
+                loss_before,
+                loss_after: loss,
+                mean_kl: kl,
+                accepted: true,
+                backtracks: k,
+                cg_iterations: cg.iterations,
+                nonfinite: false,
+            };
         }
         ratio *= cfg.backtrack_ratio;
     }
@@ -88,6 +110,7 @@ pub fn trpo_step(obj: &mut GaussianObjective<'_>, params: &mut [f64], cfg: &Trpo
         accepted: false,
         backtracks: cfg.max_backtracks,
         cg_iterations: cg.iterations,
+        nonfinite: false,
     }
 }
 

@@ -4,7 +4,7 @@
 //! { "format": "snn4hrl-checkpoint", "version": 1,
 //!   "robot": "swimmer", "obs_dim": 8, "action_dim": 2,
 //!   "policy": { "hidden": [32, 32], "num_skills": 6, "integration": "bilinear" },
-//!   "iterations_done": 12, "env_steps": 600000,
+//!   "iterations_done": 12, "env_steps": 600000, "nonfinite_updates": 0,
 //!   "params": [...],            // GaussianPolicy layout: MLP layers, then log_std
 //!   "baseline": [...] | null }  // linear feature baseline weights
 //! ```
@@ -57,6 +57,8 @@ pub struct Checkpoint {
     pub iterations_done: u64,
     /// Environment steps when saved.
     pub env_steps: u64,
+    /// Updates rejected for non-finite values when saved.
+    pub nonfinite_updates: u64,
     /// Flat policy parameters.
     pub params: Vec<f64>,
     /// Baseline weights.
@@ -65,7 +67,15 @@ pub struct Checkpoint {
 
 impl Checkpoint {
     /// A checkpoint of `params` for `spec`.
-    pub fn new(robot: &str, spec: &PolicySpec, iterations_done: u64, env_steps: u64, params: &[f64], baseline: Option<&[f64]>) -> Self {
+    pub fn new(
+        robot: &str,
+        spec: &PolicySpec,
+        iterations_done: u64,
+        env_steps: u64,
+        nonfinite_updates: u64,
+        params: &[f64],
+        baseline: Option<&[f64]>,
+    ) -> Self {
         Checkpoint {
             format: FORMAT.into(),
             version: VERSION,
@@ -79,6 +89,7 @@ impl Checkpoint {
             },
             iterations_done,
             env_steps,
+            nonfinite_updates,
             params: params.to_vec(),
             baseline: baseline.map(|b| b.to_vec()),
         }
@@ -123,6 +134,11 @@ impl Checkpoint {
         }
         if ck.params.iter().any(|p| !p.is_finite()) {
             return fail("holds a non-finite parameter".into());
+        }
+        if let Some(b) = &ck.baseline
+            && (b.len() != 2 * spec.obs_dim + 4 || b.iter().any(|w| !w.is_finite()))
+        {
+            return fail(format!("baseline has {} weights (needs {}) or a non-finite one", b.len(), 2 * spec.obs_dim + 4));
         }
         Ok(ck)
     }

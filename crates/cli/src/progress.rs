@@ -24,6 +24,7 @@ pub fn header(num_skills: usize) -> Vec<String> {
         "Backtracks",
         "VisitedCells",
         "MutualInformation",
+        "NonFiniteUpdates",
     ]
     .iter()
     .map(|s| s.to_string())
@@ -56,6 +57,7 @@ pub fn row(s: &IterationStats, elapsed: f64) -> Vec<String> {
         s.trpo.backtracks.to_string(),
         s.visited_cells.to_string(),
         f(s.mutual_information),
+        s.nonfinite_updates.to_string(),
     ];
     r.extend(s.latent_true_returns.iter().map(|x| f(*x)));
     r.extend([s.env_steps.to_string(), format!("{:.3}", s.sample_seconds), format!("{:.3}", s.update_seconds), format!("{elapsed:.3}")]);

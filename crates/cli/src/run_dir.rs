@@ -70,6 +70,33 @@ impl CsvLog {
         Ok(CsvLog { file, columns: header.len() })
     }
 
+    /// Reopens `path` to continue a run: checks the header, keeps the first `rows` complete rows
+    /// (dropping anything after them, e.g. the row of an iteration whose checkpoint was never
+    /// written, or a torn last line), and returns the log with the last kept row's cells.
+    pub fn resume(path: &Path, header: &[String], rows: usize) -> Result<(Self, Option<Vec<String>>)> {
+        let text = fs::read_to_string(path).map_err(|e| InputError::new(format!("cannot read {}: {e}", path.display())))?;
+        let mut lines = text.split_inclusive('\n');
+        let head = lines.next().unwrap_or("");
+        if head.trim_end() != header.join(",") {
+            return Err(InputError::new(format!("{} has an unexpected header; it was not written by this run", path.display())).into());
+        }
+        let complete: Vec<&str> = lines.filter(|l| l.ends_with('\n')).take(rows).collect();
+        if complete.len() < rows {
+            return Err(InputError::new(format!(
+                "{} holds {} complete rows but the checkpoint is at iteration {rows}; the run directory is inconsistent",
+                path.display(),
+                complete.len()
+            ))
+            .into());
+        }
+        let mut kept = head.to_string();
+        kept.extend(complete.iter().copied());
+        write_atomic(path, kept.as_bytes())?;
+        let file = OpenOptions::new().append(true).open(path).with_context(|| format!("cannot open {}", path.display()))?;
+        let last = complete.last().map(|l| l.trim_end().split(',').map(|c| c.to_string()).collect());
+        Ok((CsvLog { file, columns: header.len() }, last))
+    }
+
     /// Appends one row (written with a single `write` call of the whole line).
     pub fn append(&mut self, row: &[String]) -> Result<()> {
         assert_eq!(row.len(), self.columns, "CSV row width");

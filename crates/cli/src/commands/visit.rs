@@ -135,7 +135,7 @@ pub fn analyse(run_dir: &Path, rollouts: usize, steps: usize, threads: usize, ou
         .collect();
     let grid = VisitationGrid::new(&batch.com, &batch.latents, k.max(1), params.config.mesh_density);
     let title = format!(
-        "{} — {} rollouts × {} steps, iteration {}",
+        "{} — {} rollouts × {} steps, after {} iterations",
         params.preset, rollouts, steps, ck.iterations_done
     );
     plot::visitation_png(out_png, &title, &paths, k)?;
