@@ -105,9 +105,14 @@ impl Checkpoint {
 
     /// Reads and checks a checkpoint against the expected policy shape.
     pub fn load(path: &Path, robot: &str, spec: &PolicySpec, param_count: usize) -> Result<Self, InputError> {
-        let text = std::fs::read_to_string(path)
+        let bytes = std::fs::read(path)
             .map_err(|e| InputError::new(format!("cannot read checkpoint {}: {e}", path.display())))?;
-        let ck: Checkpoint = serde_json::from_str(&text)
+        Self::parse(&bytes, path, robot, spec, param_count)
+    }
+
+    /// Parses and checks the bytes of a checkpoint (`path` only names it in messages).
+    pub fn parse(bytes: &[u8], path: &Path, robot: &str, spec: &PolicySpec, param_count: usize) -> Result<Self, InputError> {
+        let ck: Checkpoint = serde_json::from_slice(bytes)
             .map_err(|e| InputError::new(format!("checkpoint {} is corrupt or not a checkpoint: {e}", path.display())))?;
         let fail = |why: String| Err(InputError::new(format!("checkpoint {}: {why}", path.display())));
         if ck.format != FORMAT {
@@ -141,5 +146,64 @@ impl Checkpoint {
             return fail(format!("baseline has {} weights (needs {}) or a non-finite one", b.len(), 2 * spec.obs_dim + 4));
         }
         Ok(ck)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+    use snn4hrl_nn::{GaussianPolicy, LatentIntegration};
+
+    fn spec() -> PolicySpec {
+        PolicySpec { obs_dim: 8, action_dim: 2, hidden: vec![4], latent_dim: 2, integration: LatentIntegration::Bilinear }
+    }
+
+    fn valid() -> (Vec<u8>, usize) {
+        let policy = GaussianPolicy::new(spec());
+        let params = policy.init_params(&mut snn4hrl_core::Rng::new(1));
+        let ck = Checkpoint::new("swimmer", &spec(), 3, 300, 0, &params, Some(&[0.5; 20]));
+        (serde_json::to_vec(&ck).unwrap(), policy.param_count())
+    }
+
+    #[test]
+    fn round_trip_is_exact() {
+        let (bytes, n) = valid();
+        let ck = Checkpoint::parse(&bytes, Path::new("c"), "swimmer", &spec(), n).unwrap();
+        assert_eq!(serde_json::to_vec(&ck).unwrap(), bytes);
+    }
+
+    #[test]
+    fn mismatches_are_named() {
+        let (bytes, n) = valid();
+        let e = Checkpoint::parse(&bytes, Path::new("c"), "snake", &spec(), n).unwrap_err().to_string();
+        assert!(e.contains("saved for robot `swimmer`"), "{e}");
+        let other = PolicySpec { hidden: vec![5], ..spec() };
+        let e = Checkpoint::parse(&bytes, Path::new("c"), "swimmer", &other, n).unwrap_err().to_string();
+        assert!(e.contains("architecture"), "{e}");
+        let text = String::from_utf8(bytes).unwrap().replace("\"version\":1", "\"version\":7");
+        let e = Checkpoint::parse(text.as_bytes(), Path::new("c"), "swimmer", &spec(), n).unwrap_err().to_string();
+        assert!(e.contains("version 7 is not supported"), "{e}");
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+
+        #[test]
+        fn random_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..400)) {
+            let _ = Checkpoint::parse(&bytes, Path::new("c"), "swimmer", &spec(), 10);
+        }
+
+        #[test]
+        fn mutated_checkpoints_never_panic(cut in 0usize..2000, pos in 0usize..2000, byte in any::<u8>()) {
+            let (mut bytes, n) = valid();
+            let p = pos % bytes.len();
+            bytes[p] = byte;
+            bytes.truncate(cut.max(p + 1).min(bytes.len()));
+            match Checkpoint::parse(&bytes, Path::new("c"), "swimmer", &spec(), n) {
+                Ok(ck) => prop_assert!(ck.params.iter().all(|x| x.is_finite()) && ck.params.len() == n),
+                Err(e) => prop_assert!(!e.to_string().is_empty()),
+            }
+        }
     }
 }

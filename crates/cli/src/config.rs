@@ -8,6 +8,15 @@ use snn4hrl_nn::{LatentIntegration, PolicySpec};
 
 use crate::error::InputError;
 
+/// Largest accepted hidden width (bounds memory; the paper uses 32, the code 64).
+const MAX_WIDTH: usize = 4096;
+/// Largest accepted number of hidden layers.
+const MAX_LAYERS: usize = 16;
+/// Largest accepted number of skills.
+const MAX_SKILLS: usize = 1024;
+/// Largest accepted batch size or path length.
+const MAX_STEPS: usize = 100_000_000;
+
 /// Everything that defines a pre-training run. Defaults are the paper's (SPEC §3–§5, §7).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -135,14 +144,23 @@ impl ExperimentConfig {
         if integration != LatentIntegration::None && self.num_skills == 0 {
             return bad(format!("integration `{integration}` needs num_skills ≥ 1 (paper: 6)"));
         }
-        if self.hidden_sizes.is_empty() || self.hidden_sizes.contains(&0) {
-            return bad(format!("hidden_sizes must be non-empty widths ≥ 1, got {:?}", self.hidden_sizes));
+        if self.hidden_sizes.is_empty()
+            || self.hidden_sizes.len() > MAX_LAYERS
+            || self.hidden_sizes.iter().any(|&h| h == 0 || h > MAX_WIDTH)
+        {
+            return bad(format!(
+                "hidden_sizes must be 1 to {MAX_LAYERS} widths in 1..={MAX_WIDTH}, got {:?}",
+                self.hidden_sizes
+            ));
         }
-        if self.batch_size == 0 {
-            return bad("batch_size must be ≥ 1".into());
+        if self.num_skills > MAX_SKILLS {
+            return bad(format!("num_skills must be ≤ {MAX_SKILLS}, got {}", self.num_skills));
         }
-        if self.max_path_length == 0 {
-            return bad("max_path_length must be ≥ 1".into());
+        if self.batch_size == 0 || self.batch_size > MAX_STEPS {
+            return bad(format!("batch_size must be in 1..={MAX_STEPS}, got {}", self.batch_size));
+        }
+        if self.max_path_length == 0 || self.max_path_length > MAX_STEPS {
+            return bad(format!("max_path_length must be in 1..={MAX_STEPS}, got {}", self.max_path_length));
         }
         let unit = |name: &str, v: f64, lo_open: bool| -> Result<(), InputError> {
             let ok = v.is_finite() && if lo_open { v > 0.0 } else { v >= 0.0 } && v <= 1.0;
@@ -248,6 +266,33 @@ mod tests {
         assert!(ExperimentConfig::default().resolve().is_ok());
     }
 
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig { cases: 400, ..Default::default() })]
+
+        #[test]
+        fn random_params_bytes_never_panic(bytes in proptest::collection::vec(proptest::prelude::any::<u8>(), 0..300)) {
+            let _ = RunParams::parse(&bytes, std::path::Path::new("p"));
+        }
+
+        #[test]
+        fn mutated_params_never_panic(pos in 0usize..4000, byte in proptest::prelude::any::<u8>(), cut in 0usize..4000) {
+            let valid = RunParams { preset: "x".into(), snn4hrl_version: "0".into(), config: ExperimentConfig::default() };
+            let mut bytes = serde_json::to_vec_pretty(&valid).unwrap();
+            let p = pos % bytes.len();
+            bytes[p] = byte;
+            bytes.truncate(cut.max(p + 1).min(bytes.len()));
+            let _ = RunParams::parse(&bytes, std::path::Path::new("p"));
+        }
+
+        #[test]
+        fn any_set_string_never_panics(s in "\\PC{0,40}") {
+            let mut c = ExperimentConfig::default();
+            if c.set(&s).is_ok() {
+                let _ = c.resolve();
+            }
+        }
+    }
+
     #[test]
     fn unknown_fields_in_json_are_rejected() {
         let e = serde_json::from_str::<ExperimentConfig>(r#"{"robot":"swimmer","bogus":1}"#).unwrap_err();
@@ -268,11 +313,19 @@ pub struct RunParams {
 }
 
 impl RunParams {
-    /// Reads `DIR/params.json`.
+    /// Reads `DIR/params.json` and checks that its configuration resolves.
     pub fn load(dir: &std::path::Path) -> Result<Self, InputError> {
         let path = dir.join("params.json");
-        let text = std::fs::read_to_string(&path)
+        let bytes = std::fs::read(&path)
             .map_err(|e| InputError::new(format!("{} is not a run directory: cannot read {}: {e}", dir.display(), path.display())))?;
-        serde_json::from_str(&text).map_err(|e| InputError::new(format!("{} is malformed: {e}", path.display())))
+        Self::parse(&bytes, &path)
+    }
+
+    /// Parses the bytes of a `params.json` (`path` only names it in messages).
+    pub fn parse(bytes: &[u8], path: &std::path::Path) -> Result<Self, InputError> {
+        let params: RunParams =
+            serde_json::from_slice(bytes).map_err(|e| InputError::new(format!("{} is malformed: {e}", path.display())))?;
+        params.config.resolve().map_err(|e| InputError::new(format!("{}: {e}", path.display())))?;
+        Ok(params)
     }
 }
