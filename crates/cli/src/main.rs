@@ -32,6 +32,8 @@ enum Command {
     Pretrain(commands::pretrain::Args),
     /// Visitation plot and per-skill table of a trained policy.
     Visit(commands::visit::Args),
+    /// One long rollout (Gaussian actions or a random manager over skills) and its CoM plot.
+    Explore(commands::explore::Args),
     /// Environment steps per second: raw physics, sampling, full TRPO iterations.
     Bench(commands::bench::Args),
 }
@@ -42,6 +44,7 @@ fn main() {
         Command::Presets => commands::presets::run(),
         Command::Pretrain(a) => commands::pretrain::run(a),
         Command::Visit(a) => commands::visit::run(a),
+        Command::Explore(a) => commands::explore::run(a),
         Command::Bench(a) => commands::bench::run(a),
     };
     if let Err(e) = result {

@@ -102,6 +102,16 @@ fn pretrain_writes_every_output_and_visit_reads_it() {
     let table = String::from_utf8_lossy(&o.stdout);
     assert_eq!(table.lines().filter(|l| l.trim_start().starts_with(|c: char| c.is_ascii_digit())).count(), 6, "{table}");
     assert!(fs::read(&out_png).unwrap().starts_with(b"\x89PNG"));
+
+    // A random manager over these skills, and Gaussian exploration, on tiny budgets.
+    let o = run(&["explore", "--skills", dir.to_str().unwrap(), "--steps", "600", "--switch-time", "100"]);
+    assert!(o.status.success(), "explore --skills failed: {}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("visited CoM bounding box"));
+    assert!(fs::read(dir.join("explore.png")).unwrap().starts_with(b"\x89PNG"));
+    let gauss_png = dir.join("gauss.png");
+    let o = run(&["explore", "--gaussian", "--robot", "snake", "--steps", "300", "--out", gauss_png.to_str().unwrap()]);
+    assert!(o.status.success(), "explore --gaussian failed: {}", stderr(&o));
+    assert!(fs::read(&gauss_png).unwrap().starts_with(b"\x89PNG"));
     fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -163,6 +173,10 @@ fn bad_input_is_a_clear_error_with_exit_code_2_and_changes_nothing() {
     let o = tiny_pretrain(&run_dir, "swimmer-trpo", "1", &[]);
     assert!(o.status.success(), "{}", stderr(&o));
     let full = fs::read_to_string(run_dir.join("checkpoint.json")).unwrap();
+    // explore --skills refuses a flat policy.
+    let o = run(&["explore", "--skills", run_dir.to_str().unwrap(), "--steps", "10"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("flat policy"), "{}", stderr(&o));
     fs::write(run_dir.join("checkpoint.json"), &full[..full.len() / 2]).unwrap();
     let o = run(&["visit", run_dir.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));

@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub mod bench;
+pub mod explore;
 pub mod presets;
 pub mod pretrain;
 pub mod visit;
