@@ -148,7 +148,7 @@ fn bad_input_is_a_clear_error_with_exit_code_2_and_changes_nothing() {
         (vec!["pretrain", "--preset", "swimmer-nope"], "unknown preset `swimmer-nope`"),
         (vec!["pretrain", "--preset", "swimmer-trpo", "--set", "batch=3"], "unknown key `batch`"),
         (vec!["pretrain", "--preset", "swimmer-trpo", "--set", "batch_size=lots"], "batch_size"),
-        (vec!["pretrain", "--preset", "swimmer-trpo", "--set", "batch_size=0"], "batch_size must be ≥ 1"),
+        (vec!["pretrain", "--preset", "swimmer-trpo", "--set", "batch_size=0"], "batch_size must be in 1..="),
         (vec!["pretrain", "--preset", "swimmer-snn-bilinear", "--set", "num_skills=0"], "needs num_skills ≥ 1"),
         (vec!["pretrain", "--preset", "swimmer-trpo", "--set", "max_kl=-1"], "max_kl must be > 0"),
         (vec!["pretrain", "--preset", "swimmer-snn-bilinear", "--set", "mesh_density=0"], "mesh_density must be > 0"),
