@@ -5,6 +5,8 @@
 //! * [`Sim`]: one `MjData` over a shared `MjModel`, stepped `frame_skip` times per action.
 //! * [`PretrainEnv`]: the skill pre-training task (SPEC §2.5): reward = speed of the centre of
 //!   mass minus a control cost, no termination.
+//! * [`MazeEnv`]: Mazes 0–3 (SPEC §6.1) with walls that collide with the robot, a sparse goal
+//!   reward and LIDAR-like wall/goal [`sensors`].
 //!
 //! Environments never see a policy; hierarchies wrap environments in `snn4hrl-algo`.
 
@@ -16,4 +18,7 @@ mod tasks;
 pub use error::EnvError;
 pub use robots::{ObservationKind, Robot};
 pub use sim::Sim;
+pub use tasks::maze::{MazeConfig, MazeEnv};
+pub use tasks::maze_layout::{Cell, MazeId, MazeLayout, Rect};
 pub use tasks::pretrain::{PretrainConfig, PretrainEnv, scale_action, speed_reward};
+pub use tasks::sensors;

@@ -83,6 +83,14 @@ impl Robot {
         "torso"
     }
 
+    /// Names of the robot's geoms (the ones tasks pair with walls for contacts).
+    pub fn geom_names(self) -> &'static [&'static str] {
+        match self {
+            Robot::Swimmer => &["torso_geom", "mid_geom", "back_geom"],
+            Robot::Snake => &["torso_geom", "mid_geom", "back_geom", "back2_geom", "back3_geom"],
+        }
+    }
+
     /// Number of generalised positions.
     pub fn nq(self) -> usize {
         match self {
@@ -140,6 +148,14 @@ impl Robot {
     pub fn heading(self, sim: &Sim) -> f64 {
         sim.qpos()[2]
     }
+}
+
+/// The robot's MJCF with `worldbody` and `contact` text inserted at the task markers.
+pub fn mjcf_with(robot: Robot, worldbody: &str, contact: &str) -> String {
+    robot
+        .mjcf()
+        .replace("<!--TASK_WORLDBODY-->", worldbody)
+        .replace("<!--TASK_CONTACT-->", &format!("<contact>{contact}</contact>"))
 }
 
 /// Compiles MJCF text for `robot`, mapping MuJoCo's message into [`EnvError::Model`].

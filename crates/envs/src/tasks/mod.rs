@@ -1,2 +1,5 @@
 //! Tasks: what a robot is asked to do.
+pub mod maze;
+pub mod maze_layout;
 pub mod pretrain;
+pub mod sensors;

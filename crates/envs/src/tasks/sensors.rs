@@ -1,0 +1,167 @@
+//! The LIDAR-like sensors of the downstream tasks (SPEC §6.1, §6.2).
+//!
+//! **Maze rays**: `n` rays over `span` around the heading `ori`, ray `k` at angle
+//! `ori − span/2 + k·span/(n − 1)`. For each ray, the nearest wall and the nearest goal cell hit
+//! within `range` give intensities `(range − d)/range`; then the weaker of the two readings of
+//! the ray is zeroed (ties keep the wall). Exact ray–rectangle intersection (slab method).
+//!
+//! **Gather bins**: `n` bins over `span` around `ori`; an object at distance `d < range` and
+//! bearing `β` (relative to `ori`, wrapped to `(−π, π]`) with `|β| ≤ span/2` falls in bin
+//! `⌊(β + span/2)/(span/n)⌋` (clamped to the last bin) with intensity `1 − d/range`; objects are
+//! processed farthest first, so a nearer object overwrites a farther one in the same bin.
+
+use std::f64::consts::PI;
+
+use crate::tasks::maze_layout::Rect;
+
+/// Distance along the ray from `p` in direction `(cos θ, sin θ)` to `rect`, if it is hit.
+/// A ray starting inside the rectangle hits it at distance 0.
+pub fn ray_rect_distance(p: [f64; 2], theta: f64, rect: &Rect) -> Option<f64> {
+    let dir = [theta.cos(), theta.sin()];
+    let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
+    for (axis, (lo, hi)) in [(rect.x0, rect.x1), (rect.y0, rect.y1)].into_iter().enumerate() {
+        if dir[axis].abs() < 1e-12 {
+            if p[axis] < lo || p[axis] > hi {
+                return None;
+            }
+        } else {
+            let (a, b) = ((lo - p[axis]) / dir[axis], (hi - p[axis]) / dir[axis]);
+            t0 = t0.max(a.min(b));
+            t1 = t1.min(a.max(b));
+            if t0 > t1 {
+                return None;
+            }
+        }
+    }
+    Some(t0)
+}
+
+/// Wall and goal readings of the maze rays, written into `walls` and `goals` (length `n`).
+pub fn maze_readings(
+    p: [f64; 2],
+    ori: f64,
+    wall_rects: &[Rect],
+    goal_rects: &[Rect],
+    span: f64,
+    range: f64,
+    walls: &mut [f64],
+    goals: &mut [f64],
+) {
+    let n = walls.len();
+    let intensity = |rects: &[Rect], theta: f64| -> f64 {
+        let d = rects.iter().filter_map(|r| ray_rect_distance(p, theta, r)).fold(f64::INFINITY, f64::min);
+        if d < range { (range - d) / range } else { 0.0 }
+    };
+    for k in 0..n {
+        let theta = if n > 1 { ori - span / 2.0 + k as f64 * span / (n - 1) as f64 } else { ori };
+        let (w, g) = (intensity(wall_rects, theta), intensity(goal_rects, theta));
+        if w >= g {
+            walls[k] = w;
+            goals[k] = 0.0;
+        } else {
+            walls[k] = 0.0;
+            goals[k] = g;
+        }
+    }
+}
+
+/// Wraps an angle to `(−π, π]`.
+pub fn wrap_angle(a: f64) -> f64 {
+    let mut a = (a + PI).rem_euclid(2.0 * PI) - PI;
+    if a <= -PI {
+        a += 2.0 * PI;
+    }
+    a
+}
+
+/// Gather bin readings for `objects` (positions) seen from `p` with heading `ori`, into `out`.
+pub fn gather_readings(p: [f64; 2], ori: f64, objects: &[[f64; 2]], span: f64, range: f64, out: &mut [f64]) {
+    let n = out.len();
+    out.fill(0.0);
+    let mut seen: Vec<(f64, f64)> = objects
+        .iter()
+        .map(|o| {
+            let (dx, dy) = (o[0] - p[0], o[1] - p[1]);
+            ((dx * dx + dy * dy).sqrt(), wrap_angle(dy.atan2(dx) - ori))
+        })
+        .filter(|&(d, b)| d < range && b.abs() <= span / 2.0)
+        .collect();
+    seen.sort_by(|a, b| b.0.total_cmp(&a.0));
+    for (d, b) in seen {
+        let bin = (((b + span / 2.0) / (span / n as f64)).floor() as usize).min(n - 1);
+        out[bin] = 1.0 - d / range;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ray_rectangle_known_distances() {
+        let r = Rect { x0: 2.0, x1: 3.0, y0: -1.0, y1: 1.0 };
+        assert_eq!(ray_rect_distance([0.0, 0.0], 0.0, &r), Some(2.0));
+        assert_eq!(ray_rect_distance([0.0, 0.0], PI, &r), None);
+        assert!(ray_rect_distance([0.0, 0.0], PI / 2.0, &r).is_none());
+        // 45° up: enters the slab x ≥ 2 at t = 2√2 where y = 2 > 1: miss.
+        assert!(ray_rect_distance([0.0, 0.0], PI / 4.0, &r).is_none());
+        // From inside: distance 0.
+        assert_eq!(ray_rect_distance([2.5, 0.0], 1.0, &r), Some(0.0));
+        // atan(0.5) hits the near face at x = 2, y = 1 (the corner): distance √5.
+        let d = ray_rect_distance([0.0, 0.0], 0.5f64.atan(), &r).unwrap();
+        assert!((d - 5f64.sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn maze_ray_readings_known_answers() {
+        // 20 rays over 2π starting at ori − π; ray k at −π + k·2π/19. With ori = −π + 0 the
+        // first ray points along +x... choose ori = π so ray 0 is at angle 0 (+x).
+        // Wall 4 ahead on +x: intensity (10 − 4)/10 = 0.6 in ray 0 (and ray 19, also at 2π).
+        let wall = [Rect { x0: 4.0, x1: 5.0, y0: -0.5, y1: 0.5 }];
+        let goal = [Rect { x0: -3.0, x1: -2.0, y0: -0.5, y1: 0.5 }];
+        let (mut w, mut g) = ([0.0; 20], [0.0; 20]);
+        maze_readings([0.0, 0.0], PI, &wall, &goal, 2.0 * PI, 10.0, &mut w, &mut g);
+        assert!((w[0] - 0.6).abs() < 1e-12 && (w[19] - 0.6).abs() < 1e-12, "{w:?}");
+        // Goal at distance 2 on −x: ray at angle π is between rays 9 (−π + 9·2π/19 ≈ 2.98) and
+        // 10 (≈ 3.31): ray 9 at 2.976 rad hits x = −2 at y = 2·tan(π − 2.976) ≈ 0.33 ≤ 0.5.
+        let d9 = 2.0 / (PI - (9.0 * 2.0 * PI / 19.0)).cos();
+        assert!((g[9] - (10.0 - d9) / 10.0).abs() < 1e-12, "{g:?}");
+        assert_eq!(w[9], 0.0, "the stronger goal reading zeroes the wall reading");
+        // Nothing else within range on the ±y rays.
+        assert_eq!(w[5], 0.0);
+        assert_eq!(g[0], 0.0);
+        // A wall in front of the goal on the same ray wins and zeroes the goal reading.
+        let walls = [Rect { x0: -1.5, x1: -1.0, y0: -1.0, y1: 1.0 }];
+        maze_readings([0.0, 0.0], PI, &walls, &goal, 2.0 * PI, 10.0, &mut w, &mut g);
+        assert!(w[9] > 0.85 && g[9] == 0.0);
+    }
+
+    #[test]
+    fn gather_bins_known_answers() {
+        // 10 bins over 2π, heading 0: bin width 36°, bin = ⌊(β + π)/(π/5)⌋.
+        // An apple at (3, 0): β = 0 → bin 5, intensity 1 − 3/6 = 0.5.
+        // An apple at (0, 2): β = 90° → (90 + 180)/36 = 7.5 → bin 7, intensity 2/3.
+        // A farther apple in bin 5 (at (5, 0.1)) is overwritten by the nearer one.
+        let mut out = [0.0; 10];
+        gather_readings([0.0, 0.0], 0.0, &[[3.0, 0.0], [0.0, 2.0], [5.0, 0.1]], 2.0 * PI, 6.0, &mut out);
+        assert!((out[5] - 0.5).abs() < 1e-12, "{out:?}");
+        assert!((out[7] - (1.0 - 2.0 / 6.0)).abs() < 1e-12);
+        assert_eq!(out.iter().filter(|v| **v > 0.0).count(), 2);
+        // Heading π/2 turns the frame: (0, 2) is now straight ahead → bin 5.
+        gather_readings([0.0, 0.0], PI / 2.0, &[[0.0, 2.0]], 2.0 * PI, 6.0, &mut out);
+        assert!((out[5] - 2.0 / 3.0).abs() < 1e-12, "{out:?}");
+        // Out of range, or behind with a span of π: not seen.
+        gather_readings([0.0, 0.0], 0.0, &[[7.0, 0.0], [-2.0, 0.0]], PI, 6.0, &mut out);
+        assert!(out.iter().all(|v| *v == 0.0));
+        // Exactly at +span/2 lands in the last bin (clamped).
+        gather_readings([0.0, 0.0], 0.0, &[[0.0, 1.0]], PI, 6.0, &mut out);
+        assert!(out[9] > 0.0);
+    }
+
+    #[test]
+    fn wrap_angle_range() {
+        assert!((wrap_angle(3.0 * PI) - PI).abs() < 1e-12);
+        assert!((wrap_angle(-PI) - PI).abs() < 1e-12);
+        assert!((wrap_angle(0.5) - 0.5).abs() < 1e-15);
+    }
+}
