@@ -7,6 +7,7 @@
 //!   mass minus a control cost, no termination.
 //! * [`MazeEnv`]: Mazes 0–3 (SPEC §6.1) with walls that collide with the robot, a sparse goal
 //!   reward and LIDAR-like wall/goal [`sensors`].
+//! * [`GatherEnv`]: food collection (SPEC §6.2): apples +1, bombs −1, bin sensors.
 //!
 //! Environments never see a policy; hierarchies wrap environments in `snn4hrl-algo`.
 
@@ -18,6 +19,7 @@ mod tasks;
 pub use error::EnvError;
 pub use robots::{ObservationKind, Robot};
 pub use sim::Sim;
+pub use tasks::gather::{GatherConfig, GatherEnv};
 pub use tasks::maze::{MazeConfig, MazeEnv};
 pub use tasks::maze_layout::{Cell, MazeId, MazeLayout, Rect};
 pub use tasks::pretrain::{PretrainConfig, PretrainEnv, scale_action, speed_reward};

@@ -1,4 +1,5 @@
 //! Tasks: what a robot is asked to do.
+pub mod gather;
 pub mod maze;
 pub mod maze_layout;
 pub mod pretrain;
