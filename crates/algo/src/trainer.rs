@@ -59,6 +59,8 @@ pub struct IterationStats {
     pub average_discounted_return: f64,
     /// Paths in the batch.
     pub num_trajs: usize,
+    /// Fraction of paths that ended by themselves (maze: goal reached; Gather: all collected).
+    pub success_rate: f64,
     /// Policy entropy before the update.
     pub entropy: f64,
     /// `exp(entropy)`.
@@ -228,6 +230,7 @@ impl<E: Env> Trainer<E> {
             min_return: rets.iter().cloned().fold(f64::INFINITY, f64::min),
             average_discounted_return: mean(&disc),
             num_trajs: batch.paths.len(),
+            success_rate: batch.paths.iter().filter(|p| p.terminated).count() as f64 / batch.paths.len() as f64,
             entropy,
             perplexity: entropy.exp(),
             explained_variance,

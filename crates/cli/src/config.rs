@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 use snn4hrl_algo::{TrainerConfig, TrpoConfig};
-use snn4hrl_envs::{ObservationKind, PretrainConfig, Robot};
+use snn4hrl_envs::{GatherConfig, MazeConfig, MazeId, ObservationKind, PretrainConfig, Robot, TaskConfig};
 use snn4hrl_nn::{LatentIntegration, PolicySpec};
 
 use crate::error::InputError;
@@ -23,6 +23,21 @@ const MAX_STEPS: usize = 100_000_000;
 pub struct ExperimentConfig {
     /// Robot: `swimmer` or `snake`.
     pub robot: String,
+    /// Task: `pretrain` (CoM-speed proxy reward), `maze0` … `maze3`, or `gather`.
+    pub task: String,
+    /// Maze cell size s (`null`: the paper's, Swimmer 2, Snake 7; code: Swimmer 3).
+    #[serde(alias = "maze_size_scaling")]
+    pub cell_size: Option<f64>,
+    /// Gather activity range R (`null`: Swimmer 6, Snake 10); also the Gather sensor range.
+    pub activity_range: Option<f64>,
+    /// Gather sensor span in radians (`null`: 2π; the benchmark setting uses π).
+    pub sensor_span: Option<f64>,
+    /// Maze goal reward (1, so the average return is the success rate; the code's CoM baseline
+    /// uses 1e6).
+    pub goal_reward: f64,
+    /// Weight of the CoM pre-training reward added to the downstream reward (0; the CoM
+    /// baseline of §6.4 adds it).
+    pub coef_inner_rew: f64,
     /// Observation: `ego` (`qpos[2:], qvel`; default) or `full` (`qpos, qvel, com`).
     pub observation: String,
     /// Latent integration: `none` (flat Gaussian policy), `concat` or `bilinear`.
@@ -68,6 +83,12 @@ impl Default for ExperimentConfig {
     fn default() -> Self {
         ExperimentConfig {
             robot: "swimmer".into(),
+            task: "pretrain".into(),
+            cell_size: None,
+            activity_range: None,
+            sensor_span: None,
+            goal_reward: 1.0,
+            coef_inner_rew: 0.0,
             observation: "ego".into(),
             integration: "bilinear".into(),
             num_skills: 6,
@@ -95,7 +116,7 @@ pub struct Resolved {
     /// Robot.
     pub robot: Robot,
     /// Task settings.
-    pub task: PretrainConfig,
+    pub task: TaskConfig,
     /// Policy shape.
     pub policy: PolicySpec,
     /// Trainer settings.
@@ -190,11 +211,57 @@ impl ExperimentConfig {
         if !(self.ctrl_cost_coef.is_finite() && self.ctrl_cost_coef >= 0.0) {
             return bad(format!("ctrl_cost_coef must be ≥ 0, got {}", self.ctrl_cost_coef));
         }
-        let mut task = PretrainConfig::new(robot);
-        task.observation = observation;
-        task.ctrl_cost_coef = self.ctrl_cost_coef;
+        let positive = |name: &str, v: Option<f64>| -> Result<(), InputError> {
+            match v {
+                Some(x) if !(x.is_finite() && x > 0.0) => Err(InputError::new(format!("{name} must be > 0, got {x}"))),
+                _ => Ok(()),
+            }
+        };
+        positive("cell_size", self.cell_size)?;
+        positive("activity_range", self.activity_range)?;
+        positive("sensor_span", self.sensor_span)?;
+        if !(self.goal_reward.is_finite() && self.coef_inner_rew.is_finite() && self.coef_inner_rew >= 0.0) {
+            return bad(format!("goal_reward must be finite and coef_inner_rew ≥ 0, got {} and {}", self.goal_reward, self.coef_inner_rew));
+        }
+        let task = match self.task.as_str() {
+            "pretrain" => {
+                let mut c = PretrainConfig::new(robot);
+                c.observation = observation;
+                c.ctrl_cost_coef = self.ctrl_cost_coef;
+                TaskConfig::Pretrain(c)
+            }
+            "gather" => {
+                let mut c = GatherConfig::paper(robot);
+                if let Some(r) = self.activity_range {
+                    c.activity_range = r;
+                    c.sensor_range = r;
+                }
+                if let Some(span) = self.sensor_span {
+                    c.sensor_span = span;
+                }
+                c.coef_inner_rew = self.coef_inner_rew;
+                c.ctrl_cost_coef = self.ctrl_cost_coef;
+                TaskConfig::Gather(c)
+            }
+            name => {
+                let maze: MazeId = name
+                    .parse()
+                    .map_err(|_| InputError::new(format!("unknown task `{name}` (known: pretrain, maze0, maze1, maze2, maze3, gather)")))?;
+                let mut c = MazeConfig::paper(robot, maze);
+                if let Some(s) = self.cell_size {
+                    c.cell_size = s;
+                }
+                c.goal_reward = self.goal_reward;
+                c.coef_inner_rew = self.coef_inner_rew;
+                c.ctrl_cost_coef = self.ctrl_cost_coef;
+                TaskConfig::Maze(c)
+            }
+        };
+        if self.task != "pretrain" && observation != ObservationKind::Ego {
+            return bad("downstream tasks observe `[ego obs, sensors]`; observation must be `ego`".into());
+        }
         let policy = PolicySpec {
-            obs_dim: robot.obs_dim(observation),
+            obs_dim: task.obs_dim(),
             action_dim: robot.nu(),
             hidden: self.hidden_sizes.clone(),
             latent_dim: self.num_skills,

@@ -30,6 +30,8 @@ enum Command {
     Presets,
     /// Pre-train skills (or a flat policy) on the CoM-speed proxy reward with TRPO.
     Pretrain(commands::pretrain::Args),
+    /// Flat TRPO on any task (mazes, Gather; with `coef_inner_rew` the CoM baseline).
+    Train(commands::pretrain::Args),
     /// Visitation plot and per-skill table of a trained policy.
     Visit(commands::visit::Args),
     /// One long rollout (Gaussian actions or a random manager over skills) and its CoM plot.
@@ -42,7 +44,8 @@ fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Presets => commands::presets::run(),
-        Command::Pretrain(a) => commands::pretrain::run(a),
+        Command::Pretrain(a) => commands::pretrain::run(a, commands::pretrain::Mode::Pretrain),
+        Command::Train(a) => commands::pretrain::run(a, commands::pretrain::Mode::Train),
         Command::Visit(a) => commands::visit::run(a),
         Command::Explore(a) => commands::explore::run(a),
         Command::Bench(a) => commands::bench::run(a),

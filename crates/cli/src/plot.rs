@@ -10,6 +10,7 @@ use std::sync::OnceLock;
 use anyhow::{Context, Result, anyhow};
 use plotters::prelude::*;
 use plotters::style::{FontStyle, register_font};
+use snn4hrl_envs::Rect;
 
 /// Tableau-10 colours: latent `z` is drawn in `PALETTE[z % 10]`.
 pub const PALETTE: [RGBColor; 10] = [
@@ -54,11 +55,12 @@ pub struct ColouredPath {
     pub points: Vec<[f64; 2]>,
 }
 
-/// Square bounds that fit every point with a 5 % margin (at least ±1).
-fn bounds(paths: &[ColouredPath]) -> (f64, f64, f64, f64) {
+/// Square bounds that fit every point and wall with a 5 % margin (at least ±1).
+fn bounds(paths: &[ColouredPath], walls: &[Rect]) -> (f64, f64, f64, f64) {
     let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
-    for p in paths {
-        for q in &p.points {
+    let corners = walls.iter().flat_map(|w| [[w.x0, w.y0], [w.x1, w.y1]]);
+    for q in paths.iter().flat_map(|p| p.points.iter().copied()).chain(corners) {
+        {
             x0 = x0.min(q[0]);
             x1 = x1.max(q[0]);
             y0 = y0.min(q[1]);
@@ -73,14 +75,14 @@ fn bounds(paths: &[ColouredPath]) -> (f64, f64, f64, f64) {
     (cx - half, cx + half, cy - half, cy + half)
 }
 
-/// Draws the paths, coloured by latent, with equal axes, into the PNG `out`.
-pub fn visitation_png(out: &Path, title: &str, paths: &[ColouredPath], num_latents: usize) -> Result<()> {
+/// Draws the paths, coloured by latent, over the walls (grey), with equal axes, into the PNG `out`.
+pub fn visitation_png(out: &Path, title: &str, paths: &[ColouredPath], num_latents: usize, walls: &[Rect]) -> Result<()> {
     ensure_font()?;
     let tmp = out.with_extension("tmp.png");
     {
         let root = BitMapBackend::new(&tmp, (900, 900)).into_drawing_area();
         root.fill(&WHITE)?;
-        let (x0, x1, y0, y1) = bounds(paths);
+        let (x0, x1, y0, y1) = bounds(paths, walls);
         let mut chart = ChartBuilder::on(&root)
             .caption(title, ("sans-serif", 26))
             .margin(20)
@@ -94,6 +96,7 @@ pub fn visitation_png(out: &Path, title: &str, paths: &[ColouredPath], num_laten
             .label_style(("sans-serif", 16))
             .light_line_style(RGBColor(235, 235, 235))
             .draw()?;
+        chart.draw_series(walls.iter().map(|w| Rectangle::new([(w.x0, w.y0), (w.x1, w.y1)], RGBColor(170, 170, 175).filled())))?;
         for z in 0..num_latents.max(1) {
             let colour = PALETTE[z % PALETTE.len()];
             let mut first = true;

@@ -18,6 +18,10 @@ pub struct Preset {
 
 const PAPER: &str = "paper §5 + appendix A (2×32 tanh, batch 50k, path 500, K 6, δ 0.01, γ 0.99)";
 const CODE: &str = "released code florensacc/snn4hrl (64×64, mesh 5, α_H 0.05)";
+const MAZE: &str = "paper §5.2/§6.3 (batch 1M, max path 10k for s = 2, scaled with s) + code for the CoM baseline (coef_inner_rew 1, goal 1e6; SPEC §6.4); iterations: not stated, 200";
+const MAZE_CODE: &str = "released code (Swimmer s = 3) + SPEC §6.4 CoM baseline; iterations: not stated, 200";
+const GATHER: &str = "paper §5.2/§6.3 (batch 100k, max path 5k) + code for the CoM baseline (coef_inner_rew 1e-4 of the code's 1e-4…1e-3); iterations: not stated, 200";
+const GATHER_BENCH: &str = "paper appendix / Duan et al. 2016 benchmark (path 500, batch 50k, sensor span π, range 6)";
 
 /// Every preset, in display order.
 pub fn all() -> Vec<Preset> {
@@ -54,6 +58,78 @@ pub fn all() -> Vec<Preset> {
                 config: code,
             });
         }
+    }
+    out.extend(downstream());
+    out
+}
+
+/// Flat-policy presets on the downstream tasks: plain TRPO and the CoM baseline.
+fn downstream() -> Vec<Preset> {
+    let mut out = Vec::new();
+    for robot in ["swimmer", "snake"] {
+        let s = if robot == "swimmer" { 2.0 } else { 7.0 };
+        let flat = ExperimentConfig {
+            robot: robot.into(),
+            integration: "none".into(),
+            num_skills: 0,
+            n_iterations: 200,
+            ..ExperimentConfig::default()
+        };
+        for maze in 0..4 {
+            let task = format!("maze{maze}");
+            let base = ExperimentConfig {
+                task: task.clone(),
+                batch_size: 1_000_000,
+                max_path_length: (5000.0 * s) as usize,
+                ..flat.clone()
+            };
+            out.push(Preset {
+                name: format!("{robot}-{task}-trpo"),
+                description: format!("flat TRPO on Maze {maze} ({robot}, s = {s}), sparse goal reward only"),
+                source: MAZE,
+                config: base.clone(),
+            });
+            let com = ExperimentConfig { coef_inner_rew: 1.0, goal_reward: 1e6, ..base };
+            out.push(Preset {
+                name: format!("{robot}-{task}-com"),
+                description: format!("CoM baseline on Maze {maze} ({robot}, s = {s}): flat TRPO, goal reward 1e6 + CoM speed reward"),
+                source: MAZE,
+                config: com.clone(),
+            });
+            if robot == "swimmer" {
+                out.push(Preset {
+                    name: format!("{robot}-{task}-com-code"),
+                    description: format!("CoM baseline on Maze {maze} with the code's cell size s = 3 (swimmer, max path 15k)"),
+                    source: MAZE_CODE,
+                    config: ExperimentConfig { cell_size: Some(3.0), max_path_length: 15_000, ..com },
+                });
+            }
+        }
+        let gather = ExperimentConfig { task: "gather".into(), batch_size: 100_000, max_path_length: 5000, ..flat.clone() };
+        out.push(Preset {
+            name: format!("{robot}-gather-trpo"),
+            description: format!("flat TRPO on Gather ({robot}), apples +1, bombs −1"),
+            source: GATHER,
+            config: gather.clone(),
+        });
+        out.push(Preset {
+            name: format!("{robot}-gather-com"),
+            description: format!("CoM baseline on Gather ({robot}): flat TRPO + 1e-4 × CoM speed reward"),
+            source: GATHER,
+            config: ExperimentConfig { coef_inner_rew: 1e-4, ..gather.clone() },
+        });
+        out.push(Preset {
+            name: format!("{robot}-gather-benchmark-trpo"),
+            description: format!("flat TRPO on the benchmark Gather setting ({robot}): sensors span π, range 6, path 500"),
+            source: GATHER_BENCH,
+            config: ExperimentConfig {
+                batch_size: 50_000,
+                max_path_length: 500,
+                activity_range: Some(6.0),
+                sensor_span: Some(std::f64::consts::PI),
+                ..gather
+            },
+        });
     }
     out
 }
@@ -94,5 +170,11 @@ mod tests {
         assert_eq!(find("snake-snn-bilinear-mi").unwrap().config.mi_bonus_coef, 0.05);
         assert_eq!(find("swimmer-trpo").unwrap().config.num_skills, 0);
         assert!(find("swimmer-nope").is_err());
+        let m = find("swimmer-maze0-com").unwrap().config;
+        assert_eq!((m.batch_size, m.max_path_length, m.coef_inner_rew, m.goal_reward), (1_000_000, 10_000, 1.0, 1e6));
+        assert_eq!(find("snake-maze0-com").unwrap().config.max_path_length, 35_000);
+        assert_eq!(find("swimmer-maze0-com-code").unwrap().config.cell_size, Some(3.0));
+        let g = find("swimmer-gather-benchmark-trpo").unwrap().config;
+        assert_eq!((g.max_path_length, g.batch_size, g.sensor_span), (500, 50_000, Some(std::f64::consts::PI)));
     }
 }

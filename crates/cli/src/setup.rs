@@ -2,7 +2,7 @@
 
 use anyhow::{Context, Result};
 use snn4hrl_algo::Trainer;
-use snn4hrl_envs::{PretrainConfig, PretrainEnv};
+use snn4hrl_envs::{TaskConfig, TaskEnv};
 use snn4hrl_nn::GaussianPolicy;
 
 use crate::config::Resolved;
@@ -17,16 +17,14 @@ pub fn threads(requested: Option<usize>) -> Result<usize, InputError> {
     }
 }
 
-/// `n` pre-training environments sharing one compiled model.
-pub fn envs(task: PretrainConfig, n: usize) -> Result<Vec<PretrainEnv>> {
-    let model = task.robot.model().context("building the MuJoCo model")?;
-    (0..n)
-        .map(|_| PretrainEnv::with_model(task, model.clone()).context("building an environment"))
-        .collect()
+/// `n` environments of `task` sharing one compiled model.
+pub fn envs(task: TaskConfig, n: usize) -> Result<Vec<TaskEnv>> {
+    let model = task.model().context("building the MuJoCo model")?;
+    (0..n).map(|_| task.make(model.clone()).context("building an environment")).collect()
 }
 
 /// A fresh trainer for `resolved` on `threads` workers.
-pub fn trainer(resolved: &Resolved, threads: usize) -> Result<Trainer<PretrainEnv>> {
+pub fn trainer(resolved: &Resolved, threads: usize) -> Result<Trainer<TaskEnv>> {
     let policy = GaussianPolicy::new(resolved.policy.clone());
     Ok(Trainer::new(policy, resolved.trainer.clone(), envs(resolved.task, threads)?))
 }

@@ -281,3 +281,30 @@ fn resume_refuses_a_foreign_or_broken_directory() {
     assert_eq!(o.status.code(), Some(2));
     fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn train_runs_flat_trpo_on_the_downstream_tasks() {
+    for (preset, obs_dim) in [("swimmer-maze0-com", 48), ("snake-maze2-trpo", 52), ("swimmer-gather-com", 28), ("snake-gather-benchmark-trpo", 32)] {
+        let dir = scratch(preset);
+        let o = run(&["train", "--preset", preset, "--set", "batch_size=300", "--set", "max_path_length=100",
+            "--set", "n_iterations=2", "--visit-rollouts", "2", "--out", dir.to_str().unwrap()]);
+        assert!(o.status.success(), "{preset}: {}", stderr(&o));
+        let csv = fs::read_to_string(dir.join("progress.csv")).unwrap();
+        assert!(csv.lines().next().unwrap().contains("SuccessRate"));
+        assert_eq!(csv.lines().count(), 3, "{preset}: header + 2 rows");
+        let ck: serde_json::Value = serde_json::from_str(&fs::read_to_string(dir.join("checkpoint.json")).unwrap()).unwrap();
+        assert_eq!(ck["obs_dim"], obs_dim, "{preset}");
+        assert!(fs::read(dir.join("visitation.png")).unwrap().starts_with(b"\x89PNG"));
+        fs::remove_dir_all(&dir).unwrap();
+    }
+    // Each subcommand keeps to its own kind of run.
+    let o = run(&["pretrain", "--preset", "swimmer-maze0-com"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("snn4hrl train"), "{}", stderr(&o));
+    let o = run(&["train", "--preset", "swimmer-snn-bilinear-mi"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("flat Gaussian policy"), "{}", stderr(&o));
+    let o = run(&["train", "--preset", "swimmer-maze0-com", "--set", "task=maze9"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("unknown task `maze9`"), "{}", stderr(&o));
+}

@@ -14,11 +14,13 @@
 mod error;
 mod robots;
 mod sim;
+mod task_env;
 mod tasks;
 
 pub use error::EnvError;
 pub use robots::{ObservationKind, Robot};
 pub use sim::Sim;
+pub use task_env::{TaskConfig, TaskEnv};
 pub use tasks::gather::{GatherConfig, GatherEnv};
 pub use tasks::maze::{MazeConfig, MazeEnv};
 pub use tasks::maze_layout::{Cell, MazeId, MazeLayout, Rect};

@@ -12,7 +12,7 @@ use std::time::Instant;
 use anyhow::Result;
 use snn4hrl_algo::sampler::path_rng;
 use snn4hrl_core::Batch;
-use snn4hrl_envs::scale_action;
+use snn4hrl_envs::{TaskConfig, scale_action};
 
 use crate::error::InputError;
 use crate::{presets, setup};
@@ -119,7 +119,10 @@ fn raw_physics(resolved: &crate::config::Resolved, threads: usize, batch: &Batch
     let (low, high): (Vec<f64>, Vec<f64>) = range.iter().map(|r| (r[0], r[1])).unzip();
     let ad = batch.action_dim;
     let (seed, k) = (resolved.trainer.seed, resolved.policy.latent_dim);
-    let (pos_noise, vel_noise) = (resolved.task.reset_pos_noise, resolved.task.reset_vel_noise);
+    let TaskConfig::Pretrain(task) = resolved.task else {
+        return Err(InputError::new("bench measures the pre-training task; choose a pretrain preset").into());
+    };
+    let (pos_noise, vel_noise) = (task.reset_pos_noise, task.reset_vel_noise);
     let start = Instant::now();
     let finals: Vec<Vec<bool>> = std::thread::scope(|s| {
         let handles: Vec<_> = sims

@@ -12,7 +12,7 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 use snn4hrl_core::{Env, Rng};
-use snn4hrl_envs::{PretrainConfig, Robot};
+use snn4hrl_envs::{PretrainConfig, Robot, TaskConfig};
 use snn4hrl_nn::{GaussianPolicy, MlpScratch};
 
 use crate::checkpoint::Checkpoint;
@@ -72,7 +72,7 @@ pub fn run(args: Args) -> Result<()> {
             (robot, None, out, "Gaussian actions μ = 0, Σ = I".to_string())
         }
     };
-    let task = skills.as_ref().map(|s| s.2).unwrap_or_else(|| PretrainConfig::new(robot));
+    let task = skills.as_ref().map(|s| s.2).unwrap_or_else(|| TaskConfig::Pretrain(PretrainConfig::new(robot)));
     let mut env = setup::envs(task, 1)?.pop().expect("one env");
     let (obs_dim, action_dim) = (env.obs_dim(), env.action_dim());
     let mut obs = vec![0.0; obs_dim];
@@ -115,7 +115,7 @@ pub fn run(args: Args) -> Result<()> {
     bar.finish_and_clear();
     let k = skills.as_ref().map(|s| s.0.spec().latent_dim).unwrap_or(1);
     let title = format!("{} — {}, {} steps", robot.name(), label, args.steps);
-    plot::visitation_png(&out, &title, &segments, k)?;
+    plot::visitation_png(&out, &title, &segments, k, &[])?;
     println!(
         "visited CoM bounding box: x ∈ [{:.3}, {:.3}], y ∈ [{:.3}, {:.3}] ({} steps, {})",
         lo[0], hi[0], lo[1], hi[1], args.steps, label

@@ -1,4 +1,5 @@
-//! `snn4hrl pretrain`: TRPO on the pre-training task, with outputs in a run directory:
+//! `snn4hrl pretrain` and `snn4hrl train`: TRPO on a task (pretrain: the pre-training task with
+//! a flat or SNN policy; train: a flat policy on any task), with outputs in a run directory:
 //! `params.json`, `progress.csv`, `checkpoint.json` (after every iteration), `visitation.png`.
 //!
 //! `--resume DIR` continues an interrupted run: the configuration comes from `DIR/params.json`,
@@ -15,13 +16,37 @@ use anyhow::Result;
 use indicatif::{ProgressBar, ProgressStyle};
 use snn4hrl_algo::Trainer;
 use snn4hrl_algo::baseline::LinearFeatureBaseline;
-use snn4hrl_envs::PretrainEnv;
+use snn4hrl_envs::TaskEnv;
 
 use crate::checkpoint::Checkpoint;
 use crate::config::RunParams;
 use crate::error::InputError;
 use crate::run_dir::{self, CsvLog, write_atomic};
 use crate::{presets, progress, setup};
+
+/// Which subcommand is running: the same loop serves both.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    /// `snn4hrl pretrain`: the pre-training task, flat or SNN policy.
+    Pretrain,
+    /// `snn4hrl train`: a flat Gaussian policy on any task.
+    Train,
+}
+
+impl Mode {
+    fn check(self, config: &crate::config::ExperimentConfig) -> Result<(), InputError> {
+        match self {
+            Mode::Pretrain if config.task != "pretrain" => Err(InputError::new(format!(
+                "`pretrain` runs the pre-training task; task `{}` is trained with `snn4hrl train`",
+                config.task
+            ))),
+            Mode::Train if config.integration != "none" => Err(InputError::new(
+                "`train` trains a flat Gaussian policy (integration none); SNNs are pre-trained with `snn4hrl pretrain`",
+            )),
+            _ => Ok(()),
+        }
+    }
+}
 
 /// A run stops after this many consecutive iterations rejected for non-finite values.
 pub const MAX_CONSECUTIVE_NONFINITE: u32 = 5;
@@ -56,15 +81,16 @@ pub struct Args {
 }
 
 /// Runs `snn4hrl pretrain`.
-pub fn run(args: Args) -> Result<()> {
+pub fn run(args: Args, mode: Mode) -> Result<()> {
     let threads = setup::threads(args.threads)?;
     let (params, dir, mut trainer, mut log, time_offset) = match &args.resume {
-        Some(dir) => resume(dir, threads)?,
-        None => start(&args, threads)?,
+        Some(dir) => resume(dir, threads, mode)?,
+        None => start(&args, threads, mode)?,
     };
     let config = params.config.clone();
     eprintln!(
-        "pretrain {} (seed {}): {} × {} policy, K = {}, α_H = {}, batch {}, {} iterations, {} threads → {}",
+        "{} {} (seed {}): {} × {} policy, K = {}, α_H = {}, batch {}, {} iterations, {} threads → {}",
+        config.task,
         params.preset,
         config.seed,
         config.integration,
@@ -153,10 +179,10 @@ pub fn run(args: Args) -> Result<()> {
     Ok(())
 }
 
-type Started = (RunParams, PathBuf, Trainer<PretrainEnv>, CsvLog, f64);
+type Started = (RunParams, PathBuf, Trainer<TaskEnv>, CsvLog, f64);
 
 /// A fresh run: resolve the configuration, create the directory, write params.json.
-fn start(args: &Args, threads: usize) -> Result<Started> {
+fn start(args: &Args, threads: usize, mode: Mode) -> Result<Started> {
     let preset = presets::find(args.preset.as_deref().expect("clap requires --preset without --resume"))?;
     let mut config = preset.config;
     if let Some(seed) = args.seed {
@@ -166,6 +192,7 @@ fn start(args: &Args, threads: usize) -> Result<Started> {
         config.set(s)?;
     }
     let resolved = config.resolve()?;
+    mode.check(&config)?;
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("runs/{}-seed{}", preset.name, config.seed)));
     let trainer = setup::trainer(&resolved, threads)?;
     let dir = run_dir::create(&out, args.force)?;
@@ -176,8 +203,9 @@ fn start(args: &Args, threads: usize) -> Result<Started> {
 }
 
 /// Continue the run in `dir` from its checkpoint (or from scratch if none was written yet).
-fn resume(dir: &Path, threads: usize) -> Result<Started> {
+fn resume(dir: &Path, threads: usize, mode: Mode) -> Result<Started> {
     let params = RunParams::load(dir)?;
+    mode.check(&params.config)?;
     let resolved = params.config.resolve()?;
     let mut trainer = setup::trainer(&resolved, threads)?;
     let header = progress::header(params.config.num_skills);

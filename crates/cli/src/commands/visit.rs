@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Result;
 use snn4hrl_algo::mi_bonus::VisitationGrid;
 use snn4hrl_algo::sampler::{GaussianActor, LatentChoice, SampleRequest, Sampler};
+use snn4hrl_envs::{MazeLayout, Rect, TaskConfig};
 use snn4hrl_nn::GaussianPolicy;
 
 use crate::checkpoint::Checkpoint;
@@ -100,6 +101,14 @@ pub fn run(args: Args) -> Result<()> {
     Ok(())
 }
 
+/// The walls a task's plot shows (the maze blocks; none elsewhere).
+pub fn task_walls(task: &TaskConfig) -> Vec<Rect> {
+    match task {
+        TaskConfig::Maze(c) => MazeLayout::new(c.maze, c.cell_size).walls(),
+        _ => Vec::new(),
+    }
+}
+
 /// Rolls out the policy of `run_dir`, draws `out_png` and returns the table.
 pub fn analyse(run_dir: &Path, rollouts: usize, steps: usize, threads: usize, out_png: &Path) -> Result<VisitReport> {
     let params = RunParams::load(run_dir)?;
@@ -138,6 +147,6 @@ pub fn analyse(run_dir: &Path, rollouts: usize, steps: usize, threads: usize, ou
         "{} — {} rollouts × {} steps, after {} iterations",
         params.preset, rollouts, steps, ck.iterations_done
     );
-    plot::visitation_png(out_png, &title, &paths, k)?;
+    plot::visitation_png(out_png, &title, &paths, k, &task_walls(&resolved.task))?;
     Ok(VisitReport { rows, mutual_information: grid.mutual_information(), num_skills: k, mesh_density: params.config.mesh_density })
 }
