@@ -1,17 +1,20 @@
-//! TRPO's surrogate objective for a Gaussian policy over one batch, evaluated in parallel.
+//! TRPO's surrogate objective over one batch, for any [`DiffPolicy`] (Gaussian skills, the
+//! categorical manager), evaluated in parallel.
 //!
 //! With old parameters `θ₀`, MLP inputs `x_n`, sampled actions `a_n` and advantages `Â_n`:
 //! * surrogate loss `L(θ) = −(1/N) Σ_n exp(log π_θ(a_n|x_n) − log π_θ₀(a_n|x_n)) Â_n`
 //! * constraint `KL̄(θ) = (1/N) Σ_n KL(π_θ₀(·|x_n) ‖ π_θ(·|x_n))`
-//! * gradient at `θ₀`: `∂L/∂μ_n = −Â_n (a_n − μ_n)/(Nσ²)`, `∂L/∂log σ = −(1/N) Σ_n Â_n (z_n² − 1)`
-//!   with `z = (a − μ)/σ`; the MLP part by a vector-Jacobian product.
-//! * Fisher-vector product (Hessian of `KL̄` at `θ₀`), exactly `Jᵀ M J v`: the mean block is
-//!   `(1/N) Σ_n J_nᵀ diag(1/σ²) J_n`, the log-std block is `2I`, no cross terms.
+//! * gradient at `θ₀`: the policy gives `∂L/∂y_n` per output row (Gaussian:
+//!   `−Â_n (a_n − μ_n)/(Nσ²)`, and `−(1/N) Σ_n Â_n (z_n² − 1)` for `log σ`); the MLP part by a
+//!   vector-Jacobian product.
+//! * Fisher-vector product (Hessian of `KL̄` at `θ₀`), exactly `Jᵀ M J v`: one Jacobian-vector
+//!   product, the policy's `M` per row (Gaussian: `diag(1/σ²)`; categorical:
+//!   `diag(p) − ppᵀ`), one vector-Jacobian product; plus the extra block (Gaussian `log σ`: 2I).
 //!
 //! Rows are cut into chunks of a fixed size ([`CHUNK_ROWS`]) and partial sums are reduced in
 //! chunk order, so every number is the same whatever the thread count.
 
-use snn4hrl_nn::{GaussianPolicy, Input, MIN_LOG_STD, MlpCache, MlpScratch, gaussian};
+use snn4hrl_nn::{DiffPolicy, Input, MlpCache, MlpScratch};
 
 /// Rows per chunk of parallel work (fixed so results do not depend on the thread count).
 pub const CHUNK_ROWS: usize = 2048;
@@ -27,22 +30,25 @@ struct Chunk {
 }
 
 /// The surrogate objective of one TRPO update.
-pub struct GaussianObjective<'a> {
-    policy: &'a GaussianPolicy,
+pub struct Objective<'a, P: DiffPolicy> {
+    policy: &'a P,
     inputs: Input<'a>,
     actions: &'a [f64],
     advantages: &'a [f64],
     old_params: Vec<f64>,
-    old_log_std: Vec<f64>,
+    old_extra: Vec<f64>,
     old_logp: Vec<f64>,
     chunks: Vec<Chunk>,
     threads: usize,
 }
 
-impl<'a> GaussianObjective<'a> {
+/// The objective of a Gaussian policy (skills, flat baselines).
+pub type GaussianObjective<'a> = Objective<'a, snn4hrl_nn::GaussianPolicy>;
+
+impl<'a, P: DiffPolicy> Objective<'a, P> {
     /// Prepares the objective at `old_params` (one forward pass over the batch).
     pub fn new(
-        policy: &'a GaussianPolicy,
+        policy: &'a P,
         old_params: &[f64],
         inputs: Input<'a>,
         actions: &'a [f64],
@@ -50,8 +56,9 @@ impl<'a> GaussianObjective<'a> {
         threads: usize,
     ) -> Self {
         let n = advantages.len();
-        let w = policy.spec().input_dim();
-        let ad = policy.spec().action_dim;
+        let w = policy.mlp().input_dim();
+        let ad = policy.action_width();
+        let od = policy.mlp().output_dim();
         assert_eq!(inputs.len(w), n, "objective input rows");
         assert_eq!(actions.len(), n * ad, "objective actions shape");
         let chunks = (0..n.div_ceil(CHUNK_ROWS))
@@ -65,27 +72,26 @@ impl<'a> GaussianObjective<'a> {
                 grad: Vec::new(),
             })
             .collect();
-        let mut old_log_std = vec![0.0; ad];
-        policy.log_std(old_params, &mut old_log_std);
-        let mut obj = GaussianObjective {
+        let old_extra = policy.extra(old_params);
+        let mut obj = Objective {
             policy,
             inputs,
             actions,
             advantages,
             old_params: old_params.to_vec(),
-            old_log_std,
+            old_extra,
             old_logp: vec![0.0; n],
             chunks,
             threads: threads.max(1),
         };
-        let (net, _) = policy.split(old_params);
-        let (inputs, actions, ls) = (obj.inputs, obj.actions, obj.old_log_std.clone());
+        let net = &old_params[..policy.mlp().param_count()];
+        let (inputs, actions, e) = (obj.inputs, obj.actions, obj.old_extra.clone());
         let logps = par_map(&mut obj.chunks, obj.threads, |c| {
             let rows = c.end - c.start;
             policy.mlp().forward(net, inputs.rows(c.start, c.end, w), rows, &mut c.old);
-            let mean = c.old.output();
+            let y = c.old.output();
             (0..rows)
-                .map(|r| gaussian::log_likelihood(&actions[(c.start + r) * ad..][..ad], &mean[r * ad..][..ad], &ls))
+                .map(|r| policy.log_likelihood(&y[r * od..][..od], &e, &actions[(c.start + r) * ad..][..ad]))
                 .collect::<Vec<f64>>()
         });
         obj.old_logp = logps.concat();
@@ -97,30 +103,30 @@ impl<'a> GaussianObjective<'a> {
         self.advantages.len()
     }
 
-    /// Entropy of the old policy (state-independent for this family).
+    /// Mean entropy of the old policy over the batch.
     pub fn old_entropy(&self) -> f64 {
-        gaussian::entropy(&self.old_log_std)
+        let outputs: Vec<f64> = self.chunks.iter().flat_map(|c| c.old.output().iter().copied()).collect();
+        self.policy.mean_entropy(&outputs, self.rows(), &self.old_extra)
     }
 
     /// `(L(θ), KL̄(θ))`.
     pub fn loss_and_kl(&mut self, params: &[f64]) -> (f64, f64) {
         let (policy, inputs, actions, adv) = (self.policy, self.inputs, self.actions, self.advantages);
-        let (w, ad) = (policy.spec().input_dim(), policy.spec().action_dim);
-        let (net, _) = policy.split(params);
-        let mut ls = vec![0.0; ad];
-        policy.log_std(params, &mut ls);
-        let (old_ls, old_logp) = (&self.old_log_std, &self.old_logp);
+        let (w, ad, od) = (policy.mlp().input_dim(), policy.action_width(), policy.mlp().output_dim());
+        let net = &params[..policy.mlp().param_count()];
+        let e = policy.extra(params);
+        let (old_e, old_logp) = (&self.old_extra, &self.old_logp);
         let parts = par_map(&mut self.chunks, self.threads, |c| {
             let rows = c.end - c.start;
             policy.mlp().forward(net, inputs.rows(c.start, c.end, w), rows, &mut c.eval);
-            let (mean, old_mean) = (c.eval.output(), c.old.output());
+            let (y, old_y) = (c.eval.output(), c.old.output());
             let (mut loss, mut kl) = (0.0, 0.0);
             for r in 0..rows {
                 let t = c.start + r;
-                let m = &mean[r * ad..][..ad];
-                let logp = gaussian::log_likelihood(&actions[t * ad..][..ad], m, &ls);
+                let yr = &y[r * od..][..od];
+                let logp = policy.log_likelihood(yr, &e, &actions[t * ad..][..ad]);
                 loss -= (logp - old_logp[t]).exp() * adv[t];
-                kl += gaussian::kl(&old_mean[r * ad..][..ad], old_ls, m, &ls);
+                kl += policy.kl(&old_y[r * od..][..od], old_e, yr, &e);
             }
             (loss, kl)
         });
@@ -129,68 +135,69 @@ impl<'a> GaussianObjective<'a> {
         (loss / n, kl / n)
     }
 
-    /// `∇L(θ₀)`.
-    pub fn gradient(&mut self) -> Vec<f64> {
-        let (policy, inputs, actions, adv) = (self.policy, self.inputs, self.actions, self.advantages);
-        let (w, ad) = (policy.spec().input_dim(), policy.spec().action_dim);
-        let n = self.rows() as f64;
-        let (net, raw_ls) = policy.split(&self.old_params);
-        let ls = &self.old_log_std;
-        let inv_var: Vec<f64> = ls.iter().map(|l| (-2.0 * l).exp()).collect();
-        let n_net = policy.mlp().param_count();
-        let parts = par_map(&mut self.chunks, self.threads, |c| {
-            let rows = c.end - c.start;
-            let mean = c.old.output();
-            c.d_out.resize(rows * ad, 0.0);
-            let mut g_ls = vec![0.0; ad];
-            for r in 0..rows {
-                let t = c.start + r;
-                for i in 0..ad {
-                    let diff = actions[t * ad + i] - mean[r * ad + i];
-                    c.d_out[r * ad + i] = -adv[t] * diff * inv_var[i] / n;
-                    g_ls[i] -= adv[t] * (diff * diff * inv_var[i] - 1.0) / n;
-                }
-            }
-            c.grad.clear();
-            c.grad.resize(n_net, 0.0);
-            policy.mlp().vjp(net, inputs.rows(c.start, c.end, w), &c.old, &c.d_out, &mut c.grad, &mut c.scratch);
-            (std::mem::take(&mut c.grad), g_ls)
-        });
-        let mut g = vec![0.0; n_net + ad];
-        for (g_net, g_ls) in parts {
+    /// Sums per-chunk (MLP gradient, extra gradient) pairs in chunk order into one flat vector;
+    /// inactive extra parameters get 0.
+    fn reduce(&self, parts: Vec<(Vec<f64>, Vec<f64>)>, active: &[bool]) -> Vec<f64> {
+        let n_net = self.policy.mlp().param_count();
+        let mut g = vec![0.0; self.policy.param_count()];
+        for (g_net, g_e) in parts {
             for (a, b) in g[..n_net].iter_mut().zip(&g_net) {
                 *a += b;
             }
-            for (a, b) in g[n_net..].iter_mut().zip(&g_ls) {
+            for (a, b) in g[n_net..].iter_mut().zip(&g_e) {
                 *a += b;
             }
         }
-        for i in 0..ad {
-            if raw_ls[i] < MIN_LOG_STD {
+        for (i, on) in active.iter().enumerate() {
+            if !on {
                 g[n_net + i] = 0.0;
             }
         }
         g
     }
 
+    /// `∇L(θ₀)`.
+    pub fn gradient(&mut self) -> Vec<f64> {
+        let (policy, inputs, actions, adv) = (self.policy, self.inputs, self.actions, self.advantages);
+        let (w, ad, od) = (policy.mlp().input_dim(), policy.action_width(), policy.mlp().output_dim());
+        let n = self.rows() as f64;
+        let n_net = policy.mlp().param_count();
+        let net = &self.old_params[..n_net];
+        let (e, ne) = (&self.old_extra, policy.extra_count());
+        let parts = par_map(&mut self.chunks, self.threads, |c| {
+            let rows = c.end - c.start;
+            let y = c.old.output();
+            c.d_out.resize(rows * od, 0.0);
+            let mut g_e = vec![0.0; ne];
+            for r in 0..rows {
+                let t = c.start + r;
+                policy.surrogate_grad(&y[r * od..][..od], e, &actions[t * ad..][..ad], adv[t], n, &mut c.d_out[r * od..][..od], &mut g_e);
+            }
+            c.grad.clear();
+            c.grad.resize(n_net, 0.0);
+            policy.mlp().vjp(net, inputs.rows(c.start, c.end, w), &c.old, &c.d_out, &mut c.grad, &mut c.scratch);
+            (std::mem::take(&mut c.grad), g_e)
+        });
+        self.reduce(parts, &policy.extra_active(&self.old_params))
+    }
+
     /// `out = (F + damping·I) v`, `F` the Fisher matrix (Hessian of `KL̄`) at `θ₀`.
     pub fn fisher_vector_product(&mut self, v: &[f64], damping: f64, out: &mut [f64]) {
         let (policy, inputs) = (self.policy, self.inputs);
-        let (w, ad) = (policy.spec().input_dim(), policy.spec().action_dim);
+        let (w, od) = (policy.mlp().input_dim(), policy.mlp().output_dim());
         let n = self.rows() as f64;
         let n_net = policy.mlp().param_count();
-        let (net, raw_ls) = policy.split(&self.old_params);
-        let inv_var: Vec<f64> = self.old_log_std.iter().map(|l| (-2.0 * l).exp()).collect();
+        let net = &self.old_params[..n_net];
+        let e = &self.old_extra;
         let v_net = &v[..n_net];
         let parts = par_map(&mut self.chunks, self.threads, |c| {
             let rows = c.end - c.start;
             let x = inputs.rows(c.start, c.end, w);
-            c.d_out.resize(rows * ad, 0.0);
+            c.d_out.resize(rows * od, 0.0);
             policy.mlp().jvp(net, x, &c.old, v_net, &mut c.d_out, &mut c.scratch);
+            let y = c.old.output();
             for r in 0..rows {
-                for i in 0..ad {
-                    c.d_out[r * ad + i] *= inv_var[i] / n;
-                }
+                policy.fisher_out(&y[r * od..][..od], e, n, &mut c.d_out[r * od..][..od]);
             }
             c.grad.clear();
             c.grad.resize(n_net, 0.0);
@@ -203,8 +210,11 @@ impl<'a> GaussianObjective<'a> {
                 *a += b;
             }
         }
-        for i in 0..ad {
-            out[n_net + i] = if raw_ls[i] < MIN_LOG_STD { 0.0 } else { 2.0 * v[n_net + i] };
+        policy.fisher_extra(e, &v[n_net..], &mut out[n_net..]);
+        for (i, on) in policy.extra_active(&self.old_params).iter().enumerate() {
+            if !on {
+                out[n_net + i] = 0.0;
+            }
         }
         for (o, vi) in out.iter_mut().zip(v) {
             *o += damping * vi;
@@ -218,44 +228,27 @@ impl<'a> GaussianObjective<'a> {
     /// `∇_θ KL̄(θ)` at any `θ` (used to check the Fisher-vector product by finite differences).
     pub fn kl_gradient(&mut self, params: &[f64]) -> Vec<f64> {
         let (policy, inputs) = (self.policy, self.inputs);
-        let (w, ad) = (policy.spec().input_dim(), policy.spec().action_dim);
+        let (w, od) = (policy.mlp().input_dim(), policy.mlp().output_dim());
         let n = self.rows() as f64;
         let n_net = policy.mlp().param_count();
-        let (net, _) = policy.split(params);
-        let mut ls = vec![0.0; ad];
-        policy.log_std(params, &mut ls);
-        let old_ls = &self.old_log_std;
+        let net = &params[..n_net];
+        let e = policy.extra(params);
+        let (old_e, ne) = (&self.old_extra, policy.extra_count());
         let parts = par_map(&mut self.chunks, self.threads, |c| {
             let rows = c.end - c.start;
             let x = inputs.rows(c.start, c.end, w);
             policy.mlp().forward(net, x, rows, &mut c.eval);
-            let (mean, old_mean) = (c.eval.output(), c.old.output());
-            c.d_out.resize(rows * ad, 0.0);
-            let mut g_ls = vec![0.0; ad];
+            let (y, old_y) = (c.eval.output(), c.old.output());
+            c.d_out.resize(rows * od, 0.0);
+            let mut g_e = vec![0.0; ne];
             for r in 0..rows {
-                for i in 0..ad {
-                    // KL term: ls1 − ls0 + (σ0² + (μ0 − μ1)²)/(2σ1²) − ½.
-                    let dm = mean[r * ad + i] - old_mean[r * ad + i];
-                    let var1 = (2.0 * ls[i]).exp();
-                    let var0 = (2.0 * old_ls[i]).exp();
-                    c.d_out[r * ad + i] = dm / var1 / n;
-                    g_ls[i] += (1.0 - (var0 + dm * dm) / var1) / n;
-                }
+                policy.kl_grad(&old_y[r * od..][..od], old_e, &y[r * od..][..od], &e, n, &mut c.d_out[r * od..][..od], &mut g_e);
             }
             let mut g = vec![0.0; n_net];
             policy.mlp().vjp(net, x, &c.eval, &c.d_out, &mut g, &mut c.scratch);
-            (g, g_ls)
+            (g, g_e)
         });
-        let mut g = vec![0.0; n_net + ad];
-        for (g_net, g_ls) in parts {
-            for (a, b) in g[..n_net].iter_mut().zip(&g_net) {
-                *a += b;
-            }
-            for (a, b) in g[n_net..].iter_mut().zip(&g_ls) {
-                *a += b;
-            }
-        }
-        g
+        self.reduce(parts, &vec![true; ne])
     }
 }
 
@@ -279,7 +272,7 @@ fn par_map<C: Send, R: Send>(chunks: &mut [C], threads: usize, f: impl Fn(&mut C
 mod tests {
     use super::*;
     use snn4hrl_core::Rng;
-    use snn4hrl_nn::{LatentIntegration, PolicySpec};
+    use snn4hrl_nn::{GaussianPolicy, LatentIntegration, PolicySpec};
 
     struct Fixture {
         policy: GaussianPolicy,

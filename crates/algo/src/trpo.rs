@@ -9,7 +9,8 @@
 //! a step (reported as [`TrpoStats::nonfinite`]).
 
 use crate::cg::conjugate_gradient;
-use crate::objective::GaussianObjective;
+use crate::objective::Objective;
+use snn4hrl_nn::DiffPolicy;
 
 /// TRPO settings (defaults from rllab, SPEC §5).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -61,7 +62,7 @@ pub struct TrpoStats {
 }
 
 /// Performs one TRPO update of `params` (which must be the objective's `θ₀`).
-pub fn trpo_step(obj: &mut GaussianObjective<'_>, params: &mut [f64], cfg: &TrpoConfig) -> TrpoStats {
+pub fn trpo_step<P: DiffPolicy>(obj: &mut Objective<'_, P>, params: &mut [f64], cfg: &TrpoConfig) -> TrpoStats {
     let old = params.to_vec();
     let (loss_before, _) = obj.loss_and_kl(&old);
     let g = obj.gradient();
@@ -139,7 +140,7 @@ mod tests {
         crate::gae::normalize(&mut adv);
         let old = params.clone();
         let cfg = TrpoConfig::default();
-        let mut obj = GaussianObjective::new(&policy, &old, snn4hrl_nn::Input::Dense(&inputs), &actions, &adv, 2);
+        let mut obj = Objective::new(&policy, &old, snn4hrl_nn::Input::Dense(&inputs), &actions, &adv, 2);
         let stats = trpo_step(&mut obj, &mut params, &cfg);
         assert!(stats.accepted);
         assert!(stats.loss_after < stats.loss_before);
@@ -163,7 +164,7 @@ mod tests {
         let actions: Vec<f64> = (0..10).map(|_| rng.normal()).collect();
         let adv = vec![0.0; 10];
         let old = params.clone();
-        let mut obj = GaussianObjective::new(&policy, &old, snn4hrl_nn::Input::Dense(&inputs), &actions, &adv, 1);
+        let mut obj = Objective::new(&policy, &old, snn4hrl_nn::Input::Dense(&inputs), &actions, &adv, 1);
         let stats = trpo_step(&mut obj, &mut params, &TrpoConfig::default());
         assert!(!stats.accepted);
         assert_eq!(params, old);

@@ -13,6 +13,7 @@
 //! vector. The shape contract of every batched routine is row-major `n × width`.
 
 mod activation;
+mod diff_policy;
 pub mod gaussian;
 mod input;
 mod matmul;
@@ -20,6 +21,7 @@ mod mlp;
 mod policy;
 
 pub use activation::tanh;
+pub use diff_policy::DiffPolicy;
 pub use input::{Input, SparseRows};
 pub use mlp::{Mlp, MlpCache, MlpScratch};
 pub use policy::{GaussianPolicy, LatentIntegration, MIN_LOG_STD, PolicySpec};

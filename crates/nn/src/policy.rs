@@ -18,7 +18,7 @@ use std::str::FromStr;
 
 use snn4hrl_core::Rng;
 
-use crate::{Mlp, MlpScratch, SparseRows};
+use crate::{DiffPolicy, Mlp, MlpScratch, SparseRows, gaussian};
 
 /// Floor of the log standard deviation, `ln(1e-6)` (SPEC §3).
 pub const MIN_LOG_STD: f64 = -13.815_510_557_964_274;
@@ -216,6 +216,67 @@ impl GaussianPolicy {
         let (_, raw) = self.split(params);
         for i in 0..action.len() {
             action[i] = mean[i] + raw[i].max(MIN_LOG_STD).exp() * rng.normal();
+        }
+    }
+}
+
+impl DiffPolicy for GaussianPolicy {
+    fn mlp(&self) -> &Mlp {
+        &self.mlp
+    }
+    fn action_width(&self) -> usize {
+        self.spec.action_dim
+    }
+    fn extra_count(&self) -> usize {
+        self.spec.action_dim
+    }
+    fn extra(&self, params: &[f64]) -> Vec<f64> {
+        let mut ls = vec![0.0; self.spec.action_dim];
+        self.log_std(params, &mut ls);
+        ls
+    }
+    fn extra_active(&self, params: &[f64]) -> Vec<bool> {
+        self.split(params).1.iter().map(|r| *r >= MIN_LOG_STD).collect()
+    }
+    fn log_likelihood(&self, y: &[f64], e: &[f64], a: &[f64]) -> f64 {
+        gaussian::log_likelihood(a, y, e)
+    }
+    fn kl(&self, y0: &[f64], e0: &[f64], y1: &[f64], e1: &[f64]) -> f64 {
+        gaussian::kl(y0, e0, y1, e1)
+    }
+    fn mean_entropy(&self, _ys: &[f64], _rows: usize, e: &[f64]) -> f64 {
+        // State-independent: the same for every row.
+        gaussian::entropy(e)
+    }
+    fn surrogate_grad(&self, y: &[f64], e: &[f64], a: &[f64], adv: f64, n: f64, d_y: &mut [f64], g_e: &mut [f64]) {
+        // ∂ log p/∂μ = (a − μ)/σ², ∂ log p/∂ log σ = (a − μ)²/σ² − 1.
+        for i in 0..a.len() {
+            let inv_var = (-2.0 * e[i]).exp();
+            let diff = a[i] - y[i];
+            d_y[i] = -adv * diff * inv_var / n;
+            g_e[i] -= adv * (diff * diff * inv_var - 1.0) / n;
+        }
+    }
+    fn fisher_out(&self, _y: &[f64], e: &[f64], n: f64, u: &mut [f64]) {
+        // Mean block of the KL Hessian: diag(1/σ²).
+        for i in 0..u.len() {
+            u[i] *= (-2.0 * e[i]).exp() / n;
+        }
+    }
+    fn fisher_extra(&self, _e: &[f64], v: &[f64], out: &mut [f64]) {
+        // log σ block: ∂²/∂s² [s + σ₀² e^{−2s}/2] = 2 at s = log σ₀.
+        for i in 0..v.len() {
+            out[i] = 2.0 * v[i];
+        }
+    }
+    fn kl_grad(&self, y0: &[f64], e0: &[f64], y1: &[f64], e1: &[f64], n: f64, d_y: &mut [f64], g_e: &mut [f64]) {
+        // KL term: ls1 − ls0 + (σ0² + (μ0 − μ1)²)/(2σ1²) − ½.
+        for i in 0..y0.len() {
+            let dm = y1[i] - y0[i];
+            let var1 = (2.0 * e1[i]).exp();
+            let var0 = (2.0 * e0[i]).exp();
+            d_y[i] = dm / var1 / n;
+            g_e[i] += (1.0 - (var0 + dm * dm) / var1) / n;
         }
     }
 }
