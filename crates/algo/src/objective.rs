@@ -356,6 +356,42 @@ mod tests {
     }
 
     #[test]
+    fn categorical_gradient_and_fisher_match_finite_differences() {
+        use snn4hrl_nn::CategoricalPolicy;
+        let policy = CategoricalPolicy::new(4, &[6, 5], 3);
+        let mut rng = Rng::new(31);
+        let mut params = policy.init_params(&mut rng);
+        for p in params.iter_mut() {
+            *p += 0.3 * rng.normal();
+        }
+        let n = 60;
+        let inputs: Vec<f64> = (0..n * 4).map(|_| rng.normal()).collect();
+        let mut actions = vec![0.0; n * 3];
+        for t in 0..n {
+            actions[t * 3 + rng.below(3)] = 1.0;
+        }
+        let adv: Vec<f64> = (0..n).map(|_| rng.normal()).collect();
+        let mut obj = Objective::new(&policy, &params, Input::Dense(&inputs), &actions, &adv, 2);
+        let v: Vec<f64> = (0..params.len()).map(|_| rng.normal()).collect();
+        let eps = 1e-5;
+        let plus: Vec<f64> = params.iter().zip(&v).map(|(a, b)| a + eps * b).collect();
+        let minus: Vec<f64> = params.iter().zip(&v).map(|(a, b)| a - eps * b).collect();
+        let g = obj.gradient();
+        let fd = (obj.loss_and_kl(&plus).0 - obj.loss_and_kl(&minus).0) / (2.0 * eps);
+        assert!((fd - dot(&g, &v)).abs() < 1e-8, "fd {fd} vs {}", dot(&g, &v));
+        let mut fv = vec![0.0; v.len()];
+        obj.fisher_vector_product(&v, 0.0, &mut fv);
+        let (gp, gm) = (obj.kl_gradient(&plus), obj.kl_gradient(&minus));
+        for i in 0..v.len() {
+            let fd = (gp[i] - gm[i]) / (2.0 * eps);
+            assert!((fd - fv[i]).abs() < 1e-7, "F v[{i}] = {} vs fd {fd}", fv[i]);
+        }
+        assert!(dot(&v, &fv) > 0.0);
+        // Entropy of the old policy lies in [0, ln 3].
+        assert!((0.0..=3f64.ln()).contains(&obj.old_entropy()));
+    }
+
+    #[test]
     fn thread_count_does_not_change_any_number() {
         // 5000 rows = 3 chunks; 1 and 3 threads must agree bit for bit.
         let f = fixture(5000);

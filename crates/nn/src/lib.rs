@@ -5,6 +5,8 @@
 //!   the parameters) and Jacobian-vector product [`Mlp::jvp`] (forward-mode in a parameter
 //!   direction), plus an allocation-free batch-1 [`Mlp::forward_one`] for sampling.
 //! * [`gaussian`]: diagonal-Gaussian log-likelihood, KL and entropy.
+//! * [`CategoricalPolicy`]: softmax over K choices, the manager of the hierarchy.
+//! * [`DiffPolicy`]: what TRPO needs from either (log-likelihood, KL and their derivatives).
 //! * [`GaussianPolicy`]: mean from an MLP, a state-independent `log_std`; optionally a
 //!   Stochastic Neural Network: a one-hot latent integrated by concatenation `[o, z]` or
 //!   bilinearly `[o, z, vec(o ⊗ z)]` (paper §4.1).
@@ -13,6 +15,7 @@
 //! vector. The shape contract of every batched routine is row-major `n × width`.
 
 mod activation;
+mod categorical;
 mod diff_policy;
 pub mod gaussian;
 mod input;
@@ -21,6 +24,7 @@ mod mlp;
 mod policy;
 
 pub use activation::tanh;
+pub use categorical::{CategoricalPolicy, log_softmax};
 pub use diff_policy::DiffPolicy;
 pub use input::{Input, SparseRows};
 pub use mlp::{Mlp, MlpCache, MlpScratch};
