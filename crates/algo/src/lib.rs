@@ -4,7 +4,7 @@
 //! * [`gae`]: advantages and discounted returns; [`baseline`]: rllab's linear feature baseline.
 //! * [`cg`], [`objective`], [`trpo`]: Trust Region Policy Optimization (SPEC §5).
 //! * [`mi_bonus`]: the mutual-information bonus on a grid over the CoM (paper §4.3).
-//! * [`trainer`]: the pre-training loop (paper Algorithm 1).
+//! * [`trainer`]: the TRPO loop (paper Algorithm 1), for any [`trainable`] policy.
 
 pub mod baseline;
 pub mod cg;
@@ -12,6 +12,7 @@ pub mod gae;
 pub mod mi_bonus;
 pub mod objective;
 pub mod sampler;
+pub mod trainable;
 pub mod trainer;
 pub mod trpo;
 

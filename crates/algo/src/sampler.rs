@@ -187,6 +187,7 @@ fn sample_path<E: Env, P: PathPolicy>(
     for t in 0..cap {
         policy.act(&obs, latent, &mut rng, scratch, &mut action);
         let step = env.step(&action, &mut next);
+        b.low_level_steps += env.last_step_cost();
         b.obs.extend_from_slice(&obs);
         b.actions.extend_from_slice(&action);
         b.rewards.push(step.reward);

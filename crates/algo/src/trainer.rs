@@ -10,13 +10,14 @@
 use std::time::Instant;
 
 use snn4hrl_core::{Batch, Env};
-use snn4hrl_nn::{GaussianPolicy, SparseRows};
+use snn4hrl_nn::GaussianPolicy;
 
 use crate::baseline::LinearFeatureBaseline;
 use crate::gae;
 use crate::mi_bonus::add_mi_bonus;
-use crate::objective::GaussianObjective;
-use crate::sampler::{GaussianActor, LatentChoice, SampleRequest, Sampler};
+use crate::objective::Objective;
+use crate::sampler::{LatentChoice, SampleRequest, Sampler};
+use crate::trainable::TrainablePolicy;
 use crate::trpo::{TrpoConfig, TrpoStats, trpo_step};
 
 /// Settings of a training run.
@@ -75,7 +76,7 @@ pub struct IterationStats {
     pub visited_cells: usize,
     /// Grid estimate of I(Z; C) over the batch, nats (0 for flat policies).
     pub mutual_information: f64,
-    /// Environment steps so far, this batch included.
+    /// Robot (low-level) steps so far, this batch included.
     pub env_steps: u64,
     /// This iteration's update was rejected because of a non-finite observation, action, reward,
     /// advantage, gradient or step; the parameters and the baseline were kept.
@@ -88,10 +89,11 @@ pub struct IterationStats {
     pub update_seconds: f64,
 }
 
-/// State of a TRPO run over environments `E`.
-pub struct Trainer<E: Env> {
+/// State of a TRPO run of policy `P` (Gaussian skills by default, or the categorical manager)
+/// over environments `E`.
+pub struct Trainer<E: Env, P: TrainablePolicy = GaussianPolicy> {
     /// The policy shape.
-    pub policy: GaussianPolicy,
+    pub policy: P,
     /// Current parameters.
     pub params: Vec<f64>,
     /// The baseline fitted on the last batch.
@@ -106,12 +108,12 @@ pub struct Trainer<E: Env> {
     sampler: Sampler<E>,
 }
 
-impl<E: Env> Trainer<E> {
+impl<E: Env, P: TrainablePolicy> Trainer<E, P> {
     /// A fresh run: parameters drawn from `Rng::stream(&[seed, u64::MAX])`.
-    pub fn new(policy: GaussianPolicy, config: TrainerConfig, envs: Vec<E>) -> Self {
+    pub fn new(policy: P, config: TrainerConfig, envs: Vec<E>) -> Self {
         let mut rng = snn4hrl_core::Rng::stream(&[config.seed, u64::MAX]);
         let params = policy.init_params(&mut rng);
-        let baseline = LinearFeatureBaseline::new(policy.spec().obs_dim);
+        let baseline = LinearFeatureBaseline::new(policy.obs_dim());
         Trainer { policy, params, baseline, iteration: 0, env_steps: 0, nonfinite_updates: 0, config, sampler: Sampler::new(envs) }
     }
 
@@ -127,7 +129,7 @@ impl<E: Env> Trainer<E> {
 
     /// Samples one batch with the current policy (no update).
     pub fn sample(&mut self, iteration: u64) -> Batch {
-        let actor = GaussianActor { policy: &self.policy, params: &self.params, latents: LatentChoice::Uniform };
+        let actor = self.policy.actor(&self.params, LatentChoice::Uniform);
         let req = SampleRequest {
             seed: self.config.seed,
             iteration,
@@ -144,7 +146,7 @@ impl<E: Env> Trainer<E> {
         let sample_seconds = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
         let cfg = &self.config;
-        let k = self.policy.spec().latent_dim;
+        let k = self.policy.latent_dim();
         let n = batch.len();
 
         // 2. MI bonus on a copy of the rewards; the batch keeps the task rewards.
@@ -170,10 +172,9 @@ impl<E: Env> Trainer<E> {
         let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
         let data_finite = finite(&batch.obs) && finite(&batch.actions) && finite(&rewards) && finite(&adv);
 
-        let mut inputs = SparseRows::default();
-        self.policy.build_sparse_inputs(&batch.obs, &batch.latents, &mut inputs);
+        let inputs = self.policy.batch_inputs(&batch);
         let old = self.params.clone();
-        let mut obj = GaussianObjective::new(&self.policy, &old, inputs.view(), &batch.actions, &adv, self.sampler.threads());
+        let mut obj = Objective::new(&self.policy, &old, inputs.view(), &batch.actions, &adv, self.sampler.threads());
         let entropy = obj.old_entropy();
         let trpo = if data_finite {
             // 4. Baseline fit for the next iteration; 5. TRPO.
@@ -220,7 +221,7 @@ impl<E: Env> Trainer<E> {
                 if v.is_empty() { f64::NAN } else { mean(&v) }
             })
             .collect();
-        self.env_steps += n as u64;
+        self.env_steps += batch.low_level_steps as u64;
         let stats = IterationStats {
             iteration: self.iteration,
             average_return: avg,

@@ -48,6 +48,8 @@ pub struct Batch {
     pub time: Vec<usize>,
     /// The paths, in order.
     pub paths: Vec<PathSlice>,
+    /// Robot steps behind the batch's steps (equal to `len()` unless the env is a hierarchy).
+    pub low_level_steps: usize,
 }
 
 impl Batch {
@@ -71,6 +73,7 @@ impl Batch {
         debug_assert_eq!(self.obs_dim, other.obs_dim);
         debug_assert_eq!(self.action_dim, other.action_dim);
         let offset = self.len();
+        self.low_level_steps += other.low_level_steps;
         self.obs.extend_from_slice(&other.obs);
         self.actions.extend_from_slice(&other.actions);
         self.rewards.extend_from_slice(&other.rewards);

@@ -30,4 +30,9 @@ pub trait Env: Send {
     fn step(&mut self, action: &[f64], obs: &mut [f64]) -> Step;
     /// Centre of mass (x, y) of the robot in the current state.
     fn com(&self) -> [f64; 2];
+    /// Robot (low-level) steps the last [`Env::step`] took: 1 for plain tasks, up to the switch
+    /// time for a hierarchy whose one step runs a skill for T robot steps.
+    fn last_step_cost(&self) -> usize {
+        1
+    }
 }

@@ -102,4 +102,7 @@ impl Env for TaskEnv {
     fn com(&self) -> [f64; 2] {
         dispatch!(self, e => e.com())
     }
+    fn last_step_cost(&self) -> usize {
+        dispatch!(self, e => e.last_step_cost())
+    }
 }
