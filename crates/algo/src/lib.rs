@@ -4,11 +4,13 @@
 //! * [`gae`]: advantages and discounted returns; [`baseline`]: rllab's linear feature baseline.
 //! * [`cg`], [`objective`], [`trpo`]: Trust Region Policy Optimization (SPEC §5).
 //! * [`mi_bonus`]: the mutual-information bonus on a grid over the CoM (paper §4.3).
+//! * [`hierarchy`]: the manager's view of a task through frozen skills (paper §4.4).
 //! * [`trainer`]: the TRPO loop (paper Algorithm 1), for any [`trainable`] policy.
 
 pub mod baseline;
 pub mod cg;
 pub mod gae;
+pub mod hierarchy;
 pub mod mi_bonus;
 pub mod objective;
 pub mod sampler;

@@ -1,0 +1,241 @@
+//! The hierarchy of paper §4.4 (SPEC §6.3): a manager picks one of K frozen skills, which then
+//! runs for T robot steps.
+//!
+//! [`HierarchicalEnv`] wraps any task environment and is itself an [`Env`] whose action is a
+//! one-hot choice of skill (the categorical manager's sample) and whose step is a whole chunk:
+//! * the skill sees only the robot's ego observation, the first `skill.obs_dim()` entries of the
+//!   task observation `[ego obs, sensors]`; the manager sees all of it;
+//! * the skill's actions are sampled (the skills are frozen, not deterministic), from a random
+//!   stream the path's stream seeds at reset;
+//! * the manager's reward is the sum of the T task rewards; an episode that ends inside a chunk
+//!   ends the manager's episode there ([`Env::last_step_cost`] reports the robot steps taken).
+//!
+//! Skills come from one SNN (the manager's choice replaces the latent) or from K independently
+//! trained flat policies ("Multi-policy"): [`SkillSet`]. Envs never see policies; this wrapper
+//! lives here in `algo`, which removes the original's env↔policy cycle.
+
+use std::sync::Arc;
+
+use snn4hrl_core::{Env, Rng, Step};
+use snn4hrl_nn::GaussianPolicy;
+
+use crate::sampler::{GaussianScratch, PathPolicy};
+use crate::sampler::{GaussianActor, LatentChoice};
+
+/// Errors building a hierarchy.
+#[derive(Debug, thiserror::Error, PartialEq, Eq)]
+pub enum HierarchyError {
+    /// No skill at all.
+    #[error("the skill set is empty")]
+    Empty,
+    /// An SNN skill set whose policy has no latent.
+    #[error("an SNN skill set needs a policy with a latent (num_skills ≥ 1); this one is flat")]
+    FlatSnn,
+    /// A Multi-policy member that is an SNN, or members of different shapes.
+    #[error("Multi-policy skill {index}: {why}")]
+    Member {
+        /// Which member.
+        index: usize,
+        /// What is wrong.
+        why: String,
+    },
+    /// The skills' observation does not fit the task's.
+    #[error("the skills observe {skill} numbers but the task's robot observation has {task}")]
+    ObsDim {
+        /// Skill observation length.
+        skill: usize,
+        /// The task's robot (ego) observation length.
+        task: usize,
+    },
+    /// The skills' action does not fit the task's.
+    #[error("the skills act with {skill} numbers but the task's robot takes {task}")]
+    ActionDim {
+        /// Skill action length.
+        skill: usize,
+        /// Task action length.
+        task: usize,
+    },
+    /// T = 0.
+    #[error("the switch time must be ≥ 1")]
+    SwitchTime,
+}
+
+/// Frozen low-level skills.
+#[derive(Clone, Debug)]
+pub enum SkillSet {
+    /// One SNN; skill `k` is the policy with latent `k`.
+    Snn {
+        /// The SNN.
+        policy: GaussianPolicy,
+        /// Its parameters.
+        params: Vec<f64>,
+    },
+    /// K independent flat policies; skill `k` is policy `k`.
+    Multi(Vec<(GaussianPolicy, Vec<f64>)>),
+}
+
+impl SkillSet {
+    /// Checks the set is usable.
+    pub fn validate(&self) -> Result<(), HierarchyError> {
+        match self {
+            SkillSet::Snn { policy, .. } if policy.spec().latent_dim == 0 => Err(HierarchyError::FlatSnn),
+            SkillSet::Snn { .. } => Ok(()),
+            SkillSet::Multi(ps) if ps.is_empty() => Err(HierarchyError::Empty),
+            SkillSet::Multi(ps) => {
+                let first = ps[0].0.spec();
+                for (index, (p, _)) in ps.iter().enumerate() {
+                    let s = p.spec();
+                    if s.latent_dim != 0 {
+                        return Err(HierarchyError::Member { index, why: "is an SNN, not a flat policy".into() });
+                    }
+                    if (s.obs_dim, s.action_dim) != (first.obs_dim, first.action_dim) {
+                        return Err(HierarchyError::Member {
+                            index,
+                            why: format!("obs/action {}/{} differ from skill 0's {}/{}", s.obs_dim, s.action_dim, first.obs_dim, first.action_dim),
+                        });
+                    }
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// Number of skills K.
+    pub fn num_skills(&self) -> usize {
+        match self {
+            SkillSet::Snn { policy, .. } => policy.spec().latent_dim,
+            SkillSet::Multi(ps) => ps.len(),
+        }
+    }
+
+    fn first(&self) -> &GaussianPolicy {
+        match self {
+            SkillSet::Snn { policy, .. } => policy,
+            SkillSet::Multi(ps) => &ps[0].0,
+        }
+    }
+
+    /// Length of the skills' observation.
+    pub fn obs_dim(&self) -> usize {
+        self.first().spec().obs_dim
+    }
+
+    /// Length of the skills' action.
+    pub fn action_dim(&self) -> usize {
+        self.first().spec().action_dim
+    }
+
+    /// Samples skill `k`'s action for skill observation `obs`.
+    pub fn act(&self, k: usize, obs: &[f64], rng: &mut Rng, scratch: &mut GaussianScratch, action: &mut [f64]) {
+        let (policy, params) = match self {
+            SkillSet::Snn { policy, params } => (policy, params),
+            SkillSet::Multi(ps) => (&ps[k].0, &ps[k].1),
+        };
+        let latent = if matches!(self, SkillSet::Snn { .. }) { k } else { 0 };
+        GaussianActor { policy, params, latents: LatentChoice::Uniform }.act(obs, latent, rng, scratch, action);
+    }
+}
+
+/// A task seen through frozen skills switched every T steps (see the module docs).
+pub struct HierarchicalEnv<E: Env> {
+    inner: E,
+    skills: Arc<SkillSet>,
+    switch_time: usize,
+    rng: Rng,
+    obs: Vec<f64>,
+    next: Vec<f64>,
+    action: Vec<f64>,
+    scratch: GaussianScratch,
+    last_cost: usize,
+    trace: Option<Vec<([f64; 2], usize)>>,
+}
+
+impl<E: Env> HierarchicalEnv<E> {
+    /// Wraps `inner`. `robot_obs_dim` is the length of the robot (ego) part of its observation.
+    pub fn new(inner: E, robot_obs_dim: usize, skills: Arc<SkillSet>, switch_time: usize) -> Result<Self, HierarchyError> {
+        skills.validate()?;
+        if switch_time == 0 {
+            return Err(HierarchyError::SwitchTime);
+        }
+        if skills.obs_dim() != robot_obs_dim {
+            return Err(HierarchyError::ObsDim { skill: skills.obs_dim(), task: robot_obs_dim });
+        }
+        if skills.action_dim() != inner.action_dim() {
+            return Err(HierarchyError::ActionDim { skill: skills.action_dim(), task: inner.action_dim() });
+        }
+        let (od, ad) = (inner.obs_dim(), inner.action_dim());
+        Ok(HierarchicalEnv {
+            inner,
+            skills,
+            switch_time,
+            rng: Rng::new(0),
+            obs: vec![0.0; od],
+            next: vec![0.0; od],
+            action: vec![0.0; ad],
+            scratch: GaussianScratch::default(),
+            last_cost: 0,
+            trace: None,
+        })
+    }
+
+    /// The wrapped task.
+    pub fn inner(&self) -> &E {
+        &self.inner
+    }
+
+    /// Starts recording the robot's CoM and the running skill at every robot step (plots).
+    pub fn record_trace(&mut self) {
+        self.trace = Some(Vec::new());
+    }
+
+    /// The recorded (CoM, skill) pairs since the last call.
+    pub fn take_trace(&mut self) -> Vec<([f64; 2], usize)> {
+        self.trace.as_mut().map(std::mem::take).unwrap_or_default()
+    }
+}
+
+impl<E: Env> Env for HierarchicalEnv<E> {
+    fn obs_dim(&self) -> usize {
+        self.inner.obs_dim()
+    }
+
+    fn action_dim(&self) -> usize {
+        self.skills.num_skills()
+    }
+
+    fn reset(&mut self, rng: &mut Rng, obs: &mut [f64]) {
+        self.rng = Rng::new(rng.next_u64());
+        self.inner.reset(rng, &mut self.obs);
+        obs.copy_from_slice(&self.obs);
+        self.last_cost = 0;
+    }
+
+    fn step(&mut self, action: &[f64], obs: &mut [f64]) -> Step {
+        let k = action.iter().enumerate().fold(0, |best, (i, a)| if *a > action[best] { i } else { best });
+        let d = self.skills.obs_dim();
+        let (mut reward, mut done, mut com, mut cost) = (0.0, false, self.inner.com(), 0);
+        while cost < self.switch_time && !done {
+            self.skills.act(k, &self.obs[..d], &mut self.rng, &mut self.scratch, &mut self.action);
+            let s = self.inner.step(&self.action, &mut self.next);
+            std::mem::swap(&mut self.obs, &mut self.next);
+            reward += s.reward;
+            done = s.done;
+            com = s.com;
+            cost += 1;
+            if let Some(t) = &mut self.trace {
+                t.push((com, k));
+            }
+        }
+        obs.copy_from_slice(&self.obs);
+        self.last_cost = cost;
+        Step { reward, done, com }
+    }
+
+    fn com(&self) -> [f64; 2] {
+        self.inner.com()
+    }
+
+    fn last_step_cost(&self) -> usize {
+        self.last_cost
+    }
+}

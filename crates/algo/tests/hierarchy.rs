@@ -1,0 +1,178 @@
+//! The hierarchy wrapper on a tiny counting environment: chunking, reward sums, early
+//! termination inside a chunk, which skill runs, the checks on skill sets, and a manager
+//! trained by TRPO over it.
+
+use std::sync::Arc;
+
+use snn4hrl_algo::hierarchy::{HierarchicalEnv, HierarchyError, SkillSet};
+use snn4hrl_algo::{Trainer, TrainerConfig, TrpoConfig};
+use snn4hrl_core::{Env, Rng, Step};
+use snn4hrl_nn::{CategoricalPolicy, GaussianPolicy, LatentIntegration, PolicySpec};
+
+/// Robot step `t` (1-based, counted since reset) pays reward `t`; the episode ends after
+/// `done_at` steps. Observation: `[t, last action[0], 7]` — 2 "ego" numbers and 1 "sensor".
+/// The CoM moves by the first action component.
+struct Counter {
+    t: usize,
+    done_at: usize,
+    x: f64,
+    last_action: f64,
+}
+
+impl Env for Counter {
+    fn obs_dim(&self) -> usize {
+        3
+    }
+    fn action_dim(&self) -> usize {
+        1
+    }
+    fn reset(&mut self, _rng: &mut Rng, obs: &mut [f64]) {
+        (self.t, self.x, self.last_action) = (0, 0.0, 0.0);
+        obs.copy_from_slice(&[0.0, 0.0, 7.0]);
+    }
+    fn step(&mut self, a: &[f64], obs: &mut [f64]) -> Step {
+        self.t += 1;
+        self.last_action = a[0];
+        self.x += a[0].clamp(-1.0, 1.0);
+        obs.copy_from_slice(&[self.t as f64, a[0], 7.0]);
+        Step { reward: self.t as f64, done: self.t >= self.done_at, com: [self.x, 0.0] }
+    }
+    fn com(&self) -> [f64; 2] {
+        [self.x, 0.0]
+    }
+}
+
+/// A flat 2-input, 1-action policy whose action is `bias ± 1e-6·noise` (zero weights, tiny σ).
+fn constant_policy(bias: f64) -> (GaussianPolicy, Vec<f64>) {
+    let p = GaussianPolicy::new(PolicySpec { obs_dim: 2, action_dim: 1, hidden: vec![3], latent_dim: 0, integration: LatentIntegration::None });
+    let mut params = vec![0.0; p.param_count()];
+    let m = p.mlp().param_count();
+    params[m - 1] = bias; // output bias
+    params[m] = -20.0; // log σ below the floor: σ = 1e-6
+    (p, params)
+}
+
+fn two_skills() -> Arc<SkillSet> {
+    Arc::new(SkillSet::Multi(vec![constant_policy(-0.5), constant_policy(0.5)]))
+}
+
+#[test]
+fn a_manager_step_runs_t_robot_steps_and_sums_their_rewards() {
+    let mut h = HierarchicalEnv::new(Counter { t: 0, done_at: 100, x: 0.0, last_action: 0.0 }, 2, two_skills(), 5).unwrap();
+    assert_eq!((h.obs_dim(), h.action_dim()), (3, 2));
+    let mut obs = [0.0; 3];
+    h.reset(&mut Rng::new(1), &mut obs);
+    h.record_trace();
+    // Skill 1 (one-hot [0, 1]): rewards 1 + 2 + 3 + 4 + 5 = 15, 5 robot steps, action +0.5.
+    let s = h.step(&[0.0, 1.0], &mut obs);
+    assert_eq!((s.reward, s.done, h.last_step_cost()), (15.0, false, 5));
+    assert!((h.inner().last_action - 0.5).abs() < 1e-4);
+    assert_eq!(obs[0], 5.0, "the manager observes the state after the chunk");
+    // Skill 0: rewards 6 + … + 10 = 40; the CoM goes back by 5 × 0.5.
+    let s = h.step(&[1.0, 0.0], &mut obs);
+    assert_eq!(s.reward, 40.0);
+    assert!((h.inner().last_action + 0.5).abs() < 1e-4);
+    assert!(s.com[0].abs() < 1e-3, "{:?}", s.com);
+    let trace = h.take_trace();
+    assert_eq!(trace.len(), 10);
+    assert_eq!(trace.iter().map(|(_, k)| *k).collect::<Vec<_>>(), [1, 1, 1, 1, 1, 0, 0, 0, 0, 0]);
+}
+
+#[test]
+fn an_episode_ending_inside_a_chunk_ends_the_manager_episode() {
+    let mut h = HierarchicalEnv::new(Counter { t: 0, done_at: 7, x: 0.0, last_action: 0.0 }, 2, two_skills(), 5).unwrap();
+    let mut obs = [0.0; 3];
+    h.reset(&mut Rng::new(1), &mut obs);
+    assert!(!h.step(&[1.0, 0.0], &mut obs).done);
+    // Robot steps 6 and 7, then done: reward 13, cost 2.
+    let s = h.step(&[1.0, 0.0], &mut obs);
+    assert_eq!((s.reward, s.done, h.last_step_cost()), (13.0, true, 2));
+}
+
+#[test]
+fn mismatched_skill_sets_are_refused_with_a_reason() {
+    let counter = || Counter { t: 0, done_at: 9, x: 0.0, last_action: 0.0 };
+    // The skills observe 2 numbers; a task whose robot observation has 3 does not fit.
+    let e = HierarchicalEnv::new(counter(), 3, two_skills(), 5).err().unwrap();
+    assert_eq!(e, HierarchyError::ObsDim { skill: 2, task: 3 });
+    assert!(e.to_string().contains("observe 2 numbers"));
+    assert_eq!(HierarchicalEnv::new(counter(), 2, two_skills(), 0).err().unwrap(), HierarchyError::SwitchTime);
+    // Members of different shapes, an empty set, a flat "SNN".
+    let wide = GaussianPolicy::new(PolicySpec { obs_dim: 4, action_dim: 1, hidden: vec![3], latent_dim: 0, integration: LatentIntegration::None });
+    let n = wide.param_count();
+    let mixed = SkillSet::Multi(vec![constant_policy(0.0), (wide, vec![0.0; n])]);
+    assert!(matches!(mixed.validate(), Err(HierarchyError::Member { index: 1, .. })));
+    assert_eq!(SkillSet::Multi(vec![]).validate(), Err(HierarchyError::Empty));
+    let (flat, params) = constant_policy(0.0);
+    assert_eq!(SkillSet::Snn { policy: flat, params }.validate(), Err(HierarchyError::FlatSnn));
+}
+
+#[test]
+fn an_snn_skill_set_runs_the_chosen_latent() {
+    // Bilinear SNN with K = 2 on 2 inputs; its mean differs by latent, so the two skills act
+    // differently from the same state.
+    let snn = GaussianPolicy::new(PolicySpec { obs_dim: 2, action_dim: 1, hidden: vec![4], latent_dim: 2, integration: LatentIntegration::Bilinear });
+    let mut params = snn.init_params(&mut Rng::new(3));
+    let m = snn.mlp().param_count();
+    params[m] = -20.0;
+    let skills = Arc::new(SkillSet::Snn { policy: snn, params });
+    let mut actions = Vec::new();
+    for k in 0..2 {
+        let mut h = HierarchicalEnv::new(Counter { t: 0, done_at: 99, x: 0.0, last_action: 0.0 }, 2, skills.clone(), 1).unwrap();
+        let mut obs = [0.0; 3];
+        h.reset(&mut Rng::new(1), &mut obs);
+        let mut onehot = [0.0; 2];
+        onehot[k] = 1.0;
+        h.step(&onehot, &mut obs);
+        actions.push(h.inner().last_action);
+    }
+    assert!((actions[0] - actions[1]).abs() > 1e-3, "{actions:?}");
+}
+
+#[test]
+fn a_manager_learns_to_pick_the_better_skill() {
+    // Task reward: the first action component (skill 1 pays +0.5 per robot step, skill 0 −0.5);
+    // a constant observation, so the untrained manager is close to uniform.
+    struct Pay(Counter);
+    impl Env for Pay {
+        fn obs_dim(&self) -> usize { 3 }
+        fn action_dim(&self) -> usize { 1 }
+        fn reset(&mut self, rng: &mut Rng, obs: &mut [f64]) {
+            self.0.reset(rng, obs);
+            obs.copy_from_slice(&[0.0, 0.0, 1.0]);
+        }
+        fn step(&mut self, a: &[f64], obs: &mut [f64]) -> Step {
+            let mut s = self.0.step(a, obs);
+            obs.copy_from_slice(&[0.0, 0.0, 1.0]);
+            s.reward = a[0];
+            s
+        }
+        fn com(&self) -> [f64; 2] { self.0.com() }
+    }
+    let envs = (0..2)
+        .map(|_| HierarchicalEnv::new(Pay(Counter { t: 0, done_at: 1000, x: 0.0, last_action: 0.0 }), 2, two_skills(), 10).unwrap())
+        .collect();
+    let manager = CategoricalPolicy::new(3, &[8, 8], 2);
+    let config = TrainerConfig {
+        seed: 2,
+        batch_size: 200,
+        max_path_length: 20,
+        discount: 0.99,
+        gae_lambda: 1.0,
+        trpo: TrpoConfig::default(),
+        mi_bonus_coef: 0.0,
+        mesh_density: 10.0,
+    };
+    let mut t = Trainer::new(manager, config, envs);
+    let first = t.iterate();
+    assert_eq!(first.env_steps, 200 * 10, "robot steps are T per manager step");
+    let mut last = first.clone();
+    for _ in 0..15 {
+        last = t.iterate();
+    }
+    // A uniform manager earns ≈ 0 per path (20 chunks × 10 × ±0.5); always picking skill 1
+    // earns 100.
+    assert!(first.true_average_return.abs() < 40.0, "untrained manager ≈ uniform: {}", first.true_average_return);
+    assert!(last.true_average_return > first.true_average_return + 20.0, "{} → {}", first.true_average_return, last.true_average_return);
+    assert!(last.entropy < first.entropy);
+}
