@@ -3,9 +3,9 @@
 //! ```text
 //! { "format": "snn4hrl-checkpoint", "version": 1,
 //!   "robot": "swimmer", "obs_dim": 8, "action_dim": 2,
-//!   "policy": { "hidden": [32, 32], "num_skills": 6, "integration": "bilinear" },
+//!   "policy": { "kind": "gaussian", "hidden": [32, 32], "num_skills": 6, "integration": "bilinear" },
 //!   "iterations_done": 12, "env_steps": 600000, "nonfinite_updates": 0,
-//!   "params": [...],            // GaussianPolicy layout: MLP layers, then log_std
+//!   "params": [...],            // gaussian: MLP layers then log_std; categorical (manager): MLP layers
 //!   "baseline": [...] | null }  // linear feature baseline weights
 //! ```
 //! Floats are written with shortest round-trip formatting and parsed exactly, so a loaded policy
@@ -29,12 +29,51 @@ pub const VERSION: u32 = 1;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PolicyHeader {
+    /// `gaussian` (skills, flat policies) or `categorical` (the manager).
+    pub kind: String,
     /// Hidden widths.
     pub hidden: Vec<usize>,
     /// K (0 for flat policies).
     pub num_skills: usize,
     /// `none`, `concat` or `bilinear`.
     pub integration: String,
+}
+
+/// What a checkpoint must match: the policy header and the dimensions.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Shape {
+    /// Architecture.
+    pub header: PolicyHeader,
+    /// Observation length.
+    pub obs_dim: usize,
+    /// Action length (the manager: K).
+    pub action_dim: usize,
+}
+
+impl From<&PolicySpec> for Shape {
+    fn from(spec: &PolicySpec) -> Self {
+        Shape {
+            header: PolicyHeader {
+                kind: "gaussian".into(),
+                hidden: spec.hidden.clone(),
+                num_skills: spec.latent_dim,
+                integration: spec.integration.to_string(),
+            },
+            obs_dim: spec.obs_dim,
+            action_dim: spec.action_dim,
+        }
+    }
+}
+
+impl Shape {
+    /// The manager over `k` skills.
+    pub fn manager(obs_dim: usize, k: usize, hidden: &[usize]) -> Self {
+        Shape {
+            header: PolicyHeader { kind: "categorical".into(), hidden: hidden.to_vec(), num_skills: k, integration: "none".into() },
+            obs_dim,
+            action_dim: k,
+        }
+    }
 }
 
 /// A saved policy.
@@ -69,7 +108,7 @@ impl Checkpoint {
     /// A checkpoint of `params` for `spec`.
     pub fn new(
         robot: &str,
-        spec: &PolicySpec,
+        shape: &Shape,
         iterations_done: u64,
         env_steps: u64,
         nonfinite_updates: u64,
@@ -80,13 +119,9 @@ impl Checkpoint {
             format: FORMAT.into(),
             version: VERSION,
             robot: robot.into(),
-            obs_dim: spec.obs_dim,
-            action_dim: spec.action_dim,
-            policy: PolicyHeader {
-                hidden: spec.hidden.clone(),
-                num_skills: spec.latent_dim,
-                integration: spec.integration.to_string(),
-            },
+            obs_dim: shape.obs_dim,
+            action_dim: shape.action_dim,
+            policy: shape.header.clone(),
             iterations_done,
             env_steps,
             nonfinite_updates,
@@ -104,14 +139,14 @@ impl Checkpoint {
     }
 
     /// Reads and checks a checkpoint against the expected policy shape.
-    pub fn load(path: &Path, robot: &str, spec: &PolicySpec, param_count: usize) -> Result<Self, InputError> {
+    pub fn load(path: &Path, robot: &str, shape: &Shape, param_count: usize) -> Result<Self, InputError> {
         let bytes = std::fs::read(path)
             .map_err(|e| InputError::new(format!("cannot read checkpoint {}: {e}", path.display())))?;
-        Self::parse(&bytes, path, robot, spec, param_count)
+        Self::parse(&bytes, path, robot, shape, param_count)
     }
 
     /// Parses and checks the bytes of a checkpoint (`path` only names it in messages).
-    pub fn parse(bytes: &[u8], path: &Path, robot: &str, spec: &PolicySpec, param_count: usize) -> Result<Self, InputError> {
+    pub fn parse(bytes: &[u8], path: &Path, robot: &str, shape: &Shape, param_count: usize) -> Result<Self, InputError> {
         let ck: Checkpoint = serde_json::from_slice(bytes)
             .map_err(|e| InputError::new(format!("checkpoint {} is corrupt or not a checkpoint: {e}", path.display())))?;
         let fail = |why: String| Err(InputError::new(format!("checkpoint {}: {why}", path.display())));
@@ -124,15 +159,14 @@ impl Checkpoint {
         if ck.robot != robot {
             return fail(format!("saved for robot `{}`, the run is for `{robot}`", ck.robot));
         }
-        if ck.obs_dim != spec.obs_dim || ck.action_dim != spec.action_dim {
+        if ck.obs_dim != shape.obs_dim || ck.action_dim != shape.action_dim {
             return fail(format!(
                 "dimensions obs {} / action {} do not match the run's obs {} / action {}",
-                ck.obs_dim, ck.action_dim, spec.obs_dim, spec.action_dim
+                ck.obs_dim, ck.action_dim, shape.obs_dim, shape.action_dim
             ));
         }
-        let want = PolicyHeader { hidden: spec.hidden.clone(), num_skills: spec.latent_dim, integration: spec.integration.to_string() };
-        if ck.policy != want {
-            return fail(format!("architecture {:?} does not match the run's {:?}", ck.policy, want));
+        if ck.policy != shape.header {
+            return fail(format!("architecture {:?} does not match the run's {:?}", ck.policy, shape.header));
         }
         if ck.params.len() != param_count {
             return fail(format!("holds {} parameters, the architecture needs {param_count}", ck.params.len()));
@@ -141,9 +175,9 @@ impl Checkpoint {
             return fail("holds a non-finite parameter".into());
         }
         if let Some(b) = &ck.baseline
-            && (b.len() != 2 * spec.obs_dim + 4 || b.iter().any(|w| !w.is_finite()))
+            && (b.len() != 2 * shape.obs_dim + 4 || b.iter().any(|w| !w.is_finite()))
         {
-            return fail(format!("baseline has {} weights (needs {}) or a non-finite one", b.len(), 2 * spec.obs_dim + 4));
+            return fail(format!("baseline has {} weights (needs {}) or a non-finite one", b.len(), 2 * shape.obs_dim + 4));
         }
         Ok(ck)
     }
@@ -155,12 +189,16 @@ mod tests {
     use proptest::prelude::*;
     use snn4hrl_nn::{GaussianPolicy, LatentIntegration};
 
-    fn spec() -> PolicySpec {
+    fn pspec() -> PolicySpec {
         PolicySpec { obs_dim: 8, action_dim: 2, hidden: vec![4], latent_dim: 2, integration: LatentIntegration::Bilinear }
     }
 
+    fn spec() -> Shape {
+        Shape::from(&pspec())
+    }
+
     fn valid() -> (Vec<u8>, usize) {
-        let policy = GaussianPolicy::new(spec());
+        let policy = GaussianPolicy::new(pspec());
         let params = policy.init_params(&mut snn4hrl_core::Rng::new(1));
         let ck = Checkpoint::new("swimmer", &spec(), 3, 300, 0, &params, Some(&[0.5; 20]));
         (serde_json::to_vec(&ck).unwrap(), policy.param_count())
@@ -178,9 +216,12 @@ mod tests {
         let (bytes, n) = valid();
         let e = Checkpoint::parse(&bytes, Path::new("c"), "snake", &spec(), n).unwrap_err().to_string();
         assert!(e.contains("saved for robot `swimmer`"), "{e}");
-        let other = PolicySpec { hidden: vec![5], ..spec() };
+        let other = Shape::from(&PolicySpec { hidden: vec![5], ..pspec() });
         let e = Checkpoint::parse(&bytes, Path::new("c"), "swimmer", &other, n).unwrap_err().to_string();
         assert!(e.contains("architecture"), "{e}");
+        let manager = Shape::manager(8, 2, &[4]);
+        let e = Checkpoint::parse(&bytes, Path::new("c"), "swimmer", &manager, n).unwrap_err().to_string();
+        assert!(e.contains("architecture"), "a skill checkpoint is not a manager's: {e}");
         let text = String::from_utf8(bytes).unwrap().replace("\"version\":1", "\"version\":7");
         let e = Checkpoint::parse(text.as_bytes(), Path::new("c"), "swimmer", &spec(), n).unwrap_err().to_string();
         assert!(e.contains("version 7 is not supported"), "{e}");

@@ -15,7 +15,7 @@ use snn4hrl_core::{Env, Rng};
 use snn4hrl_envs::{PretrainConfig, Robot, TaskConfig};
 use snn4hrl_nn::{GaussianPolicy, MlpScratch};
 
-use crate::checkpoint::Checkpoint;
+use crate::checkpoint::{Checkpoint, Shape};
 use crate::config::RunParams;
 use crate::error::InputError;
 use crate::plot::{self, ColouredPath};
@@ -62,7 +62,7 @@ pub fn run(args: Args) -> Result<()> {
                 return Err(InputError::new(format!("{} holds a flat policy, not skills (an SNN with num_skills ≥ 1)", dir.display())).into());
             }
             let policy = GaussianPolicy::new(resolved.policy.clone());
-            let ck = Checkpoint::load(&dir.join("checkpoint.json"), &params.config.robot, policy.spec(), policy.param_count())?;
+            let ck = Checkpoint::load(&dir.join("checkpoint.json"), &params.config.robot, &Shape::from(policy.spec()), policy.param_count())?;
             let out = args.out.clone().unwrap_or_else(|| dir.join("explore.png"));
             (resolved.robot, Some((policy, ck.params, resolved.task)), out, format!("random manager over {} (T = {})", params.preset, args.switch_time))
         }

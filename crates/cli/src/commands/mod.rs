@@ -4,4 +4,5 @@ pub mod bench;
 pub mod explore;
 pub mod presets;
 pub mod pretrain;
+pub mod run_loop;
 pub mod visit;

@@ -8,20 +8,17 @@
 //! `progress.csv` is cut back to the checkpoint's iteration. The continued run reaches bitwise
 //! the same policy and rows as an uninterrupted one.
 
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 use anyhow::Result;
-use indicatif::{ProgressBar, ProgressStyle};
 use snn4hrl_algo::Trainer;
-use snn4hrl_algo::baseline::LinearFeatureBaseline;
 use snn4hrl_envs::TaskEnv;
 
-use crate::checkpoint::Checkpoint;
+use crate::checkpoint::Shape;
 use crate::config::RunParams;
 use crate::error::InputError;
 use crate::run_dir::{self, CsvLog, write_atomic};
+use crate::commands::run_loop::{drive, restore};
 use crate::{presets, progress, setup};
 
 /// Which subcommand is running: the same loop serves both.
@@ -48,8 +45,7 @@ impl Mode {
     }
 }
 
-/// A run stops after this many consecutive iterations rejected for non-finite values.
-pub const MAX_CONSECUTIVE_NONFINITE: u32 = 5;
+
 
 /// Arguments of `snn4hrl pretrain`.
 #[derive(clap::Args)]
@@ -102,77 +98,9 @@ pub fn run(args: Args, mode: Mode) -> Result<()> {
         threads,
         dir.display()
     );
-    let bar = if std::io::stderr().is_terminal() {
-        let b = ProgressBar::new(config.n_iterations as u64);
-        b.set_style(
-            ProgressStyle::with_template("{bar:30} itr {pos}/{len} | {msg} | {elapsed_precise} ETA {eta}")
-                .expect("valid template"),
-        );
-        Some(b)
-    } else {
-        None
-    };
-    let start = Instant::now();
-    let n_iter = config.n_iterations as u64;
-    if let Some(b) = &bar {
-        b.set_position(trainer.iteration);
-    }
-    let mut consecutive_nonfinite = 0;
-    let (iteration_at_start, steps_at_start) = (trainer.iteration, trainer.env_steps);
-    while trainer.iteration < n_iter {
-        let stats = trainer.iterate();
-        let elapsed = time_offset + start.elapsed().as_secs_f64();
-        log.append(&progress::row(&stats, elapsed))?;
-        Checkpoint::new(
-            &config.robot,
-            trainer.policy.spec(),
-            trainer.iteration,
-            trainer.env_steps,
-            trainer.nonfinite_updates,
-            &trainer.params,
-            trainer.baseline.weights(),
-        )
-        .save(&dir.join("checkpoint.json"))?;
-        if stats.nonfinite {
-            consecutive_nonfinite += 1;
-            let warning = format!(
-                "warning: iteration {}: non-finite observation, reward, advantage, gradient or step; update rejected, parameters kept ({} so far)",
-                stats.iteration, trainer.nonfinite_updates
-            );
-            match &bar {
-                Some(b) => b.println(warning),
-                None => eprintln!("{warning}"),
-            }
-            if consecutive_nonfinite >= MAX_CONSECUTIVE_NONFINITE {
-                anyhow::bail!(
-                    "training diverged: {consecutive_nonfinite} consecutive iterations with non-finite values (last good policy kept in {})",
-                    dir.join("checkpoint.json").display()
-                );
-            }
-        } else {
-            consecutive_nonfinite = 0;
-        }
-        let sps = (stats.env_steps - steps_at_start) as f64 / (elapsed - time_offset);
-        let msg = format!(
-            "{:.0} steps/s | TrueAvgReturn {:.3} | AvgReturn {:.3} | KL {:.4} | I(Z;C) {:.3}",
-            sps, stats.true_average_return, stats.average_return, stats.trpo.mean_kl, stats.mutual_information
-        );
-        match &bar {
-            Some(b) => {
-                b.set_position(trainer.iteration);
-                b.set_message(msg);
-            }
-            None => {
-                let done = (trainer.iteration - iteration_at_start) as f64;
-                let eta = (n_iter - trainer.iteration) as f64 * (elapsed - time_offset) / done;
-                eprintln!("itr {:>4}/{} | {msg} | ETA {:.0}s", stats.iteration, n_iter, eta);
-            }
-        }
-    }
-    if let Some(b) = bar {
-        b.finish();
-    }
-    eprintln!("training done ({:.1}s this session); drawing the visitation plot", start.elapsed().as_secs_f64());
+    let shape = Shape::from(trainer.policy.spec());
+    drive(&mut trainer, &shape, &config.robot, &dir, &mut log, time_offset, config.n_iterations as u64)?;
+    eprintln!("drawing the visitation plot");
     let report = crate::commands::visit::analyse(&dir, args.visit_rollouts, config.max_path_length, threads, &dir.join("visitation.png"))?;
     report.print();
     println!("visitation plot: {}", dir.join("visitation.png").display());
@@ -216,16 +144,7 @@ fn resume(dir: &Path, threads: usize, mode: Mode) -> Result<Started> {
         let log = CsvLog::create(&csv, &header)?;
         return Ok((params, dir.to_path_buf(), trainer, log, 0.0));
     }
-    let ck = Checkpoint::load(&ck_path, &params.config.robot, trainer.policy.spec(), trainer.policy.param_count())?;
-    trainer.params = ck.params;
-    trainer.baseline = LinearFeatureBaseline::with_weights(trainer.policy.spec().obs_dim, ck.baseline);
-    trainer.iteration = ck.iterations_done;
-    trainer.env_steps = ck.env_steps;
-    trainer.nonfinite_updates = ck.nonfinite_updates;
-    let rows = usize::try_from(ck.iterations_done).map_err(|_| InputError::new("checkpoint iteration out of range"))?;
-    let (log, last) = CsvLog::resume(&csv, &header, rows)?;
-    let time_col = header.iter().position(|h| h == "Time").expect("Time column");
-    let offset = last.and_then(|r| r.get(time_col).and_then(|t| t.parse().ok())).unwrap_or(0.0);
-    eprintln!("resuming {} at iteration {} ({} env steps so far)", dir.display(), trainer.iteration, trainer.env_steps);
+    let shape = Shape::from(trainer.policy.spec());
+    let (log, offset) = restore(&mut trainer, &shape, &params.config.robot, dir, &header)?;
     Ok((params, dir.to_path_buf(), trainer, log, offset))
 }

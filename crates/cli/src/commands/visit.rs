@@ -14,7 +14,7 @@ use snn4hrl_algo::sampler::{GaussianActor, LatentChoice, SampleRequest, Sampler}
 use snn4hrl_envs::{MazeLayout, Rect, TaskConfig};
 use snn4hrl_nn::GaussianPolicy;
 
-use crate::checkpoint::Checkpoint;
+use crate::checkpoint::{Checkpoint, Shape};
 use crate::config::RunParams;
 use crate::error::InputError;
 use crate::plot::{self, ColouredPath};
@@ -114,7 +114,7 @@ pub fn analyse(run_dir: &Path, rollouts: usize, steps: usize, threads: usize, ou
     let params = RunParams::load(run_dir)?;
     let resolved = params.config.resolve()?;
     let policy = GaussianPolicy::new(resolved.policy.clone());
-    let ck = Checkpoint::load(&run_dir.join("checkpoint.json"), &params.config.robot, policy.spec(), policy.param_count())?;
+    let ck = Checkpoint::load(&run_dir.join("checkpoint.json"), &params.config.robot, &Shape::from(policy.spec()), policy.param_count())?;
     let mut sampler = Sampler::new(setup::envs(resolved.task, threads)?);
     let actor = GaussianActor { policy: &policy, params: &ck.params, latents: LatentChoice::RoundRobin };
     // Stream names distinct from training's (iteration u64::MAX − 1 is never trained).

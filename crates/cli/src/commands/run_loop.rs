@@ -1,0 +1,125 @@
+//! The part every training command shares: run iterations, log a row, checkpoint, guard against
+//! non-finite updates, show progress; and put a trainer back in the state of a checkpoint.
+
+use std::io::IsTerminal;
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::Result;
+use indicatif::{ProgressBar, ProgressStyle};
+use snn4hrl_algo::Trainer;
+use snn4hrl_algo::baseline::LinearFeatureBaseline;
+use snn4hrl_algo::trainable::TrainablePolicy;
+use snn4hrl_core::Env;
+
+use crate::checkpoint::{Checkpoint, Shape};
+use crate::error::InputError;
+use crate::progress;
+use crate::run_dir::CsvLog;
+
+/// A run stops after this many consecutive iterations rejected for non-finite values.
+pub const MAX_CONSECUTIVE_NONFINITE: u32 = 5;
+
+/// Runs `trainer` up to `n_iter` iterations: after each, one `progress.csv` row and an atomic
+/// `checkpoint.json`. `time_offset` is the wall time of the run's earlier sessions.
+pub fn drive<E: Env, P: TrainablePolicy>(
+    trainer: &mut Trainer<E, P>,
+    shape: &Shape,
+    robot: &str,
+    dir: &Path,
+    log: &mut CsvLog,
+    time_offset: f64,
+    n_iter: u64,
+) -> Result<()> {
+    let bar = if std::io::stderr().is_terminal() {
+        let b = ProgressBar::new(n_iter);
+        b.set_style(
+            ProgressStyle::with_template("{bar:30} itr {pos}/{len} | {msg} | {elapsed_precise} ETA {eta}").expect("valid template"),
+        );
+        b.set_position(trainer.iteration);
+        Some(b)
+    } else {
+        None
+    };
+    let start = Instant::now();
+    let mut consecutive_nonfinite = 0;
+    let (iteration_at_start, steps_at_start) = (trainer.iteration, trainer.env_steps);
+    while trainer.iteration < n_iter {
+        let stats = trainer.iterate();
+        let elapsed = time_offset + start.elapsed().as_secs_f64();
+        log.append(&progress::row(&stats, elapsed))?;
+        Checkpoint::new(
+            robot,
+            shape,
+            trainer.iteration,
+            trainer.env_steps,
+            trainer.nonfinite_updates,
+            &trainer.params,
+            trainer.baseline.weights(),
+        )
+        .save(&dir.join("checkpoint.json"))?;
+        if stats.nonfinite {
+            consecutive_nonfinite += 1;
+            let warning = format!(
+                "warning: iteration {}: non-finite observation, reward, advantage, gradient or step; update rejected, parameters kept ({} so far)",
+                stats.iteration, trainer.nonfinite_updates
+            );
+            match &bar {
+                Some(b) => b.println(warning),
+                None => eprintln!("{warning}"),
+            }
+            if consecutive_nonfinite >= MAX_CONSECUTIVE_NONFINITE {
+                anyhow::bail!(
+                    "training diverged: {consecutive_nonfinite} consecutive iterations with non-finite values (last good policy kept in {})",
+                    dir.join("checkpoint.json").display()
+                );
+            }
+        } else {
+            consecutive_nonfinite = 0;
+        }
+        let sps = (stats.env_steps - steps_at_start) as f64 / (elapsed - time_offset);
+        let msg = format!(
+            "{:.0} steps/s | TrueAvgReturn {:.3} | AvgReturn {:.3} | success {:.2} | KL {:.4} | I(Z;C) {:.3}",
+            sps, stats.true_average_return, stats.average_return, stats.success_rate, stats.trpo.mean_kl, stats.mutual_information
+        );
+        match &bar {
+            Some(b) => {
+                b.set_position(trainer.iteration);
+                b.set_message(msg);
+            }
+            None => {
+                let done = (trainer.iteration - iteration_at_start) as f64;
+                let eta = (n_iter - trainer.iteration) as f64 * (elapsed - time_offset) / done;
+                eprintln!("itr {:>4}/{} | {msg} | ETA {:.0}s", stats.iteration, n_iter, eta);
+            }
+        }
+    }
+    if let Some(b) = bar {
+        b.finish();
+    }
+    eprintln!("training done ({:.1}s this session)", start.elapsed().as_secs_f64());
+    Ok(())
+}
+
+/// Puts `trainer` in the state of `dir/checkpoint.json` and reopens `dir/progress.csv` cut back
+/// to the checkpoint's iteration. Returns the log and the wall time already spent.
+pub fn restore<E: Env, P: TrainablePolicy>(
+    trainer: &mut Trainer<E, P>,
+    shape: &Shape,
+    robot: &str,
+    dir: &Path,
+    header: &[String],
+) -> Result<(CsvLog, f64)> {
+    let ck = Checkpoint::load(&dir.join("checkpoint.json"), robot, shape, trainer.policy.param_count())?;
+    trainer.params = ck.params;
+    trainer.baseline = LinearFeatureBaseline::with_weights(trainer.policy.obs_dim(), ck.baseline);
+    trainer.iteration = ck.iterations_done;
+    trainer.env_steps = ck.env_steps;
+    trainer.nonfinite_updates = ck.nonfinite_updates;
+    let rows = usize::try_from(ck.iterations_done).map_err(|_| InputError::new("checkpoint iteration out of range"))?;
+    let (log, last) = CsvLog::resume(&dir.join("progress.csv"), header, rows)?;
+    let time_col = header.iter().position(|h| h == "Time").expect("Time column");
+    let offset = last.and_then(|r| r.get(time_col).and_then(|t| t.parse().ok())).unwrap_or(0.0);
+    eprintln!("resuming {} at iteration {} ({} env steps so far)", dir.display(), trainer.iteration, trainer.env_steps);
+    Ok((log, offset))
+}
