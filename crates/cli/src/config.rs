@@ -38,6 +38,10 @@ pub struct ExperimentConfig {
     /// Weight of the CoM pre-training reward added to the downstream reward (0; the CoM
     /// baseline of §6.4 adds it).
     pub coef_inner_rew: f64,
+    /// Switch time T of the hierarchy: robot steps per manager decision (0: no hierarchy;
+    /// paper: 500 for mazes, 10 for Gather). With T > 0, `batch_size` and `max_path_length` still
+    /// count robot steps.
+    pub switch_time: usize,
     /// Observation: `ego` (`qpos[2:], qvel`; default) or `full` (`qpos, qvel, com`).
     pub observation: String,
     /// Latent integration: `none` (flat Gaussian policy), `concat` or `bilinear`.
@@ -89,6 +93,7 @@ impl Default for ExperimentConfig {
             sensor_span: None,
             goal_reward: 1.0,
             coef_inner_rew: 0.0,
+            switch_time: 0,
             observation: "ego".into(),
             integration: "bilinear".into(),
             num_skills: 6,
@@ -343,7 +348,7 @@ mod tests {
 
         #[test]
         fn mutated_params_never_panic(pos in 0usize..4000, byte in proptest::prelude::any::<u8>(), cut in 0usize..4000) {
-            let valid = RunParams { preset: "x".into(), snn4hrl_version: "0".into(), config: ExperimentConfig::default() };
+            let valid = RunParams { preset: "x".into(), snn4hrl_version: "0".into(), config: ExperimentConfig::default(), skills: None };
             let mut bytes = serde_json::to_vec_pretty(&valid).unwrap();
             let p = pos % bytes.len();
             bytes[p] = byte;
@@ -377,6 +382,9 @@ pub struct RunParams {
     pub snn4hrl_version: String,
     /// The configuration after `--seed` and `--set`.
     pub config: ExperimentConfig,
+    /// For a hierarchy: the skill directory (an SNN run or a Multi-policy skill set).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub skills: Option<String>,
 }
 
 impl RunParams {

@@ -12,6 +12,7 @@ mod presets;
 mod progress;
 mod run_dir;
 mod setup;
+mod skills;
 
 use clap::{Parser, Subcommand};
 
@@ -32,6 +33,10 @@ enum Command {
     Pretrain(commands::pretrain::Args),
     /// Flat TRPO on any task (mazes, Gather; with `coef_inner_rew` the CoM baseline).
     Train(commands::pretrain::Args),
+    /// Train K flat policies independently (seeds 10, 20, …) as one Multi-policy skill set.
+    Multipolicy(commands::multipolicy::Args),
+    /// Train a manager over frozen skills (an SNN run or a Multi-policy set) on a downstream task.
+    Hier(commands::hier::Args),
     /// Visitation plot and per-skill table of a trained policy.
     Visit(commands::visit::Args),
     /// One long rollout (Gaussian actions or a random manager over skills) and its CoM plot.
@@ -46,6 +51,8 @@ fn main() {
         Command::Presets => commands::presets::run(),
         Command::Pretrain(a) => commands::pretrain::run(a, commands::pretrain::Mode::Pretrain),
         Command::Train(a) => commands::pretrain::run(a, commands::pretrain::Mode::Train),
+        Command::Hier(a) => commands::hier::run(a),
+        Command::Multipolicy(a) => commands::multipolicy::run(a),
         Command::Visit(a) => commands::visit::run(a),
         Command::Explore(a) => commands::explore::run(a),
         Command::Bench(a) => commands::bench::run(a),

@@ -84,6 +84,12 @@ fn downstream() -> Vec<Preset> {
                 ..flat.clone()
             };
             out.push(Preset {
+                name: format!("{robot}-{task}-hier"),
+                description: format!("manager over frozen skills (--skills) on Maze {maze} ({robot}, s = {s}), T = 500"),
+                source: MAZE,
+                config: ExperimentConfig { switch_time: 500, ..base.clone() },
+            });
+            out.push(Preset {
                 name: format!("{robot}-{task}-trpo"),
                 description: format!("flat TRPO on Maze {maze} ({robot}, s = {s}), sparse goal reward only"),
                 source: MAZE,
@@ -106,6 +112,12 @@ fn downstream() -> Vec<Preset> {
             }
         }
         let gather = ExperimentConfig { task: "gather".into(), batch_size: 100_000, max_path_length: 5000, ..flat.clone() };
+        out.push(Preset {
+            name: format!("{robot}-gather-hier"),
+            description: format!("manager over frozen skills (--skills) on Gather ({robot}), T = 10"),
+            source: GATHER,
+            config: ExperimentConfig { switch_time: 10, ..gather.clone() },
+        });
         out.push(Preset {
             name: format!("{robot}-gather-trpo"),
             description: format!("flat TRPO on Gather ({robot}), apples +1, bombs −1"),
@@ -174,6 +186,8 @@ mod tests {
         assert_eq!((m.batch_size, m.max_path_length, m.coef_inner_rew, m.goal_reward), (1_000_000, 10_000, 1.0, 1e6));
         assert_eq!(find("snake-maze0-com").unwrap().config.max_path_length, 35_000);
         assert_eq!(find("swimmer-maze0-com-code").unwrap().config.cell_size, Some(3.0));
+        assert_eq!(find("swimmer-maze0-hier").unwrap().config.switch_time, 500);
+        assert_eq!(find("snake-gather-hier").unwrap().config.switch_time, 10);
         let g = find("swimmer-gather-benchmark-trpo").unwrap().config;
         assert_eq!((g.max_path_length, g.batch_size, g.sensor_span), (500, 50_000, Some(std::f64::consts::PI)));
     }

@@ -308,3 +308,99 @@ fn train_runs_flat_trpo_on_the_downstream_tasks() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("unknown task `maze9`"), "{}", stderr(&o));
 }
+
+/// A tiny pre-trained SNN (or flat policy) to use as skills.
+fn tiny_skills(name: &str, preset: &str) -> PathBuf {
+    let dir = scratch(name);
+    let o = run(&["pretrain", "--preset", preset, "--set", "batch_size=400", "--set", "max_path_length=100",
+        "--set", "n_iterations=1", "--visit-rollouts", "2", "--out", dir.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    dir
+}
+
+fn tiny_hier(out: &Path, preset: &str, skills: &Path, iterations: usize) -> Output {
+    run(&["hier", "--preset", preset, "--skills", skills.to_str().unwrap(), "--seed", "2",
+        "--set", "batch_size=400", "--set", "max_path_length=200", "--set", "switch_time=20",
+        "--set", &format!("n_iterations={iterations}"), "--visit-rollouts", "2", "--out", out.to_str().unwrap()])
+}
+
+#[test]
+fn hier_trains_a_manager_over_snn_and_multi_policy_skills() {
+    let snn = tiny_skills("hier-snn", "swimmer-snn-bilinear-mi");
+    for preset in ["swimmer-maze0-hier", "swimmer-gather-hier"] {
+        let dir = scratch(&format!("hier-{preset}"));
+        let o = tiny_hier(&dir, preset, &snn, 2);
+        assert!(o.status.success(), "{preset}: {}", stderr(&o));
+        let rows = csv_without_timing(&dir.join("progress.csv"));
+        assert_eq!(rows.len(), 2);
+        let ck: serde_json::Value = serde_json::from_str(&fs::read_to_string(dir.join("checkpoint.json")).unwrap()).unwrap();
+        assert_eq!(ck["policy"]["kind"], "categorical");
+        assert_eq!(ck["action_dim"], 6, "one choice per SNN latent");
+        let params: serde_json::Value = serde_json::from_str(&fs::read_to_string(dir.join("params.json")).unwrap()).unwrap();
+        assert!(params["skills"].as_str().unwrap().ends_with("hier-snn"));
+        assert!(fs::read(dir.join("visitation.png")).unwrap().starts_with(b"\x89PNG"));
+        assert!(String::from_utf8_lossy(&o.stdout).contains("skill choices:"));
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    // Multi-policy: two flat members trained by `multipolicy`, then a manager over them.
+    let set = scratch("hier-multi");
+    let o = run(&["multipolicy", "--preset", "swimmer-trpo", "--k", "2", "--set", "batch_size=400",
+        "--set", "max_path_length=100", "--set", "n_iterations=1", "--out", set.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let list: serde_json::Value = serde_json::from_str(&fs::read_to_string(set.join("skillset.json")).unwrap()).unwrap();
+    assert_eq!(list["runs"], serde_json::json!(["policy0", "policy1"]));
+    let seed: serde_json::Value = serde_json::from_str(&fs::read_to_string(set.join("policy1/params.json")).unwrap()).unwrap();
+    assert_eq!(seed["config"]["seed"], 20, "seeds 10, 20, … as the released code");
+    // Running it again trains nothing.
+    let o = run(&["multipolicy", "--preset", "swimmer-trpo", "--k", "2", "--set", "batch_size=400",
+        "--set", "max_path_length=100", "--set", "n_iterations=1", "--out", set.to_str().unwrap()]);
+    assert!(o.status.success() && stderr(&o).contains("already trained"), "{}", stderr(&o));
+    let dir = scratch("hier-multi-run");
+    let o = tiny_hier(&dir, "swimmer-maze1-hier", &set, 1);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let ck: serde_json::Value = serde_json::from_str(&fs::read_to_string(dir.join("checkpoint.json")).unwrap()).unwrap();
+    assert_eq!(ck["action_dim"], 2);
+    for d in [snn, set, dir] {
+        fs::remove_dir_all(d).unwrap();
+    }
+}
+
+#[test]
+fn hier_refuses_skills_that_do_not_fit() {
+    let snake = tiny_skills("hier-snake", "snake-snn-bilinear-mi");
+    let flat = tiny_skills("hier-flat", "swimmer-trpo");
+    let empty = scratch("hier-empty");
+    fs::create_dir_all(&empty).unwrap();
+    for (skills, want) in [(&snake, "trained for robot `snake`"), (&flat, "holds a flat policy"), (&empty, "holds no skills")] {
+        let out = scratch("hier-refused");
+        let o = tiny_hier(&out, "swimmer-maze0-hier", skills, 1);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains(want), "expected `{want}`: {}", stderr(&o));
+        assert!(!out.exists(), "no run directory is created for refused skills");
+    }
+    let o = run(&["hier", "--preset", "swimmer-maze0-com", "--skills", snake.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("switch_time"), "{}", stderr(&o));
+    for d in [snake, flat, empty] {
+        fs::remove_dir_all(d).unwrap();
+    }
+}
+
+#[test]
+fn hier_resumes_bitwise() {
+    let snn = tiny_skills("hier-resume-snn", "swimmer-snn-bilinear");
+    let (full, cut) = (scratch("hier-resume-full"), scratch("hier-resume-cut"));
+    assert!(tiny_hier(&full, "swimmer-gather-hier", &snn, 4).status.success());
+    // The crash state: the run stopped after 2 iterations, then is resumed to 4.
+    assert!(tiny_hier(&cut, "swimmer-gather-hier", &snn, 2).status.success());
+    let p = fs::read_to_string(cut.join("params.json")).unwrap();
+    fs::write(cut.join("params.json"), p.replace("\"n_iterations\": 2", "\"n_iterations\": 4")).unwrap();
+    let o = run(&["hier", "--resume", cut.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(csv_without_timing(&cut.join("progress.csv")), csv_without_timing(&full.join("progress.csv")));
+    assert_eq!(fs::read_to_string(cut.join("checkpoint.json")).unwrap(), fs::read_to_string(full.join("checkpoint.json")).unwrap());
+    for d in [snn, full, cut] {
+        fs::remove_dir_all(d).unwrap();
+    }
+}

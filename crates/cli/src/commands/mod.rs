@@ -2,6 +2,8 @@
 
 pub mod bench;
 pub mod explore;
+pub mod hier;
+pub mod multipolicy;
 pub mod presets;
 pub mod pretrain;
 pub mod run_loop;

@@ -40,6 +40,10 @@ impl Mode {
             Mode::Train if config.integration != "none" => Err(InputError::new(
                 "`train` trains a flat Gaussian policy (integration none); SNNs are pre-trained with `snn4hrl pretrain`",
             )),
+            _ if config.switch_time != 0 => Err(InputError::new(format!(
+                "switch_time = {} makes a hierarchy; train it with `snn4hrl hier --skills DIR`",
+                config.switch_time
+            ))),
             _ => Ok(()),
         }
     }
@@ -74,6 +78,18 @@ pub struct Args {
     /// Rollouts of the final visitation plot.
     #[arg(long, default_value_t = 100)]
     pub visit_rollouts: usize,
+}
+
+impl Args {
+    /// A fresh run of `preset` with `seed` into `out` (for `multipolicy`).
+    pub fn fresh(preset: &str, seed: u64, set: Vec<String>, out: PathBuf, threads: Option<usize>) -> Self {
+        Args { preset: Some(preset.into()), resume: None, seed: Some(seed), set, threads, out: Some(out), force: false, visit_rollouts: 100 }
+    }
+
+    /// Resuming the run in `dir` (for `multipolicy`).
+    pub fn resume(dir: PathBuf, threads: Option<usize>) -> Self {
+        Args { preset: None, resume: Some(dir), seed: None, set: Vec::new(), threads, out: None, force: false, visit_rollouts: 100 }
+    }
 }
 
 /// Runs `snn4hrl pretrain`.
@@ -124,7 +140,7 @@ fn start(args: &Args, threads: usize, mode: Mode) -> Result<Started> {
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("runs/{}-seed{}", preset.name, config.seed)));
     let trainer = setup::trainer(&resolved, threads)?;
     let dir = run_dir::create(&out, args.force)?;
-    let params = RunParams { preset: preset.name.clone(), snn4hrl_version: env!("CARGO_PKG_VERSION").into(), config: config.clone() };
+    let params = RunParams { preset: preset.name.clone(), snn4hrl_version: env!("CARGO_PKG_VERSION").into(), config: config.clone(), skills: None };
     write_atomic(&dir.join("params.json"), serde_json::to_string_pretty(&params)?.as_bytes())?;
     let log = CsvLog::create(&dir.join("progress.csv"), &progress::header(config.num_skills))?;
     Ok((params, dir, trainer, log, 0.0))

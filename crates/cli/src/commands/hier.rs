@@ -1,0 +1,222 @@
+//! `snn4hrl hier`: train a manager over frozen skills on a downstream task (paper §4.4).
+//!
+//! The manager (a categorical MLP over the task observation) picks a skill every
+//! `switch_time` robot steps; `batch_size` and `max_path_length` count robot steps (paper:
+//! mazes 1M / 10k, Gather 100k / 5k) and are divided by T for the manager's batch. Outputs as
+//! `pretrain`: params.json (with the skill directory), progress.csv (EnvSteps = robot steps,
+//! SuccessRate for mazes), checkpoint.json, and visitation.png: the robot's CoM during a few
+//! manager rollouts, coloured by the chosen skill, over the maze walls.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use anyhow::Result;
+use snn4hrl_algo::hierarchy::{HierarchicalEnv, SkillSet};
+use snn4hrl_algo::trainable::TrainablePolicy;
+use snn4hrl_algo::sampler::{LatentChoice, PathPolicy, path_rng};
+use snn4hrl_algo::{Trainer, TrainerConfig};
+use snn4hrl_core::Env;
+use snn4hrl_envs::{ObservationKind, TaskEnv};
+use snn4hrl_nn::CategoricalPolicy;
+
+use crate::checkpoint::Shape;
+use crate::commands::run_loop::{drive, restore};
+use crate::config::{ExperimentConfig, Resolved, RunParams};
+use crate::error::InputError;
+use crate::plot::{self, ColouredPath};
+use crate::run_dir::{self, CsvLog, write_atomic};
+use crate::{presets, progress, setup, skills};
+
+/// Arguments of `snn4hrl hier`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Preset to start from (the `*-hier` presets).
+    #[arg(long, required_unless_present = "resume")]
+    pub preset: Option<String>,
+    /// The skills: an SNN pre-training run, or a Multi-policy skill set directory.
+    #[arg(long, value_name = "DIR", required_unless_present = "resume")]
+    pub skills: Option<PathBuf>,
+    /// Continue the interrupted run in this directory.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["preset", "skills", "seed", "set", "out", "force"])]
+    pub resume: Option<PathBuf>,
+    /// Run seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Override a configuration value (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Run directory (default: runs/PRESET-seedSEED).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Overwrite an existing non-empty run directory.
+    #[arg(long)]
+    pub force: bool,
+    /// Manager rollouts drawn in the final visitation plot.
+    #[arg(long, default_value_t = 5)]
+    pub visit_rollouts: usize,
+}
+
+type HierTrainer = Trainer<HierarchicalEnv<TaskEnv>, CategoricalPolicy>;
+
+fn check(config: &ExperimentConfig) -> Result<(), InputError> {
+    if config.switch_time == 0 {
+        return Err(InputError::new("hier needs switch_time ≥ 1 (use a `*-hier` preset or --set switch_time=T)"));
+    }
+    if config.task == "pretrain" {
+        return Err(InputError::new("hier trains on a downstream task (maze0…maze3, gather), not `pretrain`"));
+    }
+    Ok(())
+}
+
+/// `threads` task environments seen through the skills in `skills_dir`; also the skill kind.
+fn hier_envs(resolved: &Resolved, config: &ExperimentConfig, skills_dir: &Path, threads: usize) -> Result<(Vec<HierarchicalEnv<TaskEnv>>, &'static str)> {
+    let loaded = skills::load(skills_dir)?;
+    if loaded.robot != config.robot {
+        return Err(InputError::new(format!(
+            "the skills in {} were trained for robot `{}` but the task is for `{}`",
+            skills_dir.display(),
+            loaded.robot,
+            config.robot
+        ))
+        .into());
+    }
+    let set: Arc<SkillSet> = Arc::new(loaded.set);
+    let robot_obs = resolved.robot.obs_dim(ObservationKind::Ego);
+    let envs = setup::envs(resolved.task, threads)?
+        .into_iter()
+        .map(|e| HierarchicalEnv::new(e, robot_obs, set.clone(), config.switch_time))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| InputError::new(format!("skills in {}: {e}", skills_dir.display())))?;
+    Ok((envs, loaded.kind))
+}
+
+/// The manager's trainer: T-step chunks over `threads` task environments.
+fn build(resolved: &Resolved, config: &ExperimentConfig, skills_dir: &Path, threads: usize) -> Result<(HierTrainer, Shape)> {
+    let (envs, kind) = hier_envs(resolved, config, skills_dir, threads)?;
+    let k = envs[0].action_dim();
+    let obs_dim = resolved.task.obs_dim();
+    let manager = CategoricalPolicy::new(obs_dim, &config.hidden_sizes, k);
+    let t = config.switch_time;
+    let trainer_config = TrainerConfig {
+        batch_size: config.batch_size.div_ceil(t),
+        max_path_length: config.max_path_length.div_ceil(t),
+        mi_bonus_coef: 0.0,
+        ..resolved.trainer.clone()
+    };
+    eprintln!(
+        "hier: {} skills ({}) from {}, T = {t}, manager batch {} decisions, path ≤ {} decisions",
+        k,
+        kind,
+        skills_dir.display(),
+        trainer_config.batch_size,
+        trainer_config.max_path_length
+    );
+    Ok((Trainer::new(manager, trainer_config, envs), Shape::manager(obs_dim, k, &config.hidden_sizes)))
+}
+
+/// Runs `snn4hrl hier`.
+pub fn run(args: Args) -> Result<()> {
+    let threads = setup::threads(args.threads)?;
+    let header = progress::header(0);
+    let (params, dir, mut trainer, shape, mut log, offset) = match &args.resume {
+        Some(dir) => {
+            let params = RunParams::load(dir)?;
+            check(&params.config)?;
+            let skills_dir = PathBuf::from(params.skills.clone().ok_or_else(|| InputError::new(format!("{}: not a hier run (no skills recorded)", dir.display())))?);
+            let resolved = params.config.resolve()?;
+            let (mut trainer, shape) = build(&resolved, &params.config, &skills_dir, threads)?;
+            let (log, offset) = if dir.join("checkpoint.json").exists() {
+                restore(&mut trainer, &shape, &params.config.robot, dir, &header)?
+            } else {
+                (CsvLog::create(&dir.join("progress.csv"), &header)?, 0.0)
+            };
+            (params, dir.clone(), trainer, shape, log, offset)
+        }
+        None => {
+            let preset = presets::find(args.preset.as_deref().expect("clap requires --preset"))?;
+            let mut config = preset.config;
+            if let Some(seed) = args.seed {
+                config.seed = seed;
+            }
+            for s in &args.set {
+                config.set(s)?;
+            }
+            let resolved = config.resolve()?;
+            check(&config)?;
+            let skills_dir = skills::absolute(args.skills.as_deref().expect("clap requires --skills"));
+            let (trainer, shape) = build(&resolved, &config, &skills_dir, threads)?;
+            let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("runs/{}-seed{}", preset.name, config.seed)));
+            let dir = run_dir::create(&out, args.force)?;
+            let params = RunParams {
+                preset: preset.name.clone(),
+                snn4hrl_version: env!("CARGO_PKG_VERSION").into(),
+                config,
+                skills: Some(skills_dir.display().to_string()),
+            };
+            write_atomic(&dir.join("params.json"), serde_json::to_string_pretty(&params)?.as_bytes())?;
+            let log = CsvLog::create(&dir.join("progress.csv"), &header)?;
+            (params, dir, trainer, shape, log, 0.0)
+        }
+    };
+    eprintln!(
+        "hier {} on {} (seed {}), {} iterations, {} threads → {}",
+        params.preset,
+        params.config.task,
+        params.config.seed,
+        params.config.n_iterations,
+        threads,
+        dir.display()
+    );
+    drive(&mut trainer, &shape, &params.config.robot, &dir, &mut log, offset, params.config.n_iterations as u64)?;
+    let resolved = params.config.resolve()?;
+    draw(&mut trainer, &resolved, &params, &dir.join("visitation.png"), args.visit_rollouts)?;
+    println!("visitation plot: {}", dir.join("visitation.png").display());
+    Ok(())
+}
+
+/// Rolls out the trained manager `rollouts` times with the robot's CoM recorded and draws it,
+/// coloured by skill; prints the success rate and how often each skill was chosen.
+fn draw(trainer: &mut HierTrainer, resolved: &Resolved, params: &RunParams, out: &Path, rollouts: usize) -> Result<()> {
+    let skills_dir = Path::new(params.skills.as_deref().unwrap_or(""));
+    let mut env = hier_envs(resolved, &params.config, skills_dir, 1)?.0.pop().expect("one env");
+    let k = trainer.policy.choices();
+    let actor = trainer.policy.actor(&trainer.params, LatentChoice::Uniform);
+    let mut scratch = Default::default();
+    let (mut obs, mut next, mut action) = (vec![0.0; env.obs_dim()], vec![0.0; env.obs_dim()], vec![0.0; k]);
+    let mut segments: Vec<ColouredPath> = Vec::new();
+    let (mut successes, mut uses) = (0, vec![0usize; k]);
+    let max_decisions = params.config.max_path_length.div_ceil(params.config.switch_time);
+    env.record_trace();
+    for r in 0..rollouts {
+        let mut rng = path_rng(params.config.seed, u64::MAX - 2, r as u64);
+        env.reset(&mut rng, &mut obs);
+        let mut last = env.com();
+        for _ in 0..max_decisions {
+            actor.act(&obs, 0, &mut rng, &mut scratch, &mut action);
+            let s = env.step(&action, &mut next);
+            std::mem::swap(&mut obs, &mut next);
+            let trace = env.take_trace();
+            if let Some((_, skill)) = trace.first() {
+                uses[*skill] += 1;
+                let mut points = vec![last];
+                points.extend(trace.iter().map(|(c, _)| *c));
+                last = *points.last().expect("non-empty");
+                segments.push(ColouredPath { latent: *skill, points });
+            }
+            if s.done {
+                successes += 1;
+                break;
+            }
+        }
+    }
+    let title = format!("{} — {} manager rollouts, CoM coloured by skill", params.preset, rollouts);
+    plot::visitation_png(out, &title, &segments, k, &crate::commands::visit::task_walls(&resolved.task))?;
+    println!("episodes ended by the task (maze: goal reached): {successes}/{rollouts}");
+    let total: usize = uses.iter().sum::<usize>().max(1);
+    let share: Vec<String> = uses.iter().enumerate().map(|(i, u)| format!("{i}: {:.0}%", 100.0 * *u as f64 / total as f64)).collect();
+    println!("skill choices: {}", share.join(", "));
+    Ok(())
+}

@@ -1,0 +1,105 @@
+//! Loading frozen skills for a hierarchy.
+//!
+//! A skill directory is either
+//! * an SNN pre-training run (`params.json` + `checkpoint.json` with `num_skills ≥ 1`): skill `k`
+//!   is the SNN with latent `k`; or
+//! * a Multi-policy skill set: `skillset.json` listing K flat pre-training runs
+//!   (`{"format": "snn4hrl-skillset", "version": 1, "robot": "swimmer", "runs": ["policy0", …]}`,
+//!   paths relative to the skill directory), written by `snn4hrl multipolicy`.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use snn4hrl_algo::hierarchy::SkillSet;
+use snn4hrl_nn::GaussianPolicy;
+
+use crate::checkpoint::{Checkpoint, Shape};
+use crate::config::RunParams;
+use crate::error::InputError;
+
+/// Magic string of `skillset.json`.
+pub const SKILLSET_FORMAT: &str = "snn4hrl-skillset";
+
+/// The `skillset.json` of a Multi-policy skill set.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SkillSetFile {
+    /// Always [`SKILLSET_FORMAT`].
+    pub format: String,
+    /// Format version (1).
+    pub version: u32,
+    /// Robot of every member.
+    pub robot: String,
+    /// Member run directories, relative to the skill directory.
+    pub runs: Vec<String>,
+}
+
+/// Loaded skills and where they come from.
+pub struct LoadedSkills {
+    /// The skills.
+    pub set: SkillSet,
+    /// Their robot.
+    pub robot: String,
+    /// `snn` or `multi-policy`.
+    pub kind: &'static str,
+}
+
+/// One trained Gaussian policy from a run directory.
+fn load_policy(dir: &Path) -> Result<(String, GaussianPolicy, Vec<f64>), InputError> {
+    let params = RunParams::load(dir)?;
+    if params.config.task != "pretrain" || params.config.observation != "ego" {
+        return Err(InputError::new(format!(
+            "{}: skills must be pre-trained on the pre-training task with the ego observation (task `{}`, observation `{}`)",
+            dir.display(),
+            params.config.task,
+            params.config.observation
+        )));
+    }
+    let resolved = params.config.resolve()?;
+    let policy = GaussianPolicy::new(resolved.policy);
+    let ck = Checkpoint::load(&dir.join("checkpoint.json"), &params.config.robot, &Shape::from(policy.spec()), policy.param_count())?;
+    Ok((params.config.robot, policy, ck.params))
+}
+
+/// Loads the skills in `dir` (see the module docs).
+pub fn load(dir: &Path) -> Result<LoadedSkills, InputError> {
+    let list = dir.join("skillset.json");
+    if list.exists() {
+        let bytes = std::fs::read(&list).map_err(|e| InputError::new(format!("cannot read {}: {e}", list.display())))?;
+        let file: SkillSetFile =
+            serde_json::from_slice(&bytes).map_err(|e| InputError::new(format!("{} is corrupt: {e}", list.display())))?;
+        if file.format != SKILLSET_FORMAT || file.version != 1 {
+            return Err(InputError::new(format!("{}: not a version-1 {SKILLSET_FORMAT} file", list.display())));
+        }
+        let mut members = Vec::new();
+        for run in &file.runs {
+            let (robot, policy, params) = load_policy(&dir.join(run))?;
+            if robot != file.robot {
+                return Err(InputError::new(format!("{}: skill {run} is for robot `{robot}`, the set for `{}`", list.display(), file.robot)));
+            }
+            members.push((policy, params));
+        }
+        let set = SkillSet::Multi(members);
+        set.validate().map_err(|e| InputError::new(format!("{}: {e}", list.display())))?;
+        return Ok(LoadedSkills { set, robot: file.robot, kind: "multi-policy" });
+    }
+    if !dir.join("params.json").exists() {
+        return Err(InputError::new(format!(
+            "{} holds no skills: expected an SNN pre-training run (params.json) or a Multi-policy skillset.json",
+            dir.display()
+        )));
+    }
+    let (robot, policy, params) = load_policy(dir)?;
+    if policy.spec().latent_dim == 0 {
+        return Err(InputError::new(format!(
+            "{} holds a flat policy; use an SNN run, or a Multi-policy skill set from `snn4hrl multipolicy`",
+            dir.display()
+        )));
+    }
+    Ok(LoadedSkills { set: SkillSet::Snn { policy, params }, robot, kind: "snn" })
+}
+
+/// Absolute form of `dir` for recording in params.json.
+pub fn absolute(dir: &Path) -> PathBuf {
+    std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf())
+}
