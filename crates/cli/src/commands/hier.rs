@@ -20,12 +20,12 @@ use snn4hrl_envs::{ObservationKind, TaskEnv};
 use snn4hrl_nn::CategoricalPolicy;
 
 use crate::checkpoint::Shape;
-use crate::commands::run_loop::{drive, restore};
+use crate::commands::run_loop::{RunArgs, configure, create_run, drive, restore};
 use crate::config::{ExperimentConfig, Resolved, RunParams};
 use crate::error::InputError;
 use crate::plot::{self, ColouredPath};
-use crate::run_dir::{self, CsvLog, write_atomic};
-use crate::{presets, progress, setup, skills};
+use crate::run_dir::CsvLog;
+use crate::{progress, setup, skills};
 
 /// Arguments of `snn4hrl hier`.
 #[derive(clap::Args)]
@@ -39,21 +39,9 @@ pub struct Args {
     /// Continue the interrupted run in this directory.
     #[arg(long, value_name = "DIR", conflicts_with_all = ["preset", "skills", "seed", "set", "out", "force"])]
     pub resume: Option<PathBuf>,
-    /// Run seed.
-    #[arg(long)]
-    pub seed: Option<u64>,
-    /// Override a configuration value (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub set: Vec<String>,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
-    pub threads: Option<usize>,
-    /// Run directory (default: runs/PRESET-seedSEED).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Overwrite an existing non-empty run directory.
-    #[arg(long)]
-    pub force: bool,
+    /// Seed, overrides, threads, output directory.
+    #[command(flatten)]
+    pub run: RunArgs,
     /// Manager rollouts drawn in the final visitation plot.
     #[arg(long, default_value_t = 5)]
     pub visit_rollouts: usize,
@@ -119,7 +107,7 @@ fn build(resolved: &Resolved, config: &ExperimentConfig, skills_dir: &Path, thre
 
 /// Runs `snn4hrl hier`.
 pub fn run(args: Args) -> Result<()> {
-    let threads = setup::threads(args.threads)?;
+    let threads = setup::threads(args.run.threads)?;
     let header = progress::header(0);
     let (params, dir, mut trainer, shape, mut log, offset) = match &args.resume {
         Some(dir) => {
@@ -136,28 +124,17 @@ pub fn run(args: Args) -> Result<()> {
             (params, dir.clone(), trainer, shape, log, offset)
         }
         None => {
-            let preset = presets::find(args.preset.as_deref().expect("clap requires --preset"))?;
-            let mut config = preset.config;
-            if let Some(seed) = args.seed {
-                config.seed = seed;
-            }
-            for s in &args.set {
-                config.set(s)?;
-            }
-            let resolved = config.resolve()?;
+            let (preset, config, resolved) = configure(args.preset.as_deref().expect("clap requires --preset"), &args.run)?;
             check(&config)?;
             let skills_dir = skills::absolute(args.skills.as_deref().expect("clap requires --skills"));
             let (trainer, shape) = build(&resolved, &config, &skills_dir, threads)?;
-            let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("runs/{}-seed{}", preset.name, config.seed)));
-            let dir = run_dir::create(&out, args.force)?;
             let params = RunParams {
-                preset: preset.name.clone(),
+                preset,
                 snn4hrl_version: env!("CARGO_PKG_VERSION").into(),
                 config,
                 skills: Some(skills_dir.display().to_string()),
             };
-            write_atomic(&dir.join("params.json"), serde_json::to_string_pretty(&params)?.as_bytes())?;
-            let log = CsvLog::create(&dir.join("progress.csv"), &header)?;
+            let (dir, log) = create_run(&args.run, &params, &header)?;
             (params, dir, trainer, shape, log, 0.0)
         }
     };

@@ -17,9 +17,9 @@ use snn4hrl_envs::TaskEnv;
 use crate::checkpoint::Shape;
 use crate::config::RunParams;
 use crate::error::InputError;
-use crate::run_dir::{self, CsvLog, write_atomic};
-use crate::commands::run_loop::{drive, restore};
-use crate::{presets, progress, setup};
+use crate::run_dir::CsvLog;
+use crate::commands::run_loop::{RunArgs, configure, create_run, drive, restore};
+use crate::{progress, setup};
 
 /// Which subcommand is running: the same loop serves both.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -60,21 +60,9 @@ pub struct Args {
     /// Continue the interrupted run in this directory (takes its configuration from params.json).
     #[arg(long, value_name = "DIR", conflicts_with_all = ["preset", "seed", "set", "out", "force"])]
     pub resume: Option<PathBuf>,
-    /// Run seed (overrides the preset's).
-    #[arg(long)]
-    pub seed: Option<u64>,
-    /// Override a configuration value, e.g. `--set batch_size=10000` (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub set: Vec<String>,
-    /// Worker threads (default: all cores). Results are identical for any value.
-    #[arg(long)]
-    pub threads: Option<usize>,
-    /// Run directory (default: runs/PRESET-seedSEED).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Overwrite an existing non-empty run directory.
-    #[arg(long)]
-    pub force: bool,
+    /// Seed, overrides, threads, output directory.
+    #[command(flatten)]
+    pub run: RunArgs,
     /// Rollouts of the final visitation plot.
     #[arg(long, default_value_t = 100)]
     pub visit_rollouts: usize,
@@ -83,18 +71,18 @@ pub struct Args {
 impl Args {
     /// A fresh run of `preset` with `seed` into `out` (for `multipolicy`).
     pub fn fresh(preset: &str, seed: u64, set: Vec<String>, out: PathBuf, threads: Option<usize>) -> Self {
-        Args { preset: Some(preset.into()), resume: None, seed: Some(seed), set, threads, out: Some(out), force: false, visit_rollouts: 100 }
+        Args { preset: Some(preset.into()), resume: None, run: RunArgs { seed: Some(seed), set, threads, out: Some(out), force: false }, visit_rollouts: 100 }
     }
 
     /// Resuming the run in `dir` (for `multipolicy`).
     pub fn resume(dir: PathBuf, threads: Option<usize>) -> Self {
-        Args { preset: None, resume: Some(dir), seed: None, set: Vec::new(), threads, out: None, force: false, visit_rollouts: 100 }
+        Args { preset: None, resume: Some(dir), run: RunArgs { seed: None, set: Vec::new(), threads, out: None, force: false }, visit_rollouts: 100 }
     }
 }
 
 /// Runs `snn4hrl pretrain`.
 pub fn run(args: Args, mode: Mode) -> Result<()> {
-    let threads = setup::threads(args.threads)?;
+    let threads = setup::threads(args.run.threads)?;
     let (params, dir, mut trainer, mut log, time_offset) = match &args.resume {
         Some(dir) => resume(dir, threads, mode)?,
         None => start(&args, threads, mode)?,
@@ -127,22 +115,11 @@ type Started = (RunParams, PathBuf, Trainer<TaskEnv>, CsvLog, f64);
 
 /// A fresh run: resolve the configuration, create the directory, write params.json.
 fn start(args: &Args, threads: usize, mode: Mode) -> Result<Started> {
-    let preset = presets::find(args.preset.as_deref().expect("clap requires --preset without --resume"))?;
-    let mut config = preset.config;
-    if let Some(seed) = args.seed {
-        config.seed = seed;
-    }
-    for s in &args.set {
-        config.set(s)?;
-    }
-    let resolved = config.resolve()?;
+    let (preset, config, resolved) = configure(args.preset.as_deref().expect("clap requires --preset without --resume"), &args.run)?;
     mode.check(&config)?;
-    let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("runs/{}-seed{}", preset.name, config.seed)));
     let trainer = setup::trainer(&resolved, threads)?;
-    let dir = run_dir::create(&out, args.force)?;
-    let params = RunParams { preset: preset.name.clone(), snn4hrl_version: env!("CARGO_PKG_VERSION").into(), config: config.clone(), skills: None };
-    write_atomic(&dir.join("params.json"), serde_json::to_string_pretty(&params)?.as_bytes())?;
-    let log = CsvLog::create(&dir.join("progress.csv"), &progress::header(config.num_skills))?;
+    let params = RunParams { preset, snn4hrl_version: env!("CARGO_PKG_VERSION").into(), config, skills: None };
+    let (dir, log) = create_run(&args.run, &params, &progress::header(params.config.num_skills))?;
     Ok((params, dir, trainer, log, 0.0))
 }
 

@@ -1,8 +1,9 @@
-//! The part every training command shares: run iterations, log a row, checkpoint, guard against
+//! The part every training command shares: the common arguments, the configuration from a
+//! preset, a fresh run directory; run iterations, log a row, checkpoint, guard against
 //! non-finite updates, show progress; and put a trainer back in the state of a checkpoint.
 
 use std::io::IsTerminal;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Result;
@@ -13,9 +14,55 @@ use snn4hrl_algo::trainable::TrainablePolicy;
 use snn4hrl_core::Env;
 
 use crate::checkpoint::{Checkpoint, Shape};
+use crate::config::{ExperimentConfig, Resolved, RunParams};
 use crate::error::InputError;
-use crate::progress;
-use crate::run_dir::CsvLog;
+use crate::run_dir::{self, CsvLog, write_atomic};
+use crate::{presets, progress};
+
+/// Arguments every training command takes.
+#[derive(clap::Args)]
+pub struct RunArgs {
+    /// Run seed (overrides the preset's).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Override a configuration value, e.g. `--set batch_size=10000` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Worker threads (default: all cores). Results are identical for any value.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Run directory (default: runs/PRESET-seedSEED).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Overwrite an existing non-empty run directory.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// The configuration of `preset` after `--seed` and `--set`, checked: (preset name, config,
+/// typed pieces).
+pub fn configure(preset: &str, run: &RunArgs) -> Result<(String, ExperimentConfig, Resolved)> {
+    let preset = presets::find(preset)?;
+    let mut config = preset.config;
+    if let Some(seed) = run.seed {
+        config.seed = seed;
+    }
+    for s in &run.set {
+        config.set(s)?;
+    }
+    let resolved = config.resolve()?;
+    Ok((preset.name, config, resolved))
+}
+
+/// Creates the run directory (`--out`, or runs/PRESET-seedSEED), writes params.json and the
+/// header of progress.csv.
+pub fn create_run(run: &RunArgs, params: &RunParams, header: &[String]) -> Result<(PathBuf, CsvLog)> {
+    let out = run.out.clone().unwrap_or_else(|| PathBuf::from(format!("runs/{}-seed{}", params.preset, params.config.seed)));
+    let dir = run_dir::create(&out, run.force)?;
+    write_atomic(&dir.join("params.json"), serde_json::to_string_pretty(params)?.as_bytes())?;
+    let log = CsvLog::create(&dir.join("progress.csv"), header)?;
+    Ok((dir, log))
+}
 
 /// A run stops after this many consecutive iterations rejected for non-finite values.
 pub const MAX_CONSECUTIVE_NONFINITE: u32 = 5;
