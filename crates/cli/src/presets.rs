@@ -149,11 +149,12 @@ fn downstream() -> Vec<Preset> {
 /// The preset called `name`.
 pub fn find(name: &str) -> Result<Preset, InputError> {
     let presets = all();
-    let names: Vec<String> = presets.iter().map(|p| p.name.clone()).collect();
-    presets
-        .into_iter()
-        .find(|p| p.name == name)
-        .ok_or_else(|| InputError::new(format!("unknown preset `{name}`; `snn4hrl presets` lists them ({})", names.join(", "))))
+    let common = |a: &str| a.chars().zip(name.chars()).take_while(|(x, y)| x == y).count();
+    let best = presets.iter().map(|p| common(&p.name)).max().unwrap_or(0);
+    let near: Vec<&str> = presets.iter().filter(|p| best >= 3 && common(&p.name) == best).map(|p| p.name.as_str()).take(6).collect();
+    let hint = if near.is_empty() { String::new() } else { format!(" (closest: {})", near.join(", ")) };
+    let message = format!("unknown preset `{name}`{hint}; `snn4hrl presets` lists all {}", presets.len());
+    presets.into_iter().find(|p| p.name == name).ok_or_else(|| InputError::new(message))
 }
 
 #[cfg(test)]
