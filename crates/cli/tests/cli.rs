@@ -197,33 +197,60 @@ fn presets_lists_paper_and_code_variants() {
     assert!(s.lines().all(|l| l.contains('[')), "every preset names its source");
 }
 
-#[test]
-fn killed_at_random_moments_then_resumed_matches_an_uninterrupted_run() {
-    let reference = scratch("resume-ref");
-    let args = |out: &Path| -> Vec<String> {
-        ["pretrain", "--preset", "swimmer-snn-bilinear-mi", "--seed", "8", "--threads", "2",
-            "--set", "batch_size=400", "--set", "max_path_length=100", "--set", "n_iterations=8",
-            "--visit-rollouts", "6", "--out", out.to_str().unwrap()]
-            .iter().map(|s| s.to_string()).collect()
-    };
+/// Runs `args(out)` to completion once, then five times killed with SIGKILL at pseudo-random
+/// moments spread over the run and resumed with `resume_cmd`; every resumed run must reach the
+/// same rows and checkpoint. Returns the reference rows and checkpoint.
+fn kill_and_resume(name: &str, args: &dyn Fn(&Path) -> Vec<String>, resume_cmd: &str) -> (Vec<Vec<String>>, String) {
+    let reference = scratch(&format!("{name}-ref"));
     let started = std::time::Instant::now();
     let o = Command::new(BIN).args(args(&reference)).output().unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
     let full_secs = started.elapsed().as_secs_f64();
     let want_rows = csv_without_timing(&reference.join("progress.csv"));
     let want_ck = fs::read_to_string(reference.join("checkpoint.json")).unwrap();
-    assert_eq!(want_rows.len(), 8);
-
-    // Kill points spread over the whole run (a few of them land before the first checkpoint or
-    // after the last one); the fractions are pseudo-random but printed for reproduction.
     let seed = std::process::id() as u64;
     let mut x = seed;
     let fractions: Vec<f64> = (0..5).map(|i| {
         x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         (i as f64 + (x >> 11) as f64 / (1u64 << 53) as f64) / 5.0
     }).collect();
-    eprintln!("kill fractions (seed {seed}): {fractions:?}");
+    eprintln!("{name}: kill fractions (seed {seed}): {fractions:?}");
+    for (k, f) in fractions.iter().enumerate() {
+        let dir = scratch(&format!("{name}-{k}"));
+        let mut child = Command::new(BIN).args(args(&dir)).stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null()).spawn().unwrap();
+        std::thread::sleep(std::time::Duration::from_secs_f64(f * full_secs));
+        let _ = child.kill(); // SIGKILL
+        let _ = child.wait();
+        if !dir.join("params.json").exists() {
+            eprintln!("{name}: kill at {f:.2}: before params.json, nothing to resume");
+            continue;
+        }
+        let at = fs::read_to_string(dir.join("checkpoint.json")).ok()
+            .and_then(|c| serde_json::from_str::<serde_json::Value>(&c).ok())
+            .map(|c| c["iterations_done"].to_string()).unwrap_or_else(|| "none".into());
+        eprintln!("{name}: kill at {f:.2}: checkpoint at iteration {at}");
+        let o = run(&[resume_cmd, "--resume", dir.to_str().unwrap(), "--threads", "1"]);
+        assert!(o.status.success(), "resume after {f:.2} of the run: {}", stderr(&o));
+        assert_eq!(csv_without_timing(&dir.join("progress.csv")), want_rows, "rows after a kill at {f:.2}");
+        assert_eq!(fs::read_to_string(dir.join("checkpoint.json")).unwrap(), want_ck, "policy after a kill at {f:.2}");
+        assert!(dir.join("visitation.png").exists());
+        fs::remove_dir_all(&dir).unwrap();
+    }
+    fs::remove_dir_all(&reference).unwrap();
+    (want_rows, want_ck)
+}
 
+#[test]
+fn killed_at_random_moments_then_resumed_matches_an_uninterrupted_run() {
+    let args = |out: &Path| -> Vec<String> {
+        ["pretrain", "--preset", "swimmer-snn-bilinear-mi", "--seed", "8", "--threads", "2",
+            "--set", "batch_size=400", "--set", "max_path_length=100", "--set", "n_iterations=8",
+            "--visit-rollouts", "6", "--out", out.to_str().unwrap()]
+            .iter().map(|s| s.to_string()).collect()
+    };
+    let (want_rows, want_ck) = kill_and_resume("resume", &args, "pretrain");
+    assert_eq!(want_rows.len(), 8);
     // A crash state built by hand, independent of timing: checkpoint after iteration 3, the row
     // of iteration 3 written (its checkpoint "never happened"), and a torn fifth row.
     let crashed = scratch("resume-crafted");
@@ -244,29 +271,20 @@ fn killed_at_random_moments_then_resumed_matches_an_uninterrupted_run() {
     assert_eq!(csv_without_timing(&crashed.join("progress.csv")), want_rows);
     assert_eq!(fs::read_to_string(crashed.join("checkpoint.json")).unwrap(), want_ck);
     fs::remove_dir_all(&crashed).unwrap();
-    for (k, f) in fractions.iter().enumerate() {
-        let dir = scratch(&format!("resume-{k}"));
-        let mut child = Command::new(BIN).args(args(&dir)).stdout(std::process::Stdio::null())
-            .stderr(std::process::Stdio::null()).spawn().unwrap();
-        std::thread::sleep(std::time::Duration::from_secs_f64(f * full_secs));
-        let _ = child.kill(); // SIGKILL
-        let _ = child.wait();
-        if !dir.join("params.json").exists() {
-            eprintln!("kill at {f:.2}: before params.json, nothing to resume");
-            continue;
-        }
-        let at = fs::read_to_string(dir.join("checkpoint.json")).ok()
-            .and_then(|c| serde_json::from_str::<serde_json::Value>(&c).ok())
-            .map(|c| c["iterations_done"].to_string()).unwrap_or_else(|| "none".into());
-        eprintln!("kill at {f:.2}: checkpoint at iteration {at}");
-        let o = run(&["pretrain", "--resume", dir.to_str().unwrap(), "--threads", "1"]);
-        assert!(o.status.success(), "resume after {f:.2} of the run: {}", stderr(&o));
-        assert_eq!(csv_without_timing(&dir.join("progress.csv")), want_rows, "rows after a kill at {f:.2}");
-        assert_eq!(fs::read_to_string(dir.join("checkpoint.json")).unwrap(), want_ck, "policy after a kill at {f:.2}");
-        assert!(dir.join("visitation.png").exists());
-        fs::remove_dir_all(&dir).unwrap();
-    }
-    fs::remove_dir_all(&reference).unwrap();
+}
+
+#[test]
+fn hier_killed_at_random_moments_then_resumed_matches_an_uninterrupted_run() {
+    let snn = tiny_skills("hier-kill-snn", "swimmer-snn-bilinear-mi");
+    let skills = snn.to_str().unwrap().to_string();
+    let args = move |out: &Path| -> Vec<String> {
+        ["hier", "--preset", "swimmer-gather-hier", "--skills", &skills, "--seed", "4", "--threads", "2",
+            "--set", "batch_size=600", "--set", "max_path_length=200", "--set", "switch_time=10",
+            "--set", "n_iterations=8", "--visit-rollouts", "2", "--out", out.to_str().unwrap()]
+            .iter().map(|s| s.to_string()).collect()
+    };
+    assert_eq!(kill_and_resume("hier-kill", &args, "hier").0.len(), 8);
+    fs::remove_dir_all(&snn).unwrap();
 }
 
 #[test]
