@@ -26,8 +26,9 @@ const GATHER_BENCH: &str = "paper appendix / Duan et al. 2016 benchmark (path 50
 /// Every preset, in display order.
 pub fn all() -> Vec<Preset> {
     let mut out = Vec::new();
-    for robot in ["swimmer", "snake"] {
-        // Paper: Swimmer figures use α_H = 0.01; the Snake appendix pre-trains with α_H = 0.05.
+    for robot in ["swimmer", "snake", "ant"] {
+        // Paper: Swimmer figures use α_H = 0.01; the Snake appendix pre-trains with α_H = 0.05;
+        // the Ant appendix tries several, so the code's 0.05 is the default.
         let paper_alpha = if robot == "swimmer" { 0.01 } else { 0.05 };
         let variants: [(&str, &str, usize, f64, String); 4] = [
             ("trpo", "none", 0, 0.0, format!("flat Gaussian policy trained with TRPO on the {robot} speed reward")),
@@ -60,6 +61,22 @@ pub fn all() -> Vec<Preset> {
         }
     }
     out.extend(downstream());
+    out.push(Preset {
+        name: "ant-gather-hier".into(),
+        description: "manager over frozen Ant skills (--skills) on Gather (R = 10), T = 10: rollouts end when the Ant falls (−10)".into(),
+        source: GATHER,
+        config: ExperimentConfig {
+            robot: "ant".into(),
+            task: "gather".into(),
+            integration: "none".into(),
+            num_skills: 0,
+            batch_size: 100_000,
+            max_path_length: 5000,
+            switch_time: 10,
+            n_iterations: 200,
+            ..ExperimentConfig::default()
+        },
+    });
     out
 }
 

@@ -186,6 +186,19 @@ fn bad_input_is_a_clear_error_with_exit_code_2_and_changes_nothing() {
 }
 
 #[test]
+fn the_ant_pretrains_and_falls_out_of_episodes() {
+    let dir = scratch("ant");
+    let o = run(&["pretrain", "--preset", "ant-snn-bilinear-mi", "--set", "batch_size=600", "--set", "max_path_length=200",
+        "--set", "n_iterations=2", "--visit-rollouts", "6", "--out", dir.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let ck: serde_json::Value = serde_json::from_str(&fs::read_to_string(dir.join("checkpoint.json")).unwrap()).unwrap();
+    assert_eq!((ck["obs_dim"].as_u64(), ck["action_dim"].as_u64()), (Some(27), Some(8)), "the paper's 27-dimensional Ant");
+    let rows = csv_without_timing(&dir.join("progress.csv"));
+    assert_eq!(rows.len(), 2);
+    fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn presets_lists_paper_and_code_variants() {
     let o = run(&["presets"]);
     assert!(o.status.success());
@@ -303,6 +316,7 @@ fn resume_refuses_a_foreign_or_broken_directory() {
 #[test]
 fn train_runs_flat_trpo_on_the_downstream_tasks() {
     for (preset, obs_dim) in [("swimmer-maze0-com", 48), ("snake-maze2-trpo", 52), ("swimmer-gather-com", 28), ("snake-gather-benchmark-trpo", 32)] {
+        // (obs = robot ego obs + 2 × sensor bins.)
         let dir = scratch(preset);
         let o = run(&["train", "--preset", preset, "--set", "batch_size=300", "--set", "max_path_length=100",
             "--set", "n_iterations=2", "--visit-rollouts", "2", "--out", dir.to_str().unwrap()]);

@@ -4,7 +4,7 @@
 #[derive(Debug, thiserror::Error)]
 pub enum EnvError {
     /// An unknown robot name.
-    #[error("unknown robot `{0}` (known: swimmer, snake)")]
+    #[error("unknown robot `{0}` (known: swimmer, snake, ant)")]
     UnknownRobot(String),
     /// MuJoCo rejected a model.
     #[error("MuJoCo could not compile the {robot} model: {message}")]

@@ -17,14 +17,21 @@ pub struct Sim {
     data: MjData<Arc<MjModel>>,
     frame_skip: usize,
     root_body: usize,
+    start_qpos: Vec<f64>,
+    contact_forces: bool,
 }
 
 impl Sim {
-    /// A fresh state of `model`; `root_body` is the body whose subtree is the robot.
-    pub fn new(model: Arc<MjModel>, frame_skip: usize, root_body: usize) -> Self {
+    /// A fresh state of `model`; `root_body` is the body whose subtree is the robot. Resets
+    /// start from `start_qpos` (default: the model's `qpos0`). With `contact_forces`, every
+    /// refresh runs the full `mj_forward` and `mj_rnePostConstraint` so `cfrc_ext` is current
+    /// (the Ant's contact cost).
+    pub fn new(model: Arc<MjModel>, frame_skip: usize, root_body: usize, start_qpos: Option<Vec<f64>>, contact_forces: bool) -> Self {
+        let start_qpos = start_qpos.unwrap_or_else(|| model.qpos0().to_vec());
         let mut data = MjData::new(model);
+        data.qpos_mut().copy_from_slice(&start_qpos);
         data.forward();
-        let mut sim = Sim { data, frame_skip, root_body };
+        let mut sim = Sim { data, frame_skip, root_body, start_qpos, contact_forces };
         sim.refresh();
         sim
     }
@@ -44,15 +51,17 @@ impl Sim {
         self.frame_skip
     }
 
-    /// Resets to `qpos0 + N(0, pos_noise²)`, `qvel = N(0, vel_noise²)` (rllab `MujocoEnv`).
+    /// Resets to `start_qpos + N(0, pos_noise²)`, `qvel = N(0, vel_noise²)` (rllab
+    /// `MujocoEnv`); quaternions of free joints are renormalised (SPEC §2 allows it).
     pub fn reset_with_noise(&mut self, rng: &mut Rng, pos_noise: f64, vel_noise: f64) {
         self.data.reset();
         let nq = self.data.qpos().len();
-        let qpos0: Vec<f64> = self.data.model().qpos0().to_vec();
-        let qpos = self.data.qpos_mut();
+        let mut qpos = vec![0.0; nq];
         for i in 0..nq {
-            qpos[i] = qpos0[i] + pos_noise * rng.normal();
+            qpos[i] = self.start_qpos[i] + pos_noise * rng.normal();
         }
+        self.data.model().normalize_quat(&mut qpos);
+        self.data.qpos_mut().copy_from_slice(&qpos);
         for v in self.data.qvel_mut() {
             *v = vel_noise * rng.normal();
         }
@@ -87,10 +96,26 @@ impl Sim {
     /// Recomputes positions, the CoM and its velocity for the current state (after
     /// [`Sim::step_raw`]).
     pub fn refresh(&mut self) {
-        self.data.kinematics();
-        self.data.com_pos();
-        self.data.com_vel();
+        if self.contact_forces {
+            self.data.forward();
+            self.data.rne_post_constraint();
+        } else {
+            self.data.kinematics();
+            self.data.com_pos();
+            self.data.com_vel();
+        }
         self.data.subtree_vel();
+    }
+
+    /// `Σ clip(cfrc_ext, −1, 1)²` over all bodies (needs `contact_forces`).
+    pub fn contact_force_cost(&self) -> f64 {
+        self.data.cfrc_ext().iter().flatten().map(|f| f.clamp(-1.0, 1.0).powi(2)).sum()
+    }
+
+    /// Root position and orientation quaternion of a free-floating robot (`qpos[0..7]`).
+    pub fn root_quat(&self) -> [f64; 4] {
+        let q = self.data.qpos();
+        [q[3], q[4], q[5], q[6]]
     }
 
     /// Centre of mass of the robot (subtree of the root body), world frame.

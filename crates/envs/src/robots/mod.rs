@@ -1,18 +1,24 @@
 //! The robots of the paper and what a task needs to know about them.
 //!
-//! | robot   | links | qpos | nv | nu | ego obs | full obs | MJCF |
-//! |---------|-------|------|----|----|---------|----------|------|
-//! | swimmer | 3     | 5    | 5  | 2  | 8       | 13       | `assets/swimmer.xml` |
-//! | snake   | 5     | 7    | 7  | 4  | 12      | 17       | `assets/snake.xml` |
+//! | robot   | links | qpos | nv | nu | ego obs | full obs | frame skip | MJCF |
+//! |---------|-------|------|----|----|---------|----------|------------|------|
+//! | swimmer | 3     | 5    | 5  | 2  | 8       | 13       | 50         | `assets/swimmer.xml` |
+//! | snake   | 5     | 7    | 7  | 4  | 12      | 17       | 50         | `assets/snake.xml` |
+//! | ant     | 1 + 4×3 | 15 | 14 | 8  | 27      | 32       | 1          | `assets/ant.xml` |
 //!
 //! Ego observation (SPEC §2.4): `concat(qpos[2:], qvel)` — everything but the root x, y.
 //! Full observation: `concat(qpos, qvel, com)` with the 3-d centre of mass.
+//!
+//! Pre-training reward (SPEC §2.5): Swimmer/Snake `‖v_CoM‖ − c‖clip(a)‖²`; Ant
+//! `‖v_CoM,xy‖ − c‖clip(a)‖² − 5e-4·Σ clip(cfrc_ext, ±1)² + 0.05`, and the Ant falls (ends the
+//! episode) when its state is not finite or the torso height leaves [0.3, 1.0].
 
 use std::str::FromStr;
 use std::sync::Arc;
 
 use mujoco_rs::prelude::{MjModel, MjtObjBase};
 
+use crate::tasks::pretrain::speed_reward;
 use crate::{EnvError, Sim};
 
 /// Which observation a robot reports.
@@ -42,7 +48,12 @@ pub enum Robot {
     Swimmer,
     /// 5-link snake, the swimmer's longer sibling (SPEC §2.2).
     Snake,
+    /// Four-legged ant walking on a floor (SPEC §2.3).
+    Ant,
 }
+
+/// Start pose of the Ant (SPEC §2.3): torso at 0.55, ankles at ±1 rad.
+const ANT_INIT_QPOS: [f64; 15] = [0.0, 0.0, 0.55, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, -1.0, 0.0, -1.0, 0.0, 1.0];
 
 impl FromStr for Robot {
     type Err = EnvError;
@@ -50,6 +61,7 @@ impl FromStr for Robot {
         match s {
             "swimmer" => Ok(Robot::Swimmer),
             "snake" => Ok(Robot::Snake),
+            "ant" => Ok(Robot::Ant),
             _ => Err(EnvError::UnknownRobot(s.to_string())),
         }
     }
@@ -61,6 +73,7 @@ impl Robot {
         match self {
             Robot::Swimmer => "swimmer",
             Robot::Snake => "snake",
+            Robot::Ant => "ant",
         }
     }
 
@@ -70,12 +83,16 @@ impl Robot {
         match self {
             Robot::Swimmer => include_str!("../../assets/swimmer.xml"),
             Robot::Snake => include_str!("../../assets/snake.xml"),
+            Robot::Ant => include_str!("../../assets/ant.xml"),
         }
     }
 
-    /// Physics steps per control step (SPEC §2.1: 50 → control dt 0.05 s).
+    /// Physics steps per control step (SPEC §2.1: 50 → control dt 0.05 s; Ant: 1 × 0.02 s).
     pub fn frame_skip(self) -> usize {
-        50
+        match self {
+            Robot::Swimmer | Robot::Snake => 50,
+            Robot::Ant => 1,
+        }
     }
 
     /// Name of the root body whose subtree CoM is the robot's CoM.
@@ -88,6 +105,11 @@ impl Robot {
         match self {
             Robot::Swimmer => &["torso_geom", "mid_geom", "back_geom"],
             Robot::Snake => &["torso_geom", "mid_geom", "back_geom", "back2_geom", "back3_geom"],
+            Robot::Ant => &[
+                "torso_geom", "aux_1_geom", "left_leg_geom", "left_ankle_geom", "aux_2_geom", "right_leg_geom",
+                "right_ankle_geom", "aux_3_geom", "back_leg_geom", "third_ankle_geom", "aux_4_geom",
+                "rightback_leg_geom", "fourth_ankle_geom",
+            ],
         }
     }
 
@@ -96,17 +118,29 @@ impl Robot {
         match self {
             Robot::Swimmer => 5,
             Robot::Snake => 7,
+            Robot::Ant => 15,
+        }
+    }
+
+    /// Number of generalised velocities.
+    pub fn nv(self) -> usize {
+        match self {
+            Robot::Swimmer | Robot::Snake => self.nq(),
+            Robot::Ant => 14,
         }
     }
 
     /// Number of actuators.
     pub fn nu(self) -> usize {
-        self.nq() - 3
+        match self {
+            Robot::Swimmer | Robot::Snake => self.nq() - 3,
+            Robot::Ant => 8,
+        }
     }
 
     /// Observation length for `kind`.
     pub fn obs_dim(self, kind: ObservationKind) -> usize {
-        let (nq, nv) = (self.nq(), self.nq());
+        let (nq, nv) = (self.nq(), self.nv());
         match kind {
             ObservationKind::Ego => nq - 2 + nv,
             ObservationKind::Full => nq + nv + 3,
@@ -123,7 +157,11 @@ impl Robot {
         let root = model.name_to_id(MjtObjBase::mjOBJ_BODY, self.root_body()).ok_or_else(|| {
             EnvError::MissingBody { robot: self.name().into(), body: self.root_body().into() }
         })?;
-        Ok(Sim::new(model, self.frame_skip(), root))
+        let start = match self {
+            Robot::Ant => Some(ANT_INIT_QPOS.to_vec()),
+            _ => None,
+        };
+        Ok(Sim::new(model, self.frame_skip(), root, start, self == Robot::Ant))
     }
 
     /// Writes the observation of `kind` into `out` (length [`Robot::obs_dim`]).
@@ -144,9 +182,39 @@ impl Robot {
         }
     }
 
-    /// Heading angle used by the task sensors: the root hinge `qpos[2]`.
+    /// Heading angle used by the task sensors: Swimmer/Snake the root hinge `qpos[2]`; Ant the
+    /// body x-axis rotated by the root quaternion, projected on the plane.
     pub fn heading(self, sim: &Sim) -> f64 {
-        sim.qpos()[2]
+        match self {
+            Robot::Swimmer | Robot::Snake => sim.qpos()[2],
+            Robot::Ant => {
+                let [w, x, y, z] = sim.root_quat();
+                (2.0 * (x * y + w * z)).atan2(1.0 - 2.0 * (y * y + z * z))
+            }
+        }
+    }
+
+    /// True when the robot has fallen over (Ant: non-finite state or torso height outside
+    /// [0.3, 1.0]; the swimmers never fall).
+    pub fn has_fallen(self, sim: &Sim) -> bool {
+        match self {
+            Robot::Swimmer | Robot::Snake => false,
+            Robot::Ant => {
+                let finite = sim.qpos().iter().chain(sim.qvel()).all(|v| v.is_finite());
+                !finite || !(0.3..=1.0).contains(&sim.qpos()[2])
+            }
+        }
+    }
+
+    /// The pre-training (proxy) reward of the current state after `action` (SPEC §2.5).
+    pub fn pretrain_reward(self, sim: &Sim, action: &[f64], ctrl_cost_coef: f64) -> f64 {
+        match self {
+            Robot::Swimmer | Robot::Snake => speed_reward(sim.com_velocity(), action, ctrl_cost_coef),
+            Robot::Ant => {
+                let v = sim.com_velocity();
+                speed_reward([v[0], v[1], 0.0], action, ctrl_cost_coef) - 5e-4 * sim.contact_force_cost() + 0.05
+            }
+        }
     }
 }
 

@@ -18,7 +18,7 @@ use mujoco_rs::prelude::MjModel;
 use snn4hrl_core::{Env, Rng, Step};
 
 use crate::robots::{compile, mjcf_with};
-use crate::tasks::pretrain::{scale_action, speed_reward};
+use crate::tasks::pretrain::scale_action;
 use crate::tasks::sensors::gather_readings;
 use crate::{EnvError, ObservationKind, Robot, Sim};
 
@@ -53,6 +53,7 @@ impl GatherConfig {
         let r = match robot {
             Robot::Swimmer => 6.0,
             Robot::Snake => 10.0,
+            Robot::Ant => 10.0,
         };
         GatherConfig {
             robot,
@@ -79,7 +80,9 @@ impl GatherConfig {
         let mut walls = String::new();
         for (k, (x, y, sx, sy)) in [(d, 0.0, 0.1, d), (-d, 0.0, 0.1, d), (0.0, d, d, 0.1), (0.0, -d, d, 0.1)].iter().enumerate() {
             walls.push_str(&format!(
-                "<geom name=\"boundary{k}\" type=\"box\" pos=\"{x} {y} 0\" size=\"{sx} {sy} 0.5\" rgba=\"0.5 0.5 0.5 1\"/>\n"
+                "<geom name=\"boundary{k}\" type=\"box\" pos=\"{x} {y} 0.5\" size=\"{sx} {sy} 0.5\" {} rgba=\"0.5 0.5 0.5 1\"/>\n",
+                // The Ant collides with them (SPEC §6.2); the swimmers pass through, as in the original.
+                if self.robot == Robot::Ant { "contype=\"1\" conaffinity=\"1\"" } else { "contype=\"0\" conaffinity=\"0\"" }
             ));
         }
         mjcf_with(self.robot, &walls, "")
@@ -197,9 +200,13 @@ impl Env for GatherEnv {
         self.bombs.retain(|o| !near(o));
         let mut reward = (apples_before - self.apples.len()) as f64 - (bombs_before - self.bombs.len()) as f64;
         if self.config.coef_inner_rew != 0.0 {
-            reward += self.config.coef_inner_rew * speed_reward(self.sim.com_velocity(), action, self.config.ctrl_cost_coef);
+            reward += self.config.coef_inner_rew * self.config.robot.pretrain_reward(&self.sim, action, self.config.ctrl_cost_coef);
         }
         self.observe(obs);
+        if self.config.robot.has_fallen(&self.sim) {
+            // SPEC §6.2: a fall costs 10 and ends the episode.
+            return Step { reward: reward - 10.0, done: true, com };
+        }
         Step { reward, done: self.apples.is_empty() && self.bombs.is_empty(), com }
     }
 
@@ -251,6 +258,19 @@ mod tests {
         e.set_objects(vec![[0.2, 0.0]], vec![]);
         let s = e.step(&[0.0, 0.0], &mut obs);
         assert!(s.done && s.reward == 1.0);
+    }
+
+    #[test]
+    fn an_ant_that_falls_pays_ten_and_ends_the_episode() {
+        let mut e = GatherEnv::new(GatherConfig::paper(Robot::Ant)).unwrap();
+        assert_eq!(e.obs_dim(), 47);
+        let mut obs = vec![0.0; 47];
+        let mut qpos = e.sim.qpos().to_vec();
+        qpos[2] = 0.1; // torso on the floor
+        e.set_state(&qpos, &vec![0.0; 14]);
+        e.set_objects(vec![[5.0, 5.0]], vec![]);
+        let s = e.step(&[0.0; 8], &mut obs);
+        assert!(s.done && s.reward == -10.0, "{s:?}");
     }
 
     #[test]

@@ -18,7 +18,7 @@ use snn4hrl_core::{Env, Rng, Step};
 
 use crate::robots::{compile, mjcf_with};
 use crate::tasks::maze_layout::{MazeId, MazeLayout, Rect};
-use crate::tasks::pretrain::{scale_action, speed_reward};
+use crate::tasks::pretrain::scale_action;
 use crate::tasks::sensors::maze_readings;
 use crate::{EnvError, ObservationKind, Robot, Sim};
 
@@ -57,6 +57,7 @@ impl MazeConfig {
             cell_size: match robot {
                 Robot::Swimmer => 2.0,
                 Robot::Snake => 7.0,
+                Robot::Ant => 8.0,
             },
             goal_reward: 1.0,
             coef_inner_rew: 0.0,
@@ -76,7 +77,7 @@ impl MazeConfig {
         for (k, w) in layout.walls().iter().enumerate() {
             let [cx, cy] = w.centre();
             bodies.push_str(&format!(
-                "<geom name=\"wall{k}\" type=\"box\" pos=\"{cx} {cy} {zh}\" size=\"{half} {half} {zh}\" rgba=\"0.45 0.45 0.5 1\"/>\n"
+                "<geom name=\"wall{k}\" type=\"box\" pos=\"{cx} {cy} {zh}\" size=\"{half} {half} {zh}\" contype=\"0\" conaffinity=\"0\" rgba=\"0.45 0.45 0.5 1\"/>\n"
             ));
             for g in self.robot.geom_names() {
                 pairs.push_str(&format!("<pair geom1=\"wall{k}\" geom2=\"{g}\"/>\n"));
@@ -178,11 +179,11 @@ impl Env for MazeEnv {
             return Step { reward: self.config.goal_reward, done: true, com };
         }
         let inner = if self.config.coef_inner_rew != 0.0 {
-            self.config.coef_inner_rew * speed_reward(self.sim.com_velocity(), action, self.config.ctrl_cost_coef)
+            self.config.coef_inner_rew * self.config.robot.pretrain_reward(&self.sim, action, self.config.ctrl_cost_coef)
         } else {
             0.0
         };
-        Step { reward: inner, done: false, com }
+        Step { reward: inner, done: self.config.robot.has_fallen(&self.sim), com }
     }
 
     fn com(&self) -> [f64; 2] {
@@ -262,7 +263,7 @@ mod tests {
 
     #[test]
     fn every_maze_and_robot_compiles_with_its_walls() {
-        for robot in [Robot::Swimmer, Robot::Snake] {
+        for robot in [Robot::Swimmer, Robot::Snake, Robot::Ant] {
             for maze in [MazeId::Maze0, MazeId::Maze1, MazeId::Maze2, MazeId::Maze3] {
                 let c = MazeConfig::paper(robot, maze);
                 let e = MazeEnv::new(c).unwrap_or_else(|err| panic!("{robot:?} {maze:?}: {err}"));

@@ -7,7 +7,7 @@
 //! | action | `a ∈ [-1, 1]^nu`, scaled to the control range `±50` and clipped |
 //! | reward | `‖v_CoM‖₂ − ctrl_cost_coef · ‖clip(a, −1, 1)‖²` |
 //! | start | `qpos0 + N(0, 0.01²)`, `qvel ~ N(0, 0.1²)` |
-//! | termination | none; the sampler cuts paths at the maximum path length |
+//! | termination | none for Swimmer/Snake (the sampler cuts paths at the maximum length); the Ant ends when it falls |
 
 use std::sync::Arc;
 
@@ -123,8 +123,8 @@ impl Env for PretrainEnv {
         scale_action(action, &self.ctrl_low, &self.ctrl_high, &mut self.ctrl);
         self.sim.step(&self.ctrl);
         self.config.robot.observe(&self.sim, self.config.observation, obs);
-        let reward = speed_reward(self.sim.com_velocity(), action, self.config.ctrl_cost_coef);
-        Step { reward, done: false, com: self.com() }
+        let reward = self.config.robot.pretrain_reward(&self.sim, action, self.config.ctrl_cost_coef);
+        Step { reward, done: self.config.robot.has_fallen(&self.sim), com: self.com() }
     }
 
     fn com(&self) -> [f64; 2] {
@@ -220,6 +220,53 @@ mod tests {
         // The ego observation is qpos[2:] then qvel.
         assert_eq!(&obs[..3], &e.sim().qpos()[2..]);
         assert_eq!(&obs[3..], e.sim().qvel());
+    }
+
+    #[test]
+    fn ant_dimensions_start_pose_and_reward_terms() {
+        // SPEC §2.3/§2.4: qpos 15, nv 14, nu 8, ego obs 27; starts at torso height 0.55.
+        let mut e = env(Robot::Ant);
+        assert_eq!((e.obs_dim(), e.action_dim()), (27, 8));
+        assert_eq!((e.sim().qpos().len(), e.sim().qvel().len()), (15, 14));
+        assert!((e.sim().qpos()[2] - 0.55).abs() < 1e-12);
+        let mut obs = vec![0.0; 27];
+        e.reset(&mut Rng::new(1), &mut obs);
+        let q = &e.sim().qpos()[3..7];
+        assert!((q.iter().map(|v| v * v).sum::<f64>() - 1.0).abs() < 1e-12, "quaternion renormalised");
+        // Standing still with zero action: reward = speed − 0 − contact cost + 0.05, the speed and
+        // contact cost being what MuJoCo reports.
+        let mut s = e.step(&[0.0; 8], &mut obs);
+        for _ in 0..20 {
+            s = e.step(&[0.0; 8], &mut obs);
+        }
+        let v = e.sim().com_velocity();
+        let want = (v[0] * v[0] + v[1] * v[1]).sqrt() - 5e-4 * e.sim().contact_force_cost() + 0.05;
+        assert!((s.reward - want).abs() < 1e-12, "{} vs {want}", s.reward);
+        assert!(e.sim().contact_force_cost() > 0.0, "the feet touch the floor");
+        assert!(!s.done, "standing is not falling");
+    }
+
+    #[test]
+    fn ant_falls_outside_the_height_band_and_heading_follows_the_quaternion() {
+        let mut e = env(Robot::Ant);
+        let mut qpos = e.sim().qpos().to_vec();
+        // Yaw θ: quaternion (cos θ/2, 0, 0, sin θ/2) → heading θ.
+        let theta: f64 = 0.7;
+        qpos[3..7].copy_from_slice(&[(theta / 2.0).cos(), 0.0, 0.0, (theta / 2.0).sin()]);
+        e.set_state(&qpos, &vec![0.0; 14]);
+        assert!((Robot::Ant.heading(e.sim()) - theta).abs() < 1e-12);
+        assert!(!Robot::Ant.has_fallen(e.sim()));
+        qpos[2] = 0.2;
+        e.set_state(&qpos, &vec![0.0; 14]);
+        assert!(Robot::Ant.has_fallen(e.sim()), "torso below 0.3");
+        qpos[2] = 1.2;
+        e.set_state(&qpos, &vec![0.0; 14]);
+        assert!(Robot::Ant.has_fallen(e.sim()), "torso above 1.0");
+        qpos[2] = f64::NAN;
+        e.set_state(&qpos, &vec![0.0; 14]);
+        assert!(Robot::Ant.has_fallen(e.sim()), "non-finite state");
+        // The swimmers never fall.
+        assert!(!Robot::Swimmer.has_fallen(env(Robot::Swimmer).sim()));
     }
 
     #[test]
