@@ -29,7 +29,9 @@ pub const VERSION: u32 = 1;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PolicyHeader {
-    /// `gaussian` (skills, flat policies) or `categorical` (the manager).
+    /// `gaussian` (skills, flat policies) or `categorical` (the manager); absent in the first
+    /// checkpoints, which were all Gaussian.
+    #[serde(default = "gaussian_kind")]
     pub kind: String,
     /// Hidden widths.
     pub hidden: Vec<usize>,
@@ -37,6 +39,10 @@ pub struct PolicyHeader {
     pub num_skills: usize,
     /// `none`, `concat` or `bilinear`.
     pub integration: String,
+}
+
+fn gaussian_kind() -> String {
+    "gaussian".into()
 }
 
 /// What a checkpoint must match: the policy header and the dimensions.
@@ -96,7 +102,8 @@ pub struct Checkpoint {
     pub iterations_done: u64,
     /// Environment steps when saved.
     pub env_steps: u64,
-    /// Updates rejected for non-finite values when saved.
+    /// Updates rejected for non-finite values when saved (absent in the first checkpoints: 0).
+    #[serde(default)]
     pub nonfinite_updates: u64,
     /// Flat policy parameters.
     pub params: Vec<f64>,

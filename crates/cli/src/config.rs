@@ -18,8 +18,10 @@ const MAX_SKILLS: usize = 1024;
 const MAX_STEPS: usize = 100_000_000;
 
 /// Everything that defines a pre-training run. Defaults are the paper's (SPEC §3–§5, §7).
+/// Keys missing from a `params.json` take these defaults (so run directories written before a
+/// key existed still load); unknown keys are refused.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct ExperimentConfig {
     /// Robot: `swimmer` or `snake`.
     pub robot: String,
@@ -363,6 +365,14 @@ mod tests {
                 let _ = c.resolve();
             }
         }
+    }
+
+    #[test]
+    fn params_written_before_a_key_existed_still_load() {
+        // A params.json of the first release had no `task` (or any downstream key).
+        let old = r#"{"preset":"swimmer-trpo","snn4hrl_version":"0.1.0","config":{"robot":"swimmer","integration":"none","num_skills":0,"seed":3}}"#;
+        let p = RunParams::parse(old.as_bytes(), std::path::Path::new("p")).unwrap();
+        assert_eq!((p.config.task.as_str(), p.config.seed, p.config.switch_time), ("pretrain", 3, 0));
     }
 
     #[test]
