@@ -148,6 +148,7 @@ pub struct HierarchicalEnv<E: Env> {
     scratch: GaussianScratch,
     last_cost: usize,
     trace: Option<Vec<([f64; 2], usize)>>,
+    action_trace: Option<Vec<f64>>,
 }
 
 impl<E: Env> HierarchicalEnv<E> {
@@ -175,6 +176,7 @@ impl<E: Env> HierarchicalEnv<E> {
             scratch: GaussianScratch::default(),
             last_cost: 0,
             trace: None,
+            action_trace: None,
         })
     }
 
@@ -186,6 +188,21 @@ impl<E: Env> HierarchicalEnv<E> {
     /// Starts recording the robot's CoM and the running skill at every robot step (plots).
     pub fn record_trace(&mut self) {
         self.trace = Some(Vec::new());
+    }
+
+    /// Starts recording every robot action (benchmarks replay them on the bare physics).
+    pub fn record_actions(&mut self) {
+        self.action_trace = Some(Vec::new());
+    }
+
+    /// The recorded robot actions since the last call, row-major.
+    pub fn take_actions(&mut self) -> Vec<f64> {
+        self.action_trace.as_mut().map(std::mem::take).unwrap_or_default()
+    }
+
+    /// The wrapped task, mutable.
+    pub fn inner_mut(&mut self) -> &mut E {
+        &mut self.inner
     }
 
     /// The recorded (CoM, skill) pairs since the last call.
@@ -224,6 +241,9 @@ impl<E: Env> Env for HierarchicalEnv<E> {
             cost += 1;
             if let Some(t) = &mut self.trace {
                 t.push((com, k));
+            }
+            if let Some(a) = &mut self.action_trace {
+                a.extend_from_slice(&self.action);
             }
         }
         obs.copy_from_slice(&self.obs);

@@ -436,3 +436,15 @@ fn hier_resumes_bitwise() {
         fs::remove_dir_all(d).unwrap();
     }
 }
+
+#[test]
+fn bench_runs_every_case_on_a_tiny_budget() {
+    // Only that it runs and reports every case (its replays must reproduce the sampled
+    // trajectories or it fails); the numbers are measured in benchmarks, not tests.
+    let o = run(&["bench", "--steps", "1000", "--repeats", "1", "--threads", "2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    for want in ["(b)/(a)", "swimmer-maze0-hier", "swimmer-gather-hier", "scaling 2 threads / 1 thread"] {
+        assert!(out.contains(want), "missing `{want}` in:\n{out}");
+    }
+}

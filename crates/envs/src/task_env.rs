@@ -86,6 +86,13 @@ macro_rules! dispatch {
     };
 }
 
+impl TaskEnv {
+    /// The simulation of whichever task this is.
+    pub fn sim_mut(&mut self) -> &mut crate::Sim {
+        dispatch!(self, e => e.sim_mut())
+    }
+}
+
 impl Env for TaskEnv {
     fn obs_dim(&self) -> usize {
         dispatch!(self, e => e.obs_dim())

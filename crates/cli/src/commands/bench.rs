@@ -6,12 +6,21 @@
 //! (c) full TRPO iterations (sampling, MI bonus, advantages, baseline, update) of a fresh run
 //!     whose first batch is (b)'s batch bit for bit (same seed, same parameters).
 //! Each at 1 thread and at all threads, in one run, with (b)/(a), (c)/(a) and the thread scaling.
+//!
+//! Downstream case (d): hierarchical sampling on Maze 0 (T = 500) and Gather (T = 10) — an
+//! untrained manager over an untrained bilinear SNN's 6 skills, paths of 2,500 robot steps —
+//! against (a′) the same robot controls replayed on the bare physics from the same start states.
 
 use std::time::Instant;
 
 use anyhow::Result;
-use snn4hrl_algo::sampler::path_rng;
-use snn4hrl_core::Batch;
+use std::sync::Arc;
+
+use snn4hrl_algo::hierarchy::{HierarchicalEnv, SkillSet};
+use snn4hrl_algo::sampler::{LatentChoice, PathPolicy, path_rng};
+use snn4hrl_algo::trainable::TrainablePolicy;
+use snn4hrl_core::{Batch, Env, Rng};
+use snn4hrl_nn::{CategoricalPolicy, GaussianPolicy, LatentIntegration, PolicySpec};
 use snn4hrl_envs::{TaskConfig, scale_action};
 
 use crate::error::InputError;
@@ -95,6 +104,21 @@ pub fn run(args: Args) -> Result<()> {
             r.trpo / r.raw
         );
     }
+    println!("downstream (robot steps/s)       threads  (a') raw physics  (d) hierarchy sampling  (d)/(a')");
+    for preset in ["swimmer-maze0-hier", "swimmer-gather-hier"] {
+        for &t in &counts {
+            let (mut raw, mut sampled) = (0.0f64, 0.0f64);
+            for _ in 0..args.repeats.max(1) {
+                let (d, a, same) = downstream(preset, t, args.steps)?;
+                if !same {
+                    anyhow::bail!("the raw-physics replay of {preset} did not reproduce the sampled trajectories");
+                }
+                raw = raw.max(a);
+                sampled = sampled.max(d);
+            }
+            println!("{preset:<32} {t:>7}  {raw:>16.0}  {sampled:>22.0}  {:>8.3}", sampled / raw);
+        }
+    }
     if rows.len() == 2 {
         let (one, many) = (&rows[0], &rows[1]);
         println!(
@@ -174,4 +198,105 @@ fn trpo_iterations(resolved: &crate::config::Resolved, threads: usize, iteration
         trainer.iterate();
     }
     Ok(trainer.env_steps as f64 / start.elapsed().as_secs_f64())
+}
+
+/// Robot steps per downstream benchmark path.
+const DOWNSTREAM_PATH: usize = 2500;
+
+/// (d) and (a′) for a `*-hier` preset: returns (hierarchy steps/s, raw steps/s, replay matched).
+fn downstream(preset: &str, threads: usize, steps: usize) -> Result<(f64, f64, bool)> {
+    let config = presets::find(preset)?.config;
+    let resolved = config.resolve()?;
+    let robot = resolved.robot;
+    let ego = robot.obs_dim(snn4hrl_envs::ObservationKind::Ego);
+    let snn = GaussianPolicy::new(PolicySpec {
+        obs_dim: ego,
+        action_dim: robot.nu(),
+        hidden: vec![32, 32],
+        latent_dim: 6,
+        integration: LatentIntegration::Bilinear,
+    });
+    let snn_params = snn.init_params(&mut Rng::new(1));
+    let skills = Arc::new(SkillSet::Snn { policy: snn, params: snn_params });
+    let manager = CategoricalPolicy::new(resolved.task.obs_dim(), &[32, 32], 6);
+    let manager_params = manager.init_params(&mut Rng::new(2));
+    let t = config.switch_time;
+    let n_paths = steps.div_ceil(DOWNSTREAM_PATH).max(threads);
+    let mut hier: Vec<_> = setup::envs(resolved.task, threads)?
+        .into_iter()
+        .map(|e| HierarchicalEnv::new(e, ego, skills.clone(), t))
+        .collect::<Result<_, _>>()
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    // (d): path p runs on worker p mod threads, from stream (1, 0, p).
+    let start = Instant::now();
+    let recorded: Vec<Vec<(usize, Vec<f64>, [f64; 2])>> = std::thread::scope(|s| {
+        let handles: Vec<_> = hier
+            .iter_mut()
+            .enumerate()
+            .map(|(w, env)| {
+                let actor = manager.actor(&manager_params, LatentChoice::Uniform);
+                s.spawn(move || {
+                    env.record_actions();
+                    let mut scratch = Default::default();
+                    let (mut obs, mut next, mut choice) = (vec![0.0; env.obs_dim()], vec![0.0; env.obs_dim()], vec![0.0; 6]);
+                    let mut out = Vec::new();
+                    for p in (w..n_paths).step_by(threads) {
+                        let mut rng = path_rng(1, 0, p as u64);
+                        env.reset(&mut rng, &mut obs);
+                        let mut robot_steps = 0;
+                        while robot_steps < DOWNSTREAM_PATH {
+                            actor.act(&obs, 0, &mut rng, &mut scratch, &mut choice);
+                            let step = env.step(&choice, &mut next);
+                            std::mem::swap(&mut obs, &mut next);
+                            robot_steps += env.last_step_cost();
+                            if step.done {
+                                break;
+                            }
+                        }
+                        out.push((p, env.take_actions(), env.com()));
+                    }
+                    out
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().expect("bench worker")).collect()
+    });
+    let hier_secs = start.elapsed().as_secs_f64();
+    let nu = robot.nu();
+    let total: usize = recorded.iter().flatten().map(|(_, a, _)| a.len() / nu).sum();
+    // (a′): the same controls on the bare physics, same start states (the hierarchy's reset
+    // draws one word for its own stream before the task's reset).
+    let mut plain = setup::envs(resolved.task, threads)?;
+    let start = Instant::now();
+    let matched: Vec<bool> = std::thread::scope(|s| {
+        let handles: Vec<_> = plain
+            .iter_mut()
+            .zip(&recorded)
+            .map(|(env, paths)| {
+                s.spawn(move || {
+                    let range = env.sim_mut().model().actuator_ctrlrange().to_vec();
+                    let (low, high): (Vec<f64>, Vec<f64>) = range.iter().map(|r| (r[0], r[1])).unzip();
+                    let mut ctrl = vec![0.0; nu];
+                    let mut obs = vec![0.0; env.obs_dim()];
+                    let mut all = true;
+                    for (p, actions, com) in paths {
+                        let mut rng = path_rng(1, 0, *p as u64);
+                        rng.next_u64();
+                        env.reset(&mut rng, &mut obs);
+                        for a in actions.chunks_exact(nu) {
+                            scale_action(a, &low, &high, &mut ctrl);
+                            env.sim_mut().step_raw(&ctrl);
+                        }
+                        env.sim_mut().refresh();
+                        let c = env.sim_mut().com();
+                        all &= [c[0], c[1]] == *com;
+                    }
+                    all
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().expect("bench worker")).collect()
+    });
+    let raw_secs = start.elapsed().as_secs_f64();
+    Ok((total as f64 / hier_secs, total as f64 / raw_secs, matched.iter().all(|m| *m)))
 }

@@ -138,6 +138,16 @@ impl GatherEnv {
         Self::with_model(config, config.model()?)
     }
 
+    /// The simulation.
+    pub fn sim(&self) -> &Sim {
+        &self.sim
+    }
+
+    /// The simulation, mutable (benchmarks replay raw controls on it).
+    pub fn sim_mut(&mut self) -> &mut Sim {
+        &mut self.sim
+    }
+
     /// Apples still in play.
     pub fn apples(&self) -> &[[f64; 2]] {
         &self.apples
@@ -265,7 +275,7 @@ mod tests {
         let mut e = GatherEnv::new(GatherConfig::paper(Robot::Ant)).unwrap();
         assert_eq!(e.obs_dim(), 47);
         let mut obs = vec![0.0; 47];
-        let mut qpos = e.sim.qpos().to_vec();
+        let mut qpos = e.sim().qpos().to_vec();
         qpos[2] = 0.1; // torso on the floor
         e.set_state(&qpos, &vec![0.0; 14]);
         e.set_objects(vec![[5.0, 5.0]], vec![]);

@@ -74,6 +74,11 @@ impl PretrainEnv {
         &self.sim
     }
 
+    /// The simulation, mutable (benchmarks replay raw controls on it).
+    pub fn sim_mut(&mut self) -> &mut Sim {
+        &mut self.sim
+    }
+
     /// Sets the MuJoCo state directly (tests).
     pub fn set_state(&mut self, qpos: &[f64], qvel: &[f64]) {
         self.sim.set_state(qpos, qvel);
