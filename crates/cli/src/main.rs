@@ -41,6 +41,8 @@ enum Command {
     Visit(commands::visit::Args),
     /// One long rollout (Gaussian actions or a random manager over skills) and its CoM plot.
     Explore(commands::explore::Args),
+    /// Learning curves (mean ± std over the runs of each variant) from progress.csv files.
+    Plot(commands::plot::Args),
     /// Environment steps per second: raw physics, sampling, full TRPO iterations.
     Bench(commands::bench::Args),
 }
@@ -55,6 +57,7 @@ fn main() {
         Command::Multipolicy(a) => commands::multipolicy::run(a),
         Command::Visit(a) => commands::visit::run(a),
         Command::Explore(a) => commands::explore::run(a),
+        Command::Plot(a) => commands::plot::run(a),
         Command::Bench(a) => commands::bench::run(a),
     };
     if let Err(e) = result {

@@ -123,3 +123,78 @@ pub fn visitation_png(out: &Path, title: &str, paths: &[ColouredPath], num_laten
     std::fs::rename(&tmp, out).with_context(|| format!("cannot move {} to {}", tmp.display(), out.display()))?;
     Ok(())
 }
+
+/// One learning curve: mean ± std over runs.
+pub struct Curve {
+    /// Legend label.
+    pub label: String,
+    /// x values.
+    pub x: Vec<f64>,
+    /// Mean over runs.
+    pub mean: Vec<f64>,
+    /// Standard deviation over runs.
+    pub std: Vec<f64>,
+}
+
+fn draw_curves<DB: DrawingBackend>(root: DrawingArea<DB, plotters::coord::Shift>, y_label: &str, x_label: &str, curves: &[Curve]) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
+    let xs = curves.iter().flat_map(|c| c.x.iter().copied());
+    let (x0, x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    let ys = curves.iter().flat_map(|c| c.mean.iter().zip(&c.std).flat_map(|(m, s)| [m - s, m + s]));
+    let (y0, y1) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    let pad = ((y1 - y0) * 0.05).max(1e-6);
+    let x1 = if x1 > x0 { x1 } else { x0 + 1.0 };
+    let mut chart = ChartBuilder::on(&root)
+        .caption(format!("{y_label} (mean ± std over runs)"), ("sans-serif", 24))
+        .margin(20)
+        .x_label_area_size(50)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))?;
+    let big = x1 >= 1e5;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .x_label_formatter(&|v| if big { format!("{:.1}M", v / 1e6) } else { format!("{v:.0}") })
+        .label_style(("sans-serif", 15))
+        .draw()?;
+    for (i, c) in curves.iter().enumerate() {
+        let colour = PALETTE[i % PALETTE.len()];
+        let band: Vec<(f64, f64)> = c
+            .x
+            .iter()
+            .zip(c.mean.iter().zip(&c.std))
+            .map(|(x, (m, s))| (*x, m + s))
+            .chain(c.x.iter().zip(c.mean.iter().zip(&c.std)).rev().map(|(x, (m, s))| (*x, m - s)))
+            .collect();
+        chart.draw_series(std::iter::once(Polygon::new(band, colour.mix(0.2).filled())))?;
+        chart
+            .draw_series(LineSeries::new(c.x.iter().copied().zip(c.mean.iter().copied()), colour.stroke_width(2)))?
+            .label(c.label.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(3)));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 15))
+        .position(SeriesLabelPosition::LowerRight)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
+
+/// Draws `curves` into `OUT.png` and `OUT.svg` (each written to a temporary name, then renamed).
+pub fn learning_curves(out: &Path, y_label: &str, x_label: &str, curves: &[Curve]) -> Result<(std::path::PathBuf, std::path::PathBuf)> {
+    ensure_font()?;
+    let (png, svg) = (out.with_extension("png"), out.with_extension("svg"));
+    let (png_tmp, svg_tmp) = (out.with_extension("tmp.png"), out.with_extension("tmp.svg"));
+    draw_curves(BitMapBackend::new(&png_tmp, (1000, 650)).into_drawing_area(), y_label, x_label, curves)?;
+    draw_curves(SVGBackend::new(&svg_tmp, (1000, 650)).into_drawing_area(), y_label, x_label, curves)?;
+    std::fs::rename(&png_tmp, &png).with_context(|| format!("cannot write {}", png.display()))?;
+    std::fs::rename(&svg_tmp, &svg).with_context(|| format!("cannot write {}", svg.display()))?;
+    Ok((png, svg))
+}

@@ -448,3 +448,29 @@ fn bench_runs_every_case_on_a_tiny_budget() {
         assert!(out.contains(want), "missing `{want}` in:\n{out}");
     }
 }
+
+#[test]
+fn plot_draws_mean_and_std_over_the_runs_of_each_variant() {
+    let variant = scratch("plot-variant");
+    for seed in ["1", "2"] {
+        let o = run(&["pretrain", "--preset", "swimmer-trpo", "--seed", seed, "--set", "batch_size=300",
+            "--set", "max_path_length=100", "--set", "n_iterations=3", "--visit-rollouts", "2",
+            "--out", variant.join(format!("seed{seed}")).to_str().unwrap()]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let single = variant.join("seed1");
+    let out = variant.join("curves");
+    let o = run(&["plot", variant.to_str().unwrap(), single.to_str().unwrap(), "--key", "TrueAverageReturn",
+        "--x", "iterations", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("plot-variant: 2 run(s), 3 points"), "{text}");
+    assert!(text.contains("seed1: 1 run(s), 3 points"), "{text}");
+    assert!(fs::read(out.with_extension("png")).unwrap().starts_with(b"\x89PNG"));
+    let svg = fs::read_to_string(out.with_extension("svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("TrueAverageReturn"));
+    let o = run(&["plot", single.to_str().unwrap(), "--key", "Nope"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("no column `Nope`"), "{}", stderr(&o));
+    fs::remove_dir_all(&variant).unwrap();
+}

@@ -4,6 +4,7 @@ pub mod bench;
 pub mod explore;
 pub mod hier;
 pub mod multipolicy;
+pub mod plot;
 pub mod presets;
 pub mod pretrain;
 pub mod run_loop;

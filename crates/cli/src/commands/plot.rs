@@ -1,0 +1,98 @@
+//! `snn4hrl plot DIR... [--key AverageReturn] [--x steps|iterations]`: learning curves from
+//! `progress.csv` files, mean ± one standard deviation over the runs of each variant, written as
+//! PNG and SVG.
+//!
+//! Each DIR is a variant: either one run directory (it holds `progress.csv`) or a directory whose
+//! subdirectories are runs of the same variant (seeds). Runs of a variant are aligned by
+//! iteration and cut to the shortest.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Result;
+
+use crate::error::InputError;
+use crate::plot::{Curve, learning_curves};
+
+/// Arguments of `snn4hrl plot`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Variant directories (a run, or a directory of runs).
+    #[arg(required = true)]
+    pub dirs: Vec<PathBuf>,
+    /// The progress.csv column to plot.
+    #[arg(long, default_value = "AverageReturn")]
+    pub key: String,
+    /// The x axis: `steps` (EnvSteps, robot steps) or `iterations`.
+    #[arg(long, default_value = "steps")]
+    pub x: String,
+    /// Output path without extension (default: plot-KEY); writes .png and .svg.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// One column of a progress.csv.
+fn column(csv: &Path, key: &str) -> Result<Vec<f64>, InputError> {
+    let text = std::fs::read_to_string(csv).map_err(|e| InputError::new(format!("cannot read {}: {e}", csv.display())))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let i = header.iter().position(|h| *h == key).ok_or_else(|| {
+        InputError::new(format!("{} has no column `{key}` (it has: {})", csv.display(), header.join(", ")))
+    })?;
+    lines
+        .filter(|l| !l.is_empty())
+        .map(|l| {
+            l.split(',').nth(i).and_then(|v| v.parse::<f64>().ok()).ok_or_else(|| InputError::new(format!("{}: bad value in `{key}`", csv.display())))
+        })
+        .collect()
+}
+
+/// The runs of a variant directory.
+fn runs(dir: &Path) -> Result<Vec<PathBuf>, InputError> {
+    if dir.join("progress.csv").exists() {
+        return Ok(vec![dir.join("progress.csv")]);
+    }
+    let mut found: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| InputError::new(format!("cannot read {}: {e}", dir.display())))?
+        .filter_map(|e| e.ok().map(|e| e.path().join("progress.csv")))
+        .filter(|p| p.exists())
+        .collect();
+    found.sort();
+    if found.is_empty() {
+        return Err(InputError::new(format!("{} holds no progress.csv (neither itself nor its subdirectories)", dir.display())));
+    }
+    Ok(found)
+}
+
+/// Runs `snn4hrl plot`.
+pub fn run(args: Args) -> Result<()> {
+    let x_key = match args.x.as_str() {
+        "steps" => "EnvSteps",
+        "iterations" => "Iteration",
+        other => return Err(InputError::new(format!("--x must be `steps` or `iterations`, not `{other}`")).into()),
+    };
+    let mut curves = Vec::new();
+    for dir in &args.dirs {
+        let csvs = runs(dir)?;
+        let ys: Vec<Vec<f64>> = csvs.iter().map(|c| column(c, &args.key)).collect::<Result<_, _>>()?;
+        let xs = column(&csvs[0], x_key)?;
+        let len = ys.iter().map(|y| y.len()).min().unwrap_or(0).min(xs.len());
+        if len == 0 {
+            return Err(InputError::new(format!("{}: no rows to plot", dir.display())).into());
+        }
+        let (mut mean, mut std) = (vec![0.0; len], vec![0.0; len]);
+        for i in 0..len {
+            let v: Vec<f64> = ys.iter().map(|y| y[i]).collect();
+            let m = v.iter().sum::<f64>() / v.len() as f64;
+            mean[i] = m;
+            std[i] = (v.iter().map(|a| (a - m).powi(2)).sum::<f64>() / v.len() as f64).sqrt();
+        }
+        let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| dir.display().to_string());
+        println!("{name}: {} run(s), {len} points, final {} = {:.4} ± {:.4}", ys.len(), args.key, mean[len - 1], std[len - 1]);
+        curves.push(Curve { label: format!("{name} ({} runs)", ys.len()), x: xs[..len].to_vec(), mean, std });
+    }
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("plot-{}", args.key)));
+    let x_label = if x_key == "EnvSteps" { "robot steps" } else { "iteration" };
+    let (png, svg) = learning_curves(&out, &args.key, x_label, &curves)?;
+    println!("plots: {} {}", png.display(), svg.display());
+    Ok(())
+}
