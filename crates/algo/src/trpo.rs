@@ -1,12 +1,15 @@
 //! Trust Region Policy Optimization, one update (Schulman et al. 2015; rllab's
 //! `ConjugateGradientOptimizer`, SPEC §5).
 //!
-//! 1. `g = ∇L(θ₀)`; 2. `d ≈ F⁻¹ g` by conjugate gradient on `F + damping·I` (which also
-//! yields `F d`, so `dᵀFd` costs no extra product);
-//! 3. full step `s = √(2δ / (dᵀFd + 1e-8)) · d`; 4. backtracking over `θ₀ − βᵏ s`,
-//! `k = 0 … max_backtracks−1`: accept the first with `L < L(θ₀)` and `KL̄ ≤ δ` (and both finite);
-//! if none passes, keep `θ₀`. A non-finite loss, gradient or direction keeps `θ₀` without trying
-//! a step (reported as [`TrpoStats::nonfinite`]).
+//! 1. `g = ∇L(θ₀)`;
+//! 2. `d ≈ F⁻¹ g` by conjugate gradient on `F + damping·I` (which also yields `F d`, so `dᵀFd`
+//!    costs no extra product);
+//! 3. full step `s = √(2δ / (dᵀFd + 1e-8)) · d`;
+//! 4. backtracking over `θ₀ − βᵏ s`, `k = 0 … max_backtracks−1`: accept the first with
+//!    `L < L(θ₀)` and `KL̄ ≤ δ` (and both finite); if none passes, keep `θ₀`.
+//!
+//! A non-finite loss, gradient or direction keeps `θ₀` without trying a step (reported as
+//! [`TrpoStats::nonfinite`]).
 
 use crate::cg::conjugate_gradient;
 use crate::objective::Objective;

@@ -200,6 +200,9 @@ fn trpo_iterations(resolved: &crate::config::Resolved, threads: usize, iteration
     Ok(trainer.env_steps as f64 / start.elapsed().as_secs_f64())
 }
 
+/// A sampled downstream path: index, robot actions (row-major), final CoM.
+type RecordedPath = (usize, Vec<f64>, [f64; 2]);
+
 /// Robot steps per downstream benchmark path.
 const DOWNSTREAM_PATH: usize = 2500;
 
@@ -229,7 +232,7 @@ fn downstream(preset: &str, threads: usize, steps: usize) -> Result<(f64, f64, b
         .map_err(|e| anyhow::anyhow!("{e}"))?;
     // (d): path p runs on worker p mod threads, from stream (1, 0, p).
     let start = Instant::now();
-    let recorded: Vec<Vec<(usize, Vec<f64>, [f64; 2])>> = std::thread::scope(|s| {
+    let recorded: Vec<Vec<RecordedPath>> = std::thread::scope(|s| {
         let handles: Vec<_> = hier
             .iter_mut()
             .enumerate()

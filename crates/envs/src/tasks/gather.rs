@@ -277,7 +277,7 @@ mod tests {
         let mut obs = vec![0.0; 47];
         let mut qpos = e.sim().qpos().to_vec();
         qpos[2] = 0.1; // torso on the floor
-        e.set_state(&qpos, &vec![0.0; 14]);
+        e.set_state(&qpos, &[0.0; 14]);
         e.set_objects(vec![[5.0, 5.0]], vec![]);
         let s = e.step(&[0.0; 8], &mut obs);
         assert!(s.done && s.reward == -10.0, "{s:?}");

@@ -258,17 +258,17 @@ mod tests {
         // Yaw θ: quaternion (cos θ/2, 0, 0, sin θ/2) → heading θ.
         let theta: f64 = 0.7;
         qpos[3..7].copy_from_slice(&[(theta / 2.0).cos(), 0.0, 0.0, (theta / 2.0).sin()]);
-        e.set_state(&qpos, &vec![0.0; 14]);
+        e.set_state(&qpos, &[0.0; 14]);
         assert!((Robot::Ant.heading(e.sim()) - theta).abs() < 1e-12);
         assert!(!Robot::Ant.has_fallen(e.sim()));
         qpos[2] = 0.2;
-        e.set_state(&qpos, &vec![0.0; 14]);
+        e.set_state(&qpos, &[0.0; 14]);
         assert!(Robot::Ant.has_fallen(e.sim()), "torso below 0.3");
         qpos[2] = 1.2;
-        e.set_state(&qpos, &vec![0.0; 14]);
+        e.set_state(&qpos, &[0.0; 14]);
         assert!(Robot::Ant.has_fallen(e.sim()), "torso above 1.0");
         qpos[2] = f64::NAN;
-        e.set_state(&qpos, &vec![0.0; 14]);
+        e.set_state(&qpos, &[0.0; 14]);
         assert!(Robot::Ant.has_fallen(e.sim()), "non-finite state");
         // The swimmers never fall.
         assert!(!Robot::Swimmer.has_fallen(env(Robot::Swimmer).sim()));
