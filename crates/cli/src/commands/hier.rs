@@ -147,7 +147,7 @@ pub fn run(args: Args) -> Result<()> {
         threads,
         dir.display()
     );
-    drive(&mut trainer, &shape, &params.config.robot, &dir, &mut log, offset, params.config.n_iterations as u64)?;
+    drive(&mut trainer, &shape, &params.config.robot, &dir, &mut log, offset, params.config.n_iterations as u64, true)?;
     let resolved = params.config.resolve()?;
     draw(&mut trainer, &resolved, &params, &dir.join("visitation.png"), args.visit_rollouts)?;
     println!("visitation plot: {}", dir.join("visitation.png").display());

@@ -103,7 +103,8 @@ pub fn run(args: Args, mode: Mode) -> Result<()> {
         dir.display()
     );
     let shape = Shape::from(trainer.policy.spec());
-    drive(&mut trainer, &shape, &config.robot, &dir, &mut log, time_offset, config.n_iterations as u64)?;
+    let show_success = config.task != "pretrain" || config.robot == "ant";
+    drive(&mut trainer, &shape, &config.robot, &dir, &mut log, time_offset, config.n_iterations as u64, show_success)?;
     eprintln!("drawing the visitation plot");
     let report = crate::commands::visit::analyse(&dir, args.visit_rollouts, config.max_path_length, threads, &dir.join("visitation.png"))?;
     report.print();

@@ -68,7 +68,8 @@ pub fn create_run(run: &RunArgs, params: &RunParams, header: &[String]) -> Resul
 pub const MAX_CONSECUTIVE_NONFINITE: u32 = 5;
 
 /// Runs `trainer` up to `n_iter` iterations: after each, one `progress.csv` row and an atomic
-/// `checkpoint.json`. `time_offset` is the wall time of the run's earlier sessions.
+/// `checkpoint.json`. `time_offset` is the wall time of the run's earlier sessions; the progress
+/// line shows the success rate when `show_success` (tasks that can end by themselves).
 pub fn drive<E: Env, P: TrainablePolicy>(
     trainer: &mut Trainer<E, P>,
     shape: &Shape,
@@ -77,6 +78,7 @@ pub fn drive<E: Env, P: TrainablePolicy>(
     log: &mut CsvLog,
     time_offset: f64,
     n_iter: u64,
+    show_success: bool,
 ) -> Result<()> {
     let bar = if std::io::stderr().is_terminal() {
         let b = ProgressBar::new(n_iter);
@@ -125,9 +127,14 @@ pub fn drive<E: Env, P: TrainablePolicy>(
             consecutive_nonfinite = 0;
         }
         let sps = (stats.env_steps - steps_at_start) as f64 / (elapsed - time_offset);
+        let task = if show_success {
+            format!("success {:.2}", stats.success_rate)
+        } else {
+            format!("I(Z;C) {:.3}", stats.mutual_information)
+        };
         let msg = format!(
-            "{:.0} steps/s | TrueAvgReturn {:.3} | AvgReturn {:.3} | success {:.2} | KL {:.4} | I(Z;C) {:.3}",
-            sps, stats.true_average_return, stats.average_return, stats.success_rate, stats.trpo.mean_kl, stats.mutual_information
+            "{:.0} steps/s | TrueAvgReturn {:.3} | AvgReturn {:.3} | KL {:.4} | {task}",
+            sps, stats.true_average_return, stats.average_return, stats.trpo.mean_kl
         );
         match &bar {
             Some(b) => {
