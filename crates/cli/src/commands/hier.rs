@@ -20,7 +20,7 @@ use snn4hrl_envs::{ObservationKind, TaskEnv};
 use snn4hrl_nn::CategoricalPolicy;
 
 use crate::checkpoint::Shape;
-use crate::commands::run_loop::{RunArgs, configure, create_run, drive, restore};
+use crate::commands::run_loop::{RunArgs, configure, create_run, drive, ended_label, restore};
 use crate::config::{ExperimentConfig, Resolved, RunParams};
 use crate::error::InputError;
 use crate::plot::{self, ColouredPath};
@@ -147,7 +147,7 @@ pub fn run(args: Args) -> Result<()> {
         threads,
         dir.display()
     );
-    drive(&mut trainer, &shape, &params.config.robot, &dir, &mut log, offset, params.config.n_iterations as u64, true)?;
+    drive(&mut trainer, &shape, &params.config.robot, &dir, &mut log, offset, params.config.n_iterations as u64, ended_label(&params.config.task, &params.config.robot))?;
     let resolved = params.config.resolve()?;
     draw(&mut trainer, &resolved, &params, &dir.join("visitation.png"), args.visit_rollouts)?;
     println!("visitation plot: {}", dir.join("visitation.png").display());

@@ -18,7 +18,7 @@ use crate::checkpoint::Shape;
 use crate::config::RunParams;
 use crate::error::InputError;
 use crate::run_dir::CsvLog;
-use crate::commands::run_loop::{RunArgs, configure, create_run, drive, restore};
+use crate::commands::run_loop::{RunArgs, configure, create_run, drive, ended_label, restore};
 use crate::{progress, setup};
 
 /// Which subcommand is running: the same loop serves both.
@@ -103,8 +103,8 @@ pub fn run(args: Args, mode: Mode) -> Result<()> {
         dir.display()
     );
     let shape = Shape::from(trainer.policy.spec());
-    let show_success = config.task != "pretrain" || config.robot == "ant";
-    drive(&mut trainer, &shape, &config.robot, &dir, &mut log, time_offset, config.n_iterations as u64, show_success)?;
+    let label = ended_label(&config.task, &config.robot);
+    drive(&mut trainer, &shape, &config.robot, &dir, &mut log, time_offset, config.n_iterations as u64, label)?;
     eprintln!("drawing the visitation plot");
     let report = crate::commands::visit::analyse(&dir, args.visit_rollouts, config.max_path_length, threads, &dir.join("visitation.png"))?;
     report.print();

@@ -69,7 +69,8 @@ pub const MAX_CONSECUTIVE_NONFINITE: u32 = 5;
 
 /// Runs `trainer` up to `n_iter` iterations: after each, one `progress.csv` row and an atomic
 /// `checkpoint.json`. `time_offset` is the wall time of the run's earlier sessions; the progress
-/// line shows the success rate when `show_success` (tasks that can end by themselves).
+/// line shows the fraction of paths that ended by themselves under `ended_label` (tasks that can
+/// end: "success" in mazes, "fell" for the Ant's pre-training), else the MI estimate.
 pub fn drive<E: Env, P: TrainablePolicy>(
     trainer: &mut Trainer<E, P>,
     shape: &Shape,
@@ -78,7 +79,7 @@ pub fn drive<E: Env, P: TrainablePolicy>(
     log: &mut CsvLog,
     time_offset: f64,
     n_iter: u64,
-    show_success: bool,
+    ended_label: Option<&str>,
 ) -> Result<()> {
     let bar = if std::io::stderr().is_terminal() {
         let b = ProgressBar::new(n_iter);
@@ -127,10 +128,9 @@ pub fn drive<E: Env, P: TrainablePolicy>(
             consecutive_nonfinite = 0;
         }
         let sps = (stats.env_steps - steps_at_start) as f64 / (elapsed - time_offset);
-        let task = if show_success {
-            format!("success {:.2}", stats.success_rate)
-        } else {
-            format!("I(Z;C) {:.3}", stats.mutual_information)
+        let task = match ended_label {
+            Some(label) => format!("{label} {:.2}", stats.success_rate),
+            None => format!("I(Z;C) {:.3}", stats.mutual_information),
         };
         let msg = format!(
             "{:.0} steps/s | TrueAvgReturn {:.3} | AvgReturn {:.3} | KL {:.4} | {task}",
@@ -176,4 +176,14 @@ pub fn restore<E: Env, P: TrainablePolicy>(
     let offset = last.and_then(|r| r.get(time_col).and_then(|t| t.parse().ok())).unwrap_or(0.0);
     eprintln!("resuming {} at iteration {} ({} env steps so far)", dir.display(), trainer.iteration, trainer.env_steps);
     Ok((log, offset))
+}
+
+/// What the progress line calls a path that ended by itself in `task` for `robot`.
+pub fn ended_label(task: &str, robot: &str) -> Option<&'static str> {
+    match task {
+        t if t.starts_with("maze") => Some("success"),
+        "gather" => Some("ended"),
+        _ if robot == "ant" => Some("fell"),
+        _ => None,
+    }
 }
