@@ -43,6 +43,8 @@ enum Command {
     Explore(commands::explore::Args),
     /// Learning curves (mean ± std over the runs of each variant) from progress.csv files.
     Plot(commands::plot::Args),
+    /// One self-contained HTML page with every figure, the settings and the final numbers of the runs under DIR.
+    Report(commands::report::Args),
     /// Environment steps per second: raw physics, sampling, full TRPO iterations.
     Bench(commands::bench::Args),
 }
@@ -58,6 +60,7 @@ fn main() {
         Command::Visit(a) => commands::visit::run(a),
         Command::Explore(a) => commands::explore::run(a),
         Command::Plot(a) => commands::plot::run(a),
+        Command::Report(a) => commands::report::run(a),
         Command::Bench(a) => commands::bench::run(a),
     };
     if let Err(e) = result {

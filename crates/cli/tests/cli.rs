@@ -474,3 +474,47 @@ fn plot_draws_mean_and_std_over_the_runs_of_each_variant() {
     assert!(stderr(&o).contains("no column `Nope`"), "{}", stderr(&o));
     fs::remove_dir_all(&variant).unwrap();
 }
+
+/// Decodes standard base64 (test helper for the report's data URIs).
+fn unbase64(s: &str) -> Vec<u8> {
+    let val = |c: u8| match c {
+        b'A'..=b'Z' => c - b'A',
+        b'a'..=b'z' => c - b'a' + 26,
+        b'0'..=b'9' => c - b'0' + 52,
+        b'+' => 62,
+        b'/' => 63,
+        _ => panic!("not base64: {c}"),
+    };
+    let bytes: Vec<u8> = s.bytes().filter(|c| *c != b'=').collect();
+    let mut out = Vec::new();
+    for chunk in bytes.chunks(4) {
+        let n = chunk.iter().enumerate().fold(0u32, |acc, (i, c)| acc | (val(*c) as u32) << (18 - 6 * i));
+        for i in 0..chunk.len().saturating_sub(1) {
+            out.push((n >> (16 - 8 * i)) as u8);
+        }
+    }
+    out
+}
+
+#[test]
+fn report_embeds_every_figure_and_the_final_numbers() {
+    let dir = scratch("report");
+    for seed in ["1", "2"] {
+        let o = run(&["pretrain", "--preset", "swimmer-snn-bilinear-mi", "--seed", seed, "--set", "batch_size=300",
+            "--set", "max_path_length=100", "--set", "n_iterations=2", "--visit-rollouts", "6",
+            "--out", dir.join(format!("snn/seed{seed}")).to_str().unwrap()]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let o = run(&["report", dir.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("1 variants, 2 figures"), "{}", String::from_utf8_lossy(&o.stdout));
+    let html = fs::read_to_string(dir.join("report.html")).unwrap();
+    assert!(html.starts_with("<!DOCTYPE html>") && html.trim_end().ends_with("</html>"));
+    assert!(html.contains("<td style=\"text-align:left\">swimmer-snn-bilinear-mi</td><td>2</td>"), "two seeds, one variant");
+    let images: Vec<&str> = html.split("src=\"data:image/png;base64,").skip(1).map(|s| s.split('"').next().unwrap()).collect();
+    assert_eq!(images.len(), 2);
+    for (img, run_dir) in images.iter().zip(["snn/seed1", "snn/seed2"]) {
+        assert_eq!(unbase64(img), fs::read(dir.join(run_dir).join("visitation.png")).unwrap(), "image embedded intact");
+    }
+    fs::remove_dir_all(&dir).unwrap();
+}

@@ -7,5 +7,6 @@ pub mod multipolicy;
 pub mod plot;
 pub mod presets;
 pub mod pretrain;
+pub mod report;
 pub mod run_loop;
 pub mod visit;

@@ -1,0 +1,158 @@
+//! `snn4hrl report DIR [--out report.html]`: one self-contained HTML page for the runs under DIR —
+//! every figure (PNGs embedded as data URIs, so the page can be mailed or archived alone), the
+//! settings of each variant, and a table of final numbers (mean ± std over the runs of a variant).
+//!
+//! A run is any directory under DIR holding `params.json` and `progress.csv`; runs are grouped
+//! into variants by their preset and configuration (seed excluded).
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::Result;
+
+use crate::config::RunParams;
+use crate::error::InputError;
+use crate::run_dir::write_atomic;
+
+/// Arguments of `snn4hrl report`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Directory holding runs (searched recursively) and figures.
+    pub dir: PathBuf,
+    /// Output HTML file (default: DIR/report.html).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// Final-iteration columns reported per variant.
+const FINAL_KEYS: [&str; 4] = ["TrueAverageReturn", "AverageReturn", "SuccessRate", "EnvSteps"];
+
+/// Standard base64 (RFC 4648) with padding.
+pub fn base64(bytes: &[u8]) -> String {
+    const T: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut out = String::with_capacity(bytes.len().div_ceil(3) * 4);
+    for c in bytes.chunks(3) {
+        let n = (c[0] as u32) << 16 | (*c.get(1).unwrap_or(&0) as u32) << 8 | *c.get(2).unwrap_or(&0) as u32;
+        for i in 0..4 {
+            if i <= c.len() {
+                out.push(T[(n >> (18 - 6 * i) & 63) as usize] as char);
+            } else {
+                out.push('=');
+            }
+        }
+    }
+    out
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+}
+
+/// Every directory under `dir` (itself included), depth first, sorted.
+fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
+    out.push(dir.to_path_buf());
+    let mut children: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map(|d| d.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.is_dir()).collect())
+        .unwrap_or_default();
+    children.sort();
+    for c in children {
+        walk(&c, out);
+    }
+}
+
+/// The last row of a progress.csv as (column → value).
+fn last_row(csv: &Path) -> Option<BTreeMap<String, f64>> {
+    let text = std::fs::read_to_string(csv).ok()?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next()?.split(',').collect();
+    let last = lines.filter(|l| !l.is_empty()).last()?;
+    Some(header.iter().zip(last.split(',')).filter_map(|(h, v)| Some((h.to_string(), v.parse().ok()?))).collect())
+}
+
+/// Runs `snn4hrl report`.
+pub fn run(args: Args) -> Result<()> {
+    if !args.dir.is_dir() {
+        return Err(InputError::new(format!("{} is not a directory", args.dir.display())).into());
+    }
+    let out = args.out.clone().unwrap_or_else(|| args.dir.join("report.html"));
+    let mut dirs = Vec::new();
+    walk(&args.dir, &mut dirs);
+    // variant key → (preset, settings JSON, runs' last rows)
+    let mut variants: BTreeMap<String, (String, String, Vec<BTreeMap<String, f64>>)> = BTreeMap::new();
+    let mut figures: Vec<(String, PathBuf)> = Vec::new();
+    for d in &dirs {
+        if let (Ok(params), Some(row)) = (RunParams::load(d), last_row(&d.join("progress.csv"))) {
+            let mut config = params.config.clone();
+            config.seed = 0;
+            let settings = serde_json::to_string_pretty(&config)?;
+            let key = format!("{}\n{settings}", params.preset);
+            variants.entry(key).or_insert_with(|| (params.preset.clone(), settings, Vec::new())).2.push(row);
+        }
+        let mut pngs: Vec<PathBuf> = std::fs::read_dir(d)
+            .map(|r| r.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "png")).collect())
+            .unwrap_or_default();
+        pngs.sort();
+        for p in pngs {
+            let label = p.strip_prefix(&args.dir).unwrap_or(&p).display().to_string();
+            figures.push((label, p));
+        }
+    }
+    if variants.is_empty() && figures.is_empty() {
+        return Err(InputError::new(format!("{} holds no runs and no figures", args.dir.display())).into());
+    }
+    let mut html = String::new();
+    let title = format!("snn4hrl report — {}", args.dir.display());
+    let _ = write!(
+        html,
+        "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{t}</title><style>body{{font-family:sans-serif;max-width:1100px;margin:auto}}\
+         table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:4px 8px;text-align:right}}th{{background:#eee}}\
+         img{{max-width:100%;border:1px solid #ddd}}pre{{background:#f6f6f6;padding:8px;font-size:12px}}</style></head><body>\n<h1>{t}</h1>\n",
+        t = escape(&title)
+    );
+    html.push_str("<h2>Final numbers (mean ± std over runs)</h2>\n<table><tr><th>variant</th><th>runs</th>");
+    for k in FINAL_KEYS {
+        let _ = write!(html, "<th>{k}</th>");
+    }
+    html.push_str("</tr>\n");
+    for (preset, _, rows) in variants.values() {
+        let _ = write!(html, "<tr><td style=\"text-align:left\">{}</td><td>{}</td>", escape(preset), rows.len());
+        for k in FINAL_KEYS {
+            let v: Vec<f64> = rows.iter().filter_map(|r| r.get(k).copied()).collect();
+            if v.is_empty() {
+                html.push_str("<td>–</td>");
+                continue;
+            }
+            let m = v.iter().sum::<f64>() / v.len() as f64;
+            let s = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / v.len() as f64).sqrt();
+            let _ = write!(html, "<td>{m:.4} ± {s:.4}</td>");
+        }
+        html.push_str("</tr>\n");
+    }
+    html.push_str("</table>\n<h2>Figures</h2>\n");
+    for (label, path) in &figures {
+        let bytes = std::fs::read(path).map_err(|e| InputError::new(format!("cannot read {}: {e}", path.display())))?;
+        let _ = write!(html, "<h3>{}</h3>\n<img alt=\"{0}\" src=\"data:image/png;base64,{}\">\n", escape(label), base64(&bytes));
+    }
+    html.push_str("<h2>Settings</h2>\n");
+    for (preset, settings, rows) in variants.values() {
+        let _ = write!(html, "<h3>{} ({} runs)</h3>\n<pre>{}</pre>\n", escape(preset), rows.len(), escape(settings));
+    }
+    html.push_str("</body></html>\n");
+    write_atomic(&out, html.as_bytes())?;
+    println!("report: {} ({} variants, {} figures)", out.display(), variants.len(), figures.len());
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::base64;
+
+    #[test]
+    fn base64_known_answers() {
+        // RFC 4648 §10 test vectors.
+        for (i, o) in [("", ""), ("f", "Zg=="), ("fo", "Zm8="), ("foo", "Zm9v"), ("foob", "Zm9vYg=="), ("fooba", "Zm9vYmE="), ("foobar", "Zm9vYmFy")] {
+            assert_eq!(base64(i.as_bytes()), o);
+        }
+    }
+}
