@@ -84,7 +84,7 @@ pub fn visitation_png(out: &Path, title: &str, paths: &[ColouredPath], num_laten
         root.fill(&WHITE)?;
         let (x0, x1, y0, y1) = bounds(paths, walls);
         let mut chart = ChartBuilder::on(&root)
-            .caption(title, ("sans-serif", 26))
+            .caption(title, ("sans-serif", if title.chars().count() > 60 { 19 } else { 26 }))
             .margin(20)
             .x_label_area_size(50)
             .y_label_area_size(60)
