@@ -12,6 +12,8 @@ use std::sync::Arc;
 use mujoco_rs::prelude::{MjData, MjModel};
 use snn4hrl_core::Rng;
 
+use crate::tasks::pretrain::scale_action;
+
 /// A MuJoCo state stepped in control intervals of `frame_skip` physics steps.
 pub struct Sim {
     data: MjData<Arc<MjModel>>,
@@ -19,6 +21,9 @@ pub struct Sim {
     root_body: usize,
     start_qpos: Vec<f64>,
     contact_forces: bool,
+    ctrl_low: Vec<f64>,
+    ctrl_high: Vec<f64>,
+    ctrl: Vec<f64>,
 }
 
 impl Sim {
@@ -28,10 +33,12 @@ impl Sim {
     /// (the Ant's contact cost).
     pub fn new(model: Arc<MjModel>, frame_skip: usize, root_body: usize, start_qpos: Option<Vec<f64>>, contact_forces: bool) -> Self {
         let start_qpos = start_qpos.unwrap_or_else(|| model.qpos0().to_vec());
+        let (ctrl_low, ctrl_high): (Vec<f64>, Vec<f64>) = model.actuator_ctrlrange().iter().map(|r| (r[0], r[1])).unzip();
+        let ctrl = vec![0.0; ctrl_low.len()];
         let mut data = MjData::new(model);
         data.qpos_mut().copy_from_slice(&start_qpos);
         data.forward();
-        let mut sim = Sim { data, frame_skip, root_body, start_qpos, contact_forces };
+        let mut sim = Sim { data, frame_skip, root_body, start_qpos, contact_forces, ctrl_low, ctrl_high, ctrl };
         sim.refresh();
         sim
     }
@@ -73,6 +80,25 @@ impl Sim {
         self.data.qpos_mut().copy_from_slice(qpos);
         self.data.qvel_mut().copy_from_slice(qvel);
         self.refresh();
+    }
+
+    /// Number of actuators.
+    pub fn action_dim(&self) -> usize {
+        self.ctrl.len()
+    }
+
+    /// Scales a policy action in `[-1, 1]` to the control range, clips it (SPEC §2), and
+    /// advances one control step.
+    pub fn act(&mut self, action: &[f64]) {
+        scale_action(action, &self.ctrl_low, &self.ctrl_high, &mut self.ctrl);
+        let ctrl = std::mem::take(&mut self.ctrl);
+        self.step(&ctrl);
+        self.ctrl = ctrl;
+    }
+
+    /// The controls the last [`Sim::act`] applied (after scaling and clipping).
+    pub fn last_ctrl(&self) -> &[f64] {
+        &self.ctrl
     }
 
     /// Applies `ctrl` and advances one control step.

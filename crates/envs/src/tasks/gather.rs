@@ -18,7 +18,6 @@ use mujoco_rs::prelude::MjModel;
 use snn4hrl_core::{Env, Rng, Step};
 
 use crate::robots::{compile, mjcf_with};
-use crate::tasks::pretrain::scale_action;
 use crate::tasks::sensors::gather_readings;
 use crate::{EnvError, ObservationKind, Robot, Sim};
 
@@ -119,18 +118,13 @@ pub struct GatherEnv {
     sim: Sim,
     apples: Vec<[f64; 2]>,
     bombs: Vec<[f64; 2]>,
-    ctrl_low: Vec<f64>,
-    ctrl_high: Vec<f64>,
-    ctrl: Vec<f64>,
 }
 
 impl GatherEnv {
     /// A Gather environment over a compiled (shared) model from [`GatherConfig::model`].
     pub fn with_model(config: GatherConfig, model: Arc<MjModel>) -> Result<Self, EnvError> {
         let sim = config.robot.sim(model)?;
-        let (ctrl_low, ctrl_high): (Vec<f64>, Vec<f64>) = sim.model().actuator_ctrlrange().iter().map(|r| (r[0], r[1])).unzip();
-        let nu = ctrl_low.len();
-        Ok(GatherEnv { config, sim, apples: Vec::new(), bombs: Vec::new(), ctrl_low, ctrl_high, ctrl: vec![0.0; nu] })
+        Ok(GatherEnv { config, sim, apples: Vec::new(), bombs: Vec::new() })
     }
 
     /// Compiles the model and builds the environment.
@@ -188,7 +182,7 @@ impl Env for GatherEnv {
     }
 
     fn action_dim(&self) -> usize {
-        self.ctrl.len()
+        self.sim.action_dim()
     }
 
     fn reset(&mut self, rng: &mut Rng, obs: &mut [f64]) {
@@ -200,8 +194,7 @@ impl Env for GatherEnv {
     }
 
     fn step(&mut self, action: &[f64], obs: &mut [f64]) -> Step {
-        scale_action(action, &self.ctrl_low, &self.ctrl_high, &mut self.ctrl);
-        self.sim.step(&self.ctrl);
+        self.sim.act(action);
         let com = self.com();
         let r2 = self.config.catch_range * self.config.catch_range;
         let near = |o: &[f64; 2]| (o[0] - com[0]).powi(2) + (o[1] - com[1]).powi(2) < r2;

@@ -18,7 +18,6 @@ use snn4hrl_core::{Env, Rng, Step};
 
 use crate::robots::{compile, mjcf_with};
 use crate::tasks::maze_layout::{MazeId, MazeLayout, Rect};
-use crate::tasks::pretrain::scale_action;
 use crate::tasks::sensors::maze_readings;
 use crate::{EnvError, ObservationKind, Robot, Sim};
 
@@ -103,20 +102,14 @@ pub struct MazeEnv {
     walls: Vec<Rect>,
     goal: [Rect; 1],
     sim: Sim,
-    ctrl_low: Vec<f64>,
-    ctrl_high: Vec<f64>,
-    ctrl: Vec<f64>,
 }
 
 impl MazeEnv {
     /// A maze environment over a compiled (shared) model from [`MazeConfig::model`].
     pub fn with_model(config: MazeConfig, model: Arc<MjModel>) -> Result<Self, EnvError> {
         let sim = config.robot.sim(model)?;
-        let range = sim.model().actuator_ctrlrange();
-        let (ctrl_low, ctrl_high): (Vec<f64>, Vec<f64>) = range.iter().map(|r| (r[0], r[1])).unzip();
         let layout = MazeLayout::new(config.maze, config.cell_size);
-        let nu = ctrl_low.len();
-        Ok(MazeEnv { walls: layout.walls(), goal: [layout.goal()], layout, config, sim, ctrl_low, ctrl_high, ctrl: vec![0.0; nu] })
+        Ok(MazeEnv { walls: layout.walls(), goal: [layout.goal()], layout, config, sim })
     }
 
     /// Compiles the model and builds the environment.
@@ -167,7 +160,7 @@ impl Env for MazeEnv {
     }
 
     fn action_dim(&self) -> usize {
-        self.ctrl.len()
+        self.sim.action_dim()
     }
 
     fn reset(&mut self, rng: &mut Rng, obs: &mut [f64]) {
@@ -176,8 +169,7 @@ impl Env for MazeEnv {
     }
 
     fn step(&mut self, action: &[f64], obs: &mut [f64]) -> Step {
-        scale_action(action, &self.ctrl_low, &self.ctrl_high, &mut self.ctrl);
-        self.sim.step(&self.ctrl);
+        self.sim.act(action);
         self.observe(obs);
         let com = self.com();
         if self.layout.at_goal(com) {

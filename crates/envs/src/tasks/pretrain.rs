@@ -48,9 +48,6 @@ impl PretrainConfig {
 pub struct PretrainEnv {
     config: PretrainConfig,
     sim: Sim,
-    ctrl_low: Vec<f64>,
-    ctrl_high: Vec<f64>,
-    ctrl: Vec<f64>,
 }
 
 impl PretrainEnv {
@@ -61,12 +58,7 @@ impl PretrainEnv {
 
     /// An environment over an already compiled (shared) model of `config.robot`.
     pub fn with_model(config: PretrainConfig, model: Arc<MjModel>) -> Result<Self, EnvError> {
-        let sim = config.robot.sim(model)?;
-        let range = sim.model().actuator_ctrlrange();
-        let ctrl_low = range.iter().map(|r| r[0]).collect();
-        let ctrl_high = range.iter().map(|r| r[1]).collect();
-        let nu = range.len();
-        Ok(PretrainEnv { config, sim, ctrl_low, ctrl_high, ctrl: vec![0.0; nu] })
+        Ok(PretrainEnv { config, sim: config.robot.sim(model)? })
     }
 
     /// The simulation (read-only), for diagnostics and tests.
@@ -86,7 +78,7 @@ impl PretrainEnv {
 
     /// The controls the last step applied (after scaling and clipping).
     pub fn last_ctrl(&self) -> &[f64] {
-        &self.ctrl
+        self.sim.last_ctrl()
     }
 
     /// The task settings.
@@ -116,7 +108,7 @@ impl Env for PretrainEnv {
     }
 
     fn action_dim(&self) -> usize {
-        self.ctrl.len()
+        self.sim.action_dim()
     }
 
     fn reset(&mut self, rng: &mut Rng, obs: &mut [f64]) {
@@ -125,8 +117,7 @@ impl Env for PretrainEnv {
     }
 
     fn step(&mut self, action: &[f64], obs: &mut [f64]) -> Step {
-        scale_action(action, &self.ctrl_low, &self.ctrl_high, &mut self.ctrl);
-        self.sim.step(&self.ctrl);
+        self.sim.act(action);
         self.config.robot.observe(&self.sim, self.config.observation, obs);
         let reward = self.config.robot.pretrain_reward(&self.sim, action, self.config.ctrl_cost_coef);
         Step { reward, done: self.config.robot.has_fallen(&self.sim), com: self.com() }
