@@ -176,7 +176,7 @@ fn bad_input_is_a_clear_error_with_exit_code_2_and_changes_nothing() {
     // explore --skills refuses a flat policy.
     let o = run(&["explore", "--skills", run_dir.to_str().unwrap(), "--steps", "10"]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("flat policy"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("holds a flat policy"), "{}", stderr(&o));
     fs::write(run_dir.join("checkpoint.json"), &full[..full.len() / 2]).unwrap();
     let o = run(&["visit", run_dir.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
@@ -388,6 +388,10 @@ fn hier_trains_a_manager_over_snn_and_multi_policy_skills() {
     let o = run(&["multipolicy", "--preset", "swimmer-trpo", "--k", "2", "--set", "batch_size=400",
         "--set", "max_path_length=100", "--set", "n_iterations=1", "--out", set.to_str().unwrap()]);
     assert!(o.status.success() && stderr(&o).contains("already trained"), "{}", stderr(&o));
+    // The exploration figure over a Multi-policy set.
+    let o = run(&["explore", "--skills", set.to_str().unwrap(), "--steps", "300", "--switch-time", "100"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("multi-policy"));
     let dir = scratch("hier-multi-run");
     let o = tiny_hier(&dir, "swimmer-maze1-hier", &set, 1);
     assert!(o.status.success(), "{}", stderr(&o));

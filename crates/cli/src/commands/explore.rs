@@ -3,7 +3,7 @@
 //! * `--gaussian`: actions `a ~ N(0, I)` at every step (the exploration a flat policy starts
 //!   with), or
 //! * `--skills DIR`: a manager that picks a skill uniformly at random every `--switch-time`
-//!   steps and runs it (an SNN's latent), actions sampled from the skill;
+//!   steps and runs it (an SNN run, or a Multi-policy skill set), actions sampled from the skill;
 //!
 //! drawn with the CoM coloured by the running skill, axes fitted to the data, and the bounding
 //! box of the visited CoM printed.
@@ -13,13 +13,11 @@ use std::path::PathBuf;
 use anyhow::Result;
 use snn4hrl_core::{Env, Rng};
 use snn4hrl_envs::{PretrainConfig, Robot, TaskConfig};
-use snn4hrl_nn::{GaussianPolicy, MlpScratch};
+use snn4hrl_algo::sampler::GaussianScratch;
 
-use crate::checkpoint::{Checkpoint, Shape};
-use crate::config::RunParams;
 use crate::error::InputError;
 use crate::plot::{self, ColouredPath};
-use crate::setup;
+use crate::{setup, skills};
 
 /// Arguments of `snn4hrl explore`.
 #[derive(clap::Args)]
@@ -28,7 +26,7 @@ pub struct Args {
     /// Gaussian actions with μ = 0, Σ = I.
     #[arg(long)]
     pub gaussian: bool,
-    /// A pre-training run directory of an SNN whose skills a uniformly random manager switches.
+    /// Skills a uniformly random manager switches: an SNN run or a Multi-policy skill set.
     #[arg(long, value_name = "DIR")]
     pub skills: Option<PathBuf>,
     /// Robot for `--gaussian` (with `--skills` the run's robot is used).
@@ -56,15 +54,12 @@ pub fn run(args: Args) -> Result<()> {
     let mut rng = Rng::stream(&[args.seed, 0xE8_F10E]);
     let (robot, skills, out, label) = match &args.skills {
         Some(dir) => {
-            let params = RunParams::load(dir)?;
-            let resolved = params.config.resolve()?;
-            if resolved.policy.latent_dim == 0 {
-                return Err(InputError::new(format!("{} holds a flat policy, not skills (an SNN with num_skills ≥ 1)", dir.display())).into());
-            }
-            let policy = GaussianPolicy::new(resolved.policy.clone());
-            let ck = Checkpoint::load(&dir.join("checkpoint.json"), &params.config.robot, &Shape::from(policy.spec()), policy.param_count())?;
+            let loaded = skills::load(dir)?;
+            let robot: Robot = loaded.robot.parse().map_err(|e: snn4hrl_envs::EnvError| InputError::new(e.to_string()))?;
             let out = args.out.clone().unwrap_or_else(|| dir.join("explore.png"));
-            (resolved.robot, Some((policy, ck.params, resolved.task)), out, format!("random manager over {} (T = {})", params.preset, args.switch_time))
+            let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+            let label = format!("random manager over {} {name} (T = {})", loaded.kind, args.switch_time);
+            (robot, Some(loaded.set), out, label)
         }
         None => {
             let robot: Robot = args.robot.parse().map_err(|e: snn4hrl_envs::EnvError| InputError::new(e.to_string()))?;
@@ -72,33 +67,29 @@ pub fn run(args: Args) -> Result<()> {
             (robot, None, out, "Gaussian actions μ = 0, Σ = I".to_string())
         }
     };
-    let task = skills.as_ref().map(|s| s.2).unwrap_or_else(|| TaskConfig::Pretrain(PretrainConfig::new(robot)));
-    let mut env = setup::envs(task, 1)?.pop().expect("one env");
+    // Skills are pre-trained on the ego observation, which is what the pre-training task gives.
+    let mut env = setup::envs(TaskConfig::Pretrain(PretrainConfig::new(robot)), 1)?.pop().expect("one env");
     let (obs_dim, action_dim) = (env.obs_dim(), env.action_dim());
     let mut obs = vec![0.0; obs_dim];
     let mut next = vec![0.0; obs_dim];
     let mut action = vec![0.0; action_dim];
     env.reset(&mut rng, &mut obs);
-    let mut input = vec![0.0; skills.as_ref().map(|s| s.0.spec().input_dim()).unwrap_or(0)];
-    let (mut mean, mut scratch) = (vec![0.0; action_dim], MlpScratch::default());
+    let mut scratch = GaussianScratch::default();
     let mut segments: Vec<ColouredPath> = Vec::new();
     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-    let mut latent = 0;
+    let mut skill = 0;
     let bar = indicatif::ProgressBar::new(args.steps as u64);
     bar.set_style(indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} steps | {per_sec} | ETA {eta}").expect("template"));
     for t in 0..args.steps {
         if t % args.switch_time == 0 {
-            if let Some((policy, _, _)) = &skills {
-                latent = rng.below(policy.spec().latent_dim);
+            if let Some(set) = &skills {
+                skill = rng.below(set.num_skills());
             }
             let start = segments.last().and_then(|s| s.points.last().copied()).unwrap_or(env.com());
-            segments.push(ColouredPath { latent, points: vec![start] });
+            segments.push(ColouredPath { latent: skill, points: vec![start] });
         }
         match &skills {
-            Some((policy, params, _)) => {
-                policy.build_input(&obs, latent, &mut input);
-                policy.sample(params, &input, &mut rng, &mut scratch, &mut mean, &mut action);
-            }
+            Some(set) => set.act(skill, &obs, &mut rng, &mut scratch, &mut action),
             None => action.iter_mut().for_each(|a| *a = rng.normal()),
         }
         let step = env.step(&action, &mut next);
@@ -113,7 +104,7 @@ pub fn run(args: Args) -> Result<()> {
         }
     }
     bar.finish_and_clear();
-    let k = skills.as_ref().map(|s| s.0.spec().latent_dim).unwrap_or(1);
+    let k = skills.as_ref().map(|s| s.num_skills()).unwrap_or(1);
     let title = format!("{} — {}, {} steps", robot.name(), label, args.steps);
     plot::visitation_png(&out, &title, &segments, k, &[])?;
     println!(
