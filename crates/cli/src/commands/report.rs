@@ -25,6 +25,9 @@ pub struct Args {
     pub out: Option<PathBuf>,
 }
 
+/// A variant: preset name, settings JSON, and the last progress.csv row of each of its runs.
+type Variant = (String, String, Vec<BTreeMap<String, f64>>);
+
 /// Final-iteration columns reported per variant.
 const FINAL_KEYS: [&str; 4] = ["TrueAverageReturn", "AverageReturn", "SuccessRate", "EnvSteps"];
 
@@ -66,7 +69,7 @@ fn last_row(csv: &Path) -> Option<BTreeMap<String, f64>> {
     let text = std::fs::read_to_string(csv).ok()?;
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next()?.split(',').collect();
-    let last = lines.filter(|l| !l.is_empty()).last()?;
+    let last = lines.rfind(|l| !l.is_empty())?;
     Some(header.iter().zip(last.split(',')).filter_map(|(h, v)| Some((h.to_string(), v.parse().ok()?))).collect())
 }
 
@@ -79,7 +82,7 @@ pub fn run(args: Args) -> Result<()> {
     let mut dirs = Vec::new();
     walk(&args.dir, &mut dirs);
     // variant key → (preset, settings JSON, runs' last rows)
-    let mut variants: BTreeMap<String, (String, String, Vec<BTreeMap<String, f64>>)> = BTreeMap::new();
+    let mut variants: BTreeMap<String, Variant> = BTreeMap::new();
     let mut figures: Vec<(String, PathBuf)> = Vec::new();
     for d in &dirs {
         if let (Ok(params), Some(row)) = (RunParams::load(d), last_row(&d.join("progress.csv"))) {
