@@ -158,10 +158,6 @@ impl GatherEnv {
         self.bombs = bombs;
     }
 
-    /// Sets the MuJoCo state directly (tests).
-    pub fn set_state(&mut self, qpos: &[f64], qvel: &[f64]) {
-        self.sim.set_state(qpos, qvel);
-    }
 
     /// Writes the observation of the current state.
     pub fn observe(&self, obs: &mut [f64]) {
@@ -247,14 +243,14 @@ mod tests {
         let mut obs = vec![0.0; 28];
         // CoM at the origin (straight swimmer): an apple at 0.5 and a bomb at 0.8 are caught,
         // a bomb at 3 is not.
-        e.set_state(&[0.0; 5], &[0.0; 5]);
+        e.sim_mut().set_state(&[0.0; 5], &[0.0; 5]);
         e.set_objects(vec![[0.5, 0.0]], vec![[0.0, 0.8], [3.0, 0.0]]);
         let s = e.step(&[0.0, 0.0], &mut obs);
         assert_eq!(s.reward, 0.0, "+1 apple − 1 bomb");
         assert_eq!((e.apples().len(), e.bombs().len()), (0, 1));
         assert!(!s.done);
         // The remaining bomb, 3 ahead at heading 0, is in bomb bin 5 with intensity 1 − 3/6.
-        e.set_state(&[0.0; 5], &[0.0; 5]);
+        e.sim_mut().set_state(&[0.0; 5], &[0.0; 5]);
         e.observe(&mut obs);
         assert!((obs[8 + 10 + 5] - 0.5).abs() < 0.01, "{:?}", &obs[18..28]);
         assert!(obs[8..18].iter().all(|v| *v == 0.0));
@@ -270,7 +266,7 @@ mod tests {
         let mut obs = vec![0.0; 47];
         let mut qpos = e.sim().qpos().to_vec();
         qpos[2] = 0.1; // torso on the floor
-        e.set_state(&qpos, &[0.0; 14]);
+        e.sim_mut().set_state(&qpos, &[0.0; 14]);
         e.set_objects(vec![[5.0, 5.0]], vec![]);
         let s = e.step(&[0.0; 8], &mut obs);
         assert!(s.done && s.reward == -10.0, "{s:?}");

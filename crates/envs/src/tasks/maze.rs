@@ -132,10 +132,6 @@ impl MazeEnv {
         &mut self.sim
     }
 
-    /// Sets the MuJoCo state directly (tests).
-    pub fn set_state(&mut self, qpos: &[f64], qvel: &[f64]) {
-        self.sim.set_state(qpos, qvel);
-    }
 
     /// Length of the robot part of the observation.
     pub fn robot_obs_dim(&self) -> usize {
@@ -204,7 +200,7 @@ mod tests {
     fn observation_layout_and_sensors_at_the_start() {
         let mut e = swimmer_maze0();
         assert_eq!(e.obs_dim(), 48);
-        e.set_state(&[0.0; 5], &[0.0; 5]);
+        e.sim_mut().set_state(&[0.0; 5], &[0.0; 5]);
         let mut obs = vec![0.0; 48];
         e.observe(&mut obs);
         // Heading 0: ray 0 at −π points along −x to the wall cell x ∈ [−3, −1]: distance 1 →
@@ -227,7 +223,7 @@ mod tests {
         let start = [3.0, 0.0, 0.0, 0.0, 0.0];
         let throw = [THROW, 0.0, 0.0, 0.0, 0.0];
         let mut e = swimmer_maze0();
-        e.set_state(&start, &throw);
+        e.sim_mut().set_state(&start, &throw);
         let mut obs = vec![0.0; 48];
         let mut max_x: f64 = 0.0;
         for _ in 0..40 {
@@ -236,7 +232,7 @@ mod tests {
         }
         assert!(max_x < 3.45, "CoM reached x = {max_x}");
         let mut free = crate::PretrainEnv::new(crate::PretrainConfig::new(Robot::Swimmer)).unwrap();
-        free.set_state(&start, &throw);
+        free.sim_mut().set_state(&start, &throw);
         let mut obs = vec![0.0; 8];
         for _ in 0..40 {
             free.step(&[0.0, 0.0], &mut obs);
@@ -249,11 +245,11 @@ mod tests {
         // Robot laid along x with its CoM at the goal centre (0, 4).
         let mut e = swimmer_maze0();
         let mut obs = vec![0.0; 48];
-        e.set_state(&[0.0, 4.0, 0.0, 0.0, 0.0], &[0.0; 5]);
+        e.sim_mut().set_state(&[0.0, 4.0, 0.0, 0.0, 0.0], &[0.0; 5]);
         let s = e.step(&[0.0, 0.0], &mut obs);
         assert!(s.done && s.reward == 1.0, "{s:?}");
         // At the start: no reward (coef_inner_rew = 0), not done.
-        e.set_state(&[0.0; 5], &[0.0; 5]);
+        e.sim_mut().set_state(&[0.0; 5], &[0.0; 5]);
         let s = e.step(&[1.0, -1.0], &mut obs);
         assert!(!s.done && s.reward == 0.0);
     }

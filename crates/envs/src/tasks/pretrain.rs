@@ -71,10 +71,6 @@ impl PretrainEnv {
         &mut self.sim
     }
 
-    /// Sets the MuJoCo state directly (tests).
-    pub fn set_state(&mut self, qpos: &[f64], qvel: &[f64]) {
-        self.sim.set_state(qpos, qvel);
-    }
 
     /// The controls the last step applied (after scaling and clipping).
     pub fn last_ctrl(&self) -> &[f64] {
@@ -170,7 +166,7 @@ mod tests {
         // reward must equal the speed read from MuJoCo minus 0.005·‖clip(a)‖².
         let mut e = env(Robot::Swimmer);
         let qpos = vec![0.0; 5];
-        e.set_state(&qpos, &[0.3, -0.4, 0.0, 0.0, 0.0]);
+        e.sim_mut().set_state(&qpos, &[0.3, -0.4, 0.0, 0.0, 0.0]);
         let v = e.sim().com_velocity();
         assert!((v[0] - 0.3).abs() < 1e-12 && (v[1] + 0.4).abs() < 1e-12);
         let mut obs = vec![0.0; e.obs_dim()];
@@ -249,17 +245,17 @@ mod tests {
         // Yaw θ: quaternion (cos θ/2, 0, 0, sin θ/2) → heading θ.
         let theta: f64 = 0.7;
         qpos[3..7].copy_from_slice(&[(theta / 2.0).cos(), 0.0, 0.0, (theta / 2.0).sin()]);
-        e.set_state(&qpos, &[0.0; 14]);
+        e.sim_mut().set_state(&qpos, &[0.0; 14]);
         assert!((Robot::Ant.heading(e.sim()) - theta).abs() < 1e-12);
         assert!(!Robot::Ant.has_fallen(e.sim()));
         qpos[2] = 0.2;
-        e.set_state(&qpos, &[0.0; 14]);
+        e.sim_mut().set_state(&qpos, &[0.0; 14]);
         assert!(Robot::Ant.has_fallen(e.sim()), "torso below 0.3");
         qpos[2] = 1.2;
-        e.set_state(&qpos, &[0.0; 14]);
+        e.sim_mut().set_state(&qpos, &[0.0; 14]);
         assert!(Robot::Ant.has_fallen(e.sim()), "torso above 1.0");
         qpos[2] = f64::NAN;
-        e.set_state(&qpos, &[0.0; 14]);
+        e.sim_mut().set_state(&qpos, &[0.0; 14]);
         assert!(Robot::Ant.has_fallen(e.sim()), "non-finite state");
         // The swimmers never fall.
         assert!(!Robot::Swimmer.has_fallen(env(Robot::Swimmer).sim()));
