@@ -49,7 +49,7 @@ mod tests {
     use super::*;
 
     fn paths() -> Vec<PathSlice> {
-        vec![PathSlice { start: 0, end: 3, terminated: false }, PathSlice { start: 3, end: 5, terminated: true }]
+        vec![PathSlice { start: 0, end: 3, terminated: false, caught: [0, 0] }, PathSlice { start: 3, end: 5, terminated: true, caught: [0, 0] }]
     }
 
     #[test]

@@ -258,4 +258,8 @@ impl<E: Env> Env for HierarchicalEnv<E> {
     fn last_step_cost(&self) -> usize {
         self.last_cost
     }
+
+    fn caught(&self) -> [usize; 2] {
+        self.inner.caught()
+    }
 }

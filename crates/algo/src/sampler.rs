@@ -200,6 +200,6 @@ fn sample_path<E: Env, P: PathPolicy>(
             break;
         }
     }
-    b.paths.push(PathSlice { start: 0, end: b.len(), terminated });
+    b.paths.push(PathSlice { start: 0, end: b.len(), terminated, caught: env.caught() });
     b
 }

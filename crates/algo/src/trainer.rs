@@ -62,6 +62,8 @@ pub struct IterationStats {
     pub num_trajs: usize,
     /// Fraction of paths that ended by themselves (maze: goal reached; Gather: all collected).
     pub success_rate: f64,
+    /// Mean objects caught per path (Gather: apples, bombs); zeros for tasks without objects.
+    pub average_caught: [f64; 2],
     /// Policy entropy before the update.
     pub entropy: f64,
     /// `exp(entropy)`.
@@ -232,6 +234,7 @@ impl<E: Env, P: TrainablePolicy> Trainer<E, P> {
             average_discounted_return: mean(&disc),
             num_trajs: batch.paths.len(),
             success_rate: batch.paths.iter().filter(|p| p.terminated).count() as f64 / batch.paths.len() as f64,
+            average_caught: [0, 1].map(|i| batch.paths.iter().map(|p| p.caught[i] as f64).sum::<f64>() / batch.paths.len() as f64),
             entropy,
             perplexity: entropy.exp(),
             explained_variance,

@@ -14,6 +14,8 @@ pub struct PathSlice {
     pub end: usize,
     /// The episode ended by itself (not cut at the maximum path length).
     pub terminated: bool,
+    /// Objects caught during the path (see [`crate::Env::caught`]).
+    pub caught: [usize; 2],
 }
 
 impl PathSlice {
@@ -84,6 +86,7 @@ impl Batch {
             start: p.start + offset,
             end: p.end + offset,
             terminated: p.terminated,
+            caught: p.caught,
         }));
     }
 

@@ -35,4 +35,9 @@ pub trait Env: Send {
     fn last_step_cost(&self) -> usize {
         1
     }
+    /// Objects caught so far in this episode as (rewarding, penalising): Gather's apples and
+    /// bombs; `[0, 0]` for tasks without objects.
+    fn caught(&self) -> [usize; 2] {
+        [0, 0]
+    }
 }

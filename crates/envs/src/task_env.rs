@@ -112,4 +112,7 @@ impl Env for TaskEnv {
     fn last_step_cost(&self) -> usize {
         dispatch!(self, e => e.last_step_cost())
     }
+    fn caught(&self) -> [usize; 2] {
+        dispatch!(self, e => e.caught())
+    }
 }

@@ -4,8 +4,10 @@
 //! `switch_time` robot steps; `batch_size` and `max_path_length` count robot steps (paper:
 //! mazes 1M / 10k, Gather 100k / 5k) and are divided by T for the manager's batch. Outputs as
 //! `pretrain`: params.json (with the skill directory), progress.csv (EnvSteps = robot steps,
-//! SuccessRate for mazes), checkpoint.json, and visitation.png: the robot's CoM during a few
-//! manager rollouts, coloured by the chosen skill, over the maze walls.
+//! SuccessRate for mazes, AverageApples/AverageBombs for Gather), checkpoint.json, and
+//! visitation.png: the robot's CoM during a few manager rollouts, coloured by the chosen skill,
+//! over the maze walls, with rollouts.csv (per rollout: decisions, skill changes, whether the
+//! task ended it — for the Ant usually a fall — return, objects caught).
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -24,7 +26,7 @@ use crate::commands::run_loop::{RunArgs, configure, create_run, drive, ended_lab
 use crate::config::{ExperimentConfig, Resolved, RunParams};
 use crate::error::InputError;
 use crate::plot::{self, ColouredPath};
-use crate::run_dir::CsvLog;
+use crate::run_dir::{CsvLog, write_atomic};
 use crate::{progress, setup, skills};
 
 /// Arguments of `snn4hrl hier`.
@@ -108,7 +110,6 @@ fn build(resolved: &Resolved, config: &ExperimentConfig, skills_dir: &Path, thre
 /// Runs `snn4hrl hier`.
 pub fn run(args: Args) -> Result<()> {
     let threads = setup::threads(args.run.threads)?;
-    let header = progress::header(0);
     let (params, dir, mut trainer, shape, mut log, offset) = match &args.resume {
         Some(dir) => {
             let params = RunParams::load(dir)?;
@@ -116,6 +117,7 @@ pub fn run(args: Args) -> Result<()> {
             let skills_dir = PathBuf::from(params.skills.clone().ok_or_else(|| InputError::new(format!("{}: not a hier run (no skills recorded)", dir.display())))?);
             let resolved = params.config.resolve()?;
             let (mut trainer, shape) = build(&resolved, &params.config, &skills_dir, threads)?;
+            let header = progress::Columns::new(&params.config, 0).header();
             let (log, offset) = if dir.join("checkpoint.json").exists() {
                 restore(&mut trainer, &shape, &params.config.robot, dir, &header)?
             } else {
@@ -134,12 +136,12 @@ pub fn run(args: Args) -> Result<()> {
                 config,
                 skills: Some(skills_dir.display().to_string()),
             };
-            let (dir, log) = create_run(&args.run, &params, &header)?;
+            let (dir, log) = create_run(&args.run, &params, &progress::Columns::new(&params.config, 0).header())?;
             (params, dir, trainer, shape, log, 0.0)
         }
     };
     eprintln!(
-        "hier {} on {} (seed {}), {} iterations, {} threads → {}",
+        "hier {} on {} (seed {}), {} iterations, {} thread(s) → {}",
         params.preset,
         params.config.task,
         params.config.seed,
@@ -147,7 +149,9 @@ pub fn run(args: Args) -> Result<()> {
         threads,
         dir.display()
     );
-    drive(&mut trainer, &shape, &params.config.robot, &dir, &mut log, offset, params.config.n_iterations as u64, ended_label(&params.config.task, &params.config.robot))?;
+    let columns = progress::Columns::new(&params.config, 0);
+    let label = ended_label(&params.config.task, &params.config.robot);
+    drive(&mut trainer, &shape, &params.config.robot, &dir, &mut log, &columns, offset, params.config.n_iterations as u64, label)?;
     let resolved = params.config.resolve()?;
     draw(&mut trainer, &resolved, &params, &dir.join("visitation.png"), args.visit_rollouts)?;
     println!("visitation plot: {}", dir.join("visitation.png").display());
@@ -155,7 +159,9 @@ pub fn run(args: Args) -> Result<()> {
 }
 
 /// Rolls out the trained manager `rollouts` times with the robot's CoM recorded and draws it,
-/// coloured by skill; prints the success rate and how often each skill was chosen.
+/// coloured by skill; writes `rollouts.csv` next to the plot (per rollout: manager decisions,
+/// skill changes, whether the task ended it — maze goal, Gather cleared, Ant fallen — return,
+/// objects caught) and prints a summary with how often each skill was chosen.
 fn draw(trainer: &mut HierTrainer, resolved: &Resolved, params: &RunParams, out: &Path, rollouts: usize) -> Result<()> {
     let skills_dir = Path::new(params.skills.as_deref().unwrap_or(""));
     let mut env = hier_envs(resolved, &params.config, skills_dir, 1)?.0.pop().expect("one env");
@@ -164,36 +170,63 @@ fn draw(trainer: &mut HierTrainer, resolved: &Resolved, params: &RunParams, out:
     let mut scratch = Default::default();
     let (mut obs, mut next, mut action) = (vec![0.0; env.obs_dim()], vec![0.0; env.obs_dim()], vec![0.0; k]);
     let mut segments: Vec<ColouredPath> = Vec::new();
-    let (mut successes, mut uses) = (0, vec![0usize; k]);
+    let mut uses = vec![0usize; k];
+    let mut table = String::from("Rollout,Decisions,SkillChanges,EndedByTask,Return,Apples,Bombs\n");
+    let (mut ended_total, mut changes_when_ended) = (0, Vec::new());
     let max_decisions = params.config.max_path_length.div_ceil(params.config.switch_time);
     env.record_trace();
     for r in 0..rollouts {
         let mut rng = path_rng(params.config.seed, u64::MAX - 2, r as u64);
         env.reset(&mut rng, &mut obs);
         let mut last = env.com();
+        let (mut decisions, mut changes, mut previous, mut ret, mut ended) = (0, 0, None, 0.0, false);
         for _ in 0..max_decisions {
             actor.act(&obs, 0, &mut rng, &mut scratch, &mut action);
             let s = env.step(&action, &mut next);
             std::mem::swap(&mut obs, &mut next);
+            decisions += 1;
+            ret += s.reward;
             let trace = env.take_trace();
             if let Some((_, skill)) = trace.first() {
                 uses[*skill] += 1;
+                if previous.is_some_and(|p| p != *skill) {
+                    changes += 1;
+                }
+                previous = Some(*skill);
                 let mut points = vec![last];
                 points.extend(trace.iter().map(|(c, _)| *c));
                 last = *points.last().expect("non-empty");
                 segments.push(ColouredPath { latent: *skill, points });
             }
             if s.done {
-                successes += 1;
+                ended = true;
                 break;
             }
         }
+        if ended {
+            ended_total += 1;
+            changes_when_ended.push(changes);
+        }
+        let [apples, bombs] = env.caught();
+        table.push_str(&format!("{r},{decisions},{changes},{},{ret},{apples},{bombs}\n", ended as u8));
     }
     let title = format!("{} — {} manager rollouts, CoM coloured by skill", params.preset, rollouts);
     plot::visitation_png(out, &title, &segments, k, &crate::commands::visit::task_walls(&resolved.task))?;
-    println!("episodes ended by the task (maze: goal reached): {successes}/{rollouts}");
+    let csv = out.with_file_name("rollouts.csv");
+    write_atomic(&csv, table.as_bytes())?;
+    let what = match (params.config.task.as_str(), params.config.robot.as_str()) {
+        (t, _) if t.starts_with("maze") => "goal reached",
+        (_, "ant") => "fell or cleared",
+        _ => "cleared",
+    };
+    println!("episodes ended by the task ({what}): {ended_total}/{rollouts}");
+    if !changes_when_ended.is_empty() {
+        let mean = changes_when_ended.iter().sum::<usize>() as f64 / changes_when_ended.len() as f64;
+        println!("skill changes before the end (those episodes): mean {mean:.2}, each {changes_when_ended:?}");
+    }
     let total: usize = uses.iter().sum::<usize>().max(1);
     let share: Vec<String> = uses.iter().enumerate().map(|(i, u)| format!("{i}: {:.0}%", 100.0 * *u as f64 / total as f64)).collect();
     println!("skill choices: {}", share.join(", "));
+    println!("rollout table: {}", csv.display());
     Ok(())
 }

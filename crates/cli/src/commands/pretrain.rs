@@ -89,7 +89,7 @@ pub fn run(args: Args, mode: Mode) -> Result<()> {
     };
     let config = params.config.clone();
     eprintln!(
-        "{} {} (seed {}): {} × {} policy, K = {}, α_H = {}, batch {}, {} iterations, {} threads → {}",
+        "{} {} (seed {}): {} × {} policy, K = {}, α_H = {}, batch {}, {} iterations, {} thread(s) → {}",
         config.task,
         params.preset,
         config.seed,
@@ -104,7 +104,8 @@ pub fn run(args: Args, mode: Mode) -> Result<()> {
     );
     let shape = Shape::from(trainer.policy.spec());
     let label = ended_label(&config.task, &config.robot);
-    drive(&mut trainer, &shape, &config.robot, &dir, &mut log, time_offset, config.n_iterations as u64, label)?;
+    let columns = progress::Columns::new(&config, config.num_skills);
+    drive(&mut trainer, &shape, &config.robot, &dir, &mut log, &columns, time_offset, config.n_iterations as u64, label)?;
     eprintln!("drawing the visitation plot");
     let report = crate::commands::visit::analyse(&dir, args.visit_rollouts, config.max_path_length, threads, &dir.join("visitation.png"))?;
     report.print();
@@ -120,7 +121,7 @@ fn start(args: &Args, threads: usize, mode: Mode) -> Result<Started> {
     mode.check(&config)?;
     let trainer = setup::trainer(&resolved, threads)?;
     let params = RunParams { preset, snn4hrl_version: env!("CARGO_PKG_VERSION").into(), config, skills: None };
-    let (dir, log) = create_run(&args.run, &params, &progress::header(params.config.num_skills))?;
+    let (dir, log) = create_run(&args.run, &params, &progress::Columns::new(&params.config, params.config.num_skills).header())?;
     Ok((params, dir, trainer, log, 0.0))
 }
 
@@ -130,7 +131,7 @@ fn resume(dir: &Path, threads: usize, mode: Mode) -> Result<Started> {
     mode.check(&params.config)?;
     let resolved = params.config.resolve()?;
     let mut trainer = setup::trainer(&resolved, threads)?;
-    let header = progress::header(params.config.num_skills);
+    let header = progress::Columns::new(&params.config, params.config.num_skills).header();
     let ck_path = dir.join("checkpoint.json");
     let csv = dir.join("progress.csv");
     if !ck_path.exists() {

@@ -77,6 +77,7 @@ pub fn drive<E: Env, P: TrainablePolicy>(
     robot: &str,
     dir: &Path,
     log: &mut CsvLog,
+    columns: &progress::Columns,
     time_offset: f64,
     n_iter: u64,
     ended_label: Option<&str>,
@@ -97,7 +98,7 @@ pub fn drive<E: Env, P: TrainablePolicy>(
     while trainer.iteration < n_iter {
         let stats = trainer.iterate();
         let elapsed = time_offset + start.elapsed().as_secs_f64();
-        log.append(&progress::row(&stats, elapsed))?;
+        log.append(&columns.row(&stats, elapsed))?;
         Checkpoint::new(
             robot,
             shape,
@@ -129,6 +130,7 @@ pub fn drive<E: Env, P: TrainablePolicy>(
         }
         let sps = (stats.env_steps - steps_at_start) as f64 / (elapsed - time_offset);
         let task = match ended_label {
+            _ if columns.objects => format!("apples {:.2} bombs {:.2}", stats.average_caught[0], stats.average_caught[1]),
             Some(label) => format!("{label} {:.2}", stats.success_rate),
             None => format!("I(Z;C) {:.3}", stats.mutual_information),
         };

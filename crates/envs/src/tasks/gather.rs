@@ -118,13 +118,15 @@ pub struct GatherEnv {
     sim: Sim,
     apples: Vec<[f64; 2]>,
     bombs: Vec<[f64; 2]>,
+    /// Apples and bombs caught this episode.
+    caught: [usize; 2],
 }
 
 impl GatherEnv {
     /// A Gather environment over a compiled (shared) model from [`GatherConfig::model`].
     pub fn with_model(config: GatherConfig, model: Arc<MjModel>) -> Result<Self, EnvError> {
         let sim = config.robot.sim(model)?;
-        Ok(GatherEnv { config, sim, apples: Vec::new(), bombs: Vec::new() })
+        Ok(GatherEnv { config, sim, apples: Vec::new(), bombs: Vec::new(), caught: [0, 0] })
     }
 
     /// Compiles the model and builds the environment.
@@ -185,6 +187,7 @@ impl Env for GatherEnv {
         let (apples, bombs) = place_objects(&self.config, rng);
         self.apples = apples;
         self.bombs = bombs;
+        self.caught = [0, 0];
         self.sim.reset_with_noise(rng, 0.01, 0.1);
         self.observe(obs);
     }
@@ -197,7 +200,10 @@ impl Env for GatherEnv {
         let (apples_before, bombs_before) = (self.apples.len(), self.bombs.len());
         self.apples.retain(|o| !near(o));
         self.bombs.retain(|o| !near(o));
-        let mut reward = (apples_before - self.apples.len()) as f64 - (bombs_before - self.bombs.len()) as f64;
+        let (apples, bombs) = (apples_before - self.apples.len(), bombs_before - self.bombs.len());
+        self.caught[0] += apples;
+        self.caught[1] += bombs;
+        let mut reward = apples as f64 - bombs as f64;
         if self.config.coef_inner_rew != 0.0 {
             reward += self.config.coef_inner_rew * self.config.robot.pretrain_reward(&self.sim, action, self.config.ctrl_cost_coef);
         }
@@ -212,6 +218,10 @@ impl Env for GatherEnv {
     fn com(&self) -> [f64; 2] {
         let c = self.sim.com();
         [c[0], c[1]]
+    }
+
+    fn caught(&self) -> [usize; 2] {
+        self.caught
     }
 }
 
@@ -248,6 +258,7 @@ mod tests {
         let s = e.step(&[0.0, 0.0], &mut obs);
         assert_eq!(s.reward, 0.0, "+1 apple − 1 bomb");
         assert_eq!((e.apples().len(), e.bombs().len()), (0, 1));
+        assert_eq!(e.caught(), [1, 1]);
         assert!(!s.done);
         // The remaining bomb, 3 ahead at heading 0, is in bomb bin 5 with intensity 1 − 3/6.
         e.sim_mut().set_state(&[0.0; 5], &[0.0; 5]);
@@ -257,6 +268,9 @@ mod tests {
         e.set_objects(vec![[0.2, 0.0]], vec![]);
         let s = e.step(&[0.0, 0.0], &mut obs);
         assert!(s.done && s.reward == 1.0);
+        assert_eq!(e.caught(), [2, 1], "the episode's tally");
+        e.reset(&mut Rng::new(1), &mut obs);
+        assert_eq!(e.caught(), [0, 0], "reset clears the tally");
     }
 
     #[test]
