@@ -7,6 +7,7 @@ mod checkpoint;
 mod commands;
 mod config;
 mod error;
+mod experiments;
 mod plot;
 mod presets;
 mod progress;
@@ -47,6 +48,8 @@ enum Command {
     Report(commands::report::Args),
     /// Environment steps per second: raw physics, sampling, full TRPO iterations.
     Bench(commands::bench::Args),
+    /// Run one of the paper's experiments end to end (runs, figures, report); --list shows them.
+    Experiment(commands::experiment::Args),
 }
 
 fn main() {
@@ -62,6 +65,7 @@ fn main() {
         Command::Plot(a) => commands::plot::run(a),
         Command::Report(a) => commands::report::run(a),
         Command::Bench(a) => commands::bench::run(a),
+        Command::Experiment(a) => commands::experiment::run(a),
     };
     if let Err(e) = result {
         let input = e.downcast_ref::<error::InputError>().is_some();

@@ -145,8 +145,10 @@ where
     let (x0, x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
     let ys = curves.iter().flat_map(|c| c.mean.iter().zip(&c.std).flat_map(|(m, s)| [m - s, m + s]));
     let (y0, y1) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
-    let pad = ((y1 - y0) * 0.05).max(1e-6);
-    let x1 = if x1 > x0 { x1 } else { x0 + 1.0 };
+    // A flat curve (e.g. a success rate that stays 0) gets a unit-wide axis around its value.
+    let pad = if y1 - y0 > 1e-9 { (y1 - y0) * 0.05 } else { 0.5 };
+    let (x0, x1) = if x1 > x0 { (x0, x1) } else { (x0 - 0.5 * x0.abs().max(1.0), x1 + 0.5 * x1.abs().max(1.0)) };
+    let (x0, x1) = (x0 - 0.02 * (x1 - x0), x1 + 0.02 * (x1 - x0));
     let mut chart = ChartBuilder::on(&root)
         .caption(format!("{y_label} (mean ± std over runs)"), ("sans-serif", 24))
         .margin(20)
@@ -159,6 +161,7 @@ where
         .x_desc(x_label)
         .y_desc(y_label)
         .x_label_formatter(&|v| if big { format!("{:.1}M", v / 1e6) } else { format!("{v:.0}") })
+        .y_label_formatter(&|v| format!("{:.3}", if v.abs() < 1e-12 { 0.0 } else { *v }))
         .label_style(("sans-serif", 15))
         .draw()?;
     for (i, c) in curves.iter().enumerate() {
@@ -171,6 +174,8 @@ where
             .chain(c.x.iter().zip(c.mean.iter().zip(&c.std)).rev().map(|(x, (m, s))| (*x, m - s)))
             .collect();
         chart.draw_series(std::iter::once(Polygon::new(band, colour.mix(0.2).filled())))?;
+        // Markers too, so that a curve of one point (a tiny --scale) is still visible.
+        chart.draw_series(c.x.iter().zip(&c.mean).map(|(x, m)| Circle::new((*x, *m), 3, colour.filled())))?;
         chart
             .draw_series(LineSeries::new(c.x.iter().copied().zip(c.mean.iter().copied()), colour.stroke_width(2)))?
             .label(c.label.clone())

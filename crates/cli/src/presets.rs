@@ -147,17 +147,30 @@ fn downstream() -> Vec<Preset> {
             source: GATHER,
             config: ExperimentConfig { coef_inner_rew: 1e-4, ..gather.clone() },
         });
+        let bench = ExperimentConfig {
+            batch_size: 50_000,
+            max_path_length: 500,
+            activity_range: Some(6.0),
+            sensor_span: Some(std::f64::consts::PI),
+            ..gather
+        };
         out.push(Preset {
             name: format!("{robot}-gather-benchmark-trpo"),
             description: format!("flat TRPO on the benchmark Gather setting ({robot}): sensors span π, range 6, path 500"),
             source: GATHER_BENCH,
-            config: ExperimentConfig {
-                batch_size: 50_000,
-                max_path_length: 500,
-                activity_range: Some(6.0),
-                sensor_span: Some(std::f64::consts::PI),
-                ..gather
-            },
+            config: bench.clone(),
+        });
+        out.push(Preset {
+            name: format!("{robot}-gather-benchmark-hier"),
+            description: format!("manager over frozen skills (--skills) on the benchmark Gather setting ({robot}), T = 10"),
+            source: GATHER_BENCH,
+            config: ExperimentConfig { switch_time: 10, ..bench.clone() },
+        });
+        out.push(Preset {
+            name: format!("{robot}-gather-benchmark-com"),
+            description: format!("CoM baseline on the benchmark Gather setting ({robot}): flat TRPO + 1e-4 × CoM speed reward"),
+            source: GATHER_BENCH,
+            config: ExperimentConfig { coef_inner_rew: 1e-4, ..bench },
         });
     }
     out

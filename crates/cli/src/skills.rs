@@ -61,16 +61,29 @@ fn load_policy(dir: &Path) -> Result<(String, GaussianPolicy, Vec<f64>), InputEr
     Ok((params.config.robot, policy, ck.params))
 }
 
+/// The `skillset.json` of `dir`, if it has one.
+fn read_skillset(dir: &Path) -> Result<Option<SkillSetFile>, InputError> {
+    let list = dir.join("skillset.json");
+    if !list.exists() {
+        return Ok(None);
+    }
+    let bytes = std::fs::read(&list).map_err(|e| InputError::new(format!("cannot read {}: {e}", list.display())))?;
+    let file: SkillSetFile = serde_json::from_slice(&bytes).map_err(|e| InputError::new(format!("{} is corrupt: {e}", list.display())))?;
+    if file.format != SKILLSET_FORMAT || file.version != 1 {
+        return Err(InputError::new(format!("{}: not a version-1 {SKILLSET_FORMAT} file", list.display())));
+    }
+    Ok(Some(file))
+}
+
+/// The member run directories of the Multi-policy skill set in `dir`; `None` if `dir` is not one.
+pub fn members(dir: &Path) -> Result<Option<Vec<PathBuf>>, InputError> {
+    Ok(read_skillset(dir)?.map(|f| f.runs.iter().map(|r| dir.join(r)).collect()))
+}
+
 /// Loads the skills in `dir` (see the module docs).
 pub fn load(dir: &Path) -> Result<LoadedSkills, InputError> {
     let list = dir.join("skillset.json");
-    if list.exists() {
-        let bytes = std::fs::read(&list).map_err(|e| InputError::new(format!("cannot read {}: {e}", list.display())))?;
-        let file: SkillSetFile =
-            serde_json::from_slice(&bytes).map_err(|e| InputError::new(format!("{} is corrupt: {e}", list.display())))?;
-        if file.format != SKILLSET_FORMAT || file.version != 1 {
-            return Err(InputError::new(format!("{}: not a version-1 {SKILLSET_FORMAT} file", list.display())));
-        }
+    if let Some(file) = read_skillset(dir)? {
         let mut members = Vec::new();
         for run in &file.runs {
             let (robot, policy, params) = load_policy(&dir.join(run))?;

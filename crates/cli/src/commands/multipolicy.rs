@@ -32,6 +32,9 @@ pub struct Args {
     /// The skill-set directory (members go to DIR/policy0 … DIR/policy{K-1}).
     #[arg(long)]
     pub out: PathBuf,
+    /// Rollouts of each member's final visitation plot.
+    #[arg(long, default_value_t = 100)]
+    pub visit_rollouts: usize,
 }
 
 /// Runs `snn4hrl multipolicy`.
@@ -64,11 +67,11 @@ pub fn run(args: Args) -> Result<()> {
             Some(true) => eprintln!("multipolicy: {name} (seed {seed}) already trained"),
             Some(false) | None if dir.join("params.json").exists() => {
                 eprintln!("multipolicy: resuming {name} (seed {seed})");
-                pretrain::run(pretrain::Args::resume(dir.clone(), args.threads), Mode::Pretrain)?;
+                pretrain::run(pretrain::Args::resume(dir.clone(), args.threads, args.visit_rollouts), Mode::Pretrain)?;
             }
             _ => {
                 eprintln!("multipolicy: training {name} (seed {seed}), {}/{}", i + 1, args.k);
-                pretrain::run(pretrain::Args::fresh(&preset.name, seed, args.set.clone(), dir.clone(), args.threads), Mode::Pretrain)?;
+                pretrain::run(pretrain::Args::fresh(&preset.name, seed, args.set.clone(), dir.clone(), args.threads, args.visit_rollouts), Mode::Pretrain)?;
             }
         }
         runs.push(name);

@@ -63,32 +63,48 @@ fn runs(dir: &Path) -> Result<Vec<PathBuf>, InputError> {
     Ok(found)
 }
 
+/// The mean ± std curve of `key` over the runs whose progress.csv files are `csvs` against
+/// `x_key`, aligned by iteration and cut to the shortest run.
+pub fn curve(label: &str, csvs: &[PathBuf], key: &str, x_key: &str) -> Result<Curve, InputError> {
+    let ys: Vec<Vec<f64>> = csvs.iter().map(|c| column(c, key)).collect::<Result<_, _>>()?;
+    let xs = match csvs.first() {
+        Some(c) => column(c, x_key)?,
+        None => return Err(InputError::new(format!("{label}: no runs"))),
+    };
+    let len = ys.iter().map(|y| y.len()).min().unwrap_or(0).min(xs.len());
+    if len == 0 {
+        return Err(InputError::new(format!("{label}: no rows to plot")));
+    }
+    let (mut mean, mut std) = (vec![0.0; len], vec![0.0; len]);
+    for i in 0..len {
+        let v: Vec<f64> = ys.iter().map(|y| y[i]).collect();
+        let m = v.iter().sum::<f64>() / v.len() as f64;
+        mean[i] = m;
+        std[i] = (v.iter().map(|a| (a - m).powi(2)).sum::<f64>() / v.len() as f64).sqrt();
+    }
+    Ok(Curve { label: format!("{label} ({} runs)", ys.len()), x: xs[..len].to_vec(), mean, std })
+}
+
+/// The progress.csv column behind `--x steps|iterations`.
+pub fn x_column(x: &str) -> Result<&'static str, InputError> {
+    match x {
+        "steps" => Ok("EnvSteps"),
+        "iterations" => Ok("Iteration"),
+        other => Err(InputError::new(format!("--x must be `steps` or `iterations`, not `{other}`"))),
+    }
+}
+
 /// Runs `snn4hrl plot`.
 pub fn run(args: Args) -> Result<()> {
-    let x_key = match args.x.as_str() {
-        "steps" => "EnvSteps",
-        "iterations" => "Iteration",
-        other => return Err(InputError::new(format!("--x must be `steps` or `iterations`, not `{other}`")).into()),
-    };
+    let x_key = x_column(&args.x)?;
     let mut curves = Vec::new();
     for dir in &args.dirs {
         let csvs = runs(dir)?;
-        let ys: Vec<Vec<f64>> = csvs.iter().map(|c| column(c, &args.key)).collect::<Result<_, _>>()?;
-        let xs = column(&csvs[0], x_key)?;
-        let len = ys.iter().map(|y| y.len()).min().unwrap_or(0).min(xs.len());
-        if len == 0 {
-            return Err(InputError::new(format!("{}: no rows to plot", dir.display())).into());
-        }
-        let (mut mean, mut std) = (vec![0.0; len], vec![0.0; len]);
-        for i in 0..len {
-            let v: Vec<f64> = ys.iter().map(|y| y[i]).collect();
-            let m = v.iter().sum::<f64>() / v.len() as f64;
-            mean[i] = m;
-            std[i] = (v.iter().map(|a| (a - m).powi(2)).sum::<f64>() / v.len() as f64).sqrt();
-        }
         let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| dir.display().to_string());
-        println!("{name}: {} run(s), {len} points, final {} = {:.4} ± {:.4}", ys.len(), args.key, mean[len - 1], std[len - 1]);
-        curves.push(Curve { label: format!("{name} ({} runs)", ys.len()), x: xs[..len].to_vec(), mean, std });
+        let c = curve(&name, &csvs, &args.key, x_key)?;
+        let last = c.mean.len() - 1;
+        println!("{name}: {} run(s), {} points, final {} = {:.4} ± {:.4}", csvs.len(), last + 1, args.key, c.mean[last], c.std[last]);
+        curves.push(c);
     }
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("plot-{}", args.key)));
     let x_label = if x_key == "EnvSteps" { "robot steps" } else { "iteration" };

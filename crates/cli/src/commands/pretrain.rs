@@ -70,13 +70,13 @@ pub struct Args {
 
 impl Args {
     /// A fresh run of `preset` with `seed` into `out` (for `multipolicy`).
-    pub fn fresh(preset: &str, seed: u64, set: Vec<String>, out: PathBuf, threads: Option<usize>) -> Self {
-        Args { preset: Some(preset.into()), resume: None, run: RunArgs { seed: Some(seed), set, threads, out: Some(out), force: false }, visit_rollouts: 100 }
+    pub fn fresh(preset: &str, seed: u64, set: Vec<String>, out: PathBuf, threads: Option<usize>, visit_rollouts: usize) -> Self {
+        Args { preset: Some(preset.into()), resume: None, run: RunArgs { seed: Some(seed), set, threads, out: Some(out), force: false }, visit_rollouts }
     }
 
     /// Resuming the run in `dir` (for `multipolicy`).
-    pub fn resume(dir: PathBuf, threads: Option<usize>) -> Self {
-        Args { preset: None, resume: Some(dir), run: RunArgs { seed: None, set: Vec::new(), threads, out: None, force: false }, visit_rollouts: 100 }
+    pub fn resume(dir: PathBuf, threads: Option<usize>, visit_rollouts: usize) -> Self {
+        Args { preset: None, resume: Some(dir), run: RunArgs { seed: None, set: Vec::new(), threads, out: None, force: false }, visit_rollouts }
     }
 }
 

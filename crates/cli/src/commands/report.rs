@@ -81,17 +81,8 @@ pub fn run(args: Args) -> Result<()> {
     let out = args.out.clone().unwrap_or_else(|| args.dir.join("report.html"));
     let mut dirs = Vec::new();
     walk(&args.dir, &mut dirs);
-    // variant key → (preset, settings JSON, runs' last rows)
-    let mut variants: BTreeMap<String, Variant> = BTreeMap::new();
     let mut figures: Vec<(String, PathBuf)> = Vec::new();
     for d in &dirs {
-        if let (Ok(params), Some(row)) = (RunParams::load(d), last_row(&d.join("progress.csv"))) {
-            let mut config = params.config.clone();
-            config.seed = 0;
-            let settings = serde_json::to_string_pretty(&config)?;
-            let key = format!("{}\n{settings}", params.preset);
-            variants.entry(key).or_insert_with(|| (params.preset.clone(), settings, Vec::new())).2.push(row);
-        }
         let mut pngs: Vec<PathBuf> = std::fs::read_dir(d)
             .map(|r| r.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "png")).collect())
             .unwrap_or_default();
@@ -101,18 +92,45 @@ pub fn run(args: Args) -> Result<()> {
             figures.push((label, p));
         }
     }
-    if variants.is_empty() && figures.is_empty() {
+    let title = format!("snn4hrl report — {}", args.dir.display());
+    let (variants, figures) = render(&title, &dirs, &figures, None, &out)?;
+    if variants == 0 && figures == 0 {
         return Err(InputError::new(format!("{} holds no runs and no figures", args.dir.display())).into());
     }
+    println!("report: {} ({variants} variants, {figures} figures)", out.display());
+    Ok(())
+}
+
+/// Writes the page: final numbers of the runs among `dirs` (directories holding params.json and
+/// progress.csv; others are ignored) grouped into variants, `notes` (preformatted) if given,
+/// `figures` as (caption, PNG), and each variant's settings. Returns (variants, figures); writes
+/// nothing when both are zero.
+pub fn render(title: &str, dirs: &[PathBuf], figures: &[(String, PathBuf)], notes: Option<&str>, out: &Path) -> Result<(usize, usize)> {
+    // variant key → (preset, settings JSON, runs' last rows)
+    let mut variants: BTreeMap<String, Variant> = BTreeMap::new();
+    for d in dirs {
+        if let (Ok(params), Some(row)) = (RunParams::load(d), last_row(&d.join("progress.csv"))) {
+            let mut config = params.config.clone();
+            config.seed = 0;
+            let settings = serde_json::to_string_pretty(&config)?;
+            let key = format!("{}\n{settings}", params.preset);
+            variants.entry(key).or_insert_with(|| (params.preset.clone(), settings, Vec::new())).2.push(row);
+        }
+    }
+    if variants.is_empty() && figures.is_empty() {
+        return Ok((0, 0));
+    }
     let mut html = String::new();
-    let title = format!("snn4hrl report — {}", args.dir.display());
     let _ = write!(
         html,
         "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{t}</title><style>body{{font-family:sans-serif;max-width:1100px;margin:auto}}\
          table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:4px 8px;text-align:right}}th{{background:#eee}}\
          img{{max-width:100%;border:1px solid #ddd}}pre{{background:#f6f6f6;padding:8px;font-size:12px}}</style></head><body>\n<h1>{t}</h1>\n",
-        t = escape(&title)
+        t = escape(title)
     );
+    if let Some(n) = notes {
+        let _ = write!(html, "<h2>Summary</h2>\n<pre>{}</pre>\n", escape(n));
+    }
     html.push_str("<h2>Final numbers (mean ± std over runs)</h2>\n<table><tr><th>variant</th><th>runs</th>");
     for k in FINAL_KEYS {
         let _ = write!(html, "<th>{k}</th>");
@@ -133,7 +151,7 @@ pub fn run(args: Args) -> Result<()> {
         html.push_str("</tr>\n");
     }
     html.push_str("</table>\n<h2>Figures</h2>\n");
-    for (label, path) in &figures {
+    for (label, path) in figures {
         let bytes = std::fs::read(path).map_err(|e| InputError::new(format!("cannot read {}: {e}", path.display())))?;
         let _ = write!(html, "<h3>{}</h3>\n<img alt=\"{0}\" src=\"data:image/png;base64,{}\">\n", escape(label), base64(&bytes));
     }
@@ -142,9 +160,8 @@ pub fn run(args: Args) -> Result<()> {
         let _ = write!(html, "<h3>{} ({} runs)</h3>\n<pre>{}</pre>\n", escape(preset), rows.len(), escape(settings));
     }
     html.push_str("</body></html>\n");
-    write_atomic(&out, html.as_bytes())?;
-    println!("report: {} ({} variants, {} figures)", out.display(), variants.len(), figures.len());
-    Ok(())
+    write_atomic(out, html.as_bytes())?;
+    Ok((variants.len(), figures.len()))
 }
 
 #[cfg(test)]

@@ -18,12 +18,13 @@ use crate::checkpoint::{Checkpoint, Shape};
 use crate::config::RunParams;
 use crate::error::InputError;
 use crate::plot::{self, ColouredPath};
-use crate::setup;
+use crate::{setup, skills};
 
 /// Arguments of `snn4hrl visit`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// A run directory written by `snn4hrl pretrain`.
+    /// A run directory written by `snn4hrl pretrain`, or a Multi-policy skill set
+    /// (`snn4hrl multipolicy`): then every member's rollouts, coloured by member.
     pub run_dir: PathBuf,
     /// Number of rollouts.
     #[arg(long, default_value_t = 100)]
@@ -109,26 +110,33 @@ pub fn task_walls(task: &TaskConfig) -> Vec<Rect> {
     }
 }
 
-/// Rolls out the policy of `run_dir`, draws `out_png` and returns the table.
-pub fn analyse(run_dir: &Path, rollouts: usize, steps: usize, threads: usize, out_png: &Path) -> Result<VisitReport> {
+/// Rollouts of one trained policy: its parameters, the batch and the checkpoint's iteration.
+struct Sampled {
+    params: RunParams,
+    task: TaskConfig,
+    batch: snn4hrl_core::Batch,
+    iterations_done: u64,
+}
+
+/// Samples `rollouts` paths of `steps` steps from the policy of `run_dir`, rollout `r` with latent
+/// `r mod K`, on streams training never uses (iteration u64::MAX − 1).
+fn sample(run_dir: &Path, rollouts: usize, steps: usize, threads: usize) -> Result<Sampled> {
     let params = RunParams::load(run_dir)?;
     let resolved = params.config.resolve()?;
     let policy = GaussianPolicy::new(resolved.policy.clone());
     let ck = Checkpoint::load(&run_dir.join("checkpoint.json"), &params.config.robot, &Shape::from(policy.spec()), policy.param_count())?;
     let mut sampler = Sampler::new(setup::envs(resolved.task, threads)?);
     let actor = GaussianActor { policy: &policy, params: &ck.params, latents: LatentChoice::RoundRobin };
-    // Stream names distinct from training's (iteration u64::MAX − 1 is never trained).
     let req = SampleRequest { seed: params.config.seed, iteration: u64::MAX - 1, batch_size: rollouts * steps, max_path_length: steps };
     let batch = sampler.sample(&actor, req);
-    let k = params.config.num_skills;
-    let paths: Vec<ColouredPath> = batch
-        .paths
-        .iter()
-        .map(|p| ColouredPath { latent: batch.latents[p.start], points: batch.com[p.start..p.end].to_vec() })
-        .collect();
-    let rows = (0..k.max(1))
+    Ok(Sampled { params, task: resolved.task, batch, iterations_done: ck.iterations_done })
+}
+
+/// Per-skill rows of a batch whose step `t` belongs to skill `skill[t]`.
+fn rows(batch: &snn4hrl_core::Batch, skill: &[usize], k: usize) -> Vec<LatentRow> {
+    (0..k.max(1))
         .map(|z| {
-            let mine: Vec<_> = batch.paths.iter().filter(|p| batch.latents[p.start] == z).collect();
+            let mine: Vec<_> = batch.paths.iter().filter(|p| skill[p.start] == z).collect();
             let n = mine.len().max(1) as f64;
             let mut mean_final = [0.0; 2];
             let (mut dist, mut ret) = (0.0, 0.0);
@@ -141,12 +149,54 @@ pub fn analyse(run_dir: &Path, rollouts: usize, steps: usize, threads: usize, ou
             }
             LatentRow { latent: z, rollouts: mine.len(), mean_final, mean_distance: dist, mean_return: ret }
         })
+        .collect()
+}
+
+/// Rolls out the policy of `run_dir` — or, for a Multi-policy skill set, `rollouts / K` rollouts
+/// of each member, coloured by member — draws `out_png` and returns the table.
+pub fn analyse(run_dir: &Path, rollouts: usize, steps: usize, threads: usize, out_png: &Path) -> Result<VisitReport> {
+    if let Some(members) = skills::members(run_dir)? {
+        return analyse_set(run_dir, &members, rollouts, steps, threads, out_png);
+    }
+    let Sampled { params, task, batch, iterations_done } = sample(run_dir, rollouts, steps, threads)?;
+    let k = params.config.num_skills;
+    let paths: Vec<ColouredPath> = batch
+        .paths
+        .iter()
+        .map(|p| ColouredPath { latent: batch.latents[p.start], points: batch.com[p.start..p.end].to_vec() })
         .collect();
     let grid = VisitationGrid::new(&batch.com, &batch.latents, k.max(1), params.config.mesh_density);
-    let title = format!(
-        "{} — {} rollouts × {} steps, after {} iterations",
-        params.preset, rollouts, steps, ck.iterations_done
-    );
-    plot::visitation_png(out_png, &title, &paths, k, &task_walls(&resolved.task))?;
-    Ok(VisitReport { rows, mutual_information: grid.mutual_information(), num_skills: k, mesh_density: params.config.mesh_density })
+    let title = format!("{} — {} rollouts × {} steps, after {} iterations", params.preset, rollouts, steps, iterations_done);
+    plot::visitation_png(out_png, &title, &paths, k, &task_walls(&task))?;
+    Ok(VisitReport {
+        rows: rows(&batch, &batch.latents, k),
+        mutual_information: grid.mutual_information(),
+        num_skills: k,
+        mesh_density: params.config.mesh_density,
+    })
+}
+
+/// [`analyse`] for a Multi-policy skill set: the members' rollouts superposed, member `i` as
+/// skill `i` (the paper's Figure of six independently trained policies).
+fn analyse_set(dir: &Path, members: &[PathBuf], rollouts: usize, steps: usize, threads: usize, out_png: &Path) -> Result<VisitReport> {
+    let k = members.len();
+    let each = rollouts.div_ceil(k.max(1));
+    let mut all = snn4hrl_core::Batch::new(0, 0);
+    let mut skill = Vec::new();
+    let mut mesh = 10.0;
+    for (i, member) in members.iter().enumerate() {
+        let s = sample(member, each, steps, threads)?;
+        mesh = s.params.config.mesh_density;
+        skill.extend(std::iter::repeat_n(i, s.batch.len()));
+        let mut b = s.batch;
+        // Only the CoM, rewards and path ranges are used; drop the rest before merging.
+        (b.obs, b.actions, b.obs_dim, b.action_dim) = (Vec::new(), Vec::new(), 0, 0);
+        all.append(&b);
+    }
+    let paths: Vec<ColouredPath> =
+        all.paths.iter().map(|p| ColouredPath { latent: skill[p.start], points: all.com[p.start..p.end].to_vec() }).collect();
+    let grid = VisitationGrid::new(&all.com, &skill, k.max(1), mesh);
+    let title = format!("{} — {k} independently trained policies, {each} rollouts × {steps} steps each", dir.display());
+    plot::visitation_png(out_png, &title, &paths, k, &[])?;
+    Ok(VisitReport { rows: rows(&all, &skill, k), mutual_information: grid.mutual_information(), num_skills: k, mesh_density: mesh })
 }

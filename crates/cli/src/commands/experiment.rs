@@ -1,0 +1,128 @@
+//! `snn4hrl experiment NAME [--scale F] [--jobs N] [--out DIR]` and `snn4hrl experiment --list`:
+//! run one of the paper's experiments (SPEC §7) end to end — every training run, skill set and
+//! exploration rollout it needs, then its figures, headline numbers and report. Before it starts
+//! it prints the plan: the jobs, their robot steps and the time expected from this machine's
+//! measured physics speed. Finished jobs are skipped and interrupted ones resumed, so running the
+//! same command again continues where it stopped (see `crate::experiments`).
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::Result;
+
+use crate::error::InputError;
+use crate::experiments::plan::{self, Plan, Status, Throughput, human};
+use crate::experiments::{JobKind, catalog, figures, runner};
+use crate::setup;
+
+/// Arguments of `snn4hrl experiment`.
+#[derive(clap::Args)]
+#[command(group(clap::ArgGroup::new("what").required(true).args(["name", "list"])))]
+pub struct Args {
+    /// The experiment (see --list).
+    pub name: Option<String>,
+    /// List every experiment and stop.
+    #[arg(long)]
+    pub list: bool,
+    /// Multiply every budget by F (iterations and batch by √F each; seeds, variants and switch
+    /// times kept), for a quick look.
+    #[arg(long, default_value_t = 1.0)]
+    pub scale: f64,
+    /// Jobs run at a time.
+    #[arg(long, default_value_t = 1)]
+    pub jobs: usize,
+    /// Worker threads per job (default: cores / jobs, at least 1). Results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Output root (default: `experiments`, or `experiments-scaleF` at another scale). Runs are
+    /// shared between the experiments of one root.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print the plan and stop.
+    #[arg(long)]
+    pub dry_run: bool,
+}
+
+fn list() {
+    println!("{:<18} {:>5} {:>12}  reproduces", "experiment", "jobs", "robot steps");
+    for e in catalog::all() {
+        let plan = Plan::new(&e, std::path::Path::new("/nonexistent-snn4hrl-root"), 1.0);
+        let (jobs, steps) = plan.map(|p| (p.jobs.len(), p.jobs.iter().map(|j| j.steps).sum::<u64>())).unwrap_or((0, 0));
+        println!("{:<18} {:>5} {:>12.3e}  {}", e.name, jobs, steps as f64, e.paper);
+    }
+    println!("\nrun one with `snn4hrl experiment NAME [--scale F] [--jobs N] [--out DIR]`; --dry-run prints its plan");
+}
+
+/// Runs `snn4hrl experiment`.
+pub fn run(args: Args) -> Result<()> {
+    if args.list {
+        list();
+        return Ok(());
+    }
+    let name = args.name.as_deref().expect("clap requires a name without --list");
+    let Some(experiment) = catalog::find(name) else {
+        let names: Vec<&str> = catalog::all().iter().map(|e| e.name).collect();
+        return Err(InputError::new(format!("unknown experiment `{name}` (known: {})", names.join(", "))).into());
+    };
+    if !(args.scale.is_finite() && args.scale > 0.0 && args.scale <= 1.0) {
+        return Err(InputError::new(format!("--scale must be in (0, 1], got {}", args.scale)).into());
+    }
+    if args.jobs == 0 {
+        return Err(InputError::new("--jobs must be ≥ 1").into());
+    }
+    let cores = setup::threads(None)?;
+    let threads = match args.threads {
+        Some(t) => setup::threads(Some(t))?,
+        None => (cores / args.jobs).max(1),
+    };
+    let root = args.out.clone().unwrap_or_else(|| PathBuf::from(if args.scale == 1.0 { "experiments".into() } else { format!("experiments-scale{}", args.scale) }));
+    let plan = Plan::new(&experiment, &root, args.scale)?;
+    let mut tp = Throughput::new();
+    let (expected, per_job) = plan::estimate(&plan, args.jobs, threads, &mut tp)?;
+    println!("experiment {} — {}", experiment.name, experiment.paper);
+    println!("scale {} → {}", args.scale, root.display());
+    println!("{:<44} {:<12} {:>12} {:>10} {:>10}", "job", "runs", "robot steps", "status", "expected");
+    for (p, s) in plan.jobs.iter().zip(&per_job) {
+        let what = match &p.job.kind {
+            JobKind::Pretrain => "pretrain",
+            JobKind::Train => "train",
+            JobKind::Hier { .. } => "hier",
+            JobKind::Multipolicy { .. } => "multipolicy",
+            JobKind::Explore { .. } => "explore",
+        };
+        let status = match p.status {
+            Status::Fresh => "to run".to_string(),
+            Status::Partial(done) => format!("{:.0} % done", 100.0 * done as f64 / p.steps.max(1) as f64),
+            Status::Finished => "finished".to_string(),
+        };
+        println!("{:<44} {:<12} {:>12} {:>10} {:>10}", p.job.id, what, p.steps, status, if p.remaining() > 0 { human(*s) } else { "–".into() });
+    }
+    let remaining: u64 = plan.jobs.iter().map(|p| p.remaining()).sum();
+    let finished = plan.jobs.iter().filter(|p| p.status == Status::Finished).count();
+    println!(
+        "{} jobs ({finished} finished); {remaining} robot steps to run; expected {} with {} job(s) at a time × {threads} thread(s)",
+        plan.jobs.len(),
+        human(expected),
+        args.jobs
+    );
+    println!("(expected times: physics speed measured now on one thread × {:.2} for training × {:.2} per extra thread)", plan::TRAINING_EFFICIENCY, plan::THREAD_EFFICIENCY);
+    if args.dry_run {
+        return Ok(());
+    }
+    let start = Instant::now();
+    let failures = runner::run(&plan, args.jobs, threads)?;
+    let wall = start.elapsed().as_secs_f64();
+    let plan = Plan::new(&experiment, &root, args.scale)?;
+    eprintln!("drawing the figures");
+    let summary = figures::render(&experiment, &plan, cores, Some(wall))?;
+    println!("\n{summary}");
+    println!("figures, summary.md and report.html: {}", root.join(experiment.name).display());
+    println!("wall time {} (expected {})", human(wall), human(expected));
+    if !failures.is_empty() {
+        for f in &failures {
+            eprintln!("failed: {} — {} (log: {})", f.id, f.reason, f.log.display());
+        }
+        anyhow::bail!("{} of {} jobs did not finish; run the same command again to retry them", failures.len(), plan.jobs.len());
+    }
+    Ok(())
+}

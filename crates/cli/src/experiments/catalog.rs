@@ -1,0 +1,391 @@
+//! Every experiment of the paper (SPEC §7), as jobs and figures.
+//!
+//! Choices where the paper is silent (also in the README):
+//! * pre-training runs the code's 500 iterations with seeds 10, 20, 30, 40, 50;
+//! * every SNN or Multi-policy learning curve has 10 runs: 5 pre-trained SNNs × manager seeds 1, 2
+//!   (paper §7); the Multi-policy curve uses one skill set (seeds 10…60, the six-policies figure)
+//!   with manager seeds 1…10; the CoM baseline has seeds 1…5 (the seed-impact appendix);
+//! * the switch-time appendix uses T ∈ {10, 50, 100} for Gather and {100, 500, 1000} for Maze 0,
+//!   one manager seed per pre-trained SNN;
+//! * Mazes 2 + 3 aggregate 5 SNNs × 1 seed on each maze (10 runs per curve).
+
+use super::{Experiment, Figure, Job, JobKind, Variant};
+
+/// Pre-training seeds (the released code's 10, 20, …).
+const SNN_SEEDS: [u64; 5] = [10, 20, 30, 40, 50];
+/// The exploration rollout's length and switch time (paper Figure 4).
+const EXPLORE_STEPS: usize = 1_000_000;
+
+/// An SNN pre-training job.
+fn snn(robot: &str, integration: &str, alpha: f64, seed: u64) -> Job {
+    let paper_alpha = if robot == "swimmer" { 0.01 } else { 0.05 };
+    let (preset, sets) = match integration {
+        "bilinear" if alpha == 0.0 => (format!("{robot}-snn-bilinear"), vec![]),
+        "bilinear" if alpha == paper_alpha => (format!("{robot}-snn-bilinear-mi"), vec![]),
+        "bilinear" => (format!("{robot}-snn-bilinear-mi"), vec![format!("mi_bonus_coef={alpha}")]),
+        _ if alpha == 0.0 => (format!("{robot}-snn-{integration}"), vec![]),
+        _ => (format!("{robot}-snn-{integration}"), vec![format!("mi_bonus_coef={alpha}")]),
+    };
+    Job { id: format!("pretrain/{robot}-snn-{integration}-a{alpha}-s{seed}"), kind: JobKind::Pretrain, preset, seed, sets }
+}
+
+/// The six independently trained flat policies of a robot (one skill set).
+fn multipolicy(robot: &str) -> Job {
+    Job { id: format!("pretrain/{robot}-multipolicy"), kind: JobKind::Multipolicy { k: 6 }, preset: format!("{robot}-trpo"), seed: 10, sets: vec![] }
+}
+
+/// One downstream setting: where its runs go, its presets and overrides.
+struct Setting {
+    /// Directory under runs/ (e.g. `swimmer-maze0`).
+    key: String,
+    robot: &'static str,
+    /// The task's preset stem (e.g. `maze0`, `gather`, `gather-benchmark`).
+    task: &'static str,
+    sets: Vec<String>,
+}
+
+impl Setting {
+    fn hier(&self, skills: &Job, label: &str, seed: u64) -> Job {
+        Job {
+            id: format!("{}/{label}-seed{seed}", self.key),
+            kind: JobKind::Hier { skills: skills.id.clone() },
+            preset: format!("{}-{}-hier", self.robot, self.task),
+            seed,
+            sets: self.sets.clone(),
+        }
+    }
+
+    fn flat(&self, kind: &str, seed: u64) -> Job {
+        Job {
+            id: format!("{}/{kind}-seed{seed}", self.key),
+            kind: JobKind::Train,
+            preset: format!("{}-{}-{kind}", self.robot, self.task),
+            seed,
+            sets: self.sets.clone(),
+        }
+    }
+
+    /// The SNN hierarchy over `snns` with `seeds` each: jobs (the SNNs included) and its curve.
+    fn snn_curve(&self, snns: &[Job], seeds: &[u64], jobs: &mut Vec<Job>) -> Variant {
+        let mut runs = Vec::new();
+        for s in snns {
+            jobs.push(s.clone());
+            for &seed in seeds {
+                let j = self.hier(s, &format!("snn{}", s.seed), seed);
+                runs.push(j.id.clone());
+                jobs.push(j);
+            }
+        }
+        Variant { label: "SNN hierarchy".into(), runs }
+    }
+
+    fn multi_curve(&self, seeds: &[u64], jobs: &mut Vec<Job>) -> Variant {
+        let set = multipolicy(self.robot);
+        jobs.push(set.clone());
+        let runs = seeds.iter().map(|&s| self.hier(&set, "multi", s)).inspect(|j| jobs.push(j.clone())).map(|j| j.id).collect();
+        Variant { label: "Multi-policy hierarchy".into(), runs }
+    }
+
+    fn flat_curve(&self, kind: &str, label: &str, seeds: &[u64], jobs: &mut Vec<Job>) -> Variant {
+        let runs = seeds.iter().map(|&s| self.flat(kind, s)).inspect(|j| jobs.push(j.clone())).map(|j| j.id).collect();
+        Variant { label: label.into(), runs }
+    }
+}
+
+fn swimmer_snns() -> Vec<Job> {
+    SNN_SEEDS.iter().map(|&s| snn("swimmer", "bilinear", 0.01, s)).collect()
+}
+
+fn snake_snns() -> Vec<Job> {
+    SNN_SEEDS.iter().map(|&s| snn("snake", "bilinear", 0.05, s)).collect()
+}
+
+fn seeds(n: u64) -> Vec<u64> {
+    (1..=n).collect()
+}
+
+/// The paper's learning-curve comparison on one task: SNN and Multi-policy hierarchies against
+/// the CoM baseline (and flat TRPO with `with_trpo`).
+fn comparison(setting: &Setting, key: &str, with_trpo: bool, figures_name: &str) -> (Vec<Job>, Vec<Figure>) {
+    let mut jobs = Vec::new();
+    let mut variants = vec![setting.snn_curve(&swimmer_snns(), &[1, 2], &mut jobs), setting.multi_curve(&seeds(10), &mut jobs)];
+    variants.push(setting.flat_curve("com", "CoM baseline (flat TRPO + CoM reward)", &seeds(5), &mut jobs));
+    if with_trpo {
+        variants.push(setting.flat_curve("trpo", "flat TRPO", &seeds(5), &mut jobs));
+    }
+    let mut figures = vec![Figure::Curves { name: figures_name.into(), key: key.into(), variants: variants.clone() }];
+    if setting.task.starts_with("gather") {
+        for k in ["AverageApples", "AverageBombs"] {
+            figures.push(Figure::Curves { name: format!("{figures_name}-{k}"), key: k.into(), variants: variants.clone() });
+        }
+    }
+    (jobs, figures)
+}
+
+fn swimmer(task: &'static str) -> Setting {
+    Setting { key: format!("swimmer-{task}"), robot: "swimmer", task, sets: vec![] }
+}
+
+/// Every experiment, in the order of SPEC §7.
+pub fn all() -> Vec<Experiment> {
+    let mut out = Vec::new();
+
+    // Pre-training visitation grid: concatenation vs bilinear × α_H.
+    let mut jobs = Vec::new();
+    let mut figures = Vec::new();
+    for integration in ["concat", "bilinear"] {
+        for alpha in [0.0, 0.001, 0.01, 0.1] {
+            let j = snn("swimmer", integration, alpha, 10);
+            figures.push(Figure::Visit { name: format!("visit-{integration}-a{alpha}"), run: j.id.clone() });
+            jobs.push(j);
+        }
+    }
+    out.push(Experiment {
+        name: "pretrain-grid",
+        paper: "Fig. “Span of skills” (c)–(d): Swimmer SNN visitation, concatenation vs bilinear × α_H ∈ {0, 0.001, 0.01, 0.1}",
+        jobs,
+        figures,
+        claim: "bilinear integration gives more diverse skills than concatenation; the MI bonus spreads them further",
+    });
+
+    // The 80 % / 100 % claim: five seeds of the bilinear SNN without and with the bonus.
+    let mut jobs = Vec::new();
+    let mut figures = Vec::new();
+    for alpha in [0.0, 0.01] {
+        for s in SNN_SEEDS {
+            let j = snn("swimmer", "bilinear", alpha, s);
+            figures.push(Figure::Visit { name: format!("visit-bilinear-a{alpha}-s{s}"), run: j.id.clone() });
+            jobs.push(j);
+        }
+    }
+    out.push(Experiment {
+        name: "skill-claim",
+        paper: "§7.1 claim: share of bilinear SNNs (5 seeds) with both a forward and a backward skill, α_H = 0 vs 0.01",
+        jobs,
+        figures,
+        claim: "80 % of bilinear SNNs learn forward and backward skills; 100 % with the MI bonus",
+    });
+
+    let set = multipolicy("swimmer");
+    out.push(Experiment {
+        name: "six-policies",
+        paper: "Fig. “Span of skills” (a)–(b): 6 flat policies trained independently on the proxy reward, superposed (50 rollouts each)",
+        figures: vec![Figure::Visit { name: "visit-six-policies".into(), run: set.id.clone() }],
+        jobs: vec![set],
+        claim: "without an extra incentive the visitation concentrates on the direction the robot starts in (forward/backward)",
+    });
+
+    // Exploration: one 1M-step rollout per source.
+    let sources = [
+        ("gaussian", None),
+        ("multi-policy", Some(multipolicy("swimmer"))),
+        ("snn-a0", Some(snn("swimmer", "bilinear", 0.0, 10))),
+        ("snn-a0.01", Some(snn("swimmer", "bilinear", 0.01, 10))),
+    ];
+    let mut jobs = Vec::new();
+    let mut figures = Vec::new();
+    for (label, skills) in sources {
+        let e = Job {
+            id: format!("explore/swimmer-{label}"),
+            kind: JobKind::Explore { skills: skills.as_ref().map(|s| s.id.clone()), robot: "swimmer".into(), steps: EXPLORE_STEPS, switch_time: 500 },
+            preset: String::new(),
+            seed: 1,
+            sets: vec![],
+        };
+        figures.push(Figure::Explore { run: e.id.clone() });
+        jobs.extend(skills);
+        jobs.push(e);
+    }
+    out.push(Experiment {
+        name: "exploration",
+        paper: "Fig. “Visitation plots … one rollout of 1M steps”: Gaussian actions vs a random manager (T = 500) over Multi-policy, Bil-SNN α_H = 0, 0.01",
+        jobs,
+        figures,
+        claim: "Gaussian exploration stays within [−2, 2]²; random managers over skills cover a far larger area",
+    });
+
+    for (name, maze, paper) in [
+        ("maze0", "maze0", "Fig. “Faster learning of the hierarchical architectures” (a): Swimmer Maze 0 (success rate)"),
+        ("maze1", "maze1", "Fig. “Faster learning of the hierarchical architectures” (b): Swimmer Maze 1 (success rate)"),
+    ] {
+        let (jobs, figures) = comparison(&swimmer(maze), "SuccessRate", false, &format!("{name}-success"));
+        let claim = "the SNN and Multi-policy hierarchies learn to reach the goal; the CoM baseline does not";
+        out.push(Experiment { name, paper, jobs, figures, claim });
+    }
+
+    // Mazes 2 + 3: both mazes in every curve.
+    let mut jobs = Vec::new();
+    let mut variants = vec![
+        Variant { label: "SNN hierarchy".into(), runs: vec![] },
+        Variant { label: "Multi-policy hierarchy".into(), runs: vec![] },
+        Variant { label: "CoM baseline (flat TRPO + CoM reward)".into(), runs: vec![] },
+    ];
+    for maze in ["maze2", "maze3"] {
+        let s = swimmer(maze);
+        let v = [s.snn_curve(&swimmer_snns(), &[1], &mut jobs), s.multi_curve(&seeds(5), &mut jobs), s.flat_curve("com", "", &seeds(5), &mut jobs)];
+        for (all, one) in variants.iter_mut().zip(v) {
+            all.runs.extend(one.runs);
+        }
+    }
+    out.push(Experiment {
+        name: "maze2-3",
+        paper: "Fig. “Faster learning of the hierarchical architectures” (c): Mazes 2 and 3 aggregated",
+        jobs,
+        figures: vec![Figure::Curves { name: "maze2-3-success".into(), key: "SuccessRate".into(), variants }],
+        claim: "the hierarchies solve both goals of the X-maze; the CoM baseline does not",
+    });
+
+    let (jobs, figures) = comparison(&swimmer("gather"), "TrueAverageReturn", false, "gather-return");
+    out.push(Experiment {
+        name: "gather",
+        paper: "Fig. “Faster learning of the hierarchical architectures” (d): Swimmer Gather, T = 10 (return)",
+        jobs,
+        figures,
+        claim: "the hierarchies collect more apples than the CoM baseline",
+    });
+
+    let (jobs, figures) = comparison(&swimmer("gather-benchmark"), "TrueAverageReturn", true, "gather-benchmark-return");
+    out.push(Experiment {
+        name: "gather-benchmark",
+        paper: "Appendix B: Gather in the benchmark setting (path 500, batch 50k, sensor span π)",
+        jobs,
+        figures,
+        claim: "the SNN hierarchy beats flat TRPO (benchmark ≈ 0); the CoM baseline is strong at path 500",
+    });
+
+    out.push(snake());
+    out.push(switch_time());
+    out.push(seed_impact());
+    out.push(ant());
+    out
+}
+
+/// Snake Maze 0 (s = 7, T = 500): the SNN curve and the CoM curve.
+fn snake_maze(cell: u32, t: usize) -> Setting {
+    let mut sets = Vec::new();
+    if cell != 7 {
+        sets.extend([format!("cell_size={cell}"), format!("max_path_length={}", 5000 * cell)]);
+    }
+    if t != 500 {
+        sets.push(format!("switch_time={t}"));
+    }
+    Setting { key: format!("snake-maze0-s{cell}-T{t}"), robot: "snake", task: "maze0", sets }
+}
+
+/// Snake Gather (R = 10, T = 10).
+fn snake_gather(range: u32, t: usize) -> Setting {
+    let mut sets = Vec::new();
+    if range != 10 {
+        // The paper scales the path with the size; 5000 at R = 10.
+        sets.extend([format!("activity_range={range}"), format!("max_path_length={}", 500 * range)]);
+    }
+    if t != 10 {
+        sets.push(format!("switch_time={t}"));
+    }
+    Setting { key: format!("snake-gather-r{range}-T{t}"), robot: "snake", task: "gather", sets }
+}
+
+fn snake() -> Experiment {
+    let mut jobs = Vec::new();
+    let mut figures: Vec<Figure> = snake_snns().iter().map(|j| Figure::Visit { name: format!("visit-snake-s{}", j.seed), run: j.id.clone() }).collect();
+    for (setting, key, name) in [(snake_maze(7, 500), "SuccessRate", "snake-maze0-success"), (snake_gather(10, 10), "TrueAverageReturn", "snake-gather-return")] {
+        let variants = vec![
+            setting.snn_curve(&snake_snns(), &[1, 2], &mut jobs),
+            setting.flat_curve("com", "CoM baseline (flat TRPO + CoM reward)", &seeds(5), &mut jobs),
+        ];
+        figures.push(Figure::Curves { name: name.into(), key: key.into(), variants });
+    }
+    Experiment {
+        name: "snake",
+        paper: "Appendix C: Snake — SNN pre-training (α_H = 0.05, seeds 10…50), Maze 0 (s = 7) and Gather (R = 10)",
+        jobs,
+        figures,
+        claim: "the Snake learns a span of skills as consistently as the Swimmer; the hierarchy solves Maze 0 and Gather",
+    }
+}
+
+fn switch_time() -> Experiment {
+    let mut jobs = Vec::new();
+    let mut figures = Vec::new();
+    let blocks: [(&str, &str, Vec<Setting>); 4] = [
+        ("switch-gather-r10", "TrueAverageReturn", [10, 50, 100].map(|t| snake_gather(10, t)).into()),
+        ("switch-gather-r15", "TrueAverageReturn", [10, 50, 100].map(|t| snake_gather(15, t)).into()),
+        ("switch-maze0-s7", "SuccessRate", [100, 500, 1000].map(|t| snake_maze(7, t)).into()),
+        ("switch-maze0-s9", "SuccessRate", [100, 500, 1000].map(|t| snake_maze(9, t)).into()),
+    ];
+    for (name, key, settings) in blocks {
+        let variants = settings
+            .iter()
+            .map(|s| {
+                let mut v = s.snn_curve(&snake_snns(), &[1], &mut jobs);
+                v.label = format!("T = {}", s.key.rsplit("-T").next().unwrap_or(""));
+                v
+            })
+            .collect();
+        figures.push(Figure::Curves { name: name.into(), key: key.into(), variants });
+    }
+    Experiment {
+        name: "switch-time",
+        paper: "Appendix C.1: switch time T on Snake Gather (R = 10, 15) and Maze 0 (s = 7, 9)",
+        jobs,
+        figures,
+        claim: "T has a mild effect: important but not critical",
+    }
+}
+
+fn seed_impact() -> Experiment {
+    let mut jobs = Vec::new();
+    let setting = snake_maze(7, 500);
+    let per_snn: Vec<Variant> = snake_snns()
+        .iter()
+        .map(|s| {
+            let mut v = setting.snn_curve(std::slice::from_ref(s), &[1, 2], &mut jobs);
+            v.label = format!("SNN pre-trained with seed {}", s.seed);
+            v
+        })
+        .collect();
+    let per_seed: Vec<Variant> = seeds(5)
+        .iter()
+        .map(|&s| {
+            let mut v = setting.flat_curve("com", "", &[s], &mut jobs);
+            v.label = format!("CoM baseline, seed {s}");
+            v
+        })
+        .collect();
+    Experiment {
+        name: "seed-impact",
+        paper: "Appendix C.2: per pre-trained SNN curves on Snake Maze 0 (s = 7), and flat TRPO + CoM over 5 seeds",
+        jobs,
+        figures: vec![
+            Figure::Curves { name: "seed-impact-snn".into(), key: "SuccessRate".into(), variants: per_snn },
+            Figure::Curves { name: "seed-impact-com".into(), key: "SuccessRate".into(), variants: per_seed },
+        ],
+        claim: "on Maze 0 the result depends strongly on the pre-trained SNN (one with a weak backward skill fails)",
+    }
+}
+
+fn ant() -> Experiment {
+    let mut jobs = Vec::new();
+    let mut figures = Vec::new();
+    for alpha in [0.0, 0.01, 0.05] {
+        let j = snn("ant", "bilinear", alpha, 10);
+        figures.push(Figure::Visit { name: format!("visit-ant-a{alpha}"), run: j.id.clone() });
+        jobs.push(j);
+    }
+    let skills = snn("ant", "bilinear", 0.05, 10);
+    let h = Job { id: "ant-gather/snn10-seed1".into(), kind: JobKind::Hier { skills: skills.id }, preset: "ant-gather-hier".into(), seed: 1, sets: vec![] };
+    figures.push(Figure::Rollouts { run: h.id.clone() });
+    jobs.push(h);
+    Experiment {
+        name: "ant",
+        paper: "Appendix D: Ant — SNN visitation for several α_H; hierarchical rollouts that end by falling",
+        jobs,
+        figures,
+        claim: "the Ant learns well differentiated skills, but switching between them makes it fall within a few switches",
+    }
+}
+
+/// The experiment called `name`.
+pub fn find(name: &str) -> Option<Experiment> {
+    all().into_iter().find(|e| e.name == name)
+}

@@ -1,0 +1,189 @@
+//! An experiment's figures, headline numbers (`NAME/summary.md`) and report
+//! (`NAME/report.html`), drawn from whichever of its jobs finished.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::Result;
+
+use super::plan::{Plan, Status, visit_rollouts};
+use super::{Experiment, Figure, JobKind, Variant};
+use crate::commands::plot::{curve, x_column};
+use crate::commands::report;
+use crate::commands::visit::{self, VisitReport};
+use crate::plot::learning_curves;
+use crate::run_dir::write_atomic;
+
+/// A skill "goes forward" (backward) when its mean final CoM lies within this many degrees of
+/// the +x (−x) axis, the robot's initial heading…
+const DIRECTION_TOLERANCE_DEG: f64 = 45.0;
+/// … and at least this fraction of the farthest skill's distance away (a skill that barely moves
+/// has no direction).
+const MIN_RELATIVE_DISTANCE: f64 = 0.25;
+
+/// (forward, backward) skills of a visitation table.
+pub fn directions(report: &VisitReport) -> (usize, usize) {
+    let dist = |r: &visit::LatentRow| r.mean_final[0].hypot(r.mean_final[1]);
+    let far = report.rows.iter().map(dist).fold(0.0, f64::max);
+    let moving = report.rows.iter().filter(|r| r.rollouts > 0 && far > 0.0 && dist(r) >= MIN_RELATIVE_DISTANCE * far);
+    let (mut fwd, mut bwd) = (0, 0);
+    for r in moving {
+        let angle = r.mean_final[1].atan2(r.mean_final[0]).to_degrees().abs();
+        if angle <= DIRECTION_TOLERANCE_DEG {
+            fwd += 1;
+        } else if angle >= 180.0 - DIRECTION_TOLERANCE_DEG {
+            bwd += 1;
+        }
+    }
+    (fwd, bwd)
+}
+
+/// The part of a figure name that groups runs of one setting: `visit-bilinear-a0.01-s20` →
+/// `visit-bilinear-a0.01`.
+fn group_of(name: &str) -> &str {
+    match name.rsplit_once("-s") {
+        Some((head, tail)) if !tail.is_empty() && tail.chars().all(|c| c.is_ascii_digit()) => head,
+        _ => name,
+    }
+}
+
+fn mean_std(v: &[f64]) -> (f64, f64) {
+    let m = v.iter().sum::<f64>() / v.len() as f64;
+    (m, (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / v.len() as f64).sqrt())
+}
+
+/// Rows of the per-rollout table a hierarchy run writes.
+fn rollouts_table(csv: &Path) -> Option<Vec<BTreeMap<String, f64>>> {
+    let text = std::fs::read_to_string(csv).ok()?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next()?.split(',').collect();
+    Some(lines.filter(|l| !l.is_empty()).map(|l| header.iter().zip(l.split(',')).filter_map(|(h, v)| Some((h.to_string(), v.parse().ok()?))).collect()).collect())
+}
+
+/// Draws every figure of `experiment` from the finished jobs of `plan` (made after the runs), writes `NAME/summary.md` and
+/// `NAME/report.html`, and returns the summary.
+pub fn render(experiment: &Experiment, plan: &Plan, threads: usize, wall: Option<f64>) -> Result<String> {
+    let out = plan.root.join(experiment.name);
+    std::fs::create_dir_all(&out)?;
+    let finished = |id: &str| plan.get(id).is_some_and(|p| p.status == Status::Finished);
+    let mut s = String::new();
+    let _ = writeln!(s, "# {} — {}\n", experiment.name, experiment.paper);
+    let _ = writeln!(s, "Paper's claim: {}.\n", experiment.claim);
+    let total: u64 = plan.jobs.iter().map(|p| p.steps).sum();
+    let _ = writeln!(s, "Scale {} ({} jobs, {} robot steps in all){}.\n", plan.scale, plan.jobs.len(), total, wall.map(|w| format!("; this invocation ran for {}", super::plan::human(w))).unwrap_or_default());
+    let mut figures: Vec<(String, PathBuf)> = Vec::new();
+    let mut both: BTreeMap<String, (usize, usize)> = BTreeMap::new();
+    for f in &experiment.figures {
+        match f {
+            Figure::Visit { name, run } => {
+                let Some(p) = plan.get(run).filter(|_| finished(run)) else {
+                    let _ = writeln!(s, "- {name}: not trained yet");
+                    continue;
+                };
+                let png = out.join(format!("{name}.png"));
+                let steps = p.config.as_ref().map(|c| c.max_path_length).unwrap_or(500);
+                // Paper: 100 rollouts of an SNN; 50 per policy of a Multi-policy set.
+                let base = match p.job.kind {
+                    JobKind::Multipolicy { k } => 50 * k,
+                    _ => 100,
+                };
+                let rollouts = visit_rollouts(plan.scale) * base / 100;
+                let r = visit::analyse(&p.dir, rollouts, steps, threads, &png)?;
+                let (fwd, bwd) = directions(&r);
+                let e = both.entry(group_of(name).to_string()).or_default();
+                e.0 += (fwd > 0 && bwd > 0) as usize;
+                e.1 += 1;
+                let _ = writeln!(
+                    s,
+                    "- {name}: I(Z;C) = {:.3} nats (max ln {} = {:.3}); {fwd} forward and {bwd} backward skill(s) ({rollouts} rollouts × {steps} steps)",
+                    r.mutual_information,
+                    r.num_skills,
+                    (r.num_skills.max(1) as f64).ln()
+                );
+                figures.push((name.clone(), png));
+            }
+            Figure::Curves { name, key, variants } => {
+                let mut curves = Vec::new();
+                let _ = writeln!(s, "- {name} ({key}, final iteration, mean ± std over runs):");
+                for Variant { label, runs } in variants {
+                    let csvs: Vec<PathBuf> = runs.iter().filter(|id| finished(id)).filter_map(|id| plan.get(id)).map(|p| p.dir.join("progress.csv")).collect();
+                    if csvs.is_empty() {
+                        let _ = writeln!(s, "  - {label}: no finished runs yet (of {})", runs.len());
+                        continue;
+                    }
+                    let c = curve(label, &csvs, key, x_column("steps")?)?;
+                    let last = c.mean.len() - 1;
+                    let _ = writeln!(
+                        s,
+                        "  - {label}: {:.4} ± {:.4} after {} robot steps per run ({} of {} runs)",
+                        c.mean[last],
+                        c.std[last],
+                        c.x[last],
+                        csvs.len(),
+                        runs.len()
+                    );
+                    curves.push(c);
+                }
+                if !curves.is_empty() {
+                    let (png, _svg) = learning_curves(&out.join(name), key, "robot steps", &curves)?;
+                    figures.push((name.clone(), png));
+                }
+            }
+            Figure::Explore { run } => {
+                let Some(p) = plan.get(run).filter(|_| finished(run)) else {
+                    let _ = writeln!(s, "- {run}: not run yet");
+                    continue;
+                };
+                let text = std::fs::read_to_string(p.dir.join("explore.txt")).unwrap_or_default();
+                let line = text.lines().find(|l| l.starts_with("visited CoM bounding box")).unwrap_or("(no bounding box printed)");
+                let name = run.replace('/', "-");
+                let png = out.join(format!("{name}.png"));
+                std::fs::copy(p.dir.join("explore.png"), &png)?;
+                let _ = writeln!(s, "- {name}: {line}");
+                figures.push((name, png));
+            }
+            Figure::Rollouts { run } => {
+                let Some(p) = plan.get(run).filter(|_| finished(run)) else {
+                    let _ = writeln!(s, "- {run}: not trained yet");
+                    continue;
+                };
+                let name = run.replace('/', "-");
+                let png = out.join(format!("{name}-rollouts.png"));
+                std::fs::copy(p.dir.join("visitation.png"), &png)?;
+                let rows = rollouts_table(&p.dir.join("rollouts.csv")).unwrap_or_default();
+                let ended: Vec<&BTreeMap<String, f64>> = rows.iter().filter(|r| r.get("EndedByTask") == Some(&1.0)).collect();
+                let changes: Vec<f64> = ended.iter().filter_map(|r| r.get("SkillChanges").copied()).collect();
+                let decisions: Vec<f64> = ended.iter().filter_map(|r| r.get("Decisions").copied()).collect();
+                let summary = if changes.is_empty() {
+                    String::from("no rollout ended by the task")
+                } else {
+                    let (c, d) = (mean_std(&changes), mean_std(&decisions));
+                    format!("skill changes before the end {:.1} ± {:.1} ({:.1} ± {:.1} manager decisions)", c.0, c.1, d.0, d.1)
+                };
+                let _ = writeln!(s, "- {name}: {} of {} final manager rollouts ended by the task (Ant: a fall); {summary}", ended.len(), rows.len());
+                figures.push((format!("{name}-rollouts"), png));
+            }
+        }
+    }
+    if both.values().any(|(_, n)| *n > 1) {
+        let _ = writeln!(s, "\nBoth a forward and a backward skill:");
+        for (group, (k, n)) in &both {
+            let _ = writeln!(s, "- {group}: {k} of {n} ({:.0} %)", 100.0 * *k as f64 / *n as f64);
+        }
+    }
+    let failed: Vec<&str> = plan.jobs.iter().filter(|p| p.status != Status::Finished).map(|p| p.job.id.as_str()).collect();
+    if !failed.is_empty() {
+        let _ = writeln!(s, "\nUnfinished jobs ({}): {}", failed.len(), failed.join(", "));
+    }
+    write_atomic(&out.join("summary.md"), s.as_bytes())?;
+    let dirs: Vec<PathBuf> = plan.jobs.iter().flat_map(|p| {
+        let mut d = vec![p.dir.clone()];
+        if let Ok(entries) = std::fs::read_dir(&p.dir) {
+            d.extend(entries.flatten().map(|e| e.path()).filter(|m| m.join("params.json").exists()));
+        }
+        d
+    }).collect();
+    report::render(&format!("snn4hrl experiment {} (scale {})", experiment.name, plan.scale), &dirs, &figures, Some(&s), &out.join("report.html"))?;
+    Ok(s)
+}

@@ -1,0 +1,130 @@
+//! Named experiments (SPEC §7): each is a set of jobs — training runs, Multi-policy skill sets,
+//! exploration rollouts — and the figures and headline numbers drawn from them.
+//!
+//! * [`catalog`]: which experiments exist and what each runs and draws.
+//! * [`plan`]: one experiment's jobs made concrete under an output root — scaled settings, run
+//!   directories, what is finished, how long the rest should take.
+//! * [`runner`]: runs the unfinished jobs as `snn4hrl` subprocesses, `--jobs` at a time, in
+//!   dependency order.
+//! * [`figures`]: renders the figures, the headline numbers and the HTML report.
+//!
+//! Layout under the output root: `runs/ID/` one directory per job (shared between experiments,
+//! so the SNNs pre-trained for Maze 0 are reused by Maze 1, Gather, …), `logs/ID.log` the job's
+//! output, and `NAME/` the experiment's figures, `summary.md` and `report.html`.
+
+pub mod catalog;
+pub mod figures;
+pub mod plan;
+pub mod runner;
+
+/// What a job runs.
+#[derive(Clone, Debug, PartialEq)]
+pub enum JobKind {
+    /// `snn4hrl pretrain` (skills or a flat policy on the proxy reward).
+    Pretrain,
+    /// `snn4hrl train` (flat TRPO on a downstream task).
+    Train,
+    /// `snn4hrl hier --skills runs/SKILLS`.
+    Hier {
+        /// Job id of the skills.
+        skills: String,
+    },
+    /// `snn4hrl multipolicy --k K` (members policy0 … policy{K−1}, seeds 10, 20, …).
+    Multipolicy {
+        /// Number of policies.
+        k: usize,
+    },
+    /// `snn4hrl explore`: `skills: None` is the Gaussian rollout.
+    Explore {
+        /// Job id of the skills, or None for Gaussian actions.
+        skills: Option<String>,
+        /// Robot of the Gaussian rollout.
+        robot: String,
+        /// Rollout length (robot steps) at scale 1.
+        steps: usize,
+        /// Steps between skill choices.
+        switch_time: usize,
+    },
+}
+
+/// One job of an experiment: a preset with a seed and overrides (training jobs), or an
+/// exploration rollout.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Job {
+    /// Unique id; also its directory under `ROOT/runs`.
+    pub id: String,
+    /// What it runs.
+    pub kind: JobKind,
+    /// Preset (training jobs; empty for `Explore`).
+    pub preset: String,
+    /// Seed (training jobs).
+    pub seed: u64,
+    /// `key=value` overrides, before scaling.
+    pub sets: Vec<String>,
+}
+
+impl Job {
+    /// Job ids this job needs finished first.
+    pub fn deps(&self) -> Vec<&str> {
+        match &self.kind {
+            JobKind::Hier { skills } => vec![skills.as_str()],
+            JobKind::Explore { skills: Some(s), .. } => vec![s.as_str()],
+            _ => Vec::new(),
+        }
+    }
+}
+
+/// A curve of a learning-curve figure: a legend label and the runs averaged into it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Variant {
+    /// Legend label.
+    pub label: String,
+    /// Job ids of its runs.
+    pub runs: Vec<String>,
+}
+
+/// A figure of an experiment.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Figure {
+    /// Visitation plot and per-skill table of a pre-trained policy or skill set.
+    Visit {
+        /// File stem under `NAME/`.
+        name: String,
+        /// Job id.
+        run: String,
+    },
+    /// Learning curves, mean ± std over the runs of each variant.
+    Curves {
+        /// File stem under `NAME/`.
+        name: String,
+        /// progress.csv column.
+        key: String,
+        /// The curves.
+        variants: Vec<Variant>,
+    },
+    /// An exploration rollout's plot and bounding box.
+    Explore {
+        /// Job id.
+        run: String,
+    },
+    /// The final manager rollouts of a hierarchy run (plot and rollouts.csv).
+    Rollouts {
+        /// Job id.
+        run: String,
+    },
+}
+
+/// A named experiment.
+#[derive(Clone, Debug)]
+pub struct Experiment {
+    /// Name used on the command line.
+    pub name: &'static str,
+    /// Which figure or claim of the paper it reproduces.
+    pub paper: &'static str,
+    /// The jobs.
+    pub jobs: Vec<Job>,
+    /// The figures.
+    pub figures: Vec<Figure>,
+    /// The paper's claim the headline is compared with.
+    pub claim: &'static str,
+}

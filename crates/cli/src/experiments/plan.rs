@@ -1,0 +1,355 @@
+//! One experiment's jobs made concrete: the settings after `--scale`, the run directories, what
+//! is already finished, and how long the rest should take on this machine.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use snn4hrl_core::{Env, Rng};
+
+use super::{Experiment, Job, JobKind};
+use crate::config::{ExperimentConfig, RunParams};
+use crate::error::InputError;
+use crate::{presets, setup};
+
+/// Where a job stands.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Status {
+    /// Nothing on disk yet (or a directory without params.json, which is redone).
+    Fresh,
+    /// Interrupted after this many robot steps; it will be resumed.
+    Partial(u64),
+    /// Done.
+    Finished,
+}
+
+/// A job with its concrete settings.
+#[derive(Clone, Debug)]
+pub struct Planned {
+    /// The job.
+    pub job: Job,
+    /// Its directory (`ROOT/runs/ID`).
+    pub dir: PathBuf,
+    /// Overrides after scaling (the job's own first).
+    pub sets: Vec<String>,
+    /// The configuration a training job runs (one member's for a Multi-policy set).
+    pub config: Option<ExperimentConfig>,
+    /// Robot steps of the whole job at this scale.
+    pub steps: u64,
+    /// Where it stands.
+    pub status: Status,
+}
+
+impl Planned {
+    /// Robot steps still to run.
+    pub fn remaining(&self) -> u64 {
+        match self.status {
+            Status::Fresh => self.steps,
+            Status::Partial(done) => self.steps.saturating_sub(done),
+            Status::Finished => 0,
+        }
+    }
+}
+
+/// The jobs of an experiment, deduplicated and in dependency order.
+pub struct Plan {
+    /// Output root.
+    pub root: PathBuf,
+    /// Budget factor.
+    pub scale: f64,
+    /// Jobs: every job after the jobs it depends on.
+    pub jobs: Vec<Planned>,
+}
+
+/// The overrides that shrink a configuration's budget by `scale`: iterations and batch each by
+/// √scale (at least one iteration; a hierarchy's batch at least one switch), paths cut only when
+/// a batch would be shorter than one path. Nothing at scale 1.
+pub fn scale_sets(config: &ExperimentConfig, scale: f64) -> Vec<String> {
+    if scale == 1.0 {
+        return Vec::new();
+    }
+    let r = scale.sqrt();
+    let t = config.switch_time.max(1);
+    let iterations = ((config.n_iterations as f64 * r).round() as usize).max(1);
+    let batch = ((config.batch_size as f64 * r).round() as usize).max(t);
+    let path = config.max_path_length.min(batch).max(t.min(config.max_path_length));
+    vec![format!("n_iterations={iterations}"), format!("batch_size={batch}"), format!("max_path_length={path}")]
+}
+
+/// Rollouts of a pre-training run's final visitation plot at `scale` (paper: 100).
+pub fn visit_rollouts(scale: f64) -> usize {
+    ((100.0 * scale.sqrt()).round() as usize).max(6)
+}
+
+/// Manager rollouts `hier` draws at the end of a run.
+const HIER_VISIT_ROLLOUTS: usize = 5;
+/// Start-up of a job (process, model compilation, first allocation), seconds.
+const JOB_STARTUP_SECONDS: f64 = 0.5;
+
+/// Robot steps of a training job's final plot: its visitation rollouts.
+fn final_plot_steps(kind: &JobKind, config: &ExperimentConfig, scale: f64) -> u64 {
+    let per = config.max_path_length as u64;
+    match kind {
+        JobKind::Hier { .. } => HIER_VISIT_ROLLOUTS as u64 * per,
+        JobKind::Multipolicy { k } => (*k * visit_rollouts(scale)) as u64 * per,
+        _ => visit_rollouts(scale) as u64 * per,
+    }
+}
+
+/// Steps of an exploration rollout at `scale` (at least one switch).
+pub fn explore_steps(steps: usize, switch_time: usize, scale: f64) -> usize {
+    ((steps as f64 * scale).round() as usize).max(switch_time)
+}
+
+/// The configuration of `preset` with `seed` and `sets` applied, checked.
+fn configure(preset: &str, seed: u64, sets: &[String]) -> Result<ExperimentConfig, InputError> {
+    let mut config = presets::find(preset)?.config;
+    config.seed = seed;
+    for s in sets {
+        config.set(s)?;
+    }
+    config.resolve()?;
+    Ok(config)
+}
+
+/// (iterations done, robot steps done) from a run's checkpoint.
+fn checkpoint_progress(dir: &Path) -> Option<(u64, u64)> {
+    let bytes = std::fs::read(dir.join("checkpoint.json")).ok()?;
+    let v: serde_json::Value = serde_json::from_slice(&bytes).ok()?;
+    Some((v["iterations_done"].as_u64()?, v["env_steps"].as_u64()?))
+}
+
+/// Fails if the run in `dir` was made with settings other than `want`, naming what differs.
+fn check_same(dir: &Path, want: &ExperimentConfig) -> Result<(), InputError> {
+    let have = RunParams::load(dir)?.config;
+    if &have == want {
+        return Ok(());
+    }
+    let (a, b) = (serde_json::to_value(&have).expect("serialises"), serde_json::to_value(want).expect("serialises"));
+    let diff: Vec<String> = b
+        .as_object()
+        .expect("object")
+        .iter()
+        .filter(|(k, v)| a.get(k.as_str()) != Some(v))
+        .map(|(k, v)| format!("{k}: {} on disk, {v} planned", a.get(k.as_str()).cloned().unwrap_or_default()))
+        .collect();
+    Err(InputError::new(format!(
+        "{} was made with other settings ({}); use another --out (e.g. one per --scale) or remove it",
+        dir.display(),
+        diff.join("; ")
+    )))
+}
+
+/// Status of a training run directory whose configuration should be `want`.
+fn run_status(dir: &Path, want: &ExperimentConfig) -> Result<Status, InputError> {
+    if !dir.join("params.json").exists() {
+        return Ok(Status::Fresh);
+    }
+    check_same(dir, want)?;
+    Ok(match checkpoint_progress(dir) {
+        Some((done, _)) if done >= want.n_iterations as u64 && dir.join("visitation.png").exists() => Status::Finished,
+        Some((_, steps)) => Status::Partial(steps),
+        None => Status::Partial(0),
+    })
+}
+
+impl Plan {
+    /// Plans `experiment` under `root` at `scale`.
+    pub fn new(experiment: &Experiment, root: &Path, scale: f64) -> Result<Self, InputError> {
+        let mut seen: BTreeMap<String, Job> = BTreeMap::new();
+        let mut jobs = Vec::new();
+        for job in &experiment.jobs {
+            if let Some(prev) = seen.get(&job.id) {
+                assert_eq!(prev, job, "two different jobs share the id {}", job.id);
+                continue;
+            }
+            seen.insert(job.id.clone(), job.clone());
+            jobs.push(plan_job(job, root, scale)?);
+        }
+        // Dependency order (the catalog lists skills first, but do not rely on it).
+        let mut ordered: Vec<Planned> = Vec::new();
+        let mut placed: BTreeSet<String> = BTreeSet::new();
+        while !jobs.is_empty() {
+            let before = jobs.len();
+            let mut rest = Vec::new();
+            for p in jobs {
+                if p.job.deps().iter().all(|d| placed.contains(*d)) {
+                    placed.insert(p.job.id.clone());
+                    ordered.push(p);
+                } else {
+                    rest.push(p);
+                }
+            }
+            assert!(rest.len() < before, "a job depends on a job outside its experiment");
+            jobs = rest;
+        }
+        Ok(Plan { root: root.to_path_buf(), scale, jobs: ordered })
+    }
+
+    /// The planned job with this id.
+    pub fn get(&self, id: &str) -> Option<&Planned> {
+        self.jobs.iter().find(|p| p.job.id == id)
+    }
+}
+
+fn plan_job(job: &Job, root: &Path, scale: f64) -> Result<Planned, InputError> {
+    let dir = root.join("runs").join(&job.id);
+    let mut sets = job.sets.clone();
+    let (config, steps, status) = match &job.kind {
+        JobKind::Explore { steps, switch_time, .. } => {
+            let n = explore_steps(*steps, *switch_time, scale) as u64;
+            let done = dir.join("explore.png").exists() && dir.join("explore.txt").exists();
+            (None, n, if done { Status::Finished } else { Status::Fresh })
+        }
+        JobKind::Multipolicy { k } => {
+            let base = configure(&job.preset, 10, &sets)?;
+            sets.extend(scale_sets(&base, scale));
+            let mut member = configure(&job.preset, 10, &sets)?;
+            let per = (member.batch_size * member.n_iterations) as u64;
+            let mut done = 0;
+            let mut all = dir.join("skillset.json").exists();
+            for i in 0..*k {
+                member.seed = 10 * (i as u64 + 1);
+                let m = dir.join(format!("policy{i}"));
+                match run_status(&m, &member)? {
+                    Status::Finished => done += per,
+                    Status::Partial(s) => {
+                        done += s;
+                        all = false;
+                    }
+                    Status::Fresh => all = false,
+                }
+            }
+            member.seed = 10;
+            let status = if all { Status::Finished } else if done > 0 { Status::Partial(done) } else { Status::Fresh };
+            (Some(member), per * *k as u64, status)
+        }
+        JobKind::Pretrain | JobKind::Train | JobKind::Hier { .. } => {
+            let base = configure(&job.preset, job.seed, &sets)?;
+            sets.extend(scale_sets(&base, scale));
+            let config = configure(&job.preset, job.seed, &sets)?;
+            let status = run_status(&dir, &config)?;
+            let steps = (config.batch_size * config.n_iterations) as u64;
+            (Some(config), steps, status)
+        }
+    };
+    Ok(Planned { job: job.clone(), dir, sets, config, steps, status })
+}
+
+/// Measured robot steps per second of one thread stepping the physics of `config`'s task with
+/// random actions (cached per task setting).
+pub struct Throughput {
+    cache: BTreeMap<String, f64>,
+}
+
+/// Fraction of raw physics speed a training iteration keeps (`snn4hrl bench`: (c)/(a) ≈ 0.88
+/// for pre-training, (d)/(a′) ≈ 0.98 for hierarchical sampling, plus the update).
+pub const TRAINING_EFFICIENCY: f64 = 0.85;
+/// Speed-up per extra thread (`snn4hrl bench`: 1.90× on 2 threads).
+pub const THREAD_EFFICIENCY: f64 = 0.95;
+
+impl Throughput {
+    /// An empty cache.
+    pub fn new() -> Self {
+        Throughput { cache: BTreeMap::new() }
+    }
+
+    /// Robot steps per second of one thread on `config`'s task.
+    pub fn physics(&mut self, config: &ExperimentConfig) -> anyhow::Result<f64> {
+        let key = format!("{} {} {:?} {:?}", config.robot, config.task, config.cell_size, config.activity_range);
+        if let Some(r) = self.cache.get(&key) {
+            return Ok(*r);
+        }
+        let task = config.resolve()?.task;
+        let mut env = setup::envs(task, 1)?.pop().expect("one env");
+        let mut rng = Rng::new(7);
+        let (mut obs, mut action) = (vec![0.0; env.obs_dim()], vec![0.0; env.action_dim()]);
+        let mut next = obs.clone();
+        env.reset(&mut rng, &mut obs);
+        let start = Instant::now();
+        let mut n = 0u64;
+        while n < 500 || start.elapsed().as_secs_f64() < 0.15 {
+            action.iter_mut().for_each(|a| *a = rng.normal());
+            if env.step(&action, &mut next).done {
+                env.reset(&mut rng, &mut obs);
+            }
+            n += 1;
+        }
+        let rate = n as f64 / start.elapsed().as_secs_f64();
+        self.cache.insert(key, rate);
+        Ok(rate)
+    }
+}
+
+/// Expected wall seconds of the unfinished jobs with `jobs` running at a time on `threads`
+/// threads each: per-job times from measured physics speed, then the schedule the runner
+/// follows (dependency order, first free slot).
+pub fn estimate(plan: &Plan, jobs: usize, threads: usize, tp: &mut Throughput) -> anyhow::Result<(f64, Vec<f64>)> {
+    let speed = threads as f64 * THREAD_EFFICIENCY.powi(threads as i32 - 1);
+    let mut seconds = Vec::new();
+    for p in &plan.jobs {
+        let s = match (&p.job.kind, &p.config) {
+            (JobKind::Explore { robot, .. }, _) => {
+                let config = ExperimentConfig { robot: robot.clone(), ..ExperimentConfig::default() };
+                p.remaining() as f64 / tp.physics(&config)?
+            }
+            (kind, Some(config)) => {
+                let rate = tp.physics(config)?;
+                let plot = if p.status == Status::Finished { 0 } else { final_plot_steps(kind, config, plan.scale) };
+                p.remaining() as f64 / (rate * TRAINING_EFFICIENCY * speed) + plot as f64 / (rate * speed)
+            }
+            (_, None) => 0.0,
+        };
+        seconds.push(if p.status == Status::Finished { 0.0 } else { s + JOB_STARTUP_SECONDS });
+    }
+    // List scheduling: a job starts when a slot is free and its dependencies are done.
+    let mut finish: BTreeMap<&str, f64> = BTreeMap::new();
+    let mut slots = vec![0.0f64; jobs.max(1)];
+    for (p, s) in plan.jobs.iter().zip(&seconds) {
+        let ready = p.job.deps().iter().map(|d| finish.get(d).copied().unwrap_or(0.0)).fold(0.0, f64::max);
+        let slot = slots.iter_mut().min_by(|a, b| a.total_cmp(b)).expect("a slot");
+        let start = slot.max(ready);
+        *slot = start + s;
+        finish.insert(&p.job.id, *slot);
+    }
+    Ok((slots.iter().cloned().fold(0.0, f64::max), seconds))
+}
+
+/// `1h 02m`, `3m 05s`, `12s`.
+pub fn human(seconds: f64) -> String {
+    let s = seconds.round() as u64;
+    match s {
+        0..60 => format!("{s}s"),
+        60..3600 => format!("{}m {:02}s", s / 60, s % 60),
+        3600..86400 => format!("{}h {:02}m", s / 3600, s % 3600 / 60),
+        _ => format!("{}d {:02}h", s / 86400, s % 86400 / 3600),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scaling_shrinks_the_budget_by_the_factor_and_keeps_paths_whole() {
+        let c = presets::find("swimmer-snn-bilinear-mi").unwrap().config;
+        assert!(scale_sets(&c, 1.0).is_empty());
+        // 500 × 50,000 at 0.01: 50 iterations × 5,000 steps (1 % of the steps), paths of 500 kept.
+        assert_eq!(scale_sets(&c, 0.01), ["n_iterations=50", "batch_size=5000", "max_path_length=500"]);
+        // At 1e-6 the batch (50) is shorter than a path, so the path is cut to the batch.
+        assert_eq!(scale_sets(&c, 1e-6), ["n_iterations=1", "batch_size=50", "max_path_length=50"]);
+        // A hierarchy keeps at least one switch per batch and per path.
+        let h = presets::find("swimmer-maze0-hier").unwrap().config;
+        assert_eq!(scale_sets(&h, 1e-8), ["n_iterations=1", "batch_size=500", "max_path_length=500"]);
+        assert_eq!(explore_steps(1_000_000, 500, 1e-6), 500);
+        assert_eq!(explore_steps(1_000_000, 500, 0.01), 10_000);
+    }
+
+    #[test]
+    fn human_durations() {
+        assert_eq!(human(12.4), "12s");
+        assert_eq!(human(185.0), "3m 05s");
+        assert_eq!(human(3720.0), "1h 02m");
+        assert_eq!(human(90000.0), "1d 01h");
+    }
+}

@@ -1,0 +1,226 @@
+//! Runs a plan's unfinished jobs as `snn4hrl` subprocesses (the binary running now), `jobs` at a
+//! time with `threads` worker threads each, every job after the jobs it depends on. A job's
+//! output goes to `ROOT/logs/ID.log` (appended, so a resumed job keeps its history); an
+//! interrupted training job is continued with `--resume`, which reproduces an uninterrupted run
+//! exactly. A failed job is reported with its log and its dependents are skipped; the others go on.
+
+use std::collections::BTreeSet;
+use std::ffi::OsString;
+use std::fs::{File, OpenOptions};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use super::plan::{Plan, Planned, Status, human, visit_rollouts};
+use super::JobKind;
+
+/// A job that did not finish.
+pub struct Failure {
+    /// Job id.
+    pub id: String,
+    /// Why: the exit status and the last line of the log, or the failed dependency.
+    pub reason: String,
+    /// Its log.
+    pub log: PathBuf,
+}
+
+/// The log file of job `id`.
+pub fn log_path(root: &Path, id: &str) -> PathBuf {
+    root.join("logs").join(format!("{id}.log"))
+}
+
+/// The command line of `p` (without the program).
+fn args(p: &Planned, root: &Path, scale: f64, threads: usize) -> Vec<OsString> {
+    let mut a: Vec<OsString> = Vec::new();
+    fn add<I: IntoIterator<Item = S>, S: Into<OsString>>(a: &mut Vec<OsString>, items: I) {
+        a.extend(items.into_iter().map(Into::into));
+    }
+    let sets = |a: &mut Vec<OsString>| {
+        for s in &p.sets {
+            add(a, ["--set", s]);
+        }
+    };
+    let threads = threads.to_string();
+    let seed = p.job.seed.to_string();
+    match &p.job.kind {
+        JobKind::Pretrain | JobKind::Train | JobKind::Hier { .. } => {
+            add(&mut a, [match &p.job.kind {
+                JobKind::Pretrain => "pretrain",
+                JobKind::Train => "train",
+                _ => "hier",
+            }]);
+            if matches!(p.status, Status::Partial(_)) {
+                add(&mut a, [OsString::from("--resume"), p.dir.clone().into()]);
+            } else {
+                add(&mut a, ["--preset", &p.job.preset]);
+                if let JobKind::Hier { skills } = &p.job.kind {
+                    add(&mut a, [OsString::from("--skills"), root.join("runs").join(skills).into()]);
+                }
+                add(&mut a, ["--seed", &seed]);
+                sets(&mut a);
+                // --force: a directory without params.json holds nothing of value (Status::Fresh).
+                add(&mut a, [OsString::from("--out"), p.dir.clone().into(), "--force".into()]);
+            }
+            add(&mut a, ["--threads", &threads]);
+            if !matches!(p.job.kind, JobKind::Hier { .. }) {
+                add(&mut a, ["--visit-rollouts", &visit_rollouts(scale).to_string()]);
+            }
+        }
+        JobKind::Multipolicy { k } => {
+            add(&mut a, ["multipolicy", "--preset", &p.job.preset, "--k", &k.to_string()]);
+            add(&mut a, ["--visit-rollouts", &visit_rollouts(scale).to_string()]);
+            sets(&mut a);
+            add(&mut a, [OsString::from("--out"), p.dir.clone().into(), "--threads".into(), threads.into()]);
+        }
+        JobKind::Explore { skills, robot, switch_time, .. } => {
+            add(&mut a, ["explore"]);
+            match skills {
+                Some(s) => add(&mut a, [OsString::from("--skills"), root.join("runs").join(s).into()]),
+                None => add(&mut a, ["--gaussian", "--robot", robot]),
+            }
+            add(&mut a, ["--steps", &p.steps.to_string(), "--switch-time", &switch_time.to_string(), "--seed", &seed]);
+            add(&mut a, [OsString::from("--out"), p.dir.join("explore.png").into()]);
+        }
+    }
+    a
+}
+
+/// Robot steps recorded so far by the run(s) in `dir` (the last EnvSteps of each progress.csv).
+fn steps_on_disk(dir: &Path) -> u64 {
+    let one = |csv: &Path| -> Option<u64> {
+        let text = std::fs::read_to_string(csv).ok()?;
+        let mut lines = text.lines();
+        let col = lines.next()?.split(',').position(|h| h == "EnvSteps")?;
+        lines.rfind(|l| !l.is_empty())?.split(',').nth(col)?.parse().ok()
+    };
+    let mut total = one(&dir.join("progress.csv")).unwrap_or(0);
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        for e in entries.flatten() {
+            if e.file_name().to_string_lossy().starts_with("policy") {
+                total += one(&e.path().join("progress.csv")).unwrap_or(0);
+            }
+        }
+    }
+    total
+}
+
+struct Running {
+    index: usize,
+    child: Child,
+    started: Instant,
+    steps_at_start: u64,
+}
+
+fn say(bar: &Option<ProgressBar>, msg: String) {
+    match bar {
+        Some(b) => b.println(msg),
+        None => eprintln!("{msg}"),
+    }
+}
+
+fn last_line(log: &Path) -> String {
+    std::fs::read_to_string(log).ok().and_then(|t| t.lines().rfind(|l| !l.trim().is_empty()).map(str::to_string)).unwrap_or_default()
+}
+
+/// Runs every unfinished job of `plan`; returns the jobs that failed or were skipped.
+pub fn run(plan: &Plan, jobs: usize, threads: usize) -> Result<Vec<Failure>> {
+    let exe = std::env::current_exe().context("cannot find the snn4hrl binary to run jobs with")?;
+    let mut done: BTreeSet<String> = plan.jobs.iter().filter(|p| p.status == Status::Finished).map(|p| p.job.id.clone()).collect();
+    let mut pending: Vec<usize> = (0..plan.jobs.len()).filter(|&i| plan.jobs[i].status != Status::Finished).collect();
+    let total_steps: u64 = plan.jobs.iter().map(|p| p.remaining()).sum();
+    let bar = std::io::stderr().is_terminal().then(|| {
+        let b = ProgressBar::new(total_steps);
+        b.set_style(
+            ProgressStyle::with_template("{bar:30} {human_pos}/{human_len} robot steps | {msg} | {elapsed_precise} ETA {eta}").expect("template"),
+        );
+        b
+    });
+    let mut failures: Vec<Failure> = Vec::new();
+    let mut failed: BTreeSet<String> = BTreeSet::new();
+    let mut running: Vec<Running> = Vec::new();
+    let mut finished_steps = 0u64;
+    let n_todo = pending.len();
+    let mut n_started = 0;
+    while !pending.is_empty() || !running.is_empty() {
+        // Skip jobs whose dependency failed; start ready ones while slots are free.
+        let mut i = 0;
+        while i < pending.len() {
+            let p = &plan.jobs[pending[i]];
+            let deps = p.job.deps();
+            if let Some(bad) = deps.iter().find(|d| failed.contains(**d)) {
+                let log = log_path(&plan.root, bad);
+                failures.push(Failure { id: p.job.id.clone(), reason: format!("skipped: it needs {bad}, which failed"), log });
+                failed.insert(p.job.id.clone());
+                pending.remove(i);
+                continue;
+            }
+            if running.len() < jobs && deps.iter().all(|d| done.contains(*d)) {
+                let index = pending.remove(i);
+                let p = &plan.jobs[index];
+                let log = log_path(&plan.root, &p.job.id);
+                std::fs::create_dir_all(log.parent().expect("log dir")).with_context(|| format!("cannot create {}", log.display()))?;
+                let out = OpenOptions::new().create(true).append(true).open(&log).with_context(|| format!("cannot open {}", log.display()))?;
+                let stdout: Stdio = if matches!(p.job.kind, JobKind::Explore { .. }) {
+                    std::fs::create_dir_all(&p.dir).with_context(|| format!("cannot create {}", p.dir.display()))?;
+                    File::create(p.dir.join("explore.txt.tmp")).context("cannot create explore.txt.tmp")?.into()
+                } else {
+                    out.try_clone()?.into()
+                };
+                let child = Command::new(&exe)
+                    .args(args(p, &plan.root, plan.scale, threads))
+                    .stdin(Stdio::null())
+                    .stdout(stdout)
+                    .stderr(out)
+                    .spawn()
+                    .with_context(|| format!("cannot start {}", exe.display()))?;
+                n_started += 1;
+                let what = if matches!(p.status, Status::Partial(_)) { "resuming" } else { "starting" };
+                say(&bar, format!("[{n_started}/{n_todo}] {what} {} (log: {})", p.job.id, log.display()));
+                running.push(Running { index, child, started: Instant::now(), steps_at_start: steps_on_disk(&p.dir) });
+                continue;
+            }
+            i += 1;
+        }
+        // Collect the jobs that ended.
+        let mut k = 0;
+        while k < running.len() {
+            let Some(status) = running[k].child.try_wait()? else {
+                k += 1;
+                continue;
+            };
+            let r = running.remove(k);
+            let p = &plan.jobs[r.index];
+            let log = log_path(&plan.root, &p.job.id);
+            if status.success() {
+                if matches!(p.job.kind, JobKind::Explore { .. }) {
+                    std::fs::rename(p.dir.join("explore.txt.tmp"), p.dir.join("explore.txt")).context("cannot finish explore.txt")?;
+                }
+                finished_steps += p.remaining();
+                done.insert(p.job.id.clone());
+                say(&bar, format!("finished {} in {}", p.job.id, human(r.started.elapsed().as_secs_f64())));
+            } else {
+                let reason = format!("{status}: {}", last_line(&log));
+                say(&bar, format!("FAILED {} ({reason}); log: {}", p.job.id, log.display()));
+                failures.push(Failure { id: p.job.id.clone(), reason, log });
+                failed.insert(p.job.id.clone());
+            }
+        }
+        if let Some(b) = &bar {
+            let live: u64 = running.iter().map(|r| steps_on_disk(&plan.jobs[r.index].dir).saturating_sub(r.steps_at_start)).sum();
+            b.set_position((finished_steps + live).min(total_steps));
+            let names: Vec<&str> = running.iter().map(|r| plan.jobs[r.index].job.id.as_str()).collect();
+            b.set_message(names.join(", "));
+        }
+        if !running.is_empty() {
+            std::thread::sleep(Duration::from_millis(300));
+        }
+    }
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    Ok(failures)
+}
