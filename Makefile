@@ -1,7 +1,7 @@
 # snn4hrl — the two commands of the README:
 #   make demo   set everything up, build, and pre-train skills on the MuJoCo Swimmer
 #   make test   set everything up and run the whole test suite
-# Other targets: setup, build, bench, clean.
+# Other targets: setup, build, bench, experiments-smoke (every `snn4hrl experiment` at scale 1e-6), clean.
 
 SHELL := /bin/bash
 # Where MuJoCo goes: /usr/local as root (pkg-config finds it unaided), ./.mujoco otherwise.
@@ -17,7 +17,7 @@ BIN := target/release/snn4hrl
 DEMO_ITERATIONS ?= 100
 DEMO_OUT ?= runs/demo
 
-.PHONY: setup build demo test bench clean
+.PHONY: setup build demo test bench experiments-smoke clean
 
 setup:
 	scripts/setup.sh $(MUJOCO_PREFIX)
@@ -38,6 +38,12 @@ test: setup
 
 bench: build
 	$(BIN) bench
+
+# Every experiment of the paper end to end at a tiny scale, into runs/experiments-smoke.
+experiments-smoke: build
+	set -e; for e in $$($(BIN) experiment --list | awk 'NR > 1 && NF > 3 && $$1 != "run" {print $$1}'); do \
+		$(BIN) experiment $$e --scale 0.000001 --out runs/experiments-smoke; \
+	done
 
 clean:
 	cargo clean

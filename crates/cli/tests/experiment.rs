@@ -1,0 +1,192 @@
+//! `snn4hrl experiment` end to end at tiny `--scale`: every SPEC §7 row is listed; a subset of
+//! experiments (chosen to cover every job and figure kind while the suite stays fast) runs to
+//! its figures, summary and report; a second invocation runs nothing; a run killed at a random
+//! moment resumes to the same results; bad input is refused with exit code 2. All thirteen
+//! experiments at scale 1e-6 are `make experiments-smoke` (about 3 minutes).
+
+use std::fs;
+use std::os::unix::process::CommandExt;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_snn4hrl");
+const TINY: &str = "0.000001";
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("snn4hrl-exp-test-{}-{name}", std::process::id()));
+    let _ = fs::remove_dir_all(&d);
+    d
+}
+
+fn experiment(name: &str, scale: &str, root: &Path, extra: &[&str]) -> Output {
+    let mut args = vec!["experiment", name, "--scale", scale, "--out", root.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    Command::new(BIN).args(&args).output().expect("the snn4hrl binary runs")
+}
+
+fn text(o: &Output) -> String {
+    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+}
+
+/// Every file under `dir` with its bytes, sorted by path; `skip` filters out names.
+fn tree(dir: &Path, skip: &dyn Fn(&Path) -> bool) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in fs::read_dir(&d).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if !skip(&p) {
+                out.push((p.strip_prefix(dir).unwrap().to_path_buf(), fs::read(&p).unwrap()));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// progress.csv without its wall-clock columns.
+fn without_timing(csv: &[u8]) -> String {
+    let s = String::from_utf8_lossy(csv);
+    let mut lines = s.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let keep: Vec<usize> = (0..header.len()).filter(|&i| !["SampleTime", "UpdateTime", "Time"].contains(&header[i])).collect();
+    std::iter::once(s.lines().next().unwrap_or("").to_string())
+        .chain(lines.map(|l| {
+            let c: Vec<&str> = l.split(',').collect();
+            keep.iter().map(|&i| c.get(i).copied().unwrap_or("")).collect::<Vec<_>>().join(",")
+        }))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+#[test]
+fn list_names_every_row_of_spec_section_7() {
+    let o = Command::new(BIN).args(["experiment", "--list"]).output().unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    let s = String::from_utf8_lossy(&o.stdout);
+    // SPEC §7 / issue 5: pre-training visitation grids (+ the 80 %/100 % claim), six policies,
+    // exploration, Maze 0, Maze 1, Mazes 2+3, Gather, Gather benchmark, Snake, switch time, seed
+    // impact, Ant.
+    for name in [
+        "pretrain-grid", "skill-claim", "six-policies", "exploration", "maze0", "maze1", "maze2-3", "gather",
+        "gather-benchmark", "snake", "switch-time", "seed-impact", "ant",
+    ] {
+        assert!(s.lines().any(|l| l.split_whitespace().next() == Some(name)), "{name} missing from:\n{s}");
+    }
+}
+
+#[test]
+fn tiny_experiments_run_end_to_end_and_draw_every_figure() {
+    let root = scratch("tiny");
+    // (experiment, figures it draws): every job kind (pretrain, multipolicy, explore, hier, train)
+    // and every figure kind (visitation, exploration, learning curves, hierarchy rollouts).
+    for (name, figures) in [("pretrain-grid", 8), ("six-policies", 1), ("exploration", 4), ("ant", 4), ("gather-benchmark", 3)] {
+        let o = experiment(name, TINY, &root, &["--jobs", "2", "--threads", "1"]);
+        let out = text(&o);
+        assert!(o.status.success(), "{name}: {out}");
+        assert!(out.contains("expected") && out.contains("robot steps to run"), "{name} prints its plan: {out}");
+        let dir = root.join(name);
+        let pngs: Vec<PathBuf> = fs::read_dir(&dir).unwrap().flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|x| x == "png")).collect();
+        assert_eq!(pngs.len(), figures, "{name}: {pngs:?}");
+        for p in &pngs {
+            let bytes = fs::read(p).unwrap();
+            assert!(bytes.len() > 2000 && bytes.starts_with(b"\x89PNG"), "{} is a real PNG", p.display());
+        }
+        let summary = fs::read_to_string(dir.join("summary.md")).unwrap();
+        assert!(summary.contains("Paper's claim"), "{summary}");
+        assert!(!summary.contains("not trained yet") && !summary.contains("Unfinished"), "{name}: every job finished: {summary}");
+        let html = fs::read_to_string(dir.join("report.html")).unwrap();
+        assert_eq!(html.matches("<img").count(), figures, "{name}: the report embeds every figure");
+        assert!(html.contains("Summary"), "the report carries the summary");
+    }
+    // Headlines from each figure kind.
+    let s = fs::read_to_string(root.join("exploration/summary.md")).unwrap();
+    assert_eq!(s.matches("visited CoM bounding box").count(), 4, "{s}");
+    let s = fs::read_to_string(root.join("ant/summary.md")).unwrap();
+    assert!(s.contains("final manager rollouts ended by the task"), "{s}");
+    let s = fs::read_to_string(root.join("gather-benchmark/summary.md")).unwrap();
+    for label in ["SNN hierarchy: ", "Multi-policy hierarchy: ", "CoM baseline", "flat TRPO: "] {
+        assert!(s.contains(label), "{label} in {s}");
+    }
+    assert!(s.contains("(10 of 10 runs)") && s.contains("(5 of 5 runs)"), "5 SNNs × 2 seeds, CoM over 5 seeds: {s}");
+
+    // The exploration experiment shares its skills with the others: a second invocation runs
+    // nothing and leaves every run untouched.
+    let before = tree(&root.join("runs"), &|_| false);
+    let o = experiment("exploration", TINY, &root, &[]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("(7 finished); 0 robot steps to run"), "{}", text(&o));
+    assert!(!text(&o).contains("starting"), "{}", text(&o));
+    assert_eq!(tree(&root.join("runs"), &|_| false), before, "finished runs are not touched");
+    fs::remove_dir_all(&root).unwrap();
+}
+
+#[test]
+fn killed_experiment_resumes_to_the_same_runs() {
+    // Reference: uninterrupted, one job at a time.
+    let reference = scratch("kill-ref");
+    let started = std::time::Instant::now();
+    let o = experiment("skill-claim", "0.0001", &reference, &["--threads", "2"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let full = started.elapsed().as_secs_f64();
+    let comparable = |root: &Path| -> Vec<(PathBuf, String)> {
+        // Plots are drawn from the runs; `.tmp` files are a killed write's leftovers, not outputs.
+        tree(&root.join("runs"), &|p| p.extension().is_some_and(|x| x == "png" || x == "tmp"))
+            .into_iter()
+            .map(|(p, b)| {
+                let t = if p.ends_with("progress.csv") { without_timing(&b) } else { String::from_utf8_lossy(&b).into_owned() };
+                (p, t)
+            })
+            .collect()
+    };
+    let want = comparable(&reference);
+    assert!(want.iter().filter(|(p, _)| p.ends_with("checkpoint.json")).count() == 10, "ten SNNs");
+    // Killed (the whole process group: the runner and its jobs) at a pseudo-random moment, then
+    // resumed with two jobs at a time and one thread each.
+    let seed = std::process::id() as u64;
+    let fraction = 0.15 + 0.7 * ((seed.wrapping_mul(6364136223846793005) >> 11) as f64 / (1u64 << 53) as f64);
+    eprintln!("kill at {fraction:.2} of {full:.1}s (seed {seed})");
+    let root = scratch("kill");
+    let mut child = Command::new(BIN)
+        .args(["experiment", "skill-claim", "--scale", "0.0001", "--out", root.to_str().unwrap(), "--threads", "2"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .process_group(0)
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_secs_f64(fraction * full));
+    let _ = Command::new("kill").args(["-KILL", "--", &format!("-{}", child.id())]).status();
+    let _ = child.wait();
+    let o = experiment("skill-claim", "0.0001", &root, &["--jobs", "2", "--threads", "1"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(comparable(&root), want, "resumed runs equal the uninterrupted ones");
+    assert_eq!(fs::read_to_string(root.join("skill-claim/summary.md")).unwrap().lines().filter(|l| l.contains("I(Z;C)")).count(), 10);
+    fs::remove_dir_all(&root).unwrap();
+    fs::remove_dir_all(&reference).unwrap();
+}
+
+#[test]
+fn bad_experiment_input_is_a_clear_error() {
+    let root = scratch("bad");
+    for (args, message) in [
+        (vec!["experiment", "maze7"], "unknown experiment `maze7` (known: pretrain-grid"),
+        (vec!["experiment", "maze0", "--scale", "0"], "--scale must be in (0, 1]"),
+        (vec!["experiment", "maze0", "--scale", "2"], "--scale must be in (0, 1]"),
+        (vec!["experiment", "maze0", "--jobs", "0"], "--jobs must be ≥ 1"),
+    ] {
+        let o = Command::new(BIN).args(&args).arg("--out").arg(&root).output().unwrap();
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o));
+        assert!(text(&o).contains(message), "{args:?}: {}", text(&o));
+        assert!(!root.exists(), "{args:?} created nothing");
+    }
+    // Runs made at one scale are never taken for another's.
+    assert!(experiment("six-policies", TINY, &root, &[]).status.success());
+    let before = tree(&root, &|_| false);
+    let o = experiment("six-policies", "0.000004", &root, &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("was made with other settings (n_iterations") || text(&o).contains("was made with other settings (batch_size"), "{}", text(&o));
+    assert_eq!(tree(&root, &|_| false), before, "nothing changed");
+    fs::remove_dir_all(&root).unwrap();
+}
