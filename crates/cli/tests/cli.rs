@@ -372,6 +372,20 @@ fn hier_trains_a_manager_over_snn_and_multi_policy_skills() {
         assert!(params["skills"].as_str().unwrap().ends_with("hier-snn"));
         assert!(fs::read(dir.join("visitation.png")).unwrap().starts_with(b"\x89PNG"));
         assert!(String::from_utf8_lossy(&o.stdout).contains("skill choices:"));
+        // Gather logs the objects caught; the final rollouts' table adds up (no CoM reward in
+        // the hierarchy's task: return = apples − bombs).
+        let header = fs::read_to_string(dir.join("progress.csv")).unwrap().lines().next().unwrap().to_string();
+        assert_eq!(header.contains("AverageApples,AverageBombs"), preset.contains("gather"), "{header}");
+        let table = fs::read_to_string(dir.join("rollouts.csv")).unwrap();
+        let mut lines = table.lines();
+        assert_eq!(lines.next(), Some("Rollout,Decisions,SkillChanges,EndedByTask,Return,Apples,Bombs"));
+        let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+        assert_eq!(rows.len(), 2, "one row per --visit-rollouts");
+        for r in &rows {
+            assert!(r[1] >= 1.0 && r[1] <= 10.0, "decisions ≤ max path 200 / T 20: {r:?}");
+            assert!(r[2] < r[1], "skill changes < decisions: {r:?}");
+            assert_eq!(r[4], r[5] - r[6], "return = apples − bombs: {r:?}");
+        }
         fs::remove_dir_all(&dir).unwrap();
     }
 
@@ -388,6 +402,14 @@ fn hier_trains_a_manager_over_snn_and_multi_policy_skills() {
     let o = run(&["multipolicy", "--preset", "swimmer-trpo", "--k", "2", "--set", "batch_size=400",
         "--set", "max_path_length=100", "--set", "n_iterations=1", "--out", set.to_str().unwrap()]);
     assert!(o.status.success() && stderr(&o).contains("already trained"), "{}", stderr(&o));
+    // The visitation plot of a skill set: every member's rollouts, a row per member.
+    let png = set.join("members.png");
+    let o = run(&["visit", set.to_str().unwrap(), "--rollouts", "4", "--steps", "50", "--out", png.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let table = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(table.lines().filter(|l| l.trim_start().starts_with(['0', '1']) && l.contains('°')).count(), 2, "{table}");
+    assert!(table.contains("I(Z; C) grid estimate"), "{table}");
+    assert!(fs::read(&png).unwrap().starts_with(b"\x89PNG"));
     // The exploration figure over a Multi-policy set.
     let o = run(&["explore", "--skills", set.to_str().unwrap(), "--steps", "300", "--switch-time", "100"]);
     assert!(o.status.success(), "{}", stderr(&o));

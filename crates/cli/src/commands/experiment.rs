@@ -46,6 +46,7 @@ pub struct Args {
 fn list() {
     println!("{:<18} {:>5} {:>12}  reproduces", "experiment", "jobs", "robot steps");
     for e in catalog::all() {
+        // A root that does not exist: every job counts as to run, so these are the full budgets.
         let plan = Plan::new(&e, std::path::Path::new("/nonexistent-snn4hrl-root"), 1.0);
         let (jobs, steps) = plan.map(|p| (p.jobs.len(), p.jobs.iter().map(|j| j.steps).sum::<u64>())).unwrap_or((0, 0));
         println!("{:<18} {:>5} {:>12.3e}  {}", e.name, jobs, steps as f64, e.paper);
@@ -109,6 +110,7 @@ pub fn run(args: Args) -> Result<()> {
     if args.dry_run {
         return Ok(());
     }
+    std::fs::create_dir_all(&root).map_err(|e| InputError::new(format!("cannot create the output root {}: {e}", root.display())))?;
     let start = Instant::now();
     let failures = runner::run(&plan, args.jobs, threads)?;
     let wall = start.elapsed().as_secs_f64();
