@@ -181,6 +181,15 @@ fn bad_experiment_input_is_a_clear_error() {
         assert!(text(&o).contains(message), "{args:?}: {}", text(&o));
         assert!(!root.exists(), "{args:?} created nothing");
     }
+    // A root in use by a live runner is refused (this test process plays the runner).
+    fs::create_dir_all(&root).unwrap();
+    fs::write(root.join(".lock"), std::process::id().to_string()).unwrap();
+    let o = experiment("six-policies", TINY, &root, &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains(&format!("another `snn4hrl experiment` (pid {}) is using", std::process::id())), "{}", text(&o));
+    assert!(!root.join("runs").exists(), "nothing ran");
+    // A lock left by a killed runner is taken over (pid 0 is never a user process).
+    fs::write(root.join(".lock"), "0").unwrap();
     // Runs made at one scale are never taken for another's.
     assert!(experiment("six-policies", TINY, &root, &[]).status.success());
     let before = tree(&root, &|_| false);

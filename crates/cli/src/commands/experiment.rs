@@ -77,6 +77,13 @@ pub fn run(args: Args) -> Result<()> {
         None => (cores / args.jobs).max(1),
     };
     let root = args.out.clone().unwrap_or_else(|| PathBuf::from(if args.scale == 1.0 { "experiments".into() } else { format!("experiments-scale{}", args.scale) }));
+    // One runner per root (a dry run only reads).
+    let _lock = if args.dry_run {
+        None
+    } else {
+        std::fs::create_dir_all(&root).map_err(|e| InputError::new(format!("cannot create the output root {}: {e}", root.display())))?;
+        Some(runner::RootLock::take(&root)?)
+    };
     let plan = Plan::new(&experiment, &root, args.scale)?;
     let mut tp = Throughput::new();
     let (expected, per_job) = plan::estimate(&plan, args.jobs, threads, &mut tp)?;
@@ -110,7 +117,6 @@ pub fn run(args: Args) -> Result<()> {
     if args.dry_run {
         return Ok(());
     }
-    std::fs::create_dir_all(&root).map_err(|e| InputError::new(format!("cannot create the output root {}: {e}", root.display())))?;
     let start = Instant::now();
     let failures = runner::run(&plan, args.jobs, threads)?;
     let wall = start.elapsed().as_secs_f64();

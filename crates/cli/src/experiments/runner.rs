@@ -7,7 +7,7 @@
 use std::collections::BTreeSet;
 use std::ffi::OsString;
 use std::fs::{File, OpenOptions};
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write as _};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -17,6 +17,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use super::plan::{Plan, Planned, Status, human, visit_rollouts};
 use super::JobKind;
+use crate::error::InputError;
 
 /// A job that did not finish.
 pub struct Failure {
@@ -26,6 +27,48 @@ pub struct Failure {
     pub reason: String,
     /// Its log.
     pub log: PathBuf,
+}
+
+/// Exclusive use of an output root by one `snn4hrl experiment` process (two runners would train
+/// the same shared job into one directory): `ROOT/.lock` holds the owner's pid and is removed on
+/// drop; a lock whose process is gone (killed) is taken over.
+pub struct RootLock {
+    path: PathBuf,
+}
+
+impl RootLock {
+    /// Takes the lock of `root`, or says which process holds it.
+    pub fn take(root: &Path) -> Result<Self, InputError> {
+        let path = root.join(".lock");
+        for _ in 0..2 {
+            match OpenOptions::new().write(true).create_new(true).open(&path) {
+                Ok(mut f) => {
+                    let _ = write!(f, "{}", std::process::id());
+                    return Ok(RootLock { path });
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    let owner = std::fs::read_to_string(&path).unwrap_or_default();
+                    let alive = owner.trim().parse::<u32>().is_ok_and(|pid| Path::new(&format!("/proc/{pid}")).exists());
+                    if alive {
+                        return Err(InputError::new(format!(
+                            "another `snn4hrl experiment` (pid {}) is using {}; wait for it to finish or choose another --out",
+                            owner.trim(),
+                            root.display()
+                        )));
+                    }
+                    let _ = std::fs::remove_file(&path); // its owner was killed
+                }
+                Err(e) => return Err(InputError::new(format!("cannot create {}: {e}", path.display()))),
+            }
+        }
+        Err(InputError::new(format!("cannot take {}", path.display())))
+    }
+}
+
+impl Drop for RootLock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.path);
+    }
 }
 
 /// The log file of job `id`.
