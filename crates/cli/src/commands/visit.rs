@@ -166,7 +166,8 @@ pub fn analyse(run_dir: &Path, rollouts: usize, steps: usize, threads: usize, ou
         .map(|p| ColouredPath { latent: batch.latents[p.start], points: batch.com[p.start..p.end].to_vec() })
         .collect();
     let grid = VisitationGrid::new(&batch.com, &batch.latents, k.max(1), params.config.mesh_density);
-    let title = format!("{} — {} rollouts × {} steps, after {} iterations", params.preset, rollouts, steps, iterations_done);
+    let bonus = if k > 0 { format!(" (α_H = {}, seed {})", params.config.mi_bonus_coef, params.config.seed) } else { format!(" (seed {})", params.config.seed) };
+    let title = format!("{}{bonus} — {} rollouts × {} steps, after {} iterations", params.preset, rollouts, steps, iterations_done);
     plot::visitation_png(out_png, &title, &paths, k, &task_walls(&task))?;
     Ok(VisitReport {
         rows: rows(&batch, &batch.latents, k),
