@@ -73,6 +73,17 @@ fn last_row(csv: &Path) -> Option<BTreeMap<String, f64>> {
     Some(header.iter().zip(last.split(',')).filter_map(|(h, v)| Some((h.to_string(), v.parse().ok()?))).collect())
 }
 
+/// A variant's name: its preset, and the settings (seed aside) that differ from the preset's.
+fn variant_label(preset: &str, config: &crate::config::ExperimentConfig) -> String {
+    let Ok(p) = crate::presets::find(preset) else { return preset.to_string() };
+    let (a, b) = (serde_json::to_value(&p.config).unwrap_or_default(), serde_json::to_value(config).unwrap_or_default());
+    let changed: Vec<String> = b
+        .as_object()
+        .map(|m| m.iter().filter(|(k, v)| k.as_str() != "seed" && a.get(k.as_str()) != Some(v)).map(|(k, v)| format!("{k}={v}")).collect())
+        .unwrap_or_default();
+    if changed.is_empty() { preset.to_string() } else { format!("{preset} ({})", changed.join(", ")) }
+}
+
 /// Runs `snn4hrl report`.
 pub fn run(args: Args) -> Result<()> {
     if !args.dir.is_dir() {
@@ -114,7 +125,7 @@ pub fn render(title: &str, dirs: &[PathBuf], figures: &[(String, PathBuf)], note
             config.seed = 0;
             let settings = serde_json::to_string_pretty(&config)?;
             let key = format!("{}\n{settings}", params.preset);
-            variants.entry(key).or_insert_with(|| (params.preset.clone(), settings, Vec::new())).2.push(row);
+            variants.entry(key).or_insert_with(|| (variant_label(&params.preset, &config), settings, Vec::new())).2.push(row);
         }
     }
     if variants.is_empty() && figures.is_empty() {
