@@ -536,7 +536,10 @@ fn report_embeds_every_figure_and_the_final_numbers() {
     assert!(String::from_utf8_lossy(&o.stdout).contains("1 variants, 2 figures"), "{}", String::from_utf8_lossy(&o.stdout));
     let html = fs::read_to_string(dir.join("report.html")).unwrap();
     assert!(html.starts_with("<!DOCTYPE html>") && html.trim_end().ends_with("</html>"));
-    assert!(html.contains("<td style=\"text-align:left\">swimmer-snn-bilinear-mi</td><td>2</td>"), "two seeds, one variant");
+    assert!(
+        html.contains("<td style=\"text-align:left\">swimmer-snn-bilinear-mi (batch_size=300, max_path_length=100, n_iterations=2)</td><td>2</td>"),
+        "two seeds, one variant, named by its preset and overrides"
+    );
     let images: Vec<&str> = html.split("src=\"data:image/png;base64,").skip(1).map(|s| s.split('"').next().unwrap()).collect();
     assert_eq!(images.len(), 2);
     for (img, run_dir) in images.iter().zip(["snn/seed1", "snn/seed2"]) {
