@@ -75,8 +75,9 @@ fn bounds(paths: &[ColouredPath], walls: &[Rect]) -> (f64, f64, f64, f64) {
     (cx - half, cx + half, cy - half, cy + half)
 }
 
-/// Draws the paths, coloured by latent, over the walls (grey), with equal axes, into the PNG `out`.
-pub fn visitation_png(out: &Path, title: &str, paths: &[ColouredPath], num_latents: usize, walls: &[Rect]) -> Result<()> {
+/// Draws the paths, coloured by latent, over the walls (grey), with equal axes, into the PNG `out`;
+/// the legend names colour `z` "`legend` z" (latent, skill, policy).
+pub fn visitation_png(out: &Path, title: &str, paths: &[ColouredPath], num_latents: usize, walls: &[Rect], legend: &str) -> Result<()> {
     ensure_font()?;
     let tmp = out.with_extension("tmp.png");
     {
@@ -103,7 +104,7 @@ pub fn visitation_png(out: &Path, title: &str, paths: &[ColouredPath], num_laten
             for p in paths.iter().filter(|p| p.latent == z) {
                 let series = chart.draw_series(LineSeries::new(p.points.iter().map(|q| (q[0], q[1])), colour.stroke_width(2)))?;
                 if first && num_latents > 1 {
-                    series.label(format!("latent {z}")).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(3)));
+                    series.label(format!("{legend} {z}")).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(3)));
                     first = false;
                 }
             }

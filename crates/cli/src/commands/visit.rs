@@ -168,7 +168,7 @@ pub fn analyse(run_dir: &Path, rollouts: usize, steps: usize, threads: usize, ou
     let grid = VisitationGrid::new(&batch.com, &batch.latents, k.max(1), params.config.mesh_density);
     let bonus = if k > 0 { format!(" (α_H = {}, seed {})", params.config.mi_bonus_coef, params.config.seed) } else { format!(" (seed {})", params.config.seed) };
     let title = format!("{}{bonus} — {} rollouts × {} steps, after {} iterations", params.preset, rollouts, steps, iterations_done);
-    plot::visitation_png(out_png, &title, &paths, k, &task_walls(&task))?;
+    plot::visitation_png(out_png, &title, &paths, k, &task_walls(&task), "latent")?;
     Ok(VisitReport {
         rows: rows(&batch, &batch.latents, k),
         mutual_information: grid.mutual_information(),
@@ -197,7 +197,8 @@ fn analyse_set(dir: &Path, members: &[PathBuf], rollouts: usize, steps: usize, t
     let paths: Vec<ColouredPath> =
         all.paths.iter().map(|p| ColouredPath { latent: skill[p.start], points: all.com[p.start..p.end].to_vec() }).collect();
     let grid = VisitationGrid::new(&all.com, &skill, k.max(1), mesh);
-    let title = format!("{} — {k} independently trained policies, {each} rollouts × {steps} steps each", dir.display());
-    plot::visitation_png(out_png, &title, &paths, k, &[])?;
+    let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let title = format!("{name}: {k} independent policies, {each} rollouts × {steps} steps each");
+    plot::visitation_png(out_png, &title, &paths, k, &[], "policy")?;
     Ok(VisitReport { rows: rows(&all, &skill, k), mutual_information: grid.mutual_information(), num_skills: k, mesh_density: mesh })
 }
