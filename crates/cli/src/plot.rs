@@ -75,15 +75,25 @@ fn bounds(paths: &[ColouredPath], walls: &[Rect]) -> (f64, f64, f64, f64) {
     (cx - half, cx + half, cy - half, cy + half)
 }
 
-/// Draws the paths, coloured by latent, over the walls (grey), with equal axes, into the PNG `out`;
-/// the legend names colour `z` "`legend` z" (latent, skill, policy).
-pub fn visitation_png(out: &Path, title: &str, paths: &[ColouredPath], num_latents: usize, walls: &[Rect], legend: &str) -> Result<()> {
+/// What a visitation plot draws under the paths: a maze's walls and its goal cell.
+#[derive(Debug, Default)]
+pub struct Arena {
+    /// Wall squares, drawn grey.
+    pub walls: Vec<Rect>,
+    /// The goal cell, drawn green.
+    pub goal: Option<Rect>,
+}
+
+/// Draws the paths, coloured by latent, over the arena (walls grey, goal green), with equal axes,
+/// into the PNG `out`; the legend names colour `z` "`legend` z" (latent, skill, policy).
+pub fn visitation_png(out: &Path, title: &str, paths: &[ColouredPath], num_latents: usize, arena: &Arena, legend: &str) -> Result<()> {
     ensure_font()?;
     let tmp = out.with_extension("tmp.png");
     {
         let root = BitMapBackend::new(&tmp, (900, 900)).into_drawing_area();
         root.fill(&WHITE)?;
-        let (x0, x1, y0, y1) = bounds(paths, walls);
+        let boxes: Vec<Rect> = arena.walls.iter().chain(arena.goal.iter()).copied().collect();
+        let (x0, x1, y0, y1) = bounds(paths, &boxes);
         let mut chart = ChartBuilder::on(&root)
             .caption(title, ("sans-serif", if title.chars().count() > 60 { 19 } else { 26 }))
             .margin(20)
@@ -97,7 +107,14 @@ pub fn visitation_png(out: &Path, title: &str, paths: &[ColouredPath], num_laten
             .label_style(("sans-serif", 16))
             .light_line_style(RGBColor(235, 235, 235))
             .draw()?;
-        chart.draw_series(walls.iter().map(|w| Rectangle::new([(w.x0, w.y0), (w.x1, w.y1)], RGBColor(170, 170, 175).filled())))?;
+        chart.draw_series(arena.walls.iter().map(|w| Rectangle::new([(w.x0, w.y0), (w.x1, w.y1)], RGBColor(170, 170, 175).filled())))?;
+        if let Some(g) = arena.goal {
+            let green = RGBColor(150, 220, 150);
+            chart
+                .draw_series(std::iter::once(Rectangle::new([(g.x0, g.y0), (g.x1, g.y1)], green.filled())))?
+                .label("goal")
+                .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], green.filled()));
+        }
         for z in 0..num_latents.max(1) {
             let colour = PALETTE[z % PALETTE.len()];
             let mut first = true;
@@ -110,7 +127,7 @@ pub fn visitation_png(out: &Path, title: &str, paths: &[ColouredPath], num_laten
             }
         }
         chart.draw_series(std::iter::once(Circle::new((0.0, 0.0), 4, BLACK.filled())))?;
-        if num_latents > 1 {
+        if num_latents > 1 || arena.goal.is_some() {
             chart
                 .configure_series_labels()
                 .background_style(WHITE.mix(0.85))

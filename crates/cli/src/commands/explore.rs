@@ -106,7 +106,7 @@ pub fn run(args: Args) -> Result<()> {
     bar.finish_and_clear();
     let k = skills.as_ref().map(|s| s.num_skills()).unwrap_or(1);
     let title = format!("{} — {}, {} steps", robot.name(), label, args.steps);
-    plot::visitation_png(&out, &title, &segments, k, &[], "skill")?;
+    plot::visitation_png(&out, &title, &segments, k, &plot::Arena::default(), "skill")?;
     println!(
         "visited CoM bounding box: x ∈ [{:.3}, {:.3}], y ∈ [{:.3}, {:.3}] ({} steps, {})",
         lo[0], hi[0], lo[1], hi[1], args.steps, label

@@ -211,7 +211,7 @@ fn draw(trainer: &mut HierTrainer, resolved: &Resolved, params: &RunParams, out:
         table.push_str(&format!("{r},{decisions},{changes},{},{ret},{apples},{bombs}\n", ended as u8));
     }
     let title = format!("{} — {} manager rollouts, CoM coloured by skill", params.preset, rollouts);
-    plot::visitation_png(out, &title, &segments, k, &crate::commands::visit::task_walls(&resolved.task), "skill")?;
+    plot::visitation_png(out, &title, &segments, k, &crate::commands::visit::task_arena(&resolved.task), "skill")?;
     let csv = out.with_file_name("rollouts.csv");
     write_atomic(&csv, table.as_bytes())?;
     let what = match (params.config.task.as_str(), params.config.robot.as_str()) {

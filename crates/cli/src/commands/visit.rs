@@ -11,13 +11,13 @@ use std::path::{Path, PathBuf};
 use anyhow::Result;
 use snn4hrl_algo::mi_bonus::VisitationGrid;
 use snn4hrl_algo::sampler::{GaussianActor, LatentChoice, SampleRequest, Sampler};
-use snn4hrl_envs::{MazeLayout, Rect, TaskConfig};
+use snn4hrl_envs::{MazeLayout, TaskConfig};
 use snn4hrl_nn::GaussianPolicy;
 
 use crate::checkpoint::{Checkpoint, Shape};
 use crate::config::RunParams;
 use crate::error::InputError;
-use crate::plot::{self, ColouredPath};
+use crate::plot::{self, Arena, ColouredPath};
 use crate::{setup, skills};
 
 /// Arguments of `snn4hrl visit`.
@@ -102,11 +102,14 @@ pub fn run(args: Args) -> Result<()> {
     Ok(())
 }
 
-/// The walls a task's plot shows (the maze blocks; none elsewhere).
-pub fn task_walls(task: &TaskConfig) -> Vec<Rect> {
+/// What a task's plot shows under the paths: a maze's walls and goal; nothing elsewhere.
+pub fn task_arena(task: &TaskConfig) -> Arena {
     match task {
-        TaskConfig::Maze(c) => MazeLayout::new(c.maze, c.cell_size).walls(),
-        _ => Vec::new(),
+        TaskConfig::Maze(c) => {
+            let layout = MazeLayout::new(c.maze, c.cell_size);
+            Arena { walls: layout.walls(), goal: Some(layout.goal()) }
+        }
+        _ => Arena::default(),
     }
 }
 
@@ -168,7 +171,7 @@ pub fn analyse(run_dir: &Path, rollouts: usize, steps: usize, threads: usize, ou
     let grid = VisitationGrid::new(&batch.com, &batch.latents, k.max(1), params.config.mesh_density);
     let bonus = if k > 0 { format!(" (α_H = {}, seed {})", params.config.mi_bonus_coef, params.config.seed) } else { format!(" (seed {})", params.config.seed) };
     let title = format!("{}{bonus} — {} rollouts × {} steps, after {} iterations", params.preset, rollouts, steps, iterations_done);
-    plot::visitation_png(out_png, &title, &paths, k, &task_walls(&task), "latent")?;
+    plot::visitation_png(out_png, &title, &paths, k, &task_arena(&task), "latent")?;
     Ok(VisitReport {
         rows: rows(&batch, &batch.latents, k),
         mutual_information: grid.mutual_information(),
@@ -199,6 +202,22 @@ fn analyse_set(dir: &Path, members: &[PathBuf], rollouts: usize, steps: usize, t
     let grid = VisitationGrid::new(&all.com, &skill, k.max(1), mesh);
     let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let title = format!("{name}: {k} independent policies, {each} rollouts × {steps} steps each");
-    plot::visitation_png(out_png, &title, &paths, k, &[], "policy")?;
+    plot::visitation_png(out_png, &title, &paths, k, &Arena::default(), "policy")?;
     Ok(VisitReport { rows: rows(&all, &skill, k), mutual_information: grid.mutual_information(), num_skills: k, mesh_density: mesh })
+}
+
+#[cfg(test)]
+mod tests {
+    use snn4hrl_envs::{MazeConfig, MazeId, PretrainConfig, Rect, Robot};
+
+    use super::*;
+
+    #[test]
+    fn a_maze_plot_shows_its_walls_and_goal_and_pretraining_shows_nothing() {
+        let arena = task_arena(&TaskConfig::Maze(MazeConfig::paper(Robot::Swimmer, MazeId::Maze0)));
+        assert_eq!(arena.walls.len(), 18);
+        assert_eq!(arena.goal, Some(Rect { x0: -1.0, x1: 1.0, y0: 3.0, y1: 5.0 }));
+        let arena = task_arena(&TaskConfig::Pretrain(PretrainConfig::new(Robot::Swimmer)));
+        assert!(arena.walls.is_empty() && arena.goal.is_none());
+    }
 }
