@@ -82,7 +82,8 @@ pub fn curve(label: &str, csvs: &[PathBuf], key: &str, x_key: &str) -> Result<Cu
         mean[i] = m;
         std[i] = (v.iter().map(|a| (a - m).powi(2)).sum::<f64>() / v.len() as f64).sqrt();
     }
-    Ok(Curve { label: format!("{label} ({} runs)", ys.len()), x: xs[..len].to_vec(), mean, std })
+    let runs = if ys.len() == 1 { "1 run".to_string() } else { format!("{} runs", ys.len()) };
+    Ok(Curve { label: format!("{label} ({runs})"), x: xs[..len].to_vec(), mean, std })
 }
 
 /// The progress.csv column behind `--x steps|iterations`.
