@@ -55,10 +55,10 @@ pub struct ColouredPath {
     pub points: Vec<[f64; 2]>,
 }
 
-/// Square bounds that fit every point and wall with a 5 % margin (at least ±1).
-fn bounds(paths: &[ColouredPath], walls: &[Rect]) -> (f64, f64, f64, f64) {
+/// Square bounds that fit every point, wall and goal with a 5 % margin (at least ±1).
+fn bounds(paths: &[ColouredPath], arena: &Arena) -> (f64, f64, f64, f64) {
     let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
-    let corners = walls.iter().flat_map(|w| [[w.x0, w.y0], [w.x1, w.y1]]);
+    let corners = arena.walls.iter().chain(arena.goal.iter()).flat_map(|w| [[w.x0, w.y0], [w.x1, w.y1]]);
     for q in paths.iter().flat_map(|p| p.points.iter().copied()).chain(corners) {
         {
             x0 = x0.min(q[0]);
@@ -92,8 +92,7 @@ pub fn visitation_png(out: &Path, title: &str, paths: &[ColouredPath], num_laten
     {
         let root = BitMapBackend::new(&tmp, (900, 900)).into_drawing_area();
         root.fill(&WHITE)?;
-        let boxes: Vec<Rect> = arena.walls.iter().chain(arena.goal.iter()).copied().collect();
-        let (x0, x1, y0, y1) = bounds(paths, &boxes);
+        let (x0, x1, y0, y1) = bounds(paths, arena);
         let mut chart = ChartBuilder::on(&root)
             .caption(title, ("sans-serif", if title.chars().count() > 60 { 19 } else { 26 }))
             .margin(20)
