@@ -108,39 +108,11 @@ impl LinearFeatureBaseline {
 /// Solves `A x = b` for symmetric positive-definite `A` (`m × m`, overwritten by its Cholesky
 /// factor). `None` if `A` is not positive definite.
 fn cholesky_solve(a: &mut [f64], b: &[f64], m: usize) -> Option<Vec<f64>> {
-    for j in 0..m {
-        let mut d = a[j * m + j];
-        for k in 0..j {
-            d -= a[j * m + k] * a[j * m + k];
-        }
-        // Not positive (or NaN): not positive definite.
-        if d.is_nan() || d <= 0.0 || !d.is_finite() {
-            return None;
-        }
-        let d = d.sqrt();
-        a[j * m + j] = d;
-        for i in j + 1..m {
-            let mut s = a[i * m + j];
-            for k in 0..j {
-                s -= a[i * m + k] * a[j * m + k];
-            }
-            a[i * m + j] = s / d;
-        }
+    if !snn4hrl_core::cholesky_factor(a, m) {
+        return None;
     }
-    // L y = b, then Lᵀ x = y.
     let mut y = b.to_vec();
-    for i in 0..m {
-        for k in 0..i {
-            y[i] -= a[i * m + k] * y[k];
-        }
-        y[i] /= a[i * m + i];
-    }
-    for i in (0..m).rev() {
-        for k in i + 1..m {
-            y[i] -= a[k * m + i] * y[k];
-        }
-        y[i] /= a[i * m + i];
-    }
+    snn4hrl_core::cholesky_solve(a, m, &mut y);
     Some(y)
 }
 
