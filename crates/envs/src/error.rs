@@ -14,6 +14,15 @@ pub enum EnvError {
         /// MuJoCo's message.
         message: String,
     },
+    /// The planar solver cannot reproduce MuJoCo on this model.
+    #[error(transparent)]
+    Planar(#[from] crate::planar::Unsupported),
+    /// The robot has no planar solver (the Ant walks in 3-d).
+    #[error("physics = planar covers the Swimmer and the Snake, not the {robot} (use physics = mujoco)")]
+    PlanarRobot {
+        /// Robot name.
+        robot: String,
+    },
     /// A body the code relies on is missing from the model.
     #[error("the {robot} model has no body named `{body}`")]
     MissingBody {

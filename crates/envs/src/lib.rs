@@ -2,7 +2,8 @@
 //!
 //! * [`Robot`]: the robots of the paper (Swimmer, Snake), their MJCF models (written for this
 //!   project from SPEC §2, in `assets/`), observations and heading.
-//! * [`Sim`]: one `MjData` over a shared `MjModel`, stepped `frame_skip` times per action.
+//! * [`Sim`]: one `MjData` over a shared `MjModel`, stepped `frame_skip` times per action, by
+//!   MuJoCo or by the [`planar`] solver ([`Physics`]).
 //! * [`PretrainEnv`]: the skill pre-training task (SPEC §2.5): reward = speed of the centre of
 //!   mass minus a control cost, no termination.
 //! * [`MazeEnv`]: Mazes 0–3 (SPEC §6.1) with walls that collide with the robot, a sparse goal
@@ -12,12 +13,15 @@
 //! Environments never see a policy; hierarchies wrap environments in `snn4hrl-algo`.
 
 mod error;
+mod physics;
+pub mod planar;
 mod robots;
 mod sim;
 mod task_env;
 mod tasks;
 
 pub use error::EnvError;
+pub use physics::{Physics, SubstepCounts};
 pub use robots::{ObservationKind, Robot};
 pub use sim::Sim;
 pub use task_env::{TaskConfig, TaskEnv};

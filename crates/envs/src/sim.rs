@@ -12,7 +12,9 @@ use std::sync::Arc;
 use mujoco_rs::prelude::{MjData, MjModel};
 use snn4hrl_core::Rng;
 
+use crate::physics::{PlanarStepper, SubstepCounts};
 use crate::tasks::pretrain::scale_action;
+use crate::{EnvError, Physics};
 
 /// A MuJoCo state stepped in control intervals of `frame_skip` physics steps.
 pub struct Sim {
@@ -24,23 +26,72 @@ pub struct Sim {
     ctrl_low: Vec<f64>,
     ctrl_high: Vec<f64>,
     ctrl: Vec<f64>,
+    planar: Option<PlanarStepper>,
+    counts: SubstepCounts,
 }
 
 impl Sim {
     /// A fresh state of `model`; `root_body` is the body whose subtree is the robot. Resets
     /// start from `start_qpos` (default: the model's `qpos0`). With `contact_forces`, every
     /// refresh runs the full `mj_forward` and `mj_rnePostConstraint` so `cfrc_ext` is current
-    /// (the Ant's contact cost).
-    pub fn new(model: Arc<MjModel>, frame_skip: usize, root_body: usize, start_qpos: Option<Vec<f64>>, contact_forces: bool) -> Self {
+    /// (the Ant's contact cost). With [`Physics::Planar`] the planar solver steps the model
+    /// where it can, or the model is refused with what it lacks.
+    pub fn new(
+        model: Arc<MjModel>,
+        frame_skip: usize,
+        root_body: usize,
+        start_qpos: Option<Vec<f64>>,
+        contact_forces: bool,
+        physics: Physics,
+    ) -> Result<Self, EnvError> {
+        let planar = match physics {
+            Physics::MuJoCo => None,
+            Physics::Planar => Some(PlanarStepper::new(&model)?),
+        };
         let start_qpos = start_qpos.unwrap_or_else(|| model.qpos0().to_vec());
         let (ctrl_low, ctrl_high): (Vec<f64>, Vec<f64>) = model.actuator_ctrlrange().iter().map(|r| (r[0], r[1])).unzip();
         let ctrl = vec![0.0; ctrl_low.len()];
         let mut data = MjData::new(model);
         data.qpos_mut().copy_from_slice(&start_qpos);
         data.forward();
-        let mut sim = Sim { data, frame_skip, root_body, start_qpos, contact_forces, ctrl_low, ctrl_high, ctrl };
+        let mut sim = Sim {
+            data,
+            frame_skip,
+            root_body,
+            start_qpos,
+            contact_forces,
+            ctrl_low,
+            ctrl_high,
+            ctrl,
+            planar,
+            counts: SubstepCounts::default(),
+        };
         sim.refresh();
-        sim
+        Ok(sim)
+    }
+
+    /// Which engine steps this simulation.
+    pub fn physics(&self) -> Physics {
+        if self.planar.is_some() { Physics::Planar } else { Physics::MuJoCo }
+    }
+
+    /// On the planar path, sends every joint-limit substep to MuJoCo (`false`) instead of
+    /// solving it natively (`true`, the default); `snn4hrl bench` measures the difference.
+    pub fn set_native_limits(&mut self, native: bool) {
+        if let Some(p) = &mut self.planar {
+            p.set_native_limits(native);
+        }
+    }
+
+    /// How many substeps each path has taken since the simulation was made (or the counts
+    /// were taken).
+    pub fn substep_counts(&self) -> SubstepCounts {
+        self.counts
+    }
+
+    /// The counts so far, and zero.
+    pub fn take_substep_counts(&mut self) -> SubstepCounts {
+        std::mem::take(&mut self.counts)
     }
 
     /// The model.
@@ -62,6 +113,9 @@ impl Sim {
     /// `MujocoEnv`); quaternions of free joints are renormalised (SPEC §2 allows it).
     pub fn reset_with_noise(&mut self, rng: &mut Rng, pos_noise: f64, vel_noise: f64) {
         self.data.reset();
+        if let Some(p) = &mut self.planar {
+            p.reset();
+        }
         let nq = self.data.qpos().len();
         let mut qpos = vec![0.0; nq];
         for i in 0..nq {
@@ -103,19 +157,22 @@ impl Sim {
 
     /// Applies `ctrl` and advances one control step.
     pub fn step(&mut self, ctrl: &[f64]) {
-        self.data.ctrl_mut().copy_from_slice(ctrl);
-        for _ in 0..self.frame_skip {
-            self.data.step();
-        }
+        self.step_raw(ctrl);
         self.refresh();
     }
 
-    /// Advances `frame_skip` raw `mj_step`s with `ctrl` and nothing else (the physics floor
-    /// measured by `snn4hrl bench`).
+    /// Advances `frame_skip` raw substeps with `ctrl` and nothing else (the physics floor
+    /// measured by `snn4hrl bench`): `mj_step`, or the planar solver.
     pub fn step_raw(&mut self, ctrl: &[f64]) {
         self.data.ctrl_mut().copy_from_slice(ctrl);
-        for _ in 0..self.frame_skip {
-            self.data.step();
+        match &mut self.planar {
+            Some(p) => p.step(&mut self.data, self.frame_skip, &mut self.counts),
+            None => {
+                for _ in 0..self.frame_skip {
+                    self.data.step();
+                }
+                self.counts.mujoco += self.frame_skip as u64;
+            }
         }
     }
 

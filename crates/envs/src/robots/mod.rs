@@ -19,7 +19,7 @@ use std::sync::Arc;
 use mujoco_rs::prelude::{MjModel, MjtObjBase};
 
 use crate::tasks::pretrain::speed_reward;
-use crate::{EnvError, Sim};
+use crate::{EnvError, Physics, Sim};
 
 /// Which observation a robot reports.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -152,8 +152,12 @@ impl Robot {
         compile(self, self.mjcf())
     }
 
-    /// A simulation of `model` (compiled from this robot's MJCF, maybe with task additions).
-    pub fn sim(self, model: Arc<MjModel>) -> Result<Sim, EnvError> {
+    /// A simulation of `model` (compiled from this robot's MJCF, maybe with task additions),
+    /// stepped by `physics` (the Ant has no planar solver).
+    pub fn sim(self, model: Arc<MjModel>, physics: Physics) -> Result<Sim, EnvError> {
+        if self == Robot::Ant && physics == Physics::Planar {
+            return Err(EnvError::PlanarRobot { robot: self.name().into() });
+        }
         let root = model.name_to_id(MjtObjBase::mjOBJ_BODY, self.root_body()).ok_or_else(|| {
             EnvError::MissingBody { robot: self.name().into(), body: self.root_body().into() }
         })?;
@@ -161,7 +165,7 @@ impl Robot {
             Robot::Ant => Some(ANT_INIT_QPOS.to_vec()),
             _ => None,
         };
-        Ok(Sim::new(model, self.frame_skip(), root, start, self == Robot::Ant))
+        Sim::new(model, self.frame_skip(), root, start, self == Robot::Ant, physics)
     }
 
     /// Writes the observation of `kind` into `out` (length [`Robot::obs_dim`]).

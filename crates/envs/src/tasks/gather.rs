@@ -19,13 +19,15 @@ use snn4hrl_core::{Env, Rng, Step};
 
 use crate::robots::{compile, mjcf_with};
 use crate::tasks::sensors::gather_readings;
-use crate::{EnvError, ObservationKind, Robot, Sim};
+use crate::{EnvError, ObservationKind, Physics, Robot, Sim};
 
 /// Settings of a Gather task.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GatherConfig {
     /// Which robot.
     pub robot: Robot,
+    /// Which engine steps it (default: planar for the Swimmer and Snake, MuJoCo for the Ant).
+    pub physics: Physics,
     /// Activity range R: objects within ±R (paper: Swimmer 6, Snake 10 and 15).
     pub activity_range: f64,
     /// Number of apples (8).
@@ -56,6 +58,7 @@ impl GatherConfig {
         };
         GatherConfig {
             robot,
+            physics: Physics::default_for(robot),
             activity_range: r,
             n_apples: 8,
             n_bombs: 8,
@@ -125,7 +128,7 @@ pub struct GatherEnv {
 impl GatherEnv {
     /// A Gather environment over a compiled (shared) model from [`GatherConfig::model`].
     pub fn with_model(config: GatherConfig, model: Arc<MjModel>) -> Result<Self, EnvError> {
-        let sim = config.robot.sim(model)?;
+        let sim = config.robot.sim(model, config.physics)?;
         Ok(GatherEnv { config, sim, apples: Vec::new(), bombs: Vec::new(), caught: [0, 0] })
     }
 

@@ -19,7 +19,7 @@ use snn4hrl_core::{Env, Rng, Step};
 use crate::robots::{compile, mjcf_with};
 use crate::tasks::maze_layout::{MazeId, MazeLayout, Rect};
 use crate::tasks::sensors::maze_readings;
-use crate::{EnvError, ObservationKind, Robot, Sim};
+use crate::{EnvError, ObservationKind, Physics, Robot, Sim};
 
 /// Wall height as a fraction of the cell size (SPEC §6.1).
 pub const WALL_HEIGHT: f64 = 0.5;
@@ -29,6 +29,9 @@ pub const WALL_HEIGHT: f64 = 0.5;
 pub struct MazeConfig {
     /// Which robot.
     pub robot: Robot,
+    /// Which engine steps it (default: planar for the Swimmer and Snake, MuJoCo for the Ant;
+    /// wall contacts always run on MuJoCo).
+    pub physics: Physics,
     /// Which maze.
     pub maze: MazeId,
     /// Cell size `s` (paper: Swimmer 2, Snake 7; code: Swimmer 3).
@@ -52,6 +55,7 @@ impl MazeConfig {
     pub fn paper(robot: Robot, maze: MazeId) -> Self {
         MazeConfig {
             robot,
+            physics: Physics::default_for(robot),
             maze,
             cell_size: match robot {
                 Robot::Swimmer => 2.0,
@@ -107,7 +111,7 @@ pub struct MazeEnv {
 impl MazeEnv {
     /// A maze environment over a compiled (shared) model from [`MazeConfig::model`].
     pub fn with_model(config: MazeConfig, model: Arc<MjModel>) -> Result<Self, EnvError> {
-        let sim = config.robot.sim(model)?;
+        let sim = config.robot.sim(model, config.physics)?;
         let layout = MazeLayout::new(config.maze, config.cell_size);
         Ok(MazeEnv { walls: layout.walls(), goal: [layout.goal()], layout, config, sim })
     }

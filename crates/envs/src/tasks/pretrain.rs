@@ -14,13 +14,15 @@ use std::sync::Arc;
 use mujoco_rs::prelude::MjModel;
 use snn4hrl_core::{Env, Rng, Step};
 
-use crate::{EnvError, ObservationKind, Robot, Sim};
+use crate::{EnvError, ObservationKind, Physics, Robot, Sim};
 
 /// Settings of the pre-training task.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PretrainConfig {
     /// Which robot.
     pub robot: Robot,
+    /// Which engine steps it (default: planar for the Swimmer and Snake, MuJoCo for the Ant).
+    pub physics: Physics,
     /// Which observation (default: ego, as for skills that will be hierarchised; SPEC §2.4).
     pub observation: ObservationKind,
     /// Control cost coefficient (default 0.005; SPEC §2.5).
@@ -36,6 +38,7 @@ impl PretrainConfig {
     pub fn new(robot: Robot) -> Self {
         PretrainConfig {
             robot,
+            physics: Physics::default_for(robot),
             observation: ObservationKind::Ego,
             ctrl_cost_coef: 0.005,
             reset_pos_noise: 0.01,
@@ -58,7 +61,7 @@ impl PretrainEnv {
 
     /// An environment over an already compiled (shared) model of `config.robot`.
     pub fn with_model(config: PretrainConfig, model: Arc<MjModel>) -> Result<Self, EnvError> {
-        Ok(PretrainEnv { config, sim: config.robot.sim(model)? })
+        Ok(PretrainEnv { config, sim: config.robot.sim(model, config.physics)? })
     }
 
     /// The simulation (read-only), for diagnostics and tests.

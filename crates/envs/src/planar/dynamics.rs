@@ -1,0 +1,414 @@
+//! The smooth dynamics of a planar tree of bodies, stage by stage as MuJoCo's
+//! `mj_fwdPosition` / `mj_fwdVelocity` / `mj_fwdActuation` / `mj_fwdAcceleration` compute them
+//! for such a model, in the planar spatial algebra of [`super::spatial`]:
+//!
+//! * [`PlanarData::kinematics`] (`mj_kinematics`, `mj_comPos`): each body's frame, centre of
+//!   mass and inertia, each joint's motion subspace `S_j`;
+//! * [`PlanarData::crb`] (`mj_crb`): the joint-space mass matrix `M_ij = S_iᵀ I^c_{b(j)} S_j`
+//!   over composite inertias, plus armature;
+//! * [`PlanarData::rne`] with the fluid (`mj_comVel`, `mj_rne`, `mj_passive`): the bias force
+//!   `c(q, q̇)` (Coriolis, centrifugal and gravity) by recursive Newton–Euler with `q̈ = 0`, minus
+//!   the inertia-model fluid force of every body;
+//! * springs, dampers and motors; then `M q̈ = τ` by Cholesky.
+//!
+//! Positions are absolute, as MuJoCo's `xpos`; spatial vectors are taken about a reference
+//! point on the robot (the first body's origin), as MuJoCo takes them about the subtree centre
+//! of mass, so that a robot far from the world origin loses no precision.
+
+use super::model::{JointKind, MAX_BODIES, MAX_DOF, PlanarModel};
+use super::spatial::{Force, Inertia, Motion, add_scaled, cross_force, cross_motion, dot};
+
+/// A dense `MAX_DOF × MAX_DOF` matrix, row-major with stride `MAX_DOF`.
+pub(crate) type Matrix = [f64; MAX_DOF * MAX_DOF];
+
+/// Per-state quantities of the planar solver (MuJoCo's `mjData` for this model class).
+#[derive(Clone, Debug)]
+pub struct PlanarData {
+    nv: usize,
+    /// Body frame origins (absolute), angles, `(cos, sin)`, centres of mass (absolute).
+    pub(crate) origin: [[f64; 2]; MAX_BODIES],
+    pub(crate) angle: [f64; MAX_BODIES],
+    pub(crate) rot: [[f64; 2]; MAX_BODIES],
+    pub(crate) com: [[f64; 2]; MAX_BODIES],
+    /// Reference point of the spatial vectors.
+    pub(crate) reference: [f64; 2],
+    pub(crate) inertia: [Inertia; MAX_BODIES],
+    composite: [Inertia; MAX_BODIES],
+    pub(crate) velocity: [Motion; MAX_BODIES],
+    bias_acc: [Motion; MAX_BODIES],
+    force: [Force; MAX_BODIES],
+    /// Hinge anchors (absolute), the motion subspace of each dof (MuJoCo's `cdof`) and its
+    /// rate `V × S` (`cdof_dot`).
+    anchor: [[f64; 2]; MAX_DOF],
+    pub(crate) cdof: [Motion; MAX_DOF],
+    cdof_dot: [Motion; MAX_DOF],
+    /// Per link (dof) of the articulated-body algorithm: `c`, `I^A`, `p^A`, `U`, `1/D`, `u`
+    /// and the link's acceleration.
+    pub(crate) link_c: [Motion; MAX_DOF],
+    pub(crate) link_ia: [crate::planar::aba::Sym3; MAX_DOF],
+    pub(crate) link_p: [Force; MAX_DOF],
+    pub(crate) link_u: [Force; MAX_DOF],
+    pub(crate) link_dinv: [f64; MAX_DOF],
+    pub(crate) link_tau: [f64; MAX_DOF],
+    pub(crate) link_a: [Motion; MAX_DOF],
+    /// Mass matrix (dense, stride `MAX_DOF`) and its `L D Lᵀ` factor (unit `L` below the
+    /// diagonal, `1/D` on it).
+    pub(crate) mass: Matrix,
+    pub(crate) factor: Matrix,
+    /// Fluid force in joint space (MuJoCo's `qfrc_fluid`) and bias, kept apart only by
+    /// [`PlanarData::rne_parts`]; all smooth forces; accelerations.
+    qfrc_fluid: [f64; MAX_DOF],
+    qfrc_bias: [f64; MAX_DOF],
+    /// `qfrc_fluid − qfrc_bias`, from one pass.
+    qfrc_fluid_minus_bias: [f64; MAX_DOF],
+    pub(crate) qfrc_smooth: [f64; MAX_DOF],
+    pub(crate) qacc_smooth: [f64; MAX_DOF],
+    pub(crate) qacc: [f64; MAX_DOF],
+}
+
+impl PlanarData {
+    /// Scratch sized for `model`.
+    pub fn new(model: &PlanarModel) -> Self {
+        PlanarData {
+            nv: model.nv,
+            origin: [[0.0; 2]; MAX_BODIES],
+            angle: [0.0; MAX_BODIES],
+            rot: [[1.0, 0.0]; MAX_BODIES],
+            com: [[0.0; 2]; MAX_BODIES],
+            reference: [0.0; 2],
+            inertia: [Inertia::default(); MAX_BODIES],
+            composite: [Inertia::default(); MAX_BODIES],
+            velocity: [[0.0; 3]; MAX_BODIES],
+            bias_acc: [[0.0; 3]; MAX_BODIES],
+            force: [[0.0; 3]; MAX_BODIES],
+            anchor: [[0.0; 2]; MAX_DOF],
+            cdof: [[0.0; 3]; MAX_DOF],
+            cdof_dot: [[0.0; 3]; MAX_DOF],
+            link_c: [[0.0; 3]; MAX_DOF],
+            link_ia: [[0.0; 6]; MAX_DOF],
+            link_p: [[0.0; 3]; MAX_DOF],
+            link_u: [[0.0; 3]; MAX_DOF],
+            link_dinv: [0.0; MAX_DOF],
+            link_tau: [0.0; MAX_DOF],
+            link_a: [[0.0; 3]; MAX_DOF],
+            mass: [0.0; MAX_DOF * MAX_DOF],
+            factor: [0.0; MAX_DOF * MAX_DOF],
+            qfrc_fluid: [0.0; MAX_DOF],
+            qfrc_bias: [0.0; MAX_DOF],
+            qfrc_fluid_minus_bias: [0.0; MAX_DOF],
+            qfrc_smooth: [0.0; MAX_DOF],
+            qacc_smooth: [0.0; MAX_DOF],
+            qacc: [0.0; MAX_DOF],
+        }
+    }
+
+    /// Frames, centres of mass, inertias and motion subspaces for `qpos`.
+    ///
+    /// Along each body's joints, in order: a hinge turns the frame by `sign·(q − q0)` about its
+    /// anchor `a` (which stays put) and has `S = sign·(1, a_y, −a_x)`; a slide moves it by
+    /// `(q − q0)·u` along its axis `u` turned into the world, with `S = (0, u_x, u_y)`.
+    pub fn kinematics(&mut self, model: &PlanarModel, qpos: &[f64]) {
+        for (b, body) in model.bodies.iter().enumerate().take(MAX_BODIES) {
+            let (mut o, mut theta, mut r) = match body.parent {
+                Some(p) => {
+                    let (op, rp) = (self.origin[p], self.rot[p]);
+                    let o = [op[0] + rp[0] * body.pos[0] - rp[1] * body.pos[1], op[1] + rp[1] * body.pos[0] + rp[0] * body.pos[1]];
+                    let r = [rp[0] * body.rot[0] - rp[1] * body.rot[1], rp[1] * body.rot[0] + rp[0] * body.rot[1]];
+                    (o, self.angle[p] + body.angle, r)
+                }
+                None => (body.pos, body.angle, body.rot),
+            };
+            for j in body.joints.clone() {
+                let joint = &model.joints[j];
+                let dq = qpos[j] - joint.qpos0;
+                match joint.kind {
+                    JointKind::Hinge { sign, anchor } => {
+                        let a = [o[0] + r[0] * anchor[0] - r[1] * anchor[1], o[1] + r[1] * anchor[0] + r[0] * anchor[1]];
+                        theta += sign * dq;
+                        let (s, c) = theta.sin_cos();
+                        r = [c, s];
+                        o = [a[0] - (c * anchor[0] - s * anchor[1]), a[1] - (s * anchor[0] + c * anchor[1])];
+                        self.anchor[j] = a;
+                    }
+                    JointKind::Slide { axis } => {
+                        let u = [r[0] * axis[0] - r[1] * axis[1], r[1] * axis[0] + r[0] * axis[1]];
+                        o = [o[0] + u[0] * dq, o[1] + u[1] * dq];
+                        self.cdof[j] = [0.0, u[0], u[1]];
+                    }
+                }
+            }
+            self.origin[b] = o;
+            self.angle[b] = theta;
+            self.rot[b] = r;
+            self.com[b] = [o[0] + r[0] * body.ipos[0] - r[1] * body.ipos[1], o[1] + r[1] * body.ipos[0] + r[0] * body.ipos[1]];
+        }
+        // Spatial quantities about the reference point.
+        let reference = self.origin[0];
+        self.reference = reference;
+        for (j, joint) in model.joints.iter().enumerate().take(MAX_DOF) {
+            if let JointKind::Hinge { sign, .. } = joint.kind {
+                let a = [self.anchor[j][0] - reference[0], self.anchor[j][1] - reference[1]];
+                self.cdof[j] = [sign, sign * a[1], -sign * a[0]];
+            }
+        }
+        for (b, body) in model.bodies.iter().enumerate().take(MAX_BODIES) {
+            let c = [self.com[b][0] - reference[0], self.com[b][1] - reference[1]];
+            self.inertia[b] = Inertia::of_body(body.mass, c, body.izz);
+        }
+    }
+
+    /// The joint-space mass matrix by the composite-rigid-body algorithm, plus armature.
+    pub fn crb(&mut self, model: &PlanarModel) {
+        let (nv, nb) = (model.nv, model.bodies.len());
+        const N: usize = MAX_DOF;
+        self.composite[..nb].copy_from_slice(&self.inertia[..nb]);
+        for b in (0..nb).rev() {
+            if let Some(p) = model.bodies[b].parent {
+                let child = self.composite[b];
+                self.composite[p].add(&child);
+            }
+        }
+        for j in 0..nv {
+            let b = model.joint_body[j];
+            let f = self.composite[b].apply(&self.cdof[j]);
+            // j and the dofs that move it: earlier ones of its body, then its ancestors'
+            // (MuJoCo's `dof_parentid` chain).
+            let mut i = j;
+            loop {
+                let mij = dot(&self.cdof[i], &f);
+                self.mass[i * N + j] = mij;
+                self.mass[j * N + i] = mij;
+                match model.dof_parent[i] {
+                    Some(p) => i = p,
+                    None => break,
+                }
+            }
+            self.mass[j * N + j] += model.armature[j];
+        }
+    }
+
+    /// Body velocities, the bias force `c(q, q̇)` (gravity included, as MuJoCo's `qfrc_bias`)
+    /// and the fluid force, by one recursive Newton–Euler pass with `q̈ = 0`.
+    pub fn rne(&mut self, model: &PlanarModel, qvel: &[f64]) {
+        let gravity_acc: Motion = [0.0, -model.gravity[0], -model.gravity[1]];
+        for (b, body) in model.bodies.iter().enumerate() {
+            let (mut v, mut a) = match body.parent {
+                Some(p) => (self.velocity[p], self.bias_acc[p]),
+                None => ([0.0; 3], gravity_acc),
+            };
+            for j in body.joints.clone() {
+                let sdot = cross_motion(&v, &self.cdof[j]);
+                self.cdof_dot[j] = sdot;
+                v = add_scaled(&v, qvel[j], &self.cdof[j]);
+                a = add_scaled(&a, qvel[j], &sdot);
+            }
+            self.velocity[b] = v;
+            self.bias_acc[b] = a;
+            let inertia = &self.inertia[b];
+            let momentum = inertia.apply(&v);
+            let ia = inertia.apply(&a);
+            let vxh = cross_force(&v, &momentum);
+            self.force[b] = [ia[0] + vxh[0], ia[1] + vxh[1], ia[2] + vxh[2]];
+        }
+        if model.any_fluid {
+            for b in 0..model.bodies.len() {
+                let f = self.fluid_force(model, b);
+                let total = &mut self.force[b];
+                total[0] -= f[0];
+                total[1] -= f[1];
+                total[2] -= f[2];
+            }
+        }
+        self.project_forces(model);
+        for j in 0..model.nv {
+            self.qfrc_fluid_minus_bias[j] = -self.qfrc_bias[j];
+        }
+    }
+
+    /// [`Self::rne`] with the bias and the fluid force kept apart, as MuJoCo's `qfrc_bias` and
+    /// `qfrc_fluid` (for comparisons; one more pass).
+    pub fn rne_parts(&mut self, model: &PlanarModel, qvel: &[f64]) {
+        let mut bare = model.clone();
+        bare.any_fluid = false;
+        self.rne(&bare, qvel);
+        let bias = self.qfrc_bias;
+        for b in 0..model.bodies.len() {
+            self.force[b] = self.fluid_force(model, b);
+        }
+        self.project_forces(model);
+        self.qfrc_fluid = self.qfrc_bias;
+        self.qfrc_bias = bias;
+        for j in 0..model.nv {
+            self.qfrc_fluid_minus_bias[j] = self.qfrc_fluid[j] - self.qfrc_bias[j];
+        }
+    }
+
+    /// `Σ_subtree f` projected on each dof: `τ_j = S_j · f_{b(j)}` after accumulating children.
+    fn project_forces(&mut self, model: &PlanarModel) {
+        for b in (0..model.bodies.len()).rev() {
+            if let Some(p) = model.bodies[b].parent {
+                let f = self.force[b];
+                let fp = &mut self.force[p];
+                fp[0] += f[0];
+                fp[1] += f[1];
+                fp[2] += f[2];
+            }
+        }
+        for j in 0..model.nv {
+            self.qfrc_bias[j] = dot(&self.cdof[j], &self.force[model.joint_body[j]]);
+        }
+    }
+
+    /// MuJoCo's inertia-box fluid force on body `b` (`mj_inertiaBoxFluidModel`) as a spatial
+    /// force about the reference point: the body's velocity at its centre of mass in its inertial
+    /// frame, viscous and quadratic terms per box axis, turned back to the world.
+    pub(crate) fn fluid_force(&self, model: &PlanarModel, b: usize) -> Force {
+        let Some(fluid) = &model.bodies[b].fluid else { return [0.0; 3] };
+        let v = &self.velocity[b];
+        let c = [self.com[b][0] - self.reference[0], self.com[b][1] - self.reference[1]];
+        let omega = v[0];
+        let lin = [v[1] - omega * c[1], v[2] + omega * c[0]];
+        let [cos, sin] = self.rot[b];
+        // Body-frame velocity of the centre of mass, then per inertial axis k (frame F):
+        // v_k = F[0][k] u₀ + F[1][k] u₁, ω_k = F[2][k] ω; force −β_l v_k − ½ρ b_i b_j |v_k| v_k,
+        // torque −β_a ω_k − ρ b_k (b_i⁴ + b_j⁴) |ω_k| ω_k / 64; back through F and the heading.
+        let u = [cos * lin[0] + sin * lin[1], -sin * lin[0] + cos * lin[1]];
+        let mut w = [0.0; 2];
+        for &(k, f0, f1) in &fluid.linear_axes {
+            let vk = f0 * u[0] + f1 * u[1];
+            let mut l = if fluid.viscous { vk * fluid.linear_viscous } else { 0.0 };
+            if fluid.dense {
+                l -= fluid.linear_drag[k] * vk.abs() * vk;
+            }
+            w[0] += f0 * l;
+            w[1] += f1 * l;
+        }
+        let mut torque = 0.0;
+        for &(k, f2) in &fluid.angular_axes {
+            let wk = omega * f2;
+            let mut a = if fluid.viscous { wk * fluid.angular_viscous } else { 0.0 };
+            if fluid.dense {
+                a -= fluid.angular_drag[k] * wk.abs() * wk / 64.0;
+            }
+            torque += f2 * a;
+        }
+        let force = [cos * w[0] - sin * w[1], sin * w[0] + cos * w[1]];
+        [torque + c[0] * force[1] - c[1] * force[0], force[0], force[1]]
+    }
+
+    /// All smooth forces, `qfrc_actuator + qfrc_passive − qfrc_bias` (after [`Self::rne`]).
+    pub fn smooth_force(&mut self, model: &PlanarModel, qpos: &[f64], qvel: &[f64], ctrl: &[f64]) {
+        let mut tau = [0.0; MAX_DOF];
+        joint_forces(model, qpos, qvel, ctrl, &mut tau);
+        for j in 0..model.nv {
+            self.qfrc_smooth[j] = tau[j] + self.qfrc_fluid_minus_bias[j];
+        }
+    }
+
+    /// `qacc_smooth = M⁻¹ qfrc_smooth` (after [`Self::crb`] and [`Self::smooth_force`]).
+    pub fn smooth_acceleration(&mut self, model: &PlanarModel) {
+        let nv = model.nv;
+        for i in 0..nv {
+            self.factor[i * MAX_DOF..i * MAX_DOF + nv].copy_from_slice(&self.mass[i * MAX_DOF..i * MAX_DOF + nv]);
+        }
+        ldl_factor(&mut self.factor, nv);
+        self.qacc_smooth = self.qfrc_smooth;
+        ldl_solve(&self.factor, nv, &mut self.qacc_smooth);
+    }
+
+    /// The mass matrix, `nv × nv` row-major, for tests and diagnostics.
+    pub fn mass_matrix(&self) -> Vec<f64> {
+        (0..self.nv).flat_map(|i| self.mass[i * MAX_DOF..i * MAX_DOF + self.nv].to_vec()).collect()
+    }
+
+    /// The bias force `c(q, q̇)` (MuJoCo's `qfrc_bias`), after [`Self::rne_parts`].
+    pub fn bias(&self) -> &[f64] {
+        &self.qfrc_bias[..self.nv]
+    }
+
+    /// The fluid force (MuJoCo's `qfrc_fluid`), after [`Self::rne_parts`].
+    pub fn fluid(&self) -> &[f64] {
+        &self.qfrc_fluid[..self.nv]
+    }
+
+    /// The acceleration of the last step (MuJoCo's `qacc`).
+    pub fn qacc(&self) -> &[f64] {
+        &self.qacc[..self.nv]
+    }
+}
+
+/// Springs, dampers and motors in joint space (`qfrc_spring + qfrc_damper + qfrc_actuator`):
+/// `−k (q − q_spring) − b q̇ + gear · clamp(gain · clamp(ctrl))`.
+pub(crate) fn joint_forces(model: &PlanarModel, qpos: &[f64], qvel: &[f64], ctrl: &[f64], tau: &mut [f64; MAX_DOF]) {
+    for j in 0..model.nv {
+        let mut passive = 0.0;
+        if model.any_stiffness {
+            let joint = &model.joints[j];
+            passive += -(qpos[j] - joint.spring_ref) * joint.stiffness;
+        }
+        if model.any_damping {
+            passive += -qvel[j] * model.damping[j];
+        }
+        tau[j] = passive;
+    }
+    for (a, act) in model.actuators.iter().enumerate() {
+        let mut u = ctrl[a];
+        if let Some([lo, hi]) = act.ctrl_range {
+            u = u.clamp(lo, hi);
+        }
+        let mut force = act.gain * u;
+        if let Some([lo, hi]) = act.force_range {
+            force = force.clamp(lo, hi);
+        }
+        tau[act.dof] += act.gear * force;
+    }
+}
+
+/// In-place `A = L D Lᵀ` of a symmetric positive definite `n × n` matrix (stride
+/// `MAX_DOF`): unit `L` strictly below the diagonal, `1/D` on it.
+pub(crate) fn ldl_factor(a: &mut Matrix, n: usize) {
+    const N: usize = MAX_DOF;
+    let n = n.min(N);
+    // Below the diagonal, rows not yet reached hold W = L·D; row j becomes L when reached.
+    let (mut l, mut dinv) = ([0.0f64; MAX_DOF], [0.0f64; MAX_DOF]);
+    for j in 0..n {
+        let mut d = a[j * N + j];
+        for k in 0..j {
+            l[k] = a[j * N + k] * dinv[k];
+            d -= a[j * N + k] * l[k];
+        }
+        for i in j + 1..n {
+            let mut s = a[i * N + j];
+            for k in 0..j {
+                s -= a[i * N + k] * l[k];
+            }
+            a[i * N + j] = s;
+        }
+        dinv[j] = 1.0 / d;
+        a[j * N + j] = dinv[j];
+        a[j * N..j * N + j].copy_from_slice(&l[..j]);
+    }
+}
+
+/// Solves `L D Lᵀ x = b` in place with the factor of [`ldl_factor`].
+pub(crate) fn ldl_solve(f: &Matrix, n: usize, x: &mut [f64; MAX_DOF]) {
+    const N: usize = MAX_DOF;
+    let n = n.min(N);
+    for i in 0..n {
+        let mut s = x[i];
+        for k in 0..i {
+            s -= f[i * N + k] * x[k];
+        }
+        x[i] = s;
+    }
+    for i in 0..n {
+        x[i] *= f[i * N + i];
+    }
+    for i in (0..n).rev() {
+        let mut s = x[i];
+        for k in i + 1..n {
+            s -= f[k * N + i] * x[k];
+        }
+        x[i] = s;
+    }
+}

@@ -1,0 +1,24 @@
+//! The planar solver: MuJoCo's dynamics for planar chains of bodies in the inertia-model fluid
+//! (the Swimmer and the Snake), computed directly.
+//!
+//! MuJoCo spends most of a Swimmer substep on the fixed cost of a general engine. For a model
+//! whose bodies all turn about the world z axis, the same equations fit in a few hundred
+//! floating-point operations: [`PlanarModel`] reads every parameter from the compiled
+//! `MjModel` (and refuses, with [`Unsupported`], what it cannot represent), and
+//! [`PlanarSolver::substep`] computes MuJoCo's Euler step for it — kinematics, the mass matrix,
+//! bias and fluid forces, springs, dampers and motors ([`dynamics`]), joint limits as MuJoCo's
+//! soft constraints ([`limits`]) — or hands the substep to MuJoCo when a wall may be touched
+//! ([`walls`]) or the state is out of range. The stage names mirror MuJoCo's, so the two can be
+//! read side by side; the tests in `tests/planar.rs` compare every stage with MuJoCo.
+
+mod aba;
+mod dynamics;
+mod limits;
+mod model;
+mod solver;
+pub mod spatial;
+mod walls;
+
+pub use dynamics::PlanarData;
+pub use model::{PlanarModel, Unsupported};
+pub use solver::{Handoff, PlanarSolver, Substep};

@@ -1,0 +1,180 @@
+//! One Euler substep of the planar solver, or the word that MuJoCo must take it.
+
+use std::sync::Arc;
+
+use super::dynamics::{PlanarData, joint_forces, ldl_factor, ldl_solve};
+use super::model::MAX_DOF;
+use super::limits::{self, LimitRow, LimitScratch};
+use super::model::PlanarModel;
+use super::walls;
+
+/// MuJoCo's `mjMAXVAL`: a state or acceleration beyond it makes MuJoCo warn and reset, so such
+/// substeps are left to MuJoCo.
+const MJ_MAXVAL: f64 = 1e10;
+
+/// What happened to a substep.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Substep {
+    /// Stepped by the planar solver with no active constraint.
+    Smooth,
+    /// Stepped by the planar solver with at least one joint limit active.
+    Limit,
+    /// Not stepped: MuJoCo must take it, for the reason given.
+    Handoff(Handoff),
+}
+
+/// Why a substep goes to MuJoCo.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Handoff {
+    /// A robot geom is within reach of a wall (a contact may exist).
+    Contact,
+    /// A joint limit is active and the limits are not solved natively (not the Newton solver,
+    /// natively disabled, or an active set that did not settle).
+    Limit,
+    /// The state or the acceleration is not finite or beyond `mjMAXVAL` (MuJoCo resets).
+    OutOfRange,
+}
+
+/// Steps a state of one [`PlanarModel`]; one per thread, as an `MjData`.
+#[derive(Clone, Debug)]
+pub struct PlanarSolver {
+    model: Arc<PlanarModel>,
+    data: PlanarData,
+    rows: Vec<LimitRow>,
+    scratch: LimitScratch,
+    qfrc_constraint: [f64; MAX_DOF],
+    native_limits: bool,
+}
+
+impl PlanarSolver {
+    /// A solver for `model`; joint limits are solved natively where the model allows it.
+    pub fn new(model: Arc<PlanarModel>) -> Self {
+        let data = PlanarData::new(&model);
+        let native_limits = model.limits_native;
+        PlanarSolver { model, data, rows: Vec::new(), scratch: LimitScratch::default(), qfrc_constraint: [0.0; MAX_DOF], native_limits }
+    }
+
+    /// Sends every substep with an active joint limit to MuJoCo instead (`false`), to measure
+    /// what solving them natively is worth.
+    pub fn set_native_limits(&mut self, native: bool) {
+        self.native_limits = native && self.model.limits_native;
+    }
+
+    /// The model.
+    pub fn model(&self) -> &PlanarModel {
+        &self.model
+    }
+
+    /// The quantities of the last [`Self::forward`].
+    pub fn data(&self) -> &PlanarData {
+        &self.data
+    }
+
+    /// MuJoCo's `mj_forward` for this model: the acceleration at `(qpos, qvel)` under `ctrl`
+    /// (in [`PlanarData::qacc`]), or why MuJoCo must compute it.
+    pub fn forward(&mut self, qpos: &[f64], qvel: &[f64], ctrl: &[f64]) -> Substep {
+        let (model, data) = (&*self.model, &mut self.data);
+        if !in_range(qpos) || !in_range(qvel) {
+            return Substep::Handoff(Handoff::OutOfRange);
+        }
+        data.kinematics(model, qpos);
+        if !model.pairs.is_empty() && walls::may_touch(model, data) {
+            return Substep::Handoff(Handoff::Contact);
+        }
+        limits::rows(model, qpos, qvel, &mut self.rows);
+        if !self.rows.is_empty() && !self.native_limits {
+            return Substep::Handoff(Handoff::Limit);
+        }
+        // Without damping, the articulated-body algorithm; with it, the mass matrix that the
+        // implicit damping step needs.
+        if model.any_damping {
+            data.crb(model);
+            data.rne(model, qvel);
+            data.smooth_force(model, qpos, qvel, ctrl);
+            data.smooth_acceleration(model);
+        } else {
+            let mut tau = [0.0; MAX_DOF];
+            joint_forces(model, qpos, qvel, ctrl, &mut tau);
+            data.aba(model, qvel, &tau);
+        }
+        let kind = if self.rows.is_empty() {
+            data.qacc = data.qacc_smooth;
+            self.qfrc_constraint = [0.0; MAX_DOF];
+            Substep::Smooth
+        } else {
+            let data: &PlanarData = data;
+            let column = |k: usize, x: &mut [f64; MAX_DOF]| {
+                if model.any_damping {
+                    *x = [0.0; MAX_DOF];
+                    x[k] = 1.0;
+                    ldl_solve(&data.factor, model.nv, x);
+                } else {
+                    data.inverse_mass_column(model, k, x);
+                }
+            };
+            let mut qacc = [0.0; MAX_DOF];
+            let settled =
+                limits::solve(model.nv, column, &data.qacc_smooth, &self.rows, &mut self.scratch, &mut qacc, &mut self.qfrc_constraint);
+            if !settled {
+                return Substep::Handoff(Handoff::Limit);
+            }
+            self.data.qacc = qacc;
+            Substep::Limit
+        };
+        let data = &self.data;
+        if !in_range(&data.qacc[..model.nv]) {
+            return Substep::Handoff(Handoff::OutOfRange);
+        }
+        kind
+    }
+
+    /// The position and velocity stages with the bias and the fluid force kept apart
+    /// ([`PlanarData::mass_matrix`], [`PlanarData::bias`], [`PlanarData::fluid`]), to hold
+    /// them beside MuJoCo's `qM`, `qfrc_bias` and `qfrc_fluid`.
+    pub fn forward_parts(&mut self, qpos: &[f64], qvel: &[f64]) {
+        let (model, data) = (&*self.model, &mut self.data);
+        data.kinematics(model, qpos);
+        data.crb(model);
+        data.rne_parts(model, qvel);
+    }
+
+    /// One substep of MuJoCo's semi-implicit Euler (`mj_Euler`): `q̇ += h q̈`, then `q += h q̇`,
+    /// with damping taken implicitly, `(M + h·diag(b)) q̈ = τ`, where the model has it. On a
+    /// [`Substep::Handoff`] the state is left as it was.
+    pub fn substep(&mut self, qpos: &mut [f64], qvel: &mut [f64], ctrl: &[f64]) -> Substep {
+        let kind = self.forward(qpos, qvel, ctrl);
+        if let Substep::Handoff(_) = kind {
+            return kind;
+        }
+        let (model, data) = (&*self.model, &mut self.data);
+        let h = model.timestep;
+        let nv = model.nv;
+        if model.any_damping {
+            let mut damped = data.qfrc_smooth;
+            for i in 0..nv {
+                damped[i] += self.qfrc_constraint[i];
+            }
+            let mut hm = data.mass;
+            for i in 0..nv {
+                hm[i * MAX_DOF + i] += h * model.damping[i];
+            }
+            ldl_factor(&mut hm, nv);
+            ldl_solve(&hm, nv, &mut damped);
+            for i in 0..nv {
+                qvel[i] += damped[i] * h;
+            }
+        } else {
+            for i in 0..nv {
+                qvel[i] += data.qacc[i] * h;
+            }
+        }
+        for i in 0..nv {
+            qpos[i] += h * qvel[i];
+        }
+        kind
+    }
+}
+
+fn in_range(v: &[f64]) -> bool {
+    v.iter().all(|x| x.abs() <= MJ_MAXVAL)
+}

@@ -1,0 +1,91 @@
+//! Which substeps may touch a wall: a conservative test on the declared capsule–box pairs.
+//!
+//! MuJoCo creates a contact for a pair only when the two geoms are closer than the pair's
+//! margin. A capsule is its axis segment swollen by its radius, so if the segment misses the box
+//! grown by `radius + margin + SAFETY` along each of its axes (a superset of the box's
+//! neighbourhood of that radius), no contact can exist and the substep is smooth. Otherwise the
+//! substep goes to MuJoCo, which finds the contacts and solves them.
+
+use super::dynamics::PlanarData;
+use super::model::PlanarModel;
+
+/// Extra clearance (length units) on top of the margin, far above rounding.
+const SAFETY: f64 = 1e-6;
+
+/// True when some declared pair may be in contact at the state of `data` (after kinematics).
+pub(crate) fn may_touch(model: &PlanarModel, data: &PlanarData) -> bool {
+    model.pairs.iter().any(|pair| {
+        let b = pair.body;
+        let (o, [c, s]) = (data.origin[b], data.rot[b]);
+        let z = model.bodies[b].z;
+        let turn = |v: [f64; 3]| [c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]];
+        let center = turn(pair.center);
+        let center = [o[0] + center[0], o[1] + center[1], z + center[2]];
+        let axis = turn(pair.axis);
+        let hl = pair.half_length;
+        let p0 = [center[0] - hl * axis[0], center[1] - hl * axis[1], center[2] - hl * axis[2]];
+        let p1 = [center[0] + hl * axis[0], center[1] + hl * axis[1], center[2] + hl * axis[2]];
+        let grow = pair.radius + pair.margin + SAFETY;
+        let wall = &model.boxes[pair.wall];
+        // World-aligned reject first.
+        if p0[0].max(p1[0]) + grow < wall.aabb[0]
+            || p0[0].min(p1[0]) - grow > wall.aabb[2]
+            || p0[1].max(p1[1]) + grow < wall.aabb[1]
+            || p0[1].min(p1[1]) - grow > wall.aabb[3]
+        {
+            return false;
+        }
+        let local = |p: [f64; 3]| {
+            let d = [p[0] - wall.center[0], p[1] - wall.center[1], p[2] - wall.center[2]];
+            let r = &wall.rot;
+            [
+                r[0] * d[0] + r[3] * d[1] + r[6] * d[2],
+                r[1] * d[0] + r[4] * d[1] + r[7] * d[2],
+                r[2] * d[0] + r[5] * d[1] + r[8] * d[2],
+            ]
+        };
+        let (a, e) = (local(p0), local(p1));
+        segment_hits_box(a, e, [wall.half[0] + grow, wall.half[1] + grow, wall.half[2] + grow])
+    })
+}
+
+/// Slab test: does the segment `a → e` meet the box `|x_k| ≤ half_k`?
+fn segment_hits_box(a: [f64; 3], e: [f64; 3], half: [f64; 3]) -> bool {
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for k in 0..3 {
+        let d = e[k] - a[k];
+        if d == 0.0 {
+            if a[k].abs() > half[k] {
+                return false;
+            }
+            continue;
+        }
+        let (mut lo, mut hi) = ((-half[k] - a[k]) / d, (half[k] - a[k]) / d);
+        if lo > hi {
+            std::mem::swap(&mut lo, &mut hi);
+        }
+        t0 = t0.max(lo);
+        t1 = t1.min(hi);
+        if t0 > t1 {
+            return false;
+        }
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::segment_hits_box;
+
+    #[test]
+    fn the_slab_test_knows_near_misses() {
+        let half = [1.0, 1.0, 1.0];
+        assert!(segment_hits_box([-3.0, 0.0, 0.0], [3.0, 0.0, 0.0], half));
+        assert!(!segment_hits_box([-3.0, 1.01, 0.0], [3.0, 1.01, 0.0], half));
+        // Passes the corner diagonally outside: x + y = 2.1 never reaches (1, 1).
+        assert!(!segment_hits_box([2.1, 0.0, 0.0], [0.0, 2.1, 0.0], half));
+        assert!(segment_hits_box([1.9, 0.0, 0.0], [0.0, 1.9, 0.0], half));
+        // Ends inside.
+        assert!(segment_hits_box([0.5, 0.5, 0.5], [5.0, 5.0, 5.0], half));
+    }
+}
