@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 use snn4hrl_algo::{TrainerConfig, TrpoConfig};
-use snn4hrl_envs::{GatherConfig, MazeConfig, MazeId, ObservationKind, PretrainConfig, Robot, TaskConfig};
+use snn4hrl_envs::{GatherConfig, MazeConfig, MazeId, ObservationKind, Physics, PretrainConfig, Robot, TaskConfig};
 use snn4hrl_nn::{LatentIntegration, PolicySpec};
 
 use crate::error::InputError;
@@ -27,6 +27,11 @@ pub struct ExperimentConfig {
     pub robot: String,
     /// Task: `pretrain` (CoM-speed proxy reward), `maze0` … `maze3`, or `gather`.
     pub task: String,
+    /// Physics: `planar` (the planar solver, MuJoCo's trajectories several times faster;
+    /// Swimmer and Snake; the default of new runs) or `mujoco` (every substep in MuJoCo; the
+    /// Ant's only choice). A `params.json` written before this key existed means `mujoco`.
+    #[serde(default = "physics_before_the_key")]
+    pub physics: String,
     /// Maze cell size s (`null`: the paper's, Swimmer 2, Snake 7; code: Swimmer 3).
     #[serde(alias = "maze_size_scaling")]
     pub cell_size: Option<f64>,
@@ -90,6 +95,7 @@ impl Default for ExperimentConfig {
         ExperimentConfig {
             robot: "swimmer".into(),
             task: "pretrain".into(),
+            physics: "planar".into(),
             cell_size: None,
             activity_range: None,
             sensor_span: None,
@@ -116,6 +122,17 @@ impl Default for ExperimentConfig {
             seed: 1,
         }
     }
+}
+
+/// What a `params.json` without the `physics` key ran on.
+fn physics_before_the_key() -> String {
+    "mujoco".into()
+}
+
+/// The default physics of new runs of `robot`: planar for the Swimmer and Snake, MuJoCo for the
+/// Ant (which the planar solver does not cover).
+pub fn default_physics(robot: &str) -> String {
+    if robot == "ant" { "mujoco".into() } else { "planar".into() }
 }
 
 /// The typed pieces a run is built from.
@@ -165,6 +182,10 @@ impl ExperimentConfig {
         let bad = |msg: String| Err(InputError::new(msg));
         let robot: Robot = self.robot.parse().map_err(|e: snn4hrl_envs::EnvError| InputError::new(e.to_string()))?;
         let observation: ObservationKind = self.observation.parse().map_err(InputError::new)?;
+        let physics: Physics = self.physics.parse().map_err(InputError::new)?;
+        if physics == Physics::Planar && robot == Robot::Ant {
+            return bad("physics = planar covers the Swimmer and the Snake, not the Ant: set physics=mujoco".into());
+        }
         let integration: LatentIntegration = self.integration.parse().map_err(InputError::new)?;
         if integration == LatentIntegration::None && self.num_skills != 0 {
             return bad(format!("integration `none` is a flat policy: num_skills must be 0, not {}", self.num_skills));
@@ -235,6 +256,7 @@ impl ExperimentConfig {
                 let mut c = PretrainConfig::new(robot);
                 c.observation = observation;
                 c.ctrl_cost_coef = self.ctrl_cost_coef;
+                c.physics = physics;
                 TaskConfig::Pretrain(c)
             }
             "gather" => {
@@ -248,6 +270,7 @@ impl ExperimentConfig {
                 }
                 c.coef_inner_rew = self.coef_inner_rew;
                 c.ctrl_cost_coef = self.ctrl_cost_coef;
+                c.physics = physics;
                 TaskConfig::Gather(c)
             }
             name => {
@@ -261,6 +284,7 @@ impl ExperimentConfig {
                 c.goal_reward = self.goal_reward;
                 c.coef_inner_rew = self.coef_inner_rew;
                 c.ctrl_cost_coef = self.ctrl_cost_coef;
+                c.physics = physics;
                 TaskConfig::Maze(c)
             }
         };
@@ -373,6 +397,32 @@ mod tests {
         let old = r#"{"preset":"swimmer-trpo","snn4hrl_version":"0.1.0","config":{"robot":"swimmer","integration":"none","num_skills":0,"seed":3}}"#;
         let p = RunParams::parse(old.as_bytes(), std::path::Path::new("p")).unwrap();
         assert_eq!((p.config.task.as_str(), p.config.seed, p.config.switch_time), ("pretrain", 3, 0));
+        // … nor `physics`: such a run was stepped by MuJoCo and resumes on it.
+        assert_eq!(p.config.physics, "mujoco");
+        assert_eq!(p.config.resolve().unwrap().task, {
+            let mut c = PretrainConfig::new(Robot::Swimmer);
+            c.physics = Physics::MuJoCo;
+            TaskConfig::Pretrain(c)
+        });
+    }
+
+    #[test]
+    fn new_runs_of_the_swimmer_and_snake_default_to_the_planar_solver_and_the_ant_to_mujoco() {
+        for (preset, physics) in [("swimmer-snn-bilinear-mi", "planar"), ("snake-trpo-code", "planar"), ("swimmer-maze0-hier", "planar"), ("ant-snn-bilinear", "mujoco"), ("ant-gather-hier", "mujoco")] {
+            let c = crate::presets::find(preset).unwrap().config;
+            assert_eq!(c.physics, physics, "{preset}");
+            c.resolve().unwrap();
+        }
+        let mut c = ExperimentConfig::default();
+        c.set("physics=mujoco").unwrap();
+        assert_eq!(c.resolve().unwrap().task.robot(), Robot::Swimmer);
+        c.set("robot=ant").unwrap();
+        c.set("physics=planar").unwrap();
+        let e = c.resolve().err().unwrap().to_string();
+        assert!(e.contains("not the Ant") && e.contains("physics=mujoco"), "{e}");
+        c.set("physics=bullet").unwrap();
+        let e = c.resolve().err().unwrap().to_string();
+        assert!(e.contains("unknown physics `bullet` (known: planar, mujoco)"), "{e}");
     }
 
     #[test]

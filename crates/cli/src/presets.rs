@@ -1,7 +1,7 @@
 //! Named configurations. Each cites where its numbers come from; the paper's values are the
 //! defaults and the released code's values are the `*-code` variants (SPEC's rule).
 
-use crate::config::ExperimentConfig;
+use crate::config::{ExperimentConfig, default_physics};
 use crate::error::InputError;
 
 /// A named configuration.
@@ -39,6 +39,7 @@ pub fn all() -> Vec<Preset> {
         for (suffix, integration, k, alpha, description) in variants {
             let base = ExperimentConfig {
                 robot: robot.into(),
+                physics: default_physics(robot),
                 integration: integration.into(),
                 num_skills: k,
                 mi_bonus_coef: alpha,
@@ -67,6 +68,7 @@ pub fn all() -> Vec<Preset> {
         source: GATHER,
         config: ExperimentConfig {
             robot: "ant".into(),
+            physics: default_physics("ant"),
             task: "gather".into(),
             integration: "none".into(),
             num_skills: 0,

@@ -117,24 +117,36 @@ fn pretrain_writes_every_output_and_visit_reads_it() {
 
 #[test]
 fn same_seed_same_rows_for_any_thread_count() {
-    let (a, b, c) = (scratch("det-a"), scratch("det-b"), scratch("det-c"));
-    for (dir, threads) in [(&a, "1"), (&b, "1"), (&c, "2")] {
-        let o = tiny_pretrain(dir, "snake-snn-bilinear-mi", threads, &[]);
-        assert!(o.status.success(), "{}", stderr(&o));
+    // On both physics: the planar solver (the default) and MuJoCo.
+    for physics in ["mujoco", "planar"] {
+        let set = format!("physics={physics}");
+        let (a, b, c) = (scratch(&format!("det-a-{physics}")), scratch(&format!("det-b-{physics}")), scratch(&format!("det-c-{physics}")));
+        for (dir, threads) in [(&a, "1"), (&b, "1"), (&c, "2")] {
+            let o = tiny_pretrain(dir, "snake-snn-bilinear-mi", threads, &["--set", &set]);
+            assert!(o.status.success(), "{}", stderr(&o));
+        }
+        assert!(fs::read_to_string(a.join("params.json")).unwrap().contains(&format!("\"physics\": \"{physics}\"")));
+        let rows = csv_without_timing(&a.join("progress.csv"));
+        assert_eq!(rows.len(), 3);
+        assert_eq!(rows, csv_without_timing(&b.join("progress.csv")), "{physics}: same seed twice");
+        assert_eq!(rows, csv_without_timing(&c.join("progress.csv")), "{physics}: 1 thread vs 2 threads");
+        let ck = |d: &Path| fs::read_to_string(d.join("checkpoint.json")).unwrap();
+        assert_eq!(ck(&a), ck(&c), "{physics}: identical final policies");
+        for dir in [a, b, c] {
+            fs::remove_dir_all(dir).unwrap();
+        }
     }
+    let a = scratch("det-a");
+    let o = tiny_pretrain(&a, "snake-snn-bilinear-mi", "1", &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
     let rows = csv_without_timing(&a.join("progress.csv"));
-    assert_eq!(rows.len(), 3);
-    assert_eq!(rows, csv_without_timing(&b.join("progress.csv")), "same seed twice");
-    assert_eq!(rows, csv_without_timing(&c.join("progress.csv")), "1 thread vs 2 threads");
-    let ck = |d: &Path| fs::read_to_string(d.join("checkpoint.json")).unwrap();
-    assert_eq!(ck(&a), ck(&c), "identical final policies");
     // A different seed gives different rows (the comparison above can fail).
     let d = scratch("det-d");
     let o = run(&["pretrain", "--preset", "snake-snn-bilinear-mi", "--seed", "4", "--set", "batch_size=600",
         "--set", "max_path_length=100", "--set", "n_iterations=3", "--visit-rollouts", "6", "--out", d.to_str().unwrap()]);
     assert!(o.status.success());
     assert_ne!(rows, csv_without_timing(&d.join("progress.csv")));
-    for dir in [a, b, c, d] {
+    for dir in [a, d] {
         fs::remove_dir_all(dir).unwrap();
     }
 }

@@ -1,15 +1,22 @@
-//! `snn4hrl bench`: environment steps per second on the Swimmer pre-training task for
-//! (b) sampling one batch with the bilinear SNN policy (2×32, K 6) at its initial parameters;
-//! (a) raw physics: the same model stepped with the very controls (b) sampled (scaled and
-//!     clipped), `frame_skip` × `mj_step` per env step and nothing else — no policy, no
-//!     observation, no forward pass — so (a) meets the same joint-limit constraints as (b);
-//! (c) full TRPO iterations (sampling, MI bonus, advantages, baseline, update) of a fresh run
-//!     whose first batch is (b)'s batch bit for bit (same seed, same parameters).
-//! Each at 1 thread and at all threads, in one run, with (b)/(a), (c)/(a) and the thread scaling.
+//! `snn4hrl bench`: environment steps per second, MuJoCo against the planar solver on the same
+//! controls in the same run.
 //!
-//! Downstream case (d): hierarchical sampling on Maze 0 (T = 500) and Gather (T = 10) — an
-//! untrained manager over an untrained bilinear SNN's 6 skills, paths of 2,500 robot steps —
-//! against (a′) the same robot controls replayed on the bare physics from the same start states.
+//! 1. Raw physics of the Swimmer and the Snake pre-training tasks: one batch sampled with the
+//!    robot's bilinear SNN (2×32, K 6) at its initial parameters, its controls (scaled and
+//!    clipped) replayed from the same start states, `frame_skip` substeps per env step and
+//!    nothing else, on MuJoCo, on the planar solver, and on the planar solver with every
+//!    joint-limit substep sent to MuJoCo (what solving limits natively is worth). Every replay
+//!    must end where the sampled paths ended (bitwise on the physics that sampled them; the
+//!    distance on the other is printed).
+//! 2. For `--preset`, on each physics: (a) raw physics, (b) sampling one batch, (c) full TRPO
+//!    iterations (sampling, MI bonus, advantages, baseline, update) of a fresh run whose first
+//!    batch is (b)'s, with the time split into sampling and update.
+//! 3. Downstream: hierarchical sampling on Maze 0 (T = 500) and Gather (T = 10), an untrained
+//!    manager over an untrained bilinear SNN's 6 skills, paths of 2,500 robot steps, on each
+//!    physics, against (a′) the same robot controls replayed on the bare physics.
+//!
+//! Each at 1 thread and at all threads; each line of substeps says how often a joint limit or a
+//! wall was met.
 
 use std::time::Instant;
 
@@ -20,16 +27,17 @@ use snn4hrl_algo::hierarchy::{HierarchicalEnv, SkillSet};
 use snn4hrl_algo::sampler::{LatentChoice, PathPolicy, path_rng};
 use snn4hrl_algo::trainable::TrainablePolicy;
 use snn4hrl_core::{Batch, Env, Rng};
+use snn4hrl_envs::{SubstepCounts, TaskConfig, scale_action};
 use snn4hrl_nn::{CategoricalPolicy, GaussianPolicy, LatentIntegration, PolicySpec};
-use snn4hrl_envs::{TaskConfig, scale_action};
 
+use crate::config::{ExperimentConfig, Resolved};
 use crate::error::InputError;
-use crate::{presets, setup};
+use crate::{presets, setup, skills};
 
 /// Arguments of `snn4hrl bench`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Preset whose task and policy are measured.
+    /// Preset whose task and policy are measured in part 2.
     #[arg(long, default_value = "swimmer-snn-bilinear-mi")]
     pub preset: String,
     /// Environment steps per measurement (the paper's batch by default).
@@ -45,13 +53,29 @@ pub struct Args {
     /// The "all threads" count (default: every core).
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Trained skills (an SNN run or a Multi-policy set) for the downstream case, instead of
+    /// an untrained SNN: how often trained skills meet walls and limits.
+    #[arg(long, value_name = "DIR")]
+    pub skills: Option<std::path::PathBuf>,
 }
 
-struct Row {
-    threads: usize,
-    raw: f64,
-    sampling: f64,
-    trpo: f64,
+/// The best of `repeats` runs of `f` (higher is better).
+fn best<T>(repeats: usize, mut f: impl FnMut() -> Result<(f64, T)>) -> Result<(f64, T)> {
+    let mut out = f()?;
+    for _ in 1..repeats.max(1) {
+        let next = f()?;
+        if next.0 > out.0 {
+            out = next;
+        }
+    }
+    Ok(out)
+}
+
+/// `config` on `physics`, resolved.
+fn on(config: &ExperimentConfig, physics: &str) -> Result<Resolved> {
+    let mut c = config.clone();
+    c.physics = physics.into();
+    Ok(c.resolve()?)
 }
 
 /// Runs `snn4hrl bench`.
@@ -59,96 +83,150 @@ pub fn run(args: Args) -> Result<()> {
     if args.steps == 0 || args.iterations == 0 {
         return Err(InputError::new("--steps and --iterations must be ≥ 1").into());
     }
-    let mut config = presets::find(&args.preset)?.config;
-    config.batch_size = args.steps;
-    let resolved = config.resolve()?;
     let all = setup::threads(args.threads)?;
     let mut counts = vec![1];
     if all > 1 {
         counts.push(all);
     }
-    println!(
-        "bench: preset {}, {} env steps per measurement ({} physics steps each), {} TRPO iteration(s), best of {}",
-        args.preset,
-        args.steps,
-        resolved.robot.frame_skip(),
-        args.iterations,
-        args.repeats.max(1)
-    );
-    println!("(a) replays (b)'s sampled controls from the same start states: identical trajectories, checked");
-    let mut rows = Vec::new();
-    for &t in &counts {
-        let (mut raw, mut sampled, mut trpo) = (0.0f64, 0.0f64, 0.0f64);
-        for _ in 0..args.repeats.max(1) {
-            let (b, batch) = sampling(&resolved, t)?;
-            let (a, replay_matches) = raw_physics(&resolved, t, &batch)?;
-            if !replay_matches {
+    let repeats = args.repeats.max(1);
+    println!("bench: {} env steps per measurement, {} TRPO iteration(s), best of {repeats}", args.steps, args.iterations);
+
+    println!("\n1. raw physics, pre-training task, the controls of one SNN batch   [env steps/s]");
+    println!("robot     threads     MuJoCo     planar  planar, limits in MuJoCo  planar/MuJoCo  limits native/MuJoCo");
+    let mut notes = Vec::new();
+    for robot in ["swimmer", "snake"] {
+        let mut config = presets::find(&format!("{robot}-snn-bilinear-mi"))?.config;
+        config.batch_size = args.steps;
+        let (mujoco, planar) = (on(&config, "mujoco")?, on(&config, "planar")?);
+        let (_, batch) = sampling(&planar, 1)?;
+        let mut substeps = SubstepCounts::default();
+        let mut worst = 0.0f64;
+        for &t in &counts {
+            let (m, (dev, _)) = best(repeats, || replay(&mujoco, t, &batch, true))?;
+            let (p, (exact, c)) = best(repeats, || replay(&planar, t, &batch, true))?;
+            let (h, _) = best(repeats, || replay(&planar, t, &batch, false))?;
+            if exact != 0.0 {
+                anyhow::bail!("the planar replay did not reproduce the sampled {robot} trajectories");
+            }
+            worst = worst.max(dev);
+            substeps = c;
+            println!("{robot:<8} {t:>8} {m:>10.0} {p:>10.0} {h:>25.0} {:>14.2} {:>21.2}", p / m, p / h);
+        }
+        if worst > 1e-3 {
+            anyhow::bail!("the MuJoCo replay of the {robot} batch parted from the planar one by {worst:e}");
+        }
+        notes.push(format!("{robot}: {} (untrained SNN); MuJoCo replay ends within {worst:.1e} of the planar one", substeps.summary()));
+    }
+    for n in notes {
+        println!("  {n}");
+    }
+
+    let preset = presets::find(&args.preset)?.config;
+    let mut config = preset.clone();
+    config.batch_size = args.steps;
+    println!("\n2. {} on each physics   [env steps/s; seconds per iteration]", args.preset);
+    println!("physics  threads  (a) raw physics  (b) sampling  (c) TRPO iterations  (b)/(a)  (c)/(a)  sample s  update s");
+    let mut trpo_rate = Vec::new();
+    let mut scaling = Vec::new();
+    for physics in ["mujoco", "planar"] {
+        let resolved = on(&config, physics)?;
+        if resolved.robot == snn4hrl_envs::Robot::Ant && physics == "planar" {
+            continue;
+        }
+        let mut rows = Vec::new();
+        for &t in &counts {
+            let (b, batch) = best(repeats, || sampling(&resolved, t))?;
+            let (a, (dev, _)) = best(repeats, || replay(&resolved, t, &batch, true))?;
+            if dev != 0.0 {
                 anyhow::bail!("the raw-physics replay did not reproduce the sampled trajectories; (a) would not measure the same work");
             }
-            let c = trpo_iterations(&resolved, t, args.iterations)?;
-            raw = raw.max(a);
-            sampled = sampled.max(b);
-            trpo = trpo.max(c);
+            let (c, (sample, update)) = best(repeats, || trpo_iterations(&resolved, t, args.iterations))?;
+            println!("{physics:<8} {t:>7}  {a:>15.0}  {b:>12.0}  {c:>19.0}  {:>7.3}  {:>7.3}  {sample:>8.3}  {update:>8.3}", b / a, c / a);
+            rows.push((t, a, b, c));
         }
-        rows.push(Row { threads: t, raw, sampling: sampled, trpo });
+        trpo_rate.push((physics, rows.clone()));
+        if rows.len() == 2 {
+            let (one, many) = (rows[0], rows[1]);
+            scaling.push(format!(
+                "{physics}: scaling {} threads / 1 thread: (a) {:.2}×  (b) {:.2}×  (c) {:.2}×",
+                many.0,
+                many.1 / one.1,
+                many.2 / one.2,
+                many.3 / one.3
+            ));
+        }
     }
-    println!("threads  (a) raw physics  (b) SNN sampling  (c) TRPO iterations  (b)/(a)  (c)/(a)   [env steps/s]");
-    for r in &rows {
-        println!(
-            "{:>7}  {:>15.0}  {:>16.0}  {:>19.0}  {:>7.3}  {:>7.3}",
-            r.threads,
-            r.raw,
-            r.sampling,
-            r.trpo,
-            r.sampling / r.raw,
-            r.trpo / r.raw
-        );
+    if let [(_, m), (_, p)] = trpo_rate.as_slice() {
+        for (rm, rp) in m.iter().zip(p) {
+            println!("  planar/MuJoCo at {} thread(s): (a) {:.2}×  (b) {:.2}×  (c) {:.2}×", rm.0, rp.1 / rm.1, rp.2 / rm.2, rp.3 / rm.3);
+        }
     }
-    println!("downstream (robot steps/s)       threads  (a') raw physics  (d) hierarchy sampling  (d)/(a')");
+    for s in scaling {
+        println!("  {s}");
+    }
+
+    let skills = match &args.skills {
+        Some(dir) => skills::load(dir)?.set,
+        None => {
+            // The downstream presets are the Swimmer's.
+            let robot = snn4hrl_envs::Robot::Swimmer;
+            let obs_dim = robot.obs_dim(snn4hrl_envs::ObservationKind::Ego);
+            let spec = PolicySpec { obs_dim, action_dim: robot.nu(), hidden: vec![32, 32], latent_dim: 6, integration: LatentIntegration::Bilinear };
+            let snn = GaussianPolicy::new(spec);
+            let params = snn.init_params(&mut Rng::new(1));
+            SkillSet::Snn { policy: snn, params }
+        }
+    };
+    let skills = Arc::new(skills);
+    let which = args.skills.as_ref().map(|d| format!("skills of {}", d.display())).unwrap_or_else(|| "an untrained SNN".into());
+    println!("\n3. downstream, hierarchy sampling, an untrained manager over {which}   [robot steps/s]");
+    println!("preset                 physics  threads  (a') raw physics  (d) hierarchy sampling  (d)/(a')");
     for preset in ["swimmer-maze0-hier", "swimmer-gather-hier"] {
-        for &t in &counts {
-            let (mut raw, mut sampled) = (0.0f64, 0.0f64);
-            for _ in 0..args.repeats.max(1) {
-                let (d, a, same) = downstream(preset, t, args.steps)?;
+        let config = presets::find(preset)?.config;
+        let mut rates = Vec::new();
+        let mut substeps = SubstepCounts::default();
+        for physics in ["mujoco", "planar"] {
+            for &t in &counts {
+                let (d, (raw, same, c)) =
+                    best(repeats, || downstream(&on(&config, physics)?, &skills, config.switch_time, t, args.steps))?;
                 if !same {
                     anyhow::bail!("the raw-physics replay of {preset} did not reproduce the sampled trajectories");
                 }
-                raw = raw.max(a);
-                sampled = sampled.max(d);
+                if physics == "planar" {
+                    substeps = c;
+                }
+                println!("{preset:<22} {physics:<8} {t:>7}  {raw:>16.0}  {d:>22.0}  {:>8.3}", d / raw);
+                rates.push(d);
             }
-            println!("{preset:<32} {t:>7}  {raw:>16.0}  {sampled:>22.0}  {:>8.3}", sampled / raw);
         }
-    }
-    if rows.len() == 2 {
-        let (one, many) = (&rows[0], &rows[1]);
-        println!(
-            "scaling {} threads / 1 thread: (a) {:.2}×  (b) {:.2}×  (c) {:.2}×",
-            many.threads,
-            many.raw / one.raw,
-            many.sampling / one.sampling,
-            many.trpo / one.trpo
-        );
+        let n = counts.len();
+        let ratios: Vec<String> = (0..n).map(|i| format!("{:.2}× at {} thread(s)", rates[n + i] / rates[i], counts[i])).collect();
+        println!("  {preset}: planar/MuJoCo (d) {}; {}", ratios.join(", "), substeps.summary());
     }
     Ok(())
 }
 
-/// (a): replays `batch`'s actions from the same start states (same path streams), split by
-/// path over `threads` workers. Returns steps/s and whether every replayed path ended at the
-/// sampled final CoM (it must: same start, same controls, deterministic physics).
-fn raw_physics(resolved: &crate::config::Resolved, threads: usize, batch: &Batch) -> Result<(f64, bool)> {
-    let model = resolved.robot.model()?;
+/// Replays `batch`'s actions from the same start states (same path streams), split by path over
+/// `threads` workers, on `resolved`'s task and physics; `native_limits = false` sends every
+/// joint-limit substep of the planar path to MuJoCo. Returns steps/s, the largest distance of a
+/// replayed final CoM from the sampled one, and the substeps taken.
+fn replay(resolved: &Resolved, threads: usize, batch: &Batch, native_limits: bool) -> Result<(f64, (f64, SubstepCounts))> {
+    let TaskConfig::Pretrain(task) = resolved.task else {
+        return Err(InputError::new("bench measures the pre-training task; choose a pretrain preset").into());
+    };
+    let model = resolved.task.model()?;
     let robot = resolved.robot;
-    let mut sims: Vec<_> = (0..threads).map(|_| robot.sim(model.clone())).collect::<Result<_, _>>()?;
+    let mut sims: Vec<_> = (0..threads).map(|_| robot.sim(model.clone(), task.physics)).collect::<Result<_, _>>()?;
+    for sim in &mut sims {
+        sim.set_native_limits(native_limits);
+    }
     let range = model.actuator_ctrlrange().to_vec();
     let (low, high): (Vec<f64>, Vec<f64>) = range.iter().map(|r| (r[0], r[1])).unzip();
     let ad = batch.action_dim;
     let (seed, k) = (resolved.trainer.seed, resolved.policy.latent_dim);
-    let TaskConfig::Pretrain(task) = resolved.task else {
-        return Err(InputError::new("bench measures the pre-training task; choose a pretrain preset").into());
-    };
     let (pos_noise, vel_noise) = (task.reset_pos_noise, task.reset_vel_noise);
     let start = Instant::now();
-    let finals: Vec<Vec<bool>> = std::thread::scope(|s| {
+    let results: Vec<(f64, SubstepCounts)> = std::thread::scope(|s| {
         let handles: Vec<_> = sims
             .iter_mut()
             .enumerate()
@@ -156,7 +234,7 @@ fn raw_physics(resolved: &crate::config::Resolved, threads: usize, batch: &Batch
                 let (low, high) = (&low, &high);
                 s.spawn(move || {
                     let mut ctrl = vec![0.0; ad];
-                    let mut finals = Vec::new();
+                    let mut worst = 0.0f64;
                     for (p, path) in batch.paths.iter().enumerate().skip(w).step_by(threads) {
                         // The sampler's stream: the latent draw comes first, then the reset noise.
                         let mut rng = path_rng(seed, 0, p as u64);
@@ -169,35 +247,46 @@ fn raw_physics(resolved: &crate::config::Resolved, threads: usize, batch: &Batch
                             sim.step_raw(&ctrl);
                         }
                         sim.refresh();
-                        let c = sim.com();
-                        finals.push(batch.com[path.end - 1] == [c[0], c[1]]);
+                        let (c, want) = (sim.com(), batch.com[path.end - 1]);
+                        worst = worst.max((c[0] - want[0]).abs().max((c[1] - want[1]).abs()));
                     }
-                    finals
+                    (worst, sim.take_substep_counts())
                 })
             })
             .collect();
         handles.into_iter().map(|h| h.join().expect("bench worker")).collect()
     });
     let secs = start.elapsed().as_secs_f64();
-    Ok((batch.len() as f64 / secs, finals.iter().flatten().all(|same| *same)))
+    let mut counts = SubstepCounts::default();
+    let mut worst = 0.0f64;
+    for (w, c) in &results {
+        worst = worst.max(*w);
+        counts.add(c);
+    }
+    Ok((batch.len() as f64 / secs, (worst, counts)))
 }
 
 /// (b): the first batch of a fresh run, timed.
-fn sampling(resolved: &crate::config::Resolved, threads: usize) -> Result<(f64, Batch)> {
+fn sampling(resolved: &Resolved, threads: usize) -> Result<(f64, Batch)> {
     let mut trainer = setup::trainer(resolved, threads)?;
     let start = Instant::now();
     let batch = trainer.sample(0);
     Ok((batch.len() as f64 / start.elapsed().as_secs_f64(), batch))
 }
 
-/// (c): `iterations` full TRPO iterations.
-fn trpo_iterations(resolved: &crate::config::Resolved, threads: usize, iterations: usize) -> Result<f64> {
+/// (c): `iterations` full TRPO iterations: steps/s, and seconds per iteration of sampling and
+/// of the rest (MI bonus, advantages, baseline, TRPO step).
+fn trpo_iterations(resolved: &Resolved, threads: usize, iterations: usize) -> Result<(f64, (f64, f64))> {
     let mut trainer = setup::trainer(resolved, threads)?;
+    let (mut sample, mut update) = (0.0, 0.0);
     let start = Instant::now();
     for _ in 0..iterations {
-        trainer.iterate();
+        let stats = trainer.iterate();
+        sample += stats.sample_seconds;
+        update += stats.update_seconds;
     }
-    Ok(trainer.env_steps as f64 / start.elapsed().as_secs_f64())
+    let n = iterations as f64;
+    Ok((trainer.env_steps as f64 / start.elapsed().as_secs_f64(), (sample / n, update / n)))
 }
 
 /// A sampled downstream path: index, robot actions (row-major), final CoM.
@@ -206,24 +295,14 @@ type RecordedPath = (usize, Vec<f64>, [f64; 2]);
 /// Robot steps per downstream benchmark path.
 const DOWNSTREAM_PATH: usize = 2500;
 
-/// (d) and (a′) for a `*-hier` preset: returns (hierarchy steps/s, raw steps/s, replay matched).
-fn downstream(preset: &str, threads: usize, steps: usize) -> Result<(f64, f64, bool)> {
-    let config = presets::find(preset)?.config;
-    let resolved = config.resolve()?;
+/// (d) and (a′) for a resolved `*-hier` preset with switch time `t`: returns hierarchy steps/s,
+/// and raw steps/s, whether the replay matched, and the hierarchy's substeps.
+fn downstream(resolved: &Resolved, skills: &Arc<SkillSet>, t: usize, threads: usize, steps: usize) -> Result<(f64, (f64, bool, SubstepCounts))> {
     let robot = resolved.robot;
     let ego = robot.obs_dim(snn4hrl_envs::ObservationKind::Ego);
-    let snn = GaussianPolicy::new(PolicySpec {
-        obs_dim: ego,
-        action_dim: robot.nu(),
-        hidden: vec![32, 32],
-        latent_dim: 6,
-        integration: LatentIntegration::Bilinear,
-    });
-    let snn_params = snn.init_params(&mut Rng::new(1));
-    let skills = Arc::new(SkillSet::Snn { policy: snn, params: snn_params });
-    let manager = CategoricalPolicy::new(resolved.task.obs_dim(), &[32, 32], 6);
+    let k = skills.num_skills();
+    let manager = CategoricalPolicy::new(resolved.task.obs_dim(), &[32, 32], k);
     let manager_params = manager.init_params(&mut Rng::new(2));
-    let t = config.switch_time;
     let n_paths = steps.div_ceil(DOWNSTREAM_PATH).max(threads);
     let mut hier: Vec<_> = setup::envs(resolved.task, threads)?
         .into_iter()
@@ -241,7 +320,7 @@ fn downstream(preset: &str, threads: usize, steps: usize) -> Result<(f64, f64, b
                 s.spawn(move || {
                     env.record_actions();
                     let mut scratch = Default::default();
-                    let (mut obs, mut next, mut choice) = (vec![0.0; env.obs_dim()], vec![0.0; env.obs_dim()], vec![0.0; 6]);
+                    let (mut obs, mut next, mut choice) = (vec![0.0; env.obs_dim()], vec![0.0; env.obs_dim()], vec![0.0; k]);
                     let mut out = Vec::new();
                     for p in (w..n_paths).step_by(threads) {
                         let mut rng = path_rng(1, 0, p as u64);
@@ -265,6 +344,10 @@ fn downstream(preset: &str, threads: usize, steps: usize) -> Result<(f64, f64, b
         handles.into_iter().map(|h| h.join().expect("bench worker")).collect()
     });
     let hier_secs = start.elapsed().as_secs_f64();
+    let mut substeps = SubstepCounts::default();
+    for env in &mut hier {
+        substeps.add(&env.inner_mut().sim_mut().take_substep_counts());
+    }
     let nu = robot.nu();
     let total: usize = recorded.iter().flatten().map(|(_, a, _)| a.len() / nu).sum();
     // (a′): the same controls on the bare physics, same start states (the hierarchy's reset
@@ -301,5 +384,5 @@ fn downstream(preset: &str, threads: usize, steps: usize) -> Result<(f64, f64, b
         handles.into_iter().map(|h| h.join().expect("bench worker")).collect()
     });
     let raw_secs = start.elapsed().as_secs_f64();
-    Ok((total as f64 / hier_secs, total as f64 / raw_secs, matched.iter().all(|m| *m)))
+    Ok((total as f64 / hier_secs, (total as f64 / raw_secs, matched.iter().all(|m| *m), substeps)))
 }

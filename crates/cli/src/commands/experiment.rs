@@ -113,7 +113,12 @@ pub fn run(args: Args) -> Result<()> {
         human(expected),
         args.jobs
     );
-    println!("(expected times: physics speed measured now on one thread × {:.2} for training × {:.2} per extra thread)", plan::TRAINING_EFFICIENCY, plan::THREAD_EFFICIENCY);
+    println!(
+        "(expected times: physics speed measured now on one thread × {:.2} for sampling, plus {:.1} µs of update per policy step, × {:.2} per extra thread)",
+        plan::SAMPLING_EFFICIENCY,
+        plan::UPDATE_SECONDS_PER_POLICY_STEP * 1e6,
+        plan::THREAD_EFFICIENCY
+    );
     if args.dry_run {
         return Ok(());
     }

@@ -41,6 +41,10 @@ pub struct Args {
     /// Seed of the rollout.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Physics: `planar` or `mujoco` (default: planar for the Swimmer and Snake, MuJoCo for
+    /// the Ant).
+    #[arg(long)]
+    pub physics: Option<String>,
     /// Output PNG (default: explore-gaussian-ROBOT.png or DIR/explore.png).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -68,7 +72,11 @@ pub fn run(args: Args) -> Result<()> {
         }
     };
     // Skills are pre-trained on the ego observation, which is what the pre-training task gives.
-    let mut env = setup::envs(TaskConfig::Pretrain(PretrainConfig::new(robot)), 1)?.pop().expect("one env");
+    let mut task = PretrainConfig::new(robot);
+    if let Some(p) = &args.physics {
+        task.physics = p.parse().map_err(InputError::new)?;
+    }
+    let mut env = setup::envs(TaskConfig::Pretrain(task), 1)?.pop().expect("one env");
     let (obs_dim, action_dim) = (env.obs_dim(), env.action_dim());
     let mut obs = vec![0.0; obs_dim];
     let mut next = vec![0.0; obs_dim];
@@ -111,6 +119,7 @@ pub fn run(args: Args) -> Result<()> {
         "visited CoM bounding box: x ∈ [{:.3}, {:.3}], y ∈ [{:.3}, {:.3}] ({} steps, {})",
         lo[0], hi[0], lo[1], hi[1], args.steps, label
     );
+    println!("physics {}: {}", task.physics.name(), env.sim_mut().substep_counts().summary());
     println!("exploration plot: {}", out.display());
     Ok(())
 }

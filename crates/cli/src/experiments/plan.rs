@@ -8,7 +8,7 @@ use std::time::Instant;
 use snn4hrl_core::{Env, Rng};
 
 use super::{Experiment, Job, JobKind};
-use crate::config::{ExperimentConfig, RunParams};
+use crate::config::{ExperimentConfig, RunParams, default_physics};
 use crate::error::InputError;
 use crate::{presets, setup};
 
@@ -242,9 +242,15 @@ pub struct Throughput {
     cache: BTreeMap<String, f64>,
 }
 
-/// Fraction of raw physics speed a training iteration keeps (`snn4hrl bench`: (c)/(a) ≈ 0.88
-/// for pre-training, (d)/(a′) ≈ 0.98 for hierarchical sampling, plus the update).
-pub const TRAINING_EFFICIENCY: f64 = 0.85;
+/// Fraction of raw physics speed sampling keeps (`snn4hrl bench`: (b)/(a) ≈ 0.86–0.97 for
+/// pre-training, (d)/(a′) ≈ 0.84–1.0 for hierarchical sampling, on either physics).
+pub const SAMPLING_EFFICIENCY: f64 = 0.9;
+/// Seconds of TRPO update (MI bonus, advantages, baseline, CG, line search) per policy step on
+/// one thread (`snn4hrl bench`, part 2: about 0.47 s per 50,000-step batch of the 2×32 SNN, on
+/// either physics). With MuJoCo it was a tenth of an iteration; with the planar solver it is
+/// close to half, so it is counted apart. A hierarchy's policy steps are its manager's
+/// decisions, one per switch.
+pub const UPDATE_SECONDS_PER_POLICY_STEP: f64 = 9.4e-6;
 /// Speed-up per extra thread (`snn4hrl bench`: 1.90× on 2 threads).
 pub const THREAD_EFFICIENCY: f64 = 0.95;
 
@@ -256,7 +262,7 @@ impl Throughput {
 
     /// Robot steps per second of one thread on `config`'s task.
     pub fn physics(&mut self, config: &ExperimentConfig) -> anyhow::Result<f64> {
-        let key = format!("{} {} {:?} {:?}", config.robot, config.task, config.cell_size, config.activity_range);
+        let key = format!("{} {} {} {:?} {:?}", config.robot, config.physics, config.task, config.cell_size, config.activity_range);
         if let Some(r) = self.cache.get(&key) {
             return Ok(*r);
         }
@@ -290,13 +296,16 @@ pub fn estimate(plan: &Plan, jobs: usize, threads: usize, tp: &mut Throughput) -
     for p in &plan.jobs {
         let s = match (&p.job.kind, &p.config) {
             (JobKind::Explore { robot, .. }, _) => {
-                let config = ExperimentConfig { robot: robot.clone(), ..ExperimentConfig::default() };
+                let config = ExperimentConfig { robot: robot.clone(), physics: default_physics(robot), ..ExperimentConfig::default() };
                 p.remaining() as f64 / tp.physics(&config)?
             }
             (kind, Some(config)) => {
                 let rate = tp.physics(config)?;
                 let plot = if p.status == Status::Finished { 0 } else { final_plot_steps(kind, config, plan.scale) };
-                p.remaining() as f64 / (rate * TRAINING_EFFICIENCY * speed) + plot as f64 / (rate * speed)
+                let policy_steps = p.remaining() as f64 / config.switch_time.max(1) as f64;
+                p.remaining() as f64 / (rate * SAMPLING_EFFICIENCY * speed)
+                    + policy_steps * UPDATE_SECONDS_PER_POLICY_STEP / speed
+                    + plot as f64 / (rate * speed)
             }
             (_, None) => 0.0,
         };
