@@ -59,16 +59,24 @@ pub struct Args {
     pub skills: Option<std::path::PathBuf>,
 }
 
-/// The best of `repeats` runs of `f` (higher is better).
-fn best<T>(repeats: usize, mut f: impl FnMut() -> Result<(f64, T)>) -> Result<(f64, T)> {
-    let mut out = f()?;
-    for _ in 1..repeats.max(1) {
-        let next = f()?;
-        if next.0 > out.0 {
-            out = next;
+/// The fastest of several measurements (rate first).
+struct Best<T>(Option<(f64, T)>);
+
+impl<T> Best<T> {
+    fn new() -> Self {
+        Best(None)
+    }
+
+    /// Keeps `m` if it is the fastest so far.
+    fn offer(&mut self, m: (f64, T)) {
+        if self.0.as_ref().is_none_or(|(rate, _)| m.0 > *rate) {
+            self.0 = Some(m);
         }
     }
-    Ok(out)
+
+    fn get(self) -> (f64, T) {
+        self.0.expect("at least one measurement")
+    }
 }
 
 /// `config` on `physics`, resolved.
@@ -89,7 +97,10 @@ pub fn run(args: Args) -> Result<()> {
         counts.push(all);
     }
     let repeats = args.repeats.max(1);
-    println!("bench: {} env steps per measurement, {} TRPO iteration(s), best of {repeats}", args.steps, args.iterations);
+    println!(
+        "bench: {} env steps per measurement, {} TRPO iteration(s), best of {repeats} (each repeat measures every column of a row back to back)",
+        args.steps, args.iterations
+    );
 
     println!("\n1. raw physics, pre-training task, the controls of one SNN batch   [env steps/s]");
     println!("robot     threads     MuJoCo     planar  planar, limits in MuJoCo  planar/MuJoCo  limits native/MuJoCo");
@@ -102,9 +113,15 @@ pub fn run(args: Args) -> Result<()> {
         let mut substeps = SubstepCounts::default();
         let mut worst = 0.0f64;
         for &t in &counts {
-            let (m, (dev, _)) = best(repeats, || replay(&mujoco, t, &batch, true))?;
-            let (p, (exact, c)) = best(repeats, || replay(&planar, t, &batch, true))?;
-            let (h, _) = best(repeats, || replay(&planar, t, &batch, false))?;
+            // Each repeat measures the three back to back, so a change of the machine's speed
+            // hits all of them.
+            let (mut m, mut p, mut h) = (Best::new(), Best::new(), Best::new());
+            for _ in 0..repeats {
+                m.offer(replay(&mujoco, t, &batch, true)?);
+                p.offer(replay(&planar, t, &batch, true)?);
+                h.offer(replay(&planar, t, &batch, false)?);
+            }
+            let ((m, (dev, _)), (p, (exact, c)), (h, _)) = (m.get(), p.get(), h.get());
             if exact != 0.0 {
                 anyhow::bail!("the planar replay did not reproduce the sampled {robot} trajectories");
             }
@@ -126,29 +143,36 @@ pub fn run(args: Args) -> Result<()> {
     config.batch_size = args.steps;
     println!("\n2. {} on each physics   [env steps/s; seconds per iteration]", args.preset);
     println!("physics  threads  (a) raw physics  (b) sampling  (c) TRPO iterations  (b)/(a)  (c)/(a)  sample s  update s");
-    let mut trpo_rate = Vec::new();
-    let mut scaling = Vec::new();
-    for physics in ["mujoco", "planar"] {
-        let resolved = on(&config, physics)?;
-        if resolved.robot == snn4hrl_envs::Robot::Ant && physics == "planar" {
-            continue;
-        }
-        let mut rows = Vec::new();
-        for &t in &counts {
-            let (b, batch) = best(repeats, || sampling(&resolved, t))?;
-            let (a, (dev, _)) = best(repeats, || replay(&resolved, t, &batch, true))?;
-            if dev != 0.0 {
-                anyhow::bail!("the raw-physics replay did not reproduce the sampled trajectories; (a) would not measure the same work");
+    let physics: Vec<&str> =
+        if preset.robot == "ant" { vec!["mujoco"] } else { vec!["mujoco", "planar"] };
+    let resolved: Vec<Resolved> = physics.iter().map(|p| on(&config, p)).collect::<Result<_>>()?;
+    // rows[physics][thread count] = (a, b, c, sample s, update s)
+    let mut rows = vec![Vec::new(); physics.len()];
+    for &t in &counts {
+        let mut best: Vec<_> = physics.iter().map(|_| (Best::new(), Best::new(), Best::new())).collect();
+        for _ in 0..repeats {
+            for (r, (a, b, c)) in resolved.iter().zip(&mut best) {
+                let sampled = sampling(r, t)?;
+                let raw = replay(r, t, &sampled.1, true)?;
+                if raw.1.0 != 0.0 {
+                    anyhow::bail!("the raw-physics replay did not reproduce the sampled trajectories; (a) would not measure the same work");
+                }
+                b.offer((sampled.0, ()));
+                a.offer((raw.0, ()));
+                c.offer(trpo_iterations(r, t, args.iterations)?);
             }
-            let (c, (sample, update)) = best(repeats, || trpo_iterations(&resolved, t, args.iterations))?;
-            println!("{physics:<8} {t:>7}  {a:>15.0}  {b:>12.0}  {c:>19.0}  {:>7.3}  {:>7.3}  {sample:>8.3}  {update:>8.3}", b / a, c / a);
-            rows.push((t, a, b, c));
         }
-        trpo_rate.push((physics, rows.clone()));
-        if rows.len() == 2 {
-            let (one, many) = (rows[0], rows[1]);
+        for (i, (a, b, c)) in best.into_iter().enumerate() {
+            let ((a, _), (b, _), (c, (sample, update))) = (a.get(), b.get(), c.get());
+            println!("{:<8} {t:>7}  {a:>15.0}  {b:>12.0}  {c:>19.0}  {:>7.3}  {:>7.3}  {sample:>8.3}  {update:>8.3}", physics[i], b / a, c / a);
+            rows[i].push((t, a, b, c));
+        }
+    }
+    let mut scaling = Vec::new();
+    for (name, r) in physics.iter().zip(&rows) {
+        if let [one, many] = r.as_slice() {
             scaling.push(format!(
-                "{physics}: scaling {} threads / 1 thread: (a) {:.2}×  (b) {:.2}×  (c) {:.2}×",
+                "{name}: scaling {} threads / 1 thread: (a) {:.2}×  (b) {:.2}×  (c) {:.2}×",
                 many.0,
                 many.1 / one.1,
                 many.2 / one.2,
@@ -156,7 +180,7 @@ pub fn run(args: Args) -> Result<()> {
             ));
         }
     }
-    if let [(_, m), (_, p)] = trpo_rate.as_slice() {
+    if let [m, p] = rows.as_slice() {
         for (rm, rp) in m.iter().zip(p) {
             println!("  planar/MuJoCo at {} thread(s): (a) {:.2}×  (b) {:.2}×  (c) {:.2}×", rm.0, rp.1 / rm.1, rp.2 / rm.2, rp.3 / rm.3);
         }
@@ -183,24 +207,30 @@ pub fn run(args: Args) -> Result<()> {
     println!("preset                 physics  threads  (a') raw physics  (d) hierarchy sampling  (d)/(a')");
     for preset in ["swimmer-maze0-hier", "swimmer-gather-hier"] {
         let config = presets::find(preset)?.config;
-        let mut rates = Vec::new();
+        let resolved = [on(&config, "mujoco")?, on(&config, "planar")?];
+        let mut ratios = Vec::new();
         let mut substeps = SubstepCounts::default();
-        for physics in ["mujoco", "planar"] {
-            for &t in &counts {
-                let (d, (raw, same, c)) =
-                    best(repeats, || downstream(&on(&config, physics)?, &skills, config.switch_time, t, args.steps))?;
+        for &t in &counts {
+            let mut best = [Best::new(), Best::new()];
+            for _ in 0..repeats {
+                for (r, b) in resolved.iter().zip(&mut best) {
+                    b.offer(downstream(r, &skills, config.switch_time, t, args.steps)?);
+                }
+            }
+            let mut rates = [0.0; 2];
+            for (i, b) in best.into_iter().enumerate() {
+                let (d, (raw, same, c)) = b.get();
                 if !same {
                     anyhow::bail!("the raw-physics replay of {preset} did not reproduce the sampled trajectories");
                 }
-                if physics == "planar" {
+                if i == 1 {
                     substeps = c;
                 }
-                println!("{preset:<22} {physics:<8} {t:>7}  {raw:>16.0}  {d:>22.0}  {:>8.3}", d / raw);
-                rates.push(d);
+                println!("{preset:<22} {:<8} {t:>7}  {raw:>16.0}  {d:>22.0}  {:>8.3}", ["mujoco", "planar"][i], d / raw);
+                rates[i] = d;
             }
+            ratios.push(format!("{:.2}× at {t} thread(s)", rates[1] / rates[0]));
         }
-        let n = counts.len();
-        let ratios: Vec<String> = (0..n).map(|i| format!("{:.2}× at {} thread(s)", rates[n + i] / rates[i], counts[i])).collect();
         println!("  {preset}: planar/MuJoCo (d) {}; {}", ratios.join(", "), substeps.summary());
     }
     Ok(())

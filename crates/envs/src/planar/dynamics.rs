@@ -125,7 +125,7 @@ impl PlanarData {
                     JointKind::Hinge { sign, anchor } => {
                         let a = [o[0] + r[0] * anchor[0] - r[1] * anchor[1], o[1] + r[1] * anchor[0] + r[0] * anchor[1]];
                         theta += sign * dq;
-                        let (s, c) = theta.sin_cos();
+                        let (s, c) = super::trig::sin_cos(theta);
                         r = [c, s];
                         o = [a[0] - (c * anchor[0] - s * anchor[1]), a[1] - (s * anchor[0] + c * anchor[1])];
                         self.anchor[j] = a;

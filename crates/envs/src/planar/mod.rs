@@ -16,6 +16,7 @@ mod dynamics;
 mod limits;
 mod model;
 mod solver;
+mod trig;
 pub mod spatial;
 mod walls;
 
