@@ -186,6 +186,31 @@ fn a_maze_path_that_keeps_pushing_into_walls_stays_with_mujoco() {
 }
 
 #[test]
+fn mujoco_against_itself_parts_on_such_a_path_once_a_velocity_is_nudged_by_1e_15() {
+    // Why the maze path above is compared free-running over 500 steps only: the swimmer's own
+    // dynamics amplify a rounding-sized difference, with MuJoCo on both sides.
+    let (mut a, mut b) = (maze_pushing(Physics::MuJoCo), maze_pushing(Physics::MuJoCo));
+    let mut qvel = b.sim().qvel().to_vec();
+    qvel[0] += 1e-15;
+    let qpos = b.sim().qpos().to_vec();
+    b.sim_mut().set_state(&qpos, &qvel);
+    let (mut oa, mut ob) = (vec![0.0; a.obs_dim()], vec![0.0; b.obs_dim()]);
+    let mut parted = None;
+    for t in 0..2000 {
+        a.step(&wave(t), &mut oa);
+        b.step(&wave(t), &mut ob);
+        let err = a.sim().qpos().iter().zip(b.sim().qpos()).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+        if err > 1e-6 {
+            parted = Some(t);
+            break;
+        }
+    }
+    let t = parted.expect("the nudged copy should part by 1e-6 within 2,000 steps");
+    assert!(t > 500, "parted at step {t}, inside the free-running window of the test above");
+    println!("MuJoCo and its nudged copy part by 1e-6 at step {t}");
+}
+
+#[test]
 fn armature_damping_and_stiffness_follow_mujoco() {
     // With damping the solver forms the mass matrix (implicit damping needs it); without, it
     // runs the articulated-body algorithm, where armature enters each joint's D.

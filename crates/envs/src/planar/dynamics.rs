@@ -274,22 +274,18 @@ impl PlanarData {
         // torque −β_a ω_k − ρ b_k (b_i⁴ + b_j⁴) |ω_k| ω_k / 64; back through F and the heading.
         let u = [cos * lin[0] + sin * lin[1], -sin * lin[0] + cos * lin[1]];
         let mut w = [0.0; 2];
-        for &(k, f0, f1) in &fluid.linear_axes {
+        for axis in &fluid.linear[..fluid.n_linear] {
+            let [f0, f1] = axis.frame;
             let vk = f0 * u[0] + f1 * u[1];
-            let mut l = if fluid.viscous { vk * fluid.linear_viscous } else { 0.0 };
-            if fluid.dense {
-                l -= fluid.linear_drag[k] * vk.abs() * vk;
-            }
+            let l = vk * axis.viscous - axis.drag * vk.abs() * vk;
             w[0] += f0 * l;
             w[1] += f1 * l;
         }
         let mut torque = 0.0;
-        for &(k, f2) in &fluid.angular_axes {
+        for axis in &fluid.angular[..fluid.n_angular] {
+            let f2 = axis.frame[0];
             let wk = omega * f2;
-            let mut a = if fluid.viscous { wk * fluid.angular_viscous } else { 0.0 };
-            if fluid.dense {
-                a -= fluid.angular_drag[k] * wk.abs() * wk / 64.0;
-            }
+            let a = wk * axis.viscous - axis.drag * wk.abs() * wk;
             torque += f2 * a;
         }
         let force = [cos * w[0] - sin * w[1], sin * w[0] + cos * w[1]];

@@ -55,24 +55,29 @@ pub(crate) struct JointModel {
     pub spring_ref: f64,
 }
 
-/// The equivalent inertia box of a body in MuJoCo's inertia-model fluid, as coefficients.
+/// One axis `k` of a body's equivalent inertia box that the planar motion reaches, with the
+/// fluid's coefficients on it. Linear: the axis's in-plane entries `F[0][k], F[1][k]` of
+/// `mat(iquat)`, the viscous coefficient `−3π d β` and the quadratic drag `½ ρ b_i b_j` (force
+/// `v_k·viscous − drag·|v_k|·v_k`). Angular: its z entry `F[2][k]`, `−π d³ β` and
+/// `ρ b_k (b_i⁴ + b_j⁴) / 64` (MuJoCo divides by 64 last; a power of two scales exactly).
+/// A coefficient MuJoCo skips (zero viscosity or density) is 0.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct FluidAxis {
+    pub frame: [f64; 2],
+    pub viscous: f64,
+    pub drag: f64,
+}
+
+/// The equivalent inertia box of a body in MuJoCo's inertia-model fluid, as the axes it acts
+/// on. Axes left out carry exactly zero velocity, so they add nothing (MuJoCo adds their
+/// zeros).
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct FluidBox {
-    /// `−π d³ β` and `−3π d β` with `d` the mean box side (viscous torque and force).
-    pub angular_viscous: f64,
-    pub linear_viscous: f64,
-    /// `½ ρ b_j b_k` per axis (quadratic drag on the face normal to each axis).
-    pub linear_drag: [f64; 3],
-    /// `ρ b_i (b_j⁴ + b_k⁴)` per axis (divided by 64 at use, as MuJoCo does).
-    pub angular_drag: [f64; 3],
-    pub viscous: bool,
-    pub dense: bool,
-    /// The inertial axes `k` the planar motion reaches, with their entries of `mat(iquat)`:
-    /// `(k, F[0][k], F[1][k])` for axes with an in-plane component (linear velocity and force),
-    /// `(k, F[2][k])` for axes with a z component (angular velocity and torque). Axes left out
-    /// carry exactly zero velocity, so they add nothing (MuJoCo adds their zeros).
-    pub linear_axes: Vec<(usize, f64, f64)>,
-    pub angular_axes: Vec<(usize, f64)>,
+    pub linear: [FluidAxis; 3],
+    pub n_linear: usize,
+    /// `frame[0]` is `F[2][k]`.
+    pub angular: [FluidAxis; 3],
+    pub n_angular: usize,
 }
 
 /// One moving body.
@@ -464,20 +469,29 @@ fn fluid_box(inertia: [f64; 3], mass: f64, viscosity: f64, density: f64, frame: 
     ];
     let diam = (b[0] + b[1] + b[2]) / 3.0;
     let pow4 = |x: f64| x * x * x * x;
-    FluidBox {
-        angular_viscous: -std::f64::consts::PI * diam * diam * diam * viscosity,
-        linear_viscous: -3.0 * std::f64::consts::PI * diam * viscosity,
-        linear_drag: [0.5 * density * b[1] * b[2], 0.5 * density * b[0] * b[2], 0.5 * density * b[0] * b[1]],
-        angular_drag: [
-            density * b[0] * (pow4(b[1]) + pow4(b[2])),
-            density * b[1] * (pow4(b[0]) + pow4(b[2])),
-            density * b[2] * (pow4(b[0]) + pow4(b[1])),
-        ],
-        viscous: viscosity > 0.0,
-        dense: density > 0.0,
-        linear_axes: (0..3).filter(|&k| frame[k] != 0.0 || frame[3 + k] != 0.0).map(|k| (k, frame[k], frame[3 + k])).collect(),
-        angular_axes: (0..3).filter(|&k| frame[6 + k] != 0.0).map(|k| (k, frame[6 + k])).collect(),
+    let (viscous, dense) = (viscosity > 0.0, density > 0.0);
+    let angular_viscous = if viscous { -std::f64::consts::PI * diam * diam * diam * viscosity } else { 0.0 };
+    let linear_viscous = if viscous { -3.0 * std::f64::consts::PI * diam * viscosity } else { 0.0 };
+    let linear_drag = [0.5 * density * b[1] * b[2], 0.5 * density * b[0] * b[2], 0.5 * density * b[0] * b[1]];
+    let angular_drag = [
+        density * b[0] * (pow4(b[1]) + pow4(b[2])),
+        density * b[1] * (pow4(b[0]) + pow4(b[2])),
+        density * b[2] * (pow4(b[0]) + pow4(b[1])),
+    ];
+    let mut fluid = FluidBox { linear: [FluidAxis::default(); 3], n_linear: 0, angular: [FluidAxis::default(); 3], n_angular: 0 };
+    for k in 0..3 {
+        if frame[k] != 0.0 || frame[3 + k] != 0.0 {
+            let drag = if dense { linear_drag[k] } else { 0.0 };
+            fluid.linear[fluid.n_linear] = FluidAxis { frame: [frame[k], frame[3 + k]], viscous: linear_viscous, drag };
+            fluid.n_linear += 1;
+        }
+        if frame[6 + k] != 0.0 {
+            let drag = if dense { angular_drag[k] / 64.0 } else { 0.0 };
+            fluid.angular[fluid.n_angular] = FluidAxis { frame: [frame[6 + k], 0.0], viscous: angular_viscous, drag };
+            fluid.n_angular += 1;
+        }
     }
+    fluid
 }
 
 /// The limit constraint of joint `j` with `getsolparam`'s clamps.

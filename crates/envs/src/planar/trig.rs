@@ -34,7 +34,7 @@ const C18: f64 = -1.0 / 6402373705728000.0;
 /// `(sin x, cos x)`.
 #[inline]
 pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
-    if !(x.abs() < MAX_REDUCED) {
+    if !x.is_finite() || x.abs() >= MAX_REDUCED {
         return x.sin_cos();
     }
     // Nearest integer to x·2/π without a library call: adding and removing 1.5·2^52 rounds to
