@@ -117,11 +117,13 @@ pub fn run(args: Args) -> Result<()> {
             // hits all of them.
             let (mut m, mut p, mut h) = (Best::new(), Best::new(), Best::new());
             for _ in 0..repeats {
-                m.offer(replay(&mujoco, t, &batch, true)?);
-                p.offer(replay(&planar, t, &batch, true)?);
-                h.offer(replay(&planar, t, &batch, false)?);
+                m.offer(replay(&mujoco, t, &batch, true, 0.0)?);
+                p.offer(replay(&planar, t, &batch, true, 0.0)?);
+                h.offer(replay(&planar, t, &batch, false, 0.0)?);
             }
-            let ((m, (dev, _)), (p, (exact, c)), (h, _)) = (m.get(), p.get(), h.get());
+            let ((m, (mujoco_ends, _)), (p, (planar_ends, c)), (h, _)) = (m.get(), p.get(), h.get());
+            let ends = path_ends(&batch);
+            let (dev, exact) = (max_gap(&mujoco_ends, &ends), max_gap(&planar_ends, &ends));
             if exact != 0.0 {
                 anyhow::bail!("the planar replay did not reproduce the sampled {robot} trajectories");
             }
@@ -132,7 +134,14 @@ pub fn run(args: Args) -> Result<()> {
         if worst > 1e-3 {
             anyhow::bail!("the MuJoCo replay of the {robot} batch parted from the planar one by {worst:e}");
         }
-        notes.push(format!("{robot}: {} (untrained SNN); MuJoCo replay ends within {worst:.1e} of the planar one", substeps.summary()));
+        // The yardstick: how far MuJoCo's own replay lands once each start velocity is nudged
+        // by 1e-15 (what the dynamics make of a rounding-sized difference over these paths).
+        let ((_, (own, _)), (_, (nudged, _))) = (replay(&mujoco, 1, &batch, true, 0.0)?, replay(&mujoco, 1, &batch, true, 1e-15)?);
+        notes.push(format!(
+            "{robot}: {} (untrained SNN); final CoMs of the MuJoCo replay within {worst:.1e} of the planar paths; of MuJoCo with each start velocity nudged by 1e-15, within {:.1e} of MuJoCo",
+            substeps.summary(),
+            max_gap(&nudged, &own),
+        ));
     }
     for n in notes {
         println!("  {n}");
@@ -153,8 +162,8 @@ pub fn run(args: Args) -> Result<()> {
         for _ in 0..repeats {
             for (r, (a, b, c)) in resolved.iter().zip(&mut best) {
                 let sampled = sampling(r, t)?;
-                let raw = replay(r, t, &sampled.1, true)?;
-                if raw.1.0 != 0.0 {
+                let raw = replay(r, t, &sampled.1, true, 0.0)?;
+                if max_gap(&raw.1.0, &path_ends(&sampled.1)) != 0.0 {
                     anyhow::bail!("the raw-physics replay did not reproduce the sampled trajectories; (a) would not measure the same work");
                 }
                 b.offer((sampled.0, ()));
@@ -236,11 +245,17 @@ pub fn run(args: Args) -> Result<()> {
     Ok(())
 }
 
+/// What a replay gives: the final CoM of every path, and the substeps taken.
+type Replayed = (Vec<[f64; 2]>, SubstepCounts);
+/// One replay worker's share: (path index, final CoM) pairs, and its substeps.
+type WorkerEnds = (Vec<(usize, [f64; 2])>, SubstepCounts);
+
 /// Replays `batch`'s actions from the same start states (same path streams), split by path over
 /// `threads` workers, on `resolved`'s task and physics; `native_limits = false` sends every
-/// joint-limit substep of the planar path to MuJoCo. Returns steps/s, the largest distance of a
-/// replayed final CoM from the sampled one, and the substeps taken.
-fn replay(resolved: &Resolved, threads: usize, batch: &Batch, native_limits: bool) -> Result<(f64, (f64, SubstepCounts))> {
+/// joint-limit substep of the planar path to MuJoCo; `nudge` is added to the first velocity of
+/// every start state. Returns steps/s, the final CoM of every path (in path order) and the
+/// substeps taken.
+fn replay(resolved: &Resolved, threads: usize, batch: &Batch, native_limits: bool, nudge: f64) -> Result<(f64, Replayed)> {
     let TaskConfig::Pretrain(task) = resolved.task else {
         return Err(InputError::new("bench measures the pre-training task; choose a pretrain preset").into());
     };
@@ -256,7 +271,7 @@ fn replay(resolved: &Resolved, threads: usize, batch: &Batch, native_limits: boo
     let (seed, k) = (resolved.trainer.seed, resolved.policy.latent_dim);
     let (pos_noise, vel_noise) = (task.reset_pos_noise, task.reset_vel_noise);
     let start = Instant::now();
-    let results: Vec<(f64, SubstepCounts)> = std::thread::scope(|s| {
+    let results: Vec<WorkerEnds> = std::thread::scope(|s| {
         let handles: Vec<_> = sims
             .iter_mut()
             .enumerate()
@@ -264,7 +279,7 @@ fn replay(resolved: &Resolved, threads: usize, batch: &Batch, native_limits: boo
                 let (low, high) = (&low, &high);
                 s.spawn(move || {
                     let mut ctrl = vec![0.0; ad];
-                    let mut worst = 0.0f64;
+                    let mut finals = Vec::new();
                     for (p, path) in batch.paths.iter().enumerate().skip(w).step_by(threads) {
                         // The sampler's stream: the latent draw comes first, then the reset noise.
                         let mut rng = path_rng(seed, 0, p as u64);
@@ -272,15 +287,20 @@ fn replay(resolved: &Resolved, threads: usize, batch: &Batch, native_limits: boo
                             rng.below(k);
                         }
                         sim.reset_with_noise(&mut rng, pos_noise, vel_noise);
+                        if nudge != 0.0 {
+                            let (q, mut v) = (sim.qpos().to_vec(), sim.qvel().to_vec());
+                            v[0] += nudge;
+                            sim.set_state(&q, &v);
+                        }
                         for t in path.start..path.end {
                             scale_action(&batch.actions[t * ad..(t + 1) * ad], low, high, &mut ctrl);
                             sim.step_raw(&ctrl);
                         }
                         sim.refresh();
-                        let (c, want) = (sim.com(), batch.com[path.end - 1]);
-                        worst = worst.max((c[0] - want[0]).abs().max((c[1] - want[1]).abs()));
+                        let c = sim.com();
+                        finals.push((p, [c[0], c[1]]));
                     }
-                    (worst, sim.take_substep_counts())
+                    (finals, sim.take_substep_counts())
                 })
             })
             .collect();
@@ -288,13 +308,26 @@ fn replay(resolved: &Resolved, threads: usize, batch: &Batch, native_limits: boo
     });
     let secs = start.elapsed().as_secs_f64();
     let mut counts = SubstepCounts::default();
-    let mut worst = 0.0f64;
-    for (w, c) in &results {
-        worst = worst.max(*w);
+    let mut finals = vec![[0.0; 2]; batch.paths.len()];
+    for (f, c) in &results {
+        for &(p, com) in f {
+            finals[p] = com;
+        }
         counts.add(c);
     }
-    Ok((batch.len() as f64 / secs, (worst, counts)))
+    Ok((batch.len() as f64 / secs, (finals, counts)))
 }
+
+/// The final CoM of every sampled path.
+fn path_ends(batch: &Batch) -> Vec<[f64; 2]> {
+    batch.paths.iter().map(|p| batch.com[p.end - 1]).collect()
+}
+
+/// The largest coordinate difference between two lists of points.
+fn max_gap(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
+    a.iter().zip(b).fold(0.0f64, |m, (x, y)| m.max((x[0] - y[0]).abs()).max((x[1] - y[1]).abs()))
+}
+
 
 /// (b): the first batch of a fresh run, timed.
 fn sampling(resolved: &Resolved, threads: usize) -> Result<(f64, Batch)> {

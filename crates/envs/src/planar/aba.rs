@@ -44,7 +44,9 @@ impl PlanarData {
     /// [`PlanarData::kinematics`]); keeps the factors for [`Self::inverse_mass_column`].
     pub fn aba(&mut self, model: &PlanarModel, qvel: &[f64], tau: &[f64; MAX_DOF]) {
         let (nv, nb) = (model.nv.min(MAX_DOF), model.bodies.len().min(MAX_BODIES));
-        // Velocities and the velocity-product accelerations c of each link.
+        // Velocities and the velocity-product accelerations c of each link, then each body's
+        // inertia and velocity-product and fluid forces on the link that carries it. Bodies come
+        // in tree order, so a body without joints adds to a link already cleared.
         for (b, body) in model.bodies.iter().enumerate().take(nb) {
             let mut v = match body.parent {
                 Some(p) => self.velocity[p],
@@ -53,16 +55,12 @@ impl PlanarData {
             for j in body.joints.clone() {
                 self.link_c[j] = cross_motion(&v, &self.cdof[j]).map(|x| x * qvel[j]);
                 v = add_scaled(&v, qvel[j], &self.cdof[j]);
+                self.link_ia[j] = [0.0; 6];
+                self.link_p[j] = [0.0; 3];
             }
             self.velocity[b] = v;
-        }
-        for j in 0..nv {
-            self.link_ia[j] = [0.0; 6];
-            self.link_p[j] = [0.0; 3];
-        }
-        for b in 0..nb {
             let link = model.body_link[b];
-            let (inertia, v) = (self.inertia[b], self.velocity[b]);
+            let inertia = self.inertia[b];
             let mut p = cross_force(&v, &inertia.apply(&v));
             if model.any_fluid {
                 let f = self.fluid_force(model, b);

@@ -140,19 +140,21 @@ impl PlanarData {
             self.origin[b] = o;
             self.angle[b] = theta;
             self.rot[b] = r;
-            self.com[b] = [o[0] + r[0] * body.ipos[0] - r[1] * body.ipos[1], o[1] + r[1] * body.ipos[0] + r[0] * body.ipos[1]];
-        }
-        // Spatial quantities about the reference point.
-        let reference = self.origin[0];
-        self.reference = reference;
-        for (j, joint) in model.joints.iter().enumerate().take(MAX_DOF) {
-            if let JointKind::Hinge { sign, .. } = joint.kind {
-                let a = [self.anchor[j][0] - reference[0], self.anchor[j][1] - reference[1]];
-                self.cdof[j] = [sign, sign * a[1], -sign * a[0]];
+            let com = [o[0] + r[0] * body.ipos[0] - r[1] * body.ipos[1], o[1] + r[1] * body.ipos[0] + r[0] * body.ipos[1]];
+            self.com[b] = com;
+            // Spatial quantities about the reference point, the first body's origin (known once
+            // that body's joints are done; bodies come in tree order, so it is body 0).
+            if b == 0 {
+                self.reference = o;
             }
-        }
-        for (b, body) in model.bodies.iter().enumerate().take(MAX_BODIES) {
-            let c = [self.com[b][0] - reference[0], self.com[b][1] - reference[1]];
+            let reference = self.reference;
+            for j in body.joints.clone() {
+                if let JointKind::Hinge { sign, .. } = model.joints[j].kind {
+                    let a = [self.anchor[j][0] - reference[0], self.anchor[j][1] - reference[1]];
+                    self.cdof[j] = [sign, sign * a[1], -sign * a[0]];
+                }
+            }
+            let c = [com[0] - reference[0], com[1] - reference[1]];
             self.inertia[b] = Inertia::of_body(body.mass, c, body.izz);
         }
     }
