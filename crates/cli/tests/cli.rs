@@ -313,6 +313,34 @@ fn hier_killed_at_random_moments_then_resumed_matches_an_uninterrupted_run() {
 }
 
 #[test]
+fn a_run_from_before_the_physics_key_resumes_on_mujoco_bitwise() {
+    // Reference: three iterations on MuJoCo. The old run: two iterations whose params.json lacks
+    // the key (as every run made before it did), told to go on to three.
+    let (reference, old) = (scratch("pre-key-reference"), scratch("pre-key-old"));
+    let o = tiny_pretrain(&reference, "swimmer-snn-bilinear-mi", "2", &["--set", "physics=mujoco"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = tiny_pretrain(&old, "swimmer-snn-bilinear-mi", "2", &["--set", "physics=mujoco", "--set", "n_iterations=2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let params = fs::read_to_string(old.join("params.json")).unwrap();
+    let stripped: String = params
+        .lines()
+        .filter(|l| !l.contains("\"physics\""))
+        .map(|l| if l.contains("\"n_iterations\"") { l.replace('2', "3") } else { l.to_string() })
+        .collect::<Vec<_>>()
+        .join("\n");
+    assert!(!stripped.contains("physics") && stripped.contains("\"n_iterations\": 3"), "{stripped}");
+    fs::write(old.join("params.json"), stripped).unwrap();
+    let o = run(&["pretrain", "--resume", old.to_str().unwrap(), "--threads", "1"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(csv_without_timing(&old.join("progress.csv")), csv_without_timing(&reference.join("progress.csv")));
+    let ck = |d: &Path| fs::read_to_string(d.join("checkpoint.json")).unwrap();
+    assert_eq!(ck(&old), ck(&reference), "the resumed iteration ran on MuJoCo");
+    for d in [reference, old] {
+        fs::remove_dir_all(d).unwrap();
+    }
+}
+
+#[test]
 fn resume_refuses_a_foreign_or_broken_directory() {
     let dir = scratch("resume-bad");
     fs::create_dir_all(&dir).unwrap();

@@ -76,7 +76,8 @@ fn one_substep_matches_mujoco_from_random_states_on_every_model() {
             let kind = solver.forward(&qpos, &qvel, &ctrl);
             *seen.entry(kind).or_insert(0) += 1;
             match kind {
-                Substep::Handoff(Handoff::Contact) => continue,
+                // Walls, and limit sets that change within MuJoCo's solve, are MuJoCo's.
+                Substep::Handoff(Handoff::Contact | Handoff::Limit) => continue,
                 Substep::Handoff(why) => panic!("{name}: state {i} handed to MuJoCo ({why:?})"),
                 _ => {}
             }
@@ -98,9 +99,12 @@ fn one_substep_matches_mujoco_from_random_states_on_every_model() {
             assert_close(&ctx("qvel"), &v, data.qvel(), 1e-10);
             assert_close(&ctx("qpos"), &p, data.qpos(), 1e-10);
         }
-        // Decisive: both kinds of substep were compared, many times.
-        let (smooth, limit) = (seen.get(&Substep::Smooth).copied().unwrap_or(0), seen.get(&Substep::Limit).copied().unwrap_or(0));
+        // Decisive: both kinds of substep were compared, many times, and few limit substeps
+        // went to MuJoCo.
+        let count = |k: Substep| seen.get(&k).copied().unwrap_or(0);
+        let (smooth, limit, handed) = (count(Substep::Smooth), count(Substep::Limit), count(Substep::Handoff(Handoff::Limit)));
         assert!(smooth >= 20 && limit >= 200, "{name}: only {smooth} smooth and {limit} limit substeps compared ({seen:?})");
+        assert!(handed * 10 <= limit, "{name}: {handed} limit substeps went to MuJoCo against {limit} solved ({seen:?})");
     }
 }
 
@@ -211,6 +215,35 @@ fn mujoco_against_itself_parts_on_such_a_path_once_a_velocity_is_nudged_by_1e_15
 }
 
 #[test]
+fn a_snake_whose_limit_set_changes_within_the_solve_goes_to_mujoco() {
+    // Regression: the Snake held against its limits by bang-bang controls. At some substeps two
+    // rows are active at the unconstrained acceleration and one is not at the optimum; MuJoCo's
+    // Newton solver then stopped after one iteration, 1.4e-3 away from the exact optimum (which
+    // the planar solver used to return). Every substep the planar path keeps must be MuJoCo's.
+    let model = Robot::Snake.model().unwrap();
+    let mut solver = PlanarSolver::new(Arc::new(PlanarModel::from_mujoco(&model).unwrap()));
+    let mut data = MjData::new(model.clone());
+    let mut rng = Rng::new(3);
+    let (mut handed, mut kept) = (0, 0);
+    for t in 0..20_000 {
+        let ctrl: Vec<f64> = (0..4).map(|i| 50.0 * ((t / 3000) as f64 * 1.3 + 0.5 * i as f64).sin().signum() + 20.0 * rng.normal()).collect();
+        data.ctrl_mut().copy_from_slice(&ctrl);
+        data.forward();
+        let (q, v) = (data.qpos().to_vec(), data.qvel().to_vec());
+        match solver.forward(&q, &v, &ctrl) {
+            Substep::Handoff(Handoff::Limit) => handed += 1,
+            Substep::Handoff(why) => panic!("substep {t}: {why:?}"),
+            _ => {
+                kept += 1;
+                assert_close(&format!("substep {t}: qacc"), solver.data().qacc(), data.qacc(), 1e-10);
+            }
+        }
+        data.step();
+    }
+    assert!(handed > 0 && kept > 10 * handed, "{handed} handed to MuJoCo, {kept} kept");
+}
+
+#[test]
 fn armature_damping_and_stiffness_follow_mujoco() {
     // With damping the solver forms the mass matrix (implicit damping needs it); without, it
     // runs the articulated-body algorithm, where armature enters each joint's D.
@@ -228,7 +261,11 @@ fn armature_damping_and_stiffness_follow_mujoco() {
         for i in 0..300 {
             let (qpos, qvel, ctrl) = random_state(&mut rng, &model, 5.0);
             mujoco_forward(&mut data, &qpos, &qvel, &ctrl);
-            assert!(!matches!(solver.forward(&qpos, &qvel, &ctrl), Substep::Handoff(_)), "state {i}");
+            match solver.forward(&qpos, &qvel, &ctrl) {
+                Substep::Handoff(Handoff::Limit) => continue,
+                Substep::Handoff(why) => panic!("state {i}: {why:?}"),
+                _ => {}
+            }
             let at = |what: &str| format!("{joint}, state {i}: {what}");
             assert_close(&at("qacc"), solver.data().qacc(), data.qacc(), 1e-10);
             let (mut p, mut v) = (qpos.clone(), qvel.clone());

@@ -18,8 +18,6 @@
 use super::dynamics::{Matrix, ldl_solve};
 use super::model::{LimitModel, MAX_DOF, MJ_MINVAL, PlanarModel};
 
-/// Rounds of the active-set iteration before the substep is handed to MuJoCo.
-const MAX_ROUNDS: usize = 16;
 
 /// One active limit row.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -128,7 +126,13 @@ impl Default for LimitScratch {
 }
 
 /// The constrained acceleration into `qacc`, and the constraint force into `qfrc_constraint`;
-/// `false` when the active set did not settle.
+/// `false` when the rows active at `q̈₀` are not the rows active at the optimum.
+///
+/// In that case MuJoCo's Newton solver crosses a kink of its cost on the way and may stop
+/// short of the optimum (seen on the Snake: one iteration, a cost 6e-6 above the optimum and a
+/// `qacc` 1.4e-3 away from it), so the substep goes to MuJoCo. Otherwise MuJoCo's first Newton
+/// step, from `q̈₀` with that set's Hessian, lands on the optimum of this piece, which is the
+/// optimum — along the segment every row keeps its sign — and so does this solve.
 ///
 /// With the set `A` fixed, the optimum is `q̈ = q̈₀ + M⁻¹ Jᵀ f` where the row forces `f` solve
 /// the small system `(J_A M⁻¹ J_Aᵀ + R_A) f = aref_A − J_A q̈₀` (from `J q̈ − aref = −R f`): the
@@ -150,45 +154,34 @@ pub(crate) fn solve(
         column(r.dof, &mut scratch.columns[i]);
         scratch.active[i] = jar(r, qacc_smooth) < 0.0;
     }
-    for _ in 0..MAX_ROUNDS {
-        let mut n = 0;
-        for i in 0..nrows {
-            if scratch.active[i] {
-                scratch.index[n] = i;
-                n += 1;
-            }
-        }
-        let index = &scratch.index[..n];
-        for (x, &a) in index.iter().enumerate() {
-            let ra = &rows[a];
-            for (y, &b) in index.iter().enumerate() {
-                let g = ra.jac * rows[b].jac * scratch.columns[b][ra.dof];
-                scratch.gram[x * n + y] = if a == b { g + ra.r } else { g };
-            }
-            scratch.force[x] = ra.aref - ra.jac * qacc_smooth[ra.dof];
-        }
-        small_spd_solve(&mut scratch.gram[..n * n], n, &mut scratch.force[..n]);
-        *qacc = *qacc_smooth;
-        *qfrc_constraint = [0.0; MAX_DOF];
-        for (&b, &f) in index.iter().zip(&scratch.force[..n]) {
-            let (rb, col) = (&rows[b], &scratch.columns[b]);
-            let k = f * rb.jac;
-            for i in 0..nv {
-                qacc[i] += k * col[i];
-            }
-            qfrc_constraint[rb.dof] += rb.jac * f;
-        }
-        let mut settled = true;
-        for (i, r) in rows.iter().enumerate() {
-            let now = jar(r, qacc) < 0.0;
-            settled &= now == scratch.active[i];
-            scratch.active[i] = now;
-        }
-        if settled {
-            return true;
+    let mut n = 0;
+    for i in 0..nrows {
+        if scratch.active[i] {
+            scratch.index[n] = i;
+            n += 1;
         }
     }
-    false
+    let index = &scratch.index[..n];
+    for (x, &a) in index.iter().enumerate() {
+        let ra = &rows[a];
+        for (y, &b) in index.iter().enumerate() {
+            let g = ra.jac * rows[b].jac * scratch.columns[b][ra.dof];
+            scratch.gram[x * n + y] = if a == b { g + ra.r } else { g };
+        }
+        scratch.force[x] = ra.aref - ra.jac * qacc_smooth[ra.dof];
+    }
+    small_spd_solve(&mut scratch.gram[..n * n], n, &mut scratch.force[..n]);
+    *qacc = *qacc_smooth;
+    *qfrc_constraint = [0.0; MAX_DOF];
+    for (&b, &f) in index.iter().zip(&scratch.force[..n]) {
+        let (rb, col) = (&rows[b], &scratch.columns[b]);
+        let k = f * rb.jac;
+        for i in 0..nv {
+            qacc[i] += k * col[i];
+        }
+        qfrc_constraint[rb.dof] += rb.jac * f;
+    }
+    rows.iter().enumerate().all(|(i, r)| (jar(r, qacc) < 0.0) == scratch.active[i])
 }
 
 /// Solves `G x = b` in place for a small symmetric positive definite `n × n` `G` (row-major).

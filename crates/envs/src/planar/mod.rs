@@ -5,11 +5,13 @@
 //! whose bodies all turn about the world z axis, the same equations fit in a few hundred
 //! floating-point operations: [`PlanarModel`] reads every parameter from the compiled
 //! `MjModel` (and refuses, with [`Unsupported`], what it cannot represent), and
-//! [`PlanarSolver::substep`] computes MuJoCo's Euler step for it — kinematics, the mass matrix,
-//! bias and fluid forces, springs, dampers and motors ([`dynamics`]), joint limits as MuJoCo's
-//! soft constraints ([`limits`]) — or hands the substep to MuJoCo when a wall may be touched
-//! ([`walls`]) or the state is out of range. The stage names mirror MuJoCo's, so the two can be
-//! read side by side; the tests in `tests/planar.rs` compare every stage with MuJoCo.
+//! [`PlanarSolver::substep`] computes MuJoCo's Euler step for it — kinematics, bias and fluid
+//! forces, springs, dampers and motors (`dynamics.rs`), the accelerations by the articulated-body
+//! algorithm (`aba.rs`), joint limits as MuJoCo's soft constraints (`limits.rs`) — or hands the
+//! substep to MuJoCo when a wall may be touched (`walls.rs`), when the joint-limit active set
+//! changes within MuJoCo's solve, or when the state is out of range. The stage names mirror
+//! MuJoCo's, so the two can be read side by side; the tests in `tests/planar.rs` compare every
+//! stage with MuJoCo.
 
 mod aba;
 mod dynamics;

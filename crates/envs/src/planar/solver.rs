@@ -28,8 +28,9 @@ pub enum Substep {
 pub enum Handoff {
     /// A robot geom is within reach of a wall (a contact may exist).
     Contact,
-    /// A joint limit is active and the limits are not solved natively (not the Newton solver,
-    /// natively disabled, or an active set that did not settle).
+    /// A joint limit is active and the limits are not solved here: the model's solver is not
+    /// Newton, native limits are switched off, or the active set changes within MuJoCo's solve
+    /// (where MuJoCo's Newton iterations may stop short of the optimum).
     Limit,
     /// The state or the acceleration is not finite or beyond `mjMAXVAL` (MuJoCo resets).
     OutOfRange,
