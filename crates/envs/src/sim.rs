@@ -99,7 +99,9 @@ impl Sim {
         self.data.model()
     }
 
-    /// The MuJoCo state, read-only.
+    /// The MuJoCo state, read-only. On the planar path, positions, the centre of mass and its
+    /// velocity are current after every step; the acceleration-stage fields (`qacc`, `qfrc_*`,
+    /// `actuator_force`, `efc_*`) are those of the last substep MuJoCo took.
     pub fn data(&self) -> &MjData<Arc<MjModel>> {
         &self.data
     }

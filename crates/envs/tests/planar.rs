@@ -292,10 +292,21 @@ fn models_it_cannot_reproduce_are_refused_with_what_they_lack() {
         (swimmer.replace(r#"<joint name="rot3" type="hinge" axis="0 0 1" pos="0 0 0" range="-100 100"/>"#, r#"<joint name="rot3" type="ball" pos="0 0 0"/>"#).replace(r#"<motor joint="rot3" ctrlrange="-50 50" gear="1"/>"#, ""), "`rot3` is a"),
         (swimmer.replace("<actuator>", r#"<tendon><fixed name="t"><joint joint="rot2" coef="1"/></fixed></tendon><actuator>"#), "tendons"),
         (swimmer.replace(r#"<motor joint="rot3" ctrlrange="-50 50" gear="1"/>"#, r#"<position joint="rot3" kp="10"/>"#), "not a fixed-gain motor"),
+        (swimmer.replace("</actuator>", r#"</actuator><sensor><jointpos joint="rot2"/></sensor>"#), "sensors"),
+        (swimmer.replace(r#"<flag warmstart="disable"/>"#, r#"<flag warmstart="disable" energy="enable"/>"#), "enabled option flags"),
     ];
     for (xml, want) in cases {
         let message = refusal(&xml);
         assert!(message.contains(want) && message.contains("physics = mujoco"), "{message:?} should name {want:?}");
+    }
+    // Solver settings where MuJoCo's Newton iterations may stop short of the optimum (a loose
+    // tolerance, a warm start): the model is accepted, but its limit substeps go to MuJoCo.
+    let beyond_limit = [0.0, 0.0, 0.3, 1.9, -0.2];
+    for (from, to) in [(r#"iterations="1000""#, r#"iterations="1000" tolerance="1e-2""#), (r#"<flag warmstart="disable"/>"#, "")] {
+        let model = MjModel::from_xml_string(&swimmer.replace(from, to)).unwrap();
+        let mut solver = PlanarSolver::new(Arc::new(PlanarModel::from_mujoco(&model).unwrap()));
+        assert_eq!(solver.forward(&beyond_limit, &[0.0; 5], &[10.0, 10.0]), Substep::Handoff(Handoff::Limit), "{to}");
+        assert_eq!(solver.forward(&[0.0; 5], &[0.0; 5], &[10.0, 10.0]), Substep::Smooth, "{to}");
     }
     // The Ant walks in 3-d: its environments refuse the planar path at construction.
     let mut c = PretrainConfig::new(Robot::Ant);

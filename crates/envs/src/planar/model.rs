@@ -11,7 +11,7 @@
 use std::ops::Range;
 
 use mujoco_rs::mujoco_c::{
-    mjtBias, mjtDisableBit, mjtDyn, mjtEnableBit, mjtGain, mjtIntegrator, mjtJoint, mjtSolver, mjtTrn,
+    mjtBias, mjtDisableBit, mjtDyn, mjtGain, mjtIntegrator, mjtJoint, mjtSolver, mjtTrn,
 };
 use mujoco_rs::prelude::{MjModel, MjtGeomBase, MjtObjBase};
 
@@ -173,7 +173,8 @@ pub struct PlanarModel {
     pub(crate) any_fluid: bool,
     pub(crate) actuators: Vec<ActuatorModel>,
     pub(crate) limits: Vec<LimitModel>,
-    /// False when the solver is not Newton: limit substeps then run on MuJoCo.
+    /// False unless MuJoCo's solver is Newton with at least one iteration, a tolerance of at
+    /// most 1e-8 and warm start disabled: limit substeps then run on MuJoCo.
     pub(crate) limits_native: bool,
     pub(crate) pairs: Vec<WallPair>,
     pub(crate) boxes: Vec<WallBox>,
@@ -242,9 +243,14 @@ impl PlanarModel {
                 return refuse(format!("the option flag `{flag}` is disabled"));
             }
         }
-        let harmless_enable = mjtEnableBit::mjENBL_ENERGY as i32 | mjtEnableBit::mjENBL_FWDINV as i32;
-        if opt.enableflags & !harmless_enable != 0 {
-            return refuse(format!("enabled option flags {:#x}", opt.enableflags & !harmless_enable));
+        // Every enable flag adds a stage whose outputs (energy, forward/inverse comparison,
+        // sleeping, …) the planar path would leave stale, so none is accepted.
+        if opt.enableflags != 0 {
+            return refuse(format!("enabled option flags {:#x}", opt.enableflags));
+        }
+        if m.nsensor > 0 {
+            // Sensors read MjData stages (accelerations, forces) the planar path does not fill.
+            return refuse("the model has sensors");
         }
         if opt.disableactuator != 0 {
             return refuse("actuator groups are disabled");
@@ -446,7 +452,13 @@ impl PlanarModel {
             damping,
             actuators,
             limits,
-            limits_native: opt.solver == mjtSolver::mjSOL_NEWTON as i32,
+            // The limit solve gives MuJoCo's answer when MuJoCo's Newton solver starts from the
+            // unconstrained acceleration (no warm start) and converges (at least one iteration,
+            // the default tolerance or a tighter one); otherwise limit substeps go to MuJoCo.
+            limits_native: opt.solver == mjtSolver::mjSOL_NEWTON as i32
+                && opt.iterations >= 1
+                && opt.tolerance <= 1e-8
+                && opt.disableflags & mjtDisableBit::mjDSBL_WARMSTART as i32 != 0,
             pairs,
             boxes,
             warmstart: opt.disableflags & mjtDisableBit::mjDSBL_WARMSTART as i32 == 0,

@@ -17,7 +17,8 @@ const MJ_MAXVAL: f64 = 1e10;
 pub enum Substep {
     /// Stepped by the planar solver with no active constraint.
     Smooth,
-    /// Stepped by the planar solver with at least one joint limit active.
+    /// Stepped by the planar solver with at least one joint-limit row (a joint within its
+    /// margin of a limit), whether or not the row pushes at the optimum.
     Limit,
     /// Not stepped: MuJoCo must take it, for the reason given.
     Handoff(Handoff),
@@ -28,9 +29,10 @@ pub enum Substep {
 pub enum Handoff {
     /// A robot geom is within reach of a wall (a contact may exist).
     Contact,
-    /// A joint limit is active and the limits are not solved here: the model's solver is not
-    /// Newton, native limits are switched off, or the active set changes within MuJoCo's solve
-    /// (where MuJoCo's Newton iterations may stop short of the optimum).
+    /// A joint-limit row exists and is not solved here: the model's solver settings are ones
+    /// where MuJoCo may stop short of the optimum (see [`PlanarModel`]'s `limits_native`),
+    /// native limits are switched off, or the active set changes within MuJoCo's solve (where
+    /// its Newton iterations may stop short of the optimum).
     Limit,
     /// The state or the acceleration is not finite or beyond `mjMAXVAL` (MuJoCo resets).
     OutOfRange,
@@ -98,10 +100,11 @@ impl PlanarSolver {
             joint_forces(model, qpos, qvel, ctrl, &mut tau);
             data.aba(model, qvel, &tau);
         }
-        let kind = if self.rows.is_empty() {
-            data.qacc = data.qacc_smooth;
+        // The acceleration is kept (`data.qacc`, MuJoCo's next warm start) only once it is in
+        // range; a substep handed to MuJoCo leaves the previous one in place.
+        let (kind, qacc) = if self.rows.is_empty() {
             self.qfrc_constraint = [0.0; MAX_DOF];
-            Substep::Smooth
+            (Substep::Smooth, data.qacc_smooth)
         } else {
             let data: &PlanarData = data;
             let column = |k: usize, x: &mut [f64; MAX_DOF]| {
@@ -119,13 +122,12 @@ impl PlanarSolver {
             if !settled {
                 return Substep::Handoff(Handoff::Limit);
             }
-            self.data.qacc = qacc;
-            Substep::Limit
+            (Substep::Limit, qacc)
         };
-        let data = &self.data;
-        if !in_range(&data.qacc[..model.nv]) {
+        if !in_range(&qacc[..model.nv]) {
             return Substep::Handoff(Handoff::OutOfRange);
         }
+        self.data.qacc = qacc;
         kind
     }
 
