@@ -37,11 +37,9 @@ pub struct PlanarData {
     pub(crate) velocity: [Motion; MAX_BODIES],
     bias_acc: [Motion; MAX_BODIES],
     force: [Force; MAX_BODIES],
-    /// Hinge anchors (absolute), the motion subspace of each dof (MuJoCo's `cdof`) and its
-    /// rate `V × S` (`cdof_dot`).
+    /// Hinge anchors (absolute) and the motion subspace of each dof (MuJoCo's `cdof`).
     anchor: [[f64; 2]; MAX_DOF],
     pub(crate) cdof: [Motion; MAX_DOF],
-    cdof_dot: [Motion; MAX_DOF],
     /// Per link (dof) of the articulated-body algorithm: `c`, `I^A`, `p^A`, `U`, `1/D`, `u`
     /// and the link's acceleration.
     pub(crate) link_c: [Motion; MAX_DOF],
@@ -83,7 +81,6 @@ impl PlanarData {
             force: [[0.0; 3]; MAX_BODIES],
             anchor: [[0.0; 2]; MAX_DOF],
             cdof: [[0.0; 3]; MAX_DOF],
-            cdof_dot: [[0.0; 3]; MAX_DOF],
             link_c: [[0.0; 3]; MAX_DOF],
             link_ia: [[0.0; 6]; MAX_DOF],
             link_p: [[0.0; 3]; MAX_DOF],
@@ -192,6 +189,11 @@ impl PlanarData {
     /// Body velocities, the bias force `c(q, q̇)` (gravity included, as MuJoCo's `qfrc_bias`)
     /// and the fluid force, by one recursive Newton–Euler pass with `q̈ = 0`.
     pub fn rne(&mut self, model: &PlanarModel, qvel: &[f64]) {
+        self.rne_with(model, qvel, model.any_fluid);
+    }
+
+    /// [`Self::rne`], with the fluid force subtracted only when `with_fluid`.
+    fn rne_with(&mut self, model: &PlanarModel, qvel: &[f64], with_fluid: bool) {
         let gravity_acc: Motion = [0.0, -model.gravity[0], -model.gravity[1]];
         for (b, body) in model.bodies.iter().enumerate() {
             let (mut v, mut a) = match body.parent {
@@ -199,8 +201,8 @@ impl PlanarData {
                 None => ([0.0; 3], gravity_acc),
             };
             for j in body.joints.clone() {
+                // MuJoCo's `cdof_dot`: the rate `V × S` of the dof's subspace.
                 let sdot = cross_motion(&v, &self.cdof[j]);
-                self.cdof_dot[j] = sdot;
                 v = add_scaled(&v, qvel[j], &self.cdof[j]);
                 a = add_scaled(&a, qvel[j], &sdot);
             }
@@ -212,7 +214,7 @@ impl PlanarData {
             let vxh = cross_force(&v, &momentum);
             self.force[b] = [ia[0] + vxh[0], ia[1] + vxh[1], ia[2] + vxh[2]];
         }
-        if model.any_fluid {
+        if with_fluid {
             for b in 0..model.bodies.len() {
                 let f = self.fluid_force(model, b);
                 let total = &mut self.force[b];
@@ -230,9 +232,7 @@ impl PlanarData {
     /// [`Self::rne`] with the bias and the fluid force kept apart, as MuJoCo's `qfrc_bias` and
     /// `qfrc_fluid` (for comparisons; one more pass).
     pub fn rne_parts(&mut self, model: &PlanarModel, qvel: &[f64]) {
-        let mut bare = model.clone();
-        bare.any_fluid = false;
-        self.rne(&bare, qvel);
+        self.rne_with(model, qvel, false);
         let bias = self.qfrc_bias;
         for b in 0..model.bodies.len() {
             self.force[b] = self.fluid_force(model, b);

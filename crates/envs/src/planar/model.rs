@@ -96,10 +96,7 @@ pub(crate) struct BodyModel {
     pub mass: f64,
     /// Centre of mass in the body frame and the moment of inertia about z through it.
     pub ipos: [f64; 2],
-    pub ipos_z: f64,
     pub izz: f64,
-    /// `mat(body_iquat)`, row-major: the inertial frame in the body frame.
-    pub iframe: [f64; 9],
     pub fluid: Option<FluidBox>,
 }
 
@@ -204,9 +201,7 @@ impl PlanarModel {
     pub fn from_mujoco(model: &MjModel) -> Result<Self, Unsupported> {
         let m = model.ffi();
         let opt = model.opt();
-        let name = |kind: MjtObjBase, id: usize| -> String {
-            model.id_to_name(kind, id).map(str::to_string).unwrap_or_else(|| format!("#{id}"))
-        };
+        let name = |kind: MjtObjBase, id: usize| object_name(model, kind, id);
         if opt.integrator != mjtIntegrator::mjINT_EULER as i32 {
             return refuse("the integrator is not Euler");
         }
@@ -325,9 +320,7 @@ impl PlanarModel {
                 joints: jadr..jadr + jnum,
                 mass,
                 ipos: [ipos[0], ipos[1]],
-                ipos_z: ipos[2],
                 izz,
-                iframe,
                 fluid,
             });
             if q[3] == 0.0 {
@@ -471,6 +464,11 @@ impl PlanarModel {
     }
 }
 
+/// An object's name for messages, or `#id` when it has none.
+fn object_name(model: &MjModel, kind: MjtObjBase, id: usize) -> String {
+    model.id_to_name(kind, id).map(str::to_string).unwrap_or_else(|| format!("#{id}"))
+}
+
 /// MuJoCo's equivalent inertia box of a body (`mj_inertiaBoxFluidModel`) as force coefficients.
 fn fluid_box(inertia: [f64; 3], mass: f64, viscosity: f64, density: f64, frame: &[f64; 9]) -> FluidBox {
     let side = |a: f64, b: f64, c: f64| (MJ_MINVAL.max(b + c - a) / mass * 6.0).sqrt();
@@ -539,7 +537,7 @@ fn wall_pairs(model: &MjModel) -> Result<(Vec<WallPair>, Vec<WallBox>), Unsuppor
     let ngeom = model.ffi().ngeom as usize;
     let body_of = model.geom_bodyid();
     let (contype, conaffinity) = (model.geom_contype(), model.geom_conaffinity());
-    let gname = |g: usize| model.id_to_name(MjtObjBase::mjOBJ_GEOM, g).map(str::to_string).unwrap_or_else(|| format!("#{g}"));
+    let gname = |g: usize| object_name(model, MjtObjBase::mjOBJ_GEOM, g);
     for g in 0..ngeom {
         if body_of[g] == 0 {
             continue;
