@@ -136,9 +136,8 @@ mod tests {
         let n = 200;
         let obs: Vec<f64> = (0..n).map(|i| ((i * 37) % 23) as f64 / 7.0 - 1.5).collect();
         let time: Vec<usize> = (0..n).map(|i| i % 50).collect();
-        let ret: Vec<f64> = (0..n)
-            .map(|i| 2.0 * obs[i] - 0.5 * obs[i] * obs[i] + 3.0 * time[i] as f64 / 100.0 + 1.0)
-            .collect();
+        let ret: Vec<f64> =
+            (0..n).map(|i| 2.0 * obs[i] - 0.5 * obs[i] * obs[i] + 3.0 * time[i] as f64 / 100.0 + 1.0).collect();
         let mut b = LinearFeatureBaseline::new(1);
         b.fit(&obs, &time, &ret);
         let w = b.weights().unwrap();

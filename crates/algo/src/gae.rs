@@ -8,7 +8,14 @@
 use snn4hrl_core::PathSlice;
 
 /// Writes advantages for every step of every path.
-pub fn advantages(rewards: &[f64], values: &[f64], paths: &[PathSlice], discount: f64, lambda: f64, out: &mut Vec<f64>) {
+pub fn advantages(
+    rewards: &[f64],
+    values: &[f64],
+    paths: &[PathSlice],
+    discount: f64,
+    lambda: f64,
+    out: &mut Vec<f64>,
+) {
     out.resize(rewards.len(), 0.0);
     for p in paths {
         let mut acc = 0.0;
@@ -49,7 +56,10 @@ mod tests {
     use super::*;
 
     fn paths() -> Vec<PathSlice> {
-        vec![PathSlice { start: 0, end: 3, terminated: false, caught: [0, 0] }, PathSlice { start: 3, end: 5, terminated: true, caught: [0, 0] }]
+        vec![
+            PathSlice { start: 0, end: 3, terminated: false, caught: [0, 0] },
+            PathSlice { start: 3, end: 5, terminated: true, caught: [0, 0] },
+        ]
     }
 
     #[test]

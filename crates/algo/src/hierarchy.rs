@@ -19,8 +19,8 @@ use std::sync::Arc;
 use snn4hrl_core::{Env, Rng, Step};
 use snn4hrl_nn::GaussianPolicy;
 
-use crate::sampler::{GaussianScratch, PathPolicy};
 use crate::sampler::{GaussianActor, LatentChoice};
+use crate::sampler::{GaussianScratch, PathPolicy};
 
 /// Errors building a hierarchy.
 #[derive(Debug, thiserror::Error, PartialEq, Eq)]
@@ -91,7 +91,10 @@ impl SkillSet {
                     if (s.obs_dim, s.action_dim) != (first.obs_dim, first.action_dim) {
                         return Err(HierarchyError::Member {
                             index,
-                            why: format!("obs/action {}/{} differ from skill 0's {}/{}", s.obs_dim, s.action_dim, first.obs_dim, first.action_dim),
+                            why: format!(
+                                "obs/action {}/{} differ from skill 0's {}/{}",
+                                s.obs_dim, s.action_dim, first.obs_dim, first.action_dim
+                            ),
                         });
                     }
                 }
@@ -153,7 +156,12 @@ pub struct HierarchicalEnv<E: Env> {
 
 impl<E: Env> HierarchicalEnv<E> {
     /// Wraps `inner`. `robot_obs_dim` is the length of the robot (ego) part of its observation.
-    pub fn new(inner: E, robot_obs_dim: usize, skills: Arc<SkillSet>, switch_time: usize) -> Result<Self, HierarchyError> {
+    pub fn new(
+        inner: E,
+        robot_obs_dim: usize,
+        skills: Arc<SkillSet>,
+        switch_time: usize,
+    ) -> Result<Self, HierarchyError> {
         skills.validate()?;
         if switch_time == 0 {
             return Err(HierarchyError::SwitchTime);

@@ -171,7 +171,15 @@ impl<'a, P: DiffPolicy> Objective<'a, P> {
             let mut g_e = vec![0.0; ne];
             for r in 0..rows {
                 let t = c.start + r;
-                policy.surrogate_grad(&y[r * od..][..od], e, &actions[t * ad..][..ad], adv[t], n, &mut c.d_out[r * od..][..od], &mut g_e);
+                policy.surrogate_grad(
+                    &y[r * od..][..od],
+                    e,
+                    &actions[t * ad..][..ad],
+                    adv[t],
+                    n,
+                    &mut c.d_out[r * od..][..od],
+                    &mut g_e,
+                );
             }
             c.grad.clear();
             c.grad.resize(n_net, 0.0);
@@ -242,7 +250,15 @@ impl<'a, P: DiffPolicy> Objective<'a, P> {
             c.d_out.resize(rows * od, 0.0);
             let mut g_e = vec![0.0; ne];
             for r in 0..rows {
-                policy.kl_grad(&old_y[r * od..][..od], old_e, &y[r * od..][..od], &e, n, &mut c.d_out[r * od..][..od], &mut g_e);
+                policy.kl_grad(
+                    &old_y[r * od..][..od],
+                    old_e,
+                    &y[r * od..][..od],
+                    &e,
+                    n,
+                    &mut c.d_out[r * od..][..od],
+                    &mut g_e,
+                );
             }
             let mut g = vec![0.0; n_net];
             policy.mlp().vjp(net, x, &c.eval, &c.d_out, &mut g, &mut c.scratch);
@@ -260,10 +276,8 @@ fn par_map<C: Send, R: Send>(chunks: &mut [C], threads: usize, f: impl Fn(&mut C
     let per = chunks.len().div_ceil(threads);
     let f = &f;
     std::thread::scope(|s| {
-        let handles: Vec<_> = chunks
-            .chunks_mut(per)
-            .map(|group| s.spawn(move || group.iter_mut().map(f).collect::<Vec<R>>()))
-            .collect();
+        let handles: Vec<_> =
+            chunks.chunks_mut(per).map(|group| s.spawn(move || group.iter_mut().map(f).collect::<Vec<R>>())).collect();
         handles.into_iter().flat_map(|h| h.join().expect("objective worker panicked")).collect()
     })
 }

@@ -116,7 +116,16 @@ impl<E: Env, P: TrainablePolicy> Trainer<E, P> {
         let mut rng = snn4hrl_core::Rng::stream(&[config.seed, u64::MAX]);
         let params = policy.init_params(&mut rng);
         let baseline = LinearFeatureBaseline::new(policy.obs_dim());
-        Trainer { policy, params, baseline, iteration: 0, env_steps: 0, nonfinite_updates: 0, config, sampler: Sampler::new(envs) }
+        Trainer {
+            policy,
+            params,
+            baseline,
+            iteration: 0,
+            env_steps: 0,
+            nonfinite_updates: 0,
+            config,
+            sampler: Sampler::new(envs),
+        }
     }
 
     /// The settings.
@@ -234,7 +243,8 @@ impl<E: Env, P: TrainablePolicy> Trainer<E, P> {
             average_discounted_return: mean(&disc),
             num_trajs: batch.paths.len(),
             success_rate: batch.paths.iter().filter(|p| p.terminated).count() as f64 / batch.paths.len() as f64,
-            average_caught: [0, 1].map(|i| batch.paths.iter().map(|p| p.caught[i] as f64).sum::<f64>() / batch.paths.len() as f64),
+            average_caught: [0, 1]
+                .map(|i| batch.paths.iter().map(|p| p.caught[i] as f64).sum::<f64>() / batch.paths.len() as f64),
             entropy,
             perplexity: entropy.exp(),
             explained_variance,
@@ -261,9 +271,5 @@ pub fn explained_variance(pred: &[f64], y: &[f64]) -> f64 {
     let vy = mean(&mut y.iter().map(|v| (v - my).powi(2)));
     let md = mean(&mut y.iter().zip(pred).map(|(a, b)| a - b));
     let vd = mean(&mut y.iter().zip(pred).map(|(a, b)| (a - b - md).powi(2)));
-    if vy < 1e-8 {
-        if vd < 1e-8 { 1.0 } else { 0.0 }
-    } else {
-        1.0 - vd / vy
-    }
+    if vy < 1e-8 { if vd < 1e-8 { 1.0 } else { 0.0 } } else { 1.0 - vd / vy }
 }

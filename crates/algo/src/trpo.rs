@@ -70,7 +70,8 @@ pub fn trpo_step<P: DiffPolicy>(obj: &mut Objective<'_, P>, params: &mut [f64], 
     let (loss_before, _) = obj.loss_and_kl(&old);
     let g = obj.gradient();
     let damping = cfg.cg_damping;
-    let cg = conjugate_gradient(|v, out| obj.fisher_vector_product(v, damping, out), &g, cfg.cg_iters, cfg.cg_residual_tol);
+    let cg =
+        conjugate_gradient(|v, out| obj.fisher_vector_product(v, damping, out), &g, cfg.cg_iters, cfg.cg_residual_tol);
     let d = cg.x;
     let shs: f64 = d.iter().zip(&cg.ax).map(|(a, b)| a * b).sum();
     let step = (2.0 * cfg.max_kl / (shs + 1e-8)).sqrt();

@@ -44,7 +44,13 @@ impl Env for Counter {
 
 /// A flat 2-input, 1-action policy whose action is `bias ± 1e-6·noise` (zero weights, tiny σ).
 fn constant_policy(bias: f64) -> (GaussianPolicy, Vec<f64>) {
-    let p = GaussianPolicy::new(PolicySpec { obs_dim: 2, action_dim: 1, hidden: vec![3], latent_dim: 0, integration: LatentIntegration::None });
+    let p = GaussianPolicy::new(PolicySpec {
+        obs_dim: 2,
+        action_dim: 1,
+        hidden: vec![3],
+        latent_dim: 0,
+        integration: LatentIntegration::None,
+    });
     let mut params = vec![0.0; p.param_count()];
     let m = p.mlp().param_count();
     params[m - 1] = bias; // output bias
@@ -58,7 +64,8 @@ fn two_skills() -> Arc<SkillSet> {
 
 #[test]
 fn a_manager_step_runs_t_robot_steps_and_sums_their_rewards() {
-    let mut h = HierarchicalEnv::new(Counter { t: 0, done_at: 100, x: 0.0, last_action: 0.0 }, 2, two_skills(), 5).unwrap();
+    let mut h =
+        HierarchicalEnv::new(Counter { t: 0, done_at: 100, x: 0.0, last_action: 0.0 }, 2, two_skills(), 5).unwrap();
     assert_eq!((h.obs_dim(), h.action_dim()), (3, 2));
     let mut obs = [0.0; 3];
     h.reset(&mut Rng::new(1), &mut obs);
@@ -80,7 +87,8 @@ fn a_manager_step_runs_t_robot_steps_and_sums_their_rewards() {
 
 #[test]
 fn an_episode_ending_inside_a_chunk_ends_the_manager_episode() {
-    let mut h = HierarchicalEnv::new(Counter { t: 0, done_at: 7, x: 0.0, last_action: 0.0 }, 2, two_skills(), 5).unwrap();
+    let mut h =
+        HierarchicalEnv::new(Counter { t: 0, done_at: 7, x: 0.0, last_action: 0.0 }, 2, two_skills(), 5).unwrap();
     let mut obs = [0.0; 3];
     h.reset(&mut Rng::new(1), &mut obs);
     assert!(!h.step(&[1.0, 0.0], &mut obs).done);
@@ -98,7 +106,13 @@ fn mismatched_skill_sets_are_refused_with_a_reason() {
     assert!(e.to_string().contains("observe 2 numbers"));
     assert_eq!(HierarchicalEnv::new(counter(), 2, two_skills(), 0).err().unwrap(), HierarchyError::SwitchTime);
     // Members of different shapes, an empty set, a flat "SNN".
-    let wide = GaussianPolicy::new(PolicySpec { obs_dim: 4, action_dim: 1, hidden: vec![3], latent_dim: 0, integration: LatentIntegration::None });
+    let wide = GaussianPolicy::new(PolicySpec {
+        obs_dim: 4,
+        action_dim: 1,
+        hidden: vec![3],
+        latent_dim: 0,
+        integration: LatentIntegration::None,
+    });
     let n = wide.param_count();
     let mixed = SkillSet::Multi(vec![constant_policy(0.0), (wide, vec![0.0; n])]);
     assert!(matches!(mixed.validate(), Err(HierarchyError::Member { index: 1, .. })));
@@ -111,14 +125,21 @@ fn mismatched_skill_sets_are_refused_with_a_reason() {
 fn an_snn_skill_set_runs_the_chosen_latent() {
     // Bilinear SNN with K = 2 on 2 inputs; its mean differs by latent, so the two skills act
     // differently from the same state.
-    let snn = GaussianPolicy::new(PolicySpec { obs_dim: 2, action_dim: 1, hidden: vec![4], latent_dim: 2, integration: LatentIntegration::Bilinear });
+    let snn = GaussianPolicy::new(PolicySpec {
+        obs_dim: 2,
+        action_dim: 1,
+        hidden: vec![4],
+        latent_dim: 2,
+        integration: LatentIntegration::Bilinear,
+    });
     let mut params = snn.init_params(&mut Rng::new(3));
     let m = snn.mlp().param_count();
     params[m] = -20.0;
     let skills = Arc::new(SkillSet::Snn { policy: snn, params });
     let mut actions = Vec::new();
     for k in 0..2 {
-        let mut h = HierarchicalEnv::new(Counter { t: 0, done_at: 99, x: 0.0, last_action: 0.0 }, 2, skills.clone(), 1).unwrap();
+        let mut h = HierarchicalEnv::new(Counter { t: 0, done_at: 99, x: 0.0, last_action: 0.0 }, 2, skills.clone(), 1)
+            .unwrap();
         let mut obs = [0.0; 3];
         h.reset(&mut Rng::new(1), &mut obs);
         let mut onehot = [0.0; 2];
@@ -135,8 +156,12 @@ fn a_manager_learns_to_pick_the_better_skill() {
     // a constant observation, so the untrained manager is close to uniform.
     struct Pay(Counter);
     impl Env for Pay {
-        fn obs_dim(&self) -> usize { 3 }
-        fn action_dim(&self) -> usize { 1 }
+        fn obs_dim(&self) -> usize {
+            3
+        }
+        fn action_dim(&self) -> usize {
+            1
+        }
         fn reset(&mut self, rng: &mut Rng, obs: &mut [f64]) {
             self.0.reset(rng, obs);
             obs.copy_from_slice(&[0.0, 0.0, 1.0]);
@@ -147,10 +172,15 @@ fn a_manager_learns_to_pick_the_better_skill() {
             s.reward = a[0];
             s
         }
-        fn com(&self) -> [f64; 2] { self.0.com() }
+        fn com(&self) -> [f64; 2] {
+            self.0.com()
+        }
     }
     let envs = (0..2)
-        .map(|_| HierarchicalEnv::new(Pay(Counter { t: 0, done_at: 1000, x: 0.0, last_action: 0.0 }), 2, two_skills(), 10).unwrap())
+        .map(|_| {
+            HierarchicalEnv::new(Pay(Counter { t: 0, done_at: 1000, x: 0.0, last_action: 0.0 }), 2, two_skills(), 10)
+                .unwrap()
+        })
         .collect();
     let manager = CategoricalPolicy::new(3, &[8, 8], 2);
     let config = TrainerConfig {
@@ -173,6 +203,11 @@ fn a_manager_learns_to_pick_the_better_skill() {
     // A uniform manager earns ≈ 0 per path (20 chunks × 10 × ±0.5); always picking skill 1
     // earns 100.
     assert!(first.true_average_return.abs() < 40.0, "untrained manager ≈ uniform: {}", first.true_average_return);
-    assert!(last.true_average_return > first.true_average_return + 20.0, "{} → {}", first.true_average_return, last.true_average_return);
+    assert!(
+        last.true_average_return > first.true_average_return + 20.0,
+        "{} → {}",
+        first.true_average_return,
+        last.true_average_return
+    );
     assert!(last.entropy < first.entropy);
 }

@@ -75,7 +75,12 @@ impl Shape {
     /// The manager over `k` skills.
     pub fn manager(obs_dim: usize, k: usize, hidden: &[usize]) -> Self {
         Shape {
-            header: PolicyHeader { kind: "categorical".into(), hidden: hidden.to_vec(), num_skills: k, integration: "none".into() },
+            header: PolicyHeader {
+                kind: "categorical".into(),
+                hidden: hidden.to_vec(),
+                num_skills: k,
+                integration: "none".into(),
+            },
             obs_dim,
             action_dim: k,
         }
@@ -153,15 +158,25 @@ impl Checkpoint {
     }
 
     /// Parses and checks the bytes of a checkpoint (`path` only names it in messages).
-    pub fn parse(bytes: &[u8], path: &Path, robot: &str, shape: &Shape, param_count: usize) -> Result<Self, InputError> {
-        let ck: Checkpoint = serde_json::from_slice(bytes)
-            .map_err(|e| InputError::new(format!("checkpoint {} is corrupt or not a checkpoint: {e}", path.display())))?;
+    pub fn parse(
+        bytes: &[u8],
+        path: &Path,
+        robot: &str,
+        shape: &Shape,
+        param_count: usize,
+    ) -> Result<Self, InputError> {
+        let ck: Checkpoint = serde_json::from_slice(bytes).map_err(|e| {
+            InputError::new(format!("checkpoint {} is corrupt or not a checkpoint: {e}", path.display()))
+        })?;
         let fail = |why: String| Err(InputError::new(format!("checkpoint {}: {why}", path.display())));
         if ck.format != FORMAT {
             return fail(format!("format `{}` is not `{FORMAT}`", ck.format));
         }
         if ck.version != VERSION {
-            return fail(format!("format version {} is not supported (this build reads version {VERSION})", ck.version));
+            return fail(format!(
+                "format version {} is not supported (this build reads version {VERSION})",
+                ck.version
+            ));
         }
         if ck.robot != robot {
             return fail(format!("saved for robot `{}`, the run is for `{robot}`", ck.robot));
@@ -184,7 +199,11 @@ impl Checkpoint {
         if let Some(b) = &ck.baseline
             && (b.len() != 2 * shape.obs_dim + 4 || b.iter().any(|w| !w.is_finite()))
         {
-            return fail(format!("baseline has {} weights (needs {}) or a non-finite one", b.len(), 2 * shape.obs_dim + 4));
+            return fail(format!(
+                "baseline has {} weights (needs {}) or a non-finite one",
+                b.len(),
+                2 * shape.obs_dim + 4
+            ));
         }
         Ok(ck)
     }
@@ -197,7 +216,13 @@ mod tests {
     use snn4hrl_nn::{GaussianPolicy, LatentIntegration};
 
     fn pspec() -> PolicySpec {
-        PolicySpec { obs_dim: 8, action_dim: 2, hidden: vec![4], latent_dim: 2, integration: LatentIntegration::Bilinear }
+        PolicySpec {
+            obs_dim: 8,
+            action_dim: 2,
+            hidden: vec![4],
+            latent_dim: 2,
+            integration: LatentIntegration::Bilinear,
+        }
     }
 
     fn spec() -> Shape {

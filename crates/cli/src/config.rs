@@ -169,11 +169,10 @@ impl ExperimentConfig {
             let keys: Vec<&str> = keys.iter().map(|s| s.as_str()).collect();
             return Err(InputError::new(format!("--set: unknown key `{key}` (known: {})", keys.join(", "))));
         }
-        let parsed = serde_json::from_str(value.trim())
-            .unwrap_or_else(|_| serde_json::Value::String(value.trim().to_string()));
+        let parsed =
+            serde_json::from_str(value.trim()).unwrap_or_else(|_| serde_json::Value::String(value.trim().to_string()));
         map.insert(canonical.to_string(), parsed);
-        *self = serde_json::from_value(json)
-            .map_err(|e| InputError::new(format!("--set {key}={value}: {e}")))?;
+        *self = serde_json::from_value(json).map_err(|e| InputError::new(format!("--set {key}={value}: {e}")))?;
         Ok(())
     }
 
@@ -213,7 +212,11 @@ impl ExperimentConfig {
         }
         let unit = |name: &str, v: f64, lo_open: bool| -> Result<(), InputError> {
             let ok = v.is_finite() && if lo_open { v > 0.0 } else { v >= 0.0 } && v <= 1.0;
-            if ok { Ok(()) } else { Err(InputError::new(format!("{name} must be in {}0, 1], got {v}", if lo_open { "(" } else { "[" }))) }
+            if ok {
+                Ok(())
+            } else {
+                Err(InputError::new(format!("{name} must be in {}0, 1], got {v}", if lo_open { "(" } else { "[" })))
+            }
         };
         unit("discount", self.discount, false)?;
         unit("gae_lambda", self.gae_lambda, false)?;
@@ -249,7 +252,10 @@ impl ExperimentConfig {
         positive("activity_range", self.activity_range)?;
         positive("sensor_span", self.sensor_span)?;
         if !(self.goal_reward.is_finite() && self.coef_inner_rew.is_finite() && self.coef_inner_rew >= 0.0) {
-            return bad(format!("goal_reward must be finite and coef_inner_rew ≥ 0, got {} and {}", self.goal_reward, self.coef_inner_rew));
+            return bad(format!(
+                "goal_reward must be finite and coef_inner_rew ≥ 0, got {} and {}",
+                self.goal_reward, self.coef_inner_rew
+            ));
         }
         let task = match self.task.as_str() {
             "pretrain" => {
@@ -274,9 +280,11 @@ impl ExperimentConfig {
                 TaskConfig::Gather(c)
             }
             name => {
-                let maze: MazeId = name
-                    .parse()
-                    .map_err(|_| InputError::new(format!("unknown task `{name}` (known: pretrain, maze0, maze1, maze2, maze3, gather)")))?;
+                let maze: MazeId = name.parse().map_err(|_| {
+                    InputError::new(format!(
+                        "unknown task `{name}` (known: pretrain, maze0, maze1, maze2, maze3, gather)"
+                    ))
+                })?;
                 let mut c = MazeConfig::paper(robot, maze);
                 if let Some(s) = self.cell_size {
                     c.cell_size = s;
@@ -408,7 +416,13 @@ mod tests {
 
     #[test]
     fn new_runs_of_the_swimmer_and_snake_default_to_the_planar_solver_and_the_ant_to_mujoco() {
-        for (preset, physics) in [("swimmer-snn-bilinear-mi", "planar"), ("snake-trpo-code", "planar"), ("swimmer-maze0-hier", "planar"), ("ant-snn-bilinear", "mujoco"), ("ant-gather-hier", "mujoco")] {
+        for (preset, physics) in [
+            ("swimmer-snn-bilinear-mi", "planar"),
+            ("snake-trpo-code", "planar"),
+            ("swimmer-maze0-hier", "planar"),
+            ("ant-snn-bilinear", "mujoco"),
+            ("ant-gather-hier", "mujoco"),
+        ] {
             let c = crate::presets::find(preset).unwrap().config;
             assert_eq!(c.physics, physics, "{preset}");
             c.resolve().unwrap();
@@ -451,15 +465,16 @@ impl RunParams {
     /// Reads `DIR/params.json` and checks that its configuration resolves.
     pub fn load(dir: &std::path::Path) -> Result<Self, InputError> {
         let path = dir.join("params.json");
-        let bytes = std::fs::read(&path)
-            .map_err(|e| InputError::new(format!("{} is not a run directory: cannot read {}: {e}", dir.display(), path.display())))?;
+        let bytes = std::fs::read(&path).map_err(|e| {
+            InputError::new(format!("{} is not a run directory: cannot read {}: {e}", dir.display(), path.display()))
+        })?;
         Self::parse(&bytes, &path)
     }
 
     /// Parses the bytes of a `params.json` (`path` only names it in messages).
     pub fn parse(bytes: &[u8], path: &std::path::Path) -> Result<Self, InputError> {
-        let params: RunParams =
-            serde_json::from_slice(bytes).map_err(|e| InputError::new(format!("{} is malformed: {e}", path.display())))?;
+        let params: RunParams = serde_json::from_slice(bytes)
+            .map_err(|e| InputError::new(format!("{} is malformed: {e}", path.display())))?;
         params.config.resolve().map_err(|e| InputError::new(format!("{}: {e}", path.display())))?;
         Ok(params)
     }

@@ -86,7 +86,14 @@ pub struct Arena {
 
 /// Draws the paths, coloured by latent, over the arena (walls grey, goal green), with equal axes,
 /// into the PNG `out`; the legend names colour `z` "`legend` z" (latent, skill, policy).
-pub fn visitation_png(out: &Path, title: &str, paths: &[ColouredPath], num_latents: usize, arena: &Arena, legend: &str) -> Result<()> {
+pub fn visitation_png(
+    out: &Path,
+    title: &str,
+    paths: &[ColouredPath],
+    num_latents: usize,
+    arena: &Arena,
+    legend: &str,
+) -> Result<()> {
     ensure_font()?;
     let tmp = out.with_extension("tmp.png");
     {
@@ -106,7 +113,9 @@ pub fn visitation_png(out: &Path, title: &str, paths: &[ColouredPath], num_laten
             .label_style(("sans-serif", 16))
             .light_line_style(RGBColor(235, 235, 235))
             .draw()?;
-        chart.draw_series(arena.walls.iter().map(|w| Rectangle::new([(w.x0, w.y0), (w.x1, w.y1)], RGBColor(170, 170, 175).filled())))?;
+        chart.draw_series(
+            arena.walls.iter().map(|w| Rectangle::new([(w.x0, w.y0), (w.x1, w.y1)], RGBColor(170, 170, 175).filled())),
+        )?;
         if let Some(g) = arena.goal {
             let green = RGBColor(150, 220, 150);
             chart
@@ -118,9 +127,12 @@ pub fn visitation_png(out: &Path, title: &str, paths: &[ColouredPath], num_laten
             let colour = PALETTE[z % PALETTE.len()];
             let mut first = true;
             for p in paths.iter().filter(|p| p.latent == z) {
-                let series = chart.draw_series(LineSeries::new(p.points.iter().map(|q| (q[0], q[1])), colour.stroke_width(2)))?;
+                let series = chart
+                    .draw_series(LineSeries::new(p.points.iter().map(|q| (q[0], q[1])), colour.stroke_width(2)))?;
                 if first && num_latents > 1 {
-                    series.label(format!("{legend} {z}")).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(3)));
+                    series
+                        .label(format!("{legend} {z}"))
+                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(3)));
                     first = false;
                 }
             }
@@ -153,7 +165,12 @@ pub struct Curve {
     pub std: Vec<f64>,
 }
 
-fn draw_curves<DB: DrawingBackend>(root: DrawingArea<DB, plotters::coord::Shift>, y_label: &str, x_label: &str, curves: &[Curve]) -> Result<()>
+fn draw_curves<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    y_label: &str,
+    x_label: &str,
+    curves: &[Curve],
+) -> Result<()>
 where
     DB::ErrorType: 'static,
 {
@@ -183,13 +200,12 @@ where
         .draw()?;
     for (i, c) in curves.iter().enumerate() {
         let colour = PALETTE[i % PALETTE.len()];
-        let band: Vec<(f64, f64)> = c
-            .x
-            .iter()
-            .zip(c.mean.iter().zip(&c.std))
-            .map(|(x, (m, s))| (*x, m + s))
-            .chain(c.x.iter().zip(c.mean.iter().zip(&c.std)).rev().map(|(x, (m, s))| (*x, m - s)))
-            .collect();
+        let band: Vec<(f64, f64)> =
+            c.x.iter()
+                .zip(c.mean.iter().zip(&c.std))
+                .map(|(x, (m, s))| (*x, m + s))
+                .chain(c.x.iter().zip(c.mean.iter().zip(&c.std)).rev().map(|(x, (m, s))| (*x, m - s)))
+                .collect();
         chart.draw_series(std::iter::once(Polygon::new(band, colour.mix(0.2).filled())))?;
         // Markers too, so that a curve of one point (a tiny --scale) is still visible.
         chart.draw_series(c.x.iter().zip(&c.mean).map(|(x, m)| Circle::new((*x, *m), 3, colour.filled())))?;
@@ -210,7 +226,12 @@ where
 }
 
 /// Draws `curves` into `OUT.png` and `OUT.svg` (each written to a temporary name, then renamed).
-pub fn learning_curves(out: &Path, y_label: &str, x_label: &str, curves: &[Curve]) -> Result<(std::path::PathBuf, std::path::PathBuf)> {
+pub fn learning_curves(
+    out: &Path,
+    y_label: &str,
+    x_label: &str,
+    curves: &[Curve],
+) -> Result<(std::path::PathBuf, std::path::PathBuf)> {
     ensure_font()?;
     let (png, svg) = (out.with_extension("png"), out.with_extension("svg"));
     let (png_tmp, svg_tmp) = (out.with_extension("tmp.png"), out.with_extension("tmp.svg"));

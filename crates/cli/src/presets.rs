@@ -32,9 +32,21 @@ pub fn all() -> Vec<Preset> {
         let paper_alpha = if robot == "swimmer" { 0.01 } else { 0.05 };
         let variants: [(&str, &str, usize, f64, String); 4] = [
             ("trpo", "none", 0, 0.0, format!("flat Gaussian policy trained with TRPO on the {robot} speed reward")),
-            ("snn-concat", "concat", 6, 0.0, format!("SNN, latent concatenated to the observation, no MI bonus ({robot})")),
+            (
+                "snn-concat",
+                "concat",
+                6,
+                0.0,
+                format!("SNN, latent concatenated to the observation, no MI bonus ({robot})"),
+            ),
             ("snn-bilinear", "bilinear", 6, 0.0, format!("SNN with bilinear integration, no MI bonus ({robot})")),
-            ("snn-bilinear-mi", "bilinear", 6, paper_alpha, format!("SNN, bilinear integration, MI bonus α_H = {paper_alpha}, mesh 10 ({robot})")),
+            (
+                "snn-bilinear-mi",
+                "bilinear",
+                6,
+                paper_alpha,
+                format!("SNN, bilinear integration, MI bonus α_H = {paper_alpha}, mesh 10 ({robot})"),
+            ),
         ];
         for (suffix, integration, k, alpha, description) in variants {
             let base = ExperimentConfig {
@@ -51,7 +63,12 @@ pub fn all() -> Vec<Preset> {
                 mi_bonus_coef: if alpha > 0.0 { 0.05 } else { 0.0 },
                 ..base.clone()
             };
-            out.push(Preset { name: format!("{robot}-{suffix}"), description: description.clone(), source: PAPER, config: base });
+            out.push(Preset {
+                name: format!("{robot}-{suffix}"),
+                description: description.clone(),
+                source: PAPER,
+                config: base,
+            });
             let code_description = description.replace(&format!("α_H = {paper_alpha}, mesh 10"), "α_H = 0.05, mesh 5");
             out.push(Preset {
                 name: format!("{robot}-{suffix}-code"),
@@ -104,7 +121,9 @@ fn downstream() -> Vec<Preset> {
             };
             out.push(Preset {
                 name: format!("{robot}-{task}-hier"),
-                description: format!("manager over frozen skills (--skills) on Maze {maze} ({robot}, s = {s}), T = 500"),
+                description: format!(
+                    "manager over frozen skills (--skills) on Maze {maze} ({robot}, s = {s}), T = 500"
+                ),
                 source: MAZE,
                 config: ExperimentConfig { switch_time: 500, ..base.clone() },
             });
@@ -117,20 +136,25 @@ fn downstream() -> Vec<Preset> {
             let com = ExperimentConfig { coef_inner_rew: 1.0, goal_reward: 1e6, ..base };
             out.push(Preset {
                 name: format!("{robot}-{task}-com"),
-                description: format!("CoM baseline on Maze {maze} ({robot}, s = {s}): flat TRPO, goal reward 1e6 + CoM speed reward"),
+                description: format!(
+                    "CoM baseline on Maze {maze} ({robot}, s = {s}): flat TRPO, goal reward 1e6 + CoM speed reward"
+                ),
                 source: MAZE,
                 config: com.clone(),
             });
             if robot == "swimmer" {
                 out.push(Preset {
                     name: format!("{robot}-{task}-com-code"),
-                    description: format!("CoM baseline on Maze {maze} with the code's cell size s = 3 (swimmer, max path 15k)"),
+                    description: format!(
+                        "CoM baseline on Maze {maze} with the code's cell size s = 3 (swimmer, max path 15k)"
+                    ),
                     source: MAZE_CODE,
                     config: ExperimentConfig { cell_size: Some(3.0), max_path_length: 15_000, ..com },
                 });
             }
         }
-        let gather = ExperimentConfig { task: "gather".into(), batch_size: 100_000, max_path_length: 5000, ..flat.clone() };
+        let gather =
+            ExperimentConfig { task: "gather".into(), batch_size: 100_000, max_path_length: 5000, ..flat.clone() };
         out.push(Preset {
             name: format!("{robot}-gather-hier"),
             description: format!("manager over frozen skills (--skills) on Gather ({robot}), T = 10"),
@@ -158,19 +182,25 @@ fn downstream() -> Vec<Preset> {
         };
         out.push(Preset {
             name: format!("{robot}-gather-benchmark-trpo"),
-            description: format!("flat TRPO on the benchmark Gather setting ({robot}): sensors span π, range 6, path 500"),
+            description: format!(
+                "flat TRPO on the benchmark Gather setting ({robot}): sensors span π, range 6, path 500"
+            ),
             source: GATHER_BENCH,
             config: bench.clone(),
         });
         out.push(Preset {
             name: format!("{robot}-gather-benchmark-hier"),
-            description: format!("manager over frozen skills (--skills) on the benchmark Gather setting ({robot}), T = 10"),
+            description: format!(
+                "manager over frozen skills (--skills) on the benchmark Gather setting ({robot}), T = 10"
+            ),
             source: GATHER_BENCH,
             config: ExperimentConfig { switch_time: 10, ..bench.clone() },
         });
         out.push(Preset {
             name: format!("{robot}-gather-benchmark-com"),
-            description: format!("CoM baseline on the benchmark Gather setting ({robot}): flat TRPO + 1e-4 × CoM speed reward"),
+            description: format!(
+                "CoM baseline on the benchmark Gather setting ({robot}): flat TRPO + 1e-4 × CoM speed reward"
+            ),
             source: GATHER_BENCH,
             config: ExperimentConfig { coef_inner_rew: 1e-4, ..bench },
         });
@@ -183,7 +213,8 @@ pub fn find(name: &str) -> Result<Preset, InputError> {
     let presets = all();
     let common = |a: &str| a.chars().zip(name.chars()).take_while(|(x, y)| x == y).count();
     let best = presets.iter().map(|p| common(&p.name)).max().unwrap_or(0);
-    let near: Vec<&str> = presets.iter().filter(|p| best >= 3 && common(&p.name) == best).map(|p| p.name.as_str()).take(6).collect();
+    let near: Vec<&str> =
+        presets.iter().filter(|p| best >= 3 && common(&p.name) == best).map(|p| p.name.as_str()).take(6).collect();
     let hint = if near.is_empty() { String::new() } else { format!(" (closest: {})", near.join(", ")) };
     let message = format!("unknown preset `{name}`{hint}; `snn4hrl presets` lists all {}", presets.len());
     presets.into_iter().find(|p| p.name == name).ok_or_else(|| InputError::new(message))

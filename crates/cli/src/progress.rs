@@ -94,6 +94,11 @@ fn row(s: &IterationStats, elapsed: f64, objects: bool) -> Vec<String> {
     if objects {
         r.extend(s.average_caught.iter().map(|x| f(*x)));
     }
-    r.extend([s.env_steps.to_string(), format!("{:.3}", s.sample_seconds), format!("{:.3}", s.update_seconds), format!("{elapsed:.3}")]);
+    r.extend([
+        s.env_steps.to_string(),
+        format!("{:.3}", s.sample_seconds),
+        format!("{:.3}", s.update_seconds),
+        format!("{elapsed:.3}"),
+    ]);
     r
 }

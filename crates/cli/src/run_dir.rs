@@ -42,10 +42,12 @@ pub fn create(dir: &Path, force: bool) -> Result<PathBuf> {
             .into());
         }
     }
-    fs::create_dir_all(dir).map_err(|e| InputError::new(format!("cannot create run directory {}: {e}", dir.display())))?;
+    fs::create_dir_all(dir)
+        .map_err(|e| InputError::new(format!("cannot create run directory {}: {e}", dir.display())))?;
     // Probe writability now rather than after the first iteration.
     let probe = dir.join(".write-probe");
-    File::create(&probe).map_err(|e| InputError::new(format!("run directory {} is not writable: {e}", dir.display())))?;
+    File::create(&probe)
+        .map_err(|e| InputError::new(format!("run directory {} is not writable: {e}", dir.display())))?;
     let _ = fs::remove_file(&probe);
     Ok(dir.to_path_buf())
 }
@@ -74,11 +76,16 @@ impl CsvLog {
     /// (dropping anything after them, e.g. the row of an iteration whose checkpoint was never
     /// written, or a torn last line), and returns the log with the last kept row's cells.
     pub fn resume(path: &Path, header: &[String], rows: usize) -> Result<(Self, Option<Vec<String>>)> {
-        let text = fs::read_to_string(path).map_err(|e| InputError::new(format!("cannot read {}: {e}", path.display())))?;
+        let text =
+            fs::read_to_string(path).map_err(|e| InputError::new(format!("cannot read {}: {e}", path.display())))?;
         let mut lines = text.split_inclusive('\n');
         let head = lines.next().unwrap_or("");
         if head.trim_end() != header.join(",") {
-            return Err(InputError::new(format!("{} has an unexpected header; it was not written by this run", path.display())).into());
+            return Err(InputError::new(format!(
+                "{} has an unexpected header; it was not written by this run",
+                path.display()
+            ))
+            .into());
         }
         let complete: Vec<&str> = lines.filter(|l| l.ends_with('\n')).take(rows).collect();
         if complete.len() < rows {
@@ -92,7 +99,8 @@ impl CsvLog {
         let mut kept = head.to_string();
         kept.extend(complete.iter().copied());
         write_atomic(path, kept.as_bytes())?;
-        let file = OpenOptions::new().append(true).open(path).with_context(|| format!("cannot open {}", path.display()))?;
+        let file =
+            OpenOptions::new().append(true).open(path).with_context(|| format!("cannot open {}", path.display()))?;
         let last = complete.last().map(|l| l.trim_end().split(',').map(|c| c.to_string()).collect());
         Ok((CsvLog { file, columns: header.len() }, last))
     }

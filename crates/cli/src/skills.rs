@@ -57,7 +57,12 @@ fn load_policy(dir: &Path) -> Result<(String, GaussianPolicy, Vec<f64>), InputEr
     }
     let resolved = params.config.resolve()?;
     let policy = GaussianPolicy::new(resolved.policy);
-    let ck = Checkpoint::load(&dir.join("checkpoint.json"), &params.config.robot, &Shape::from(policy.spec()), policy.param_count())?;
+    let ck = Checkpoint::load(
+        &dir.join("checkpoint.json"),
+        &params.config.robot,
+        &Shape::from(policy.spec()),
+        policy.param_count(),
+    )?;
     Ok((params.config.robot, policy, ck.params))
 }
 
@@ -68,7 +73,8 @@ fn read_skillset(dir: &Path) -> Result<Option<SkillSetFile>, InputError> {
         return Ok(None);
     }
     let bytes = std::fs::read(&list).map_err(|e| InputError::new(format!("cannot read {}: {e}", list.display())))?;
-    let file: SkillSetFile = serde_json::from_slice(&bytes).map_err(|e| InputError::new(format!("{} is corrupt: {e}", list.display())))?;
+    let file: SkillSetFile =
+        serde_json::from_slice(&bytes).map_err(|e| InputError::new(format!("{} is corrupt: {e}", list.display())))?;
     if file.format != SKILLSET_FORMAT || file.version != 1 {
         return Err(InputError::new(format!("{}: not a version-1 {SKILLSET_FORMAT} file", list.display())));
     }
@@ -88,7 +94,11 @@ pub fn load(dir: &Path) -> Result<LoadedSkills, InputError> {
         for run in &file.runs {
             let (robot, policy, params) = load_policy(&dir.join(run))?;
             if robot != file.robot {
-                return Err(InputError::new(format!("{}: skill {run} is for robot `{robot}`, the set for `{}`", list.display(), file.robot)));
+                return Err(InputError::new(format!(
+                    "{}: skill {run} is for robot `{robot}`, the set for `{}`",
+                    list.display(),
+                    file.robot
+                )));
             }
             members.push((policy, params));
         }

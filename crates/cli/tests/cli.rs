@@ -22,9 +22,23 @@ fn run(args: &[&str]) -> Output {
 
 fn tiny_pretrain(out: &Path, preset: &str, threads: &str, extra: &[&str]) -> Output {
     let mut args = vec![
-        "pretrain", "--preset", preset, "--seed", "3", "--threads", threads,
-        "--set", "batch_size=600", "--set", "max_path_length=100", "--set", "n_iterations=3",
-        "--visit-rollouts", "6", "--out", out.to_str().unwrap(),
+        "pretrain",
+        "--preset",
+        preset,
+        "--seed",
+        "3",
+        "--threads",
+        threads,
+        "--set",
+        "batch_size=600",
+        "--set",
+        "max_path_length=100",
+        "--set",
+        "n_iterations=3",
+        "--visit-rollouts",
+        "6",
+        "--out",
+        out.to_str().unwrap(),
     ];
     args.extend_from_slice(extra);
     run(&args)
@@ -36,10 +50,12 @@ fn csv_without_timing(path: &Path) -> Vec<Vec<String>> {
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     let keep: Vec<usize> = (0..header.len()).filter(|&i| !TIMING_COLUMNS.contains(&header[i])).collect();
-    lines.map(|l| {
-        let cells: Vec<&str> = l.split(',').collect();
-        keep.iter().map(|&i| cells[i].to_string()).collect()
-    }).collect()
+    lines
+        .map(|l| {
+            let cells: Vec<&str> = l.split(',').collect();
+            keep.iter().map(|&i| cells[i].to_string()).collect()
+        })
+        .collect()
 }
 
 fn stderr(o: &Output) -> String {
@@ -55,7 +71,8 @@ fn pretrain_writes_every_output_and_visit_reads_it() {
     assert!(stdout.contains("visitation plot:"), "{stdout}");
     assert!(stdout.contains("I(Z; C) grid estimate"), "{stdout}");
 
-    let params: serde_json::Value = serde_json::from_str(&fs::read_to_string(dir.join("params.json")).unwrap()).unwrap();
+    let params: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(dir.join("params.json")).unwrap()).unwrap();
     assert_eq!(params["preset"], "swimmer-snn-bilinear-mi");
     assert_eq!(params["config"]["batch_size"], 600);
     assert_eq!(params["config"]["mi_bonus_coef"], 0.01);
@@ -64,9 +81,27 @@ fn pretrain_writes_every_output_and_visit_reads_it() {
     let csv = fs::read_to_string(dir.join("progress.csv")).unwrap();
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    for col in ["Iteration", "AverageReturn", "TrueAverageReturn", "StdReturn", "MaxReturn", "MinReturn",
-        "AverageDiscountedReturn", "NumTrajs", "Entropy", "Perplexity", "ExplainedVariance", "LossBefore",
-        "LossAfter", "MeanKL", "dLoss", "VisitedCells", "EnvSteps", "Time", "TrueAverageReturn_latent5"] {
+    for col in [
+        "Iteration",
+        "AverageReturn",
+        "TrueAverageReturn",
+        "StdReturn",
+        "MaxReturn",
+        "MinReturn",
+        "AverageDiscountedReturn",
+        "NumTrajs",
+        "Entropy",
+        "Perplexity",
+        "ExplainedVariance",
+        "LossBefore",
+        "LossAfter",
+        "MeanKL",
+        "dLoss",
+        "VisitedCells",
+        "EnvSteps",
+        "Time",
+        "TrueAverageReturn_latent5",
+    ] {
         assert!(header.contains(&col), "missing column {col}");
     }
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
@@ -85,7 +120,8 @@ fn pretrain_writes_every_output_and_visit_reads_it() {
         assert!((0.0..=0.01).contains(&kl), "KL {kl} within δ");
     }
 
-    let ck: serde_json::Value = serde_json::from_str(&fs::read_to_string(dir.join("checkpoint.json")).unwrap()).unwrap();
+    let ck: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(dir.join("checkpoint.json")).unwrap()).unwrap();
     assert_eq!(ck["format"], "snn4hrl-checkpoint");
     assert_eq!(ck["iterations_done"], 3);
     assert_eq!(ck["obs_dim"], 8);
@@ -97,10 +133,15 @@ fn pretrain_writes_every_output_and_visit_reads_it() {
     assert!(!dir.join("visitation.tmp.png").exists() && !dir.join("checkpoint.json.tmp").exists());
 
     let out_png = dir.join("again.png");
-    let o = run(&["visit", dir.to_str().unwrap(), "--rollouts", "12", "--steps", "50", "--out", out_png.to_str().unwrap()]);
+    let o =
+        run(&["visit", dir.to_str().unwrap(), "--rollouts", "12", "--steps", "50", "--out", out_png.to_str().unwrap()]);
     assert!(o.status.success(), "visit failed: {}", stderr(&o));
     let table = String::from_utf8_lossy(&o.stdout);
-    assert_eq!(table.lines().filter(|l| l.trim_start().starts_with(|c: char| c.is_ascii_digit())).count(), 6, "{table}");
+    assert_eq!(
+        table.lines().filter(|l| l.trim_start().starts_with(|c: char| c.is_ascii_digit())).count(),
+        6,
+        "{table}"
+    );
     assert!(fs::read(&out_png).unwrap().starts_with(b"\x89PNG"));
 
     // A random manager over these skills, and Gaussian exploration, on tiny budgets.
@@ -120,7 +161,11 @@ fn same_seed_same_rows_for_any_thread_count() {
     // On both physics: the planar solver (the default) and MuJoCo.
     for physics in ["mujoco", "planar"] {
         let set = format!("physics={physics}");
-        let (a, b, c) = (scratch(&format!("det-a-{physics}")), scratch(&format!("det-b-{physics}")), scratch(&format!("det-c-{physics}")));
+        let (a, b, c) = (
+            scratch(&format!("det-a-{physics}")),
+            scratch(&format!("det-b-{physics}")),
+            scratch(&format!("det-c-{physics}")),
+        );
         for (dir, threads) in [(&a, "1"), (&b, "1"), (&c, "2")] {
             let o = tiny_pretrain(dir, "snake-snn-bilinear-mi", threads, &["--set", &set]);
             assert!(o.status.success(), "{}", stderr(&o));
@@ -142,8 +187,23 @@ fn same_seed_same_rows_for_any_thread_count() {
     let rows = csv_without_timing(&a.join("progress.csv"));
     // A different seed gives different rows (the comparison above can fail).
     let d = scratch("det-d");
-    let o = run(&["pretrain", "--preset", "snake-snn-bilinear-mi", "--seed", "4", "--set", "batch_size=600",
-        "--set", "max_path_length=100", "--set", "n_iterations=3", "--visit-rollouts", "6", "--out", d.to_str().unwrap()]);
+    let o = run(&[
+        "pretrain",
+        "--preset",
+        "snake-snn-bilinear-mi",
+        "--seed",
+        "4",
+        "--set",
+        "batch_size=600",
+        "--set",
+        "max_path_length=100",
+        "--set",
+        "n_iterations=3",
+        "--visit-rollouts",
+        "6",
+        "--out",
+        d.to_str().unwrap(),
+    ]);
     assert!(o.status.success());
     assert_ne!(rows, csv_without_timing(&d.join("progress.csv")));
     for dir in [a, d] {
@@ -165,7 +225,10 @@ fn bad_input_is_a_clear_error_with_exit_code_2_and_changes_nothing() {
         (vec!["pretrain", "--preset", "swimmer-trpo", "--set", "max_kl=-1"], "max_kl must be > 0"),
         (vec!["pretrain", "--preset", "swimmer-snn-bilinear", "--set", "mesh_density=0"], "mesh_density must be > 0"),
         (vec!["pretrain", "--preset", "swimmer-trpo", "--set", "robot=octopus"], "unknown robot `octopus`"),
-        (vec!["pretrain", "--preset", "swimmer-trpo", "--out", dir.to_str().unwrap()], "already exists and is not empty"),
+        (
+            vec!["pretrain", "--preset", "swimmer-trpo", "--out", dir.to_str().unwrap()],
+            "already exists and is not empty",
+        ),
         (vec!["visit", dir.to_str().unwrap()], "not a run directory"),
     ];
     for (args, want) in cases {
@@ -200,11 +263,29 @@ fn bad_input_is_a_clear_error_with_exit_code_2_and_changes_nothing() {
 #[test]
 fn the_ant_pretrains_and_falls_out_of_episodes() {
     let dir = scratch("ant");
-    let o = run(&["pretrain", "--preset", "ant-snn-bilinear-mi", "--set", "batch_size=600", "--set", "max_path_length=200",
-        "--set", "n_iterations=2", "--visit-rollouts", "6", "--out", dir.to_str().unwrap()]);
+    let o = run(&[
+        "pretrain",
+        "--preset",
+        "ant-snn-bilinear-mi",
+        "--set",
+        "batch_size=600",
+        "--set",
+        "max_path_length=200",
+        "--set",
+        "n_iterations=2",
+        "--visit-rollouts",
+        "6",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let ck: serde_json::Value = serde_json::from_str(&fs::read_to_string(dir.join("checkpoint.json")).unwrap()).unwrap();
-    assert_eq!((ck["obs_dim"].as_u64(), ck["action_dim"].as_u64()), (Some(27), Some(8)), "the paper's 27-dimensional Ant");
+    let ck: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(dir.join("checkpoint.json")).unwrap()).unwrap();
+    assert_eq!(
+        (ck["obs_dim"].as_u64(), ck["action_dim"].as_u64()),
+        (Some(27), Some(8)),
+        "the paper's 27-dimensional Ant"
+    );
     let rows = csv_without_timing(&dir.join("progress.csv"));
     assert_eq!(rows.len(), 2);
     fs::remove_dir_all(&dir).unwrap();
@@ -215,8 +296,16 @@ fn presets_lists_paper_and_code_variants() {
     let o = run(&["presets"]);
     assert!(o.status.success());
     let s = String::from_utf8_lossy(&o.stdout);
-    for name in ["swimmer-trpo ", "swimmer-snn-concat ", "swimmer-snn-bilinear ", "swimmer-snn-bilinear-mi ",
-        "swimmer-snn-bilinear-mi-code ", "snake-trpo ", "snake-snn-bilinear-mi ", "snake-snn-bilinear-mi-code "] {
+    for name in [
+        "swimmer-trpo ",
+        "swimmer-snn-concat ",
+        "swimmer-snn-bilinear ",
+        "swimmer-snn-bilinear-mi ",
+        "swimmer-snn-bilinear-mi-code ",
+        "snake-trpo ",
+        "snake-snn-bilinear-mi ",
+        "snake-snn-bilinear-mi-code ",
+    ] {
         assert!(s.lines().any(|l| l.starts_with(name)), "missing {name}");
     }
     assert!(s.lines().all(|l| l.contains('[')), "every preset names its source");
@@ -235,15 +324,21 @@ fn kill_and_resume(name: &str, args: &dyn Fn(&Path) -> Vec<String>, resume_cmd: 
     let want_ck = fs::read_to_string(reference.join("checkpoint.json")).unwrap();
     let seed = std::process::id() as u64;
     let mut x = seed;
-    let fractions: Vec<f64> = (0..5).map(|i| {
-        x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (i as f64 + (x >> 11) as f64 / (1u64 << 53) as f64) / 5.0
-    }).collect();
+    let fractions: Vec<f64> = (0..5)
+        .map(|i| {
+            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (i as f64 + (x >> 11) as f64 / (1u64 << 53) as f64) / 5.0
+        })
+        .collect();
     eprintln!("{name}: kill fractions (seed {seed}): {fractions:?}");
     for (k, f) in fractions.iter().enumerate() {
         let dir = scratch(&format!("{name}-{k}"));
-        let mut child = Command::new(BIN).args(args(&dir)).stdout(std::process::Stdio::null())
-            .stderr(std::process::Stdio::null()).spawn().unwrap();
+        let mut child = Command::new(BIN)
+            .args(args(&dir))
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
         std::thread::sleep(std::time::Duration::from_secs_f64(f * full_secs));
         let _ = child.kill(); // SIGKILL
         let _ = child.wait();
@@ -251,9 +346,11 @@ fn kill_and_resume(name: &str, args: &dyn Fn(&Path) -> Vec<String>, resume_cmd: 
             eprintln!("{name}: kill at {f:.2}: before params.json, nothing to resume");
             continue;
         }
-        let at = fs::read_to_string(dir.join("checkpoint.json")).ok()
+        let at = fs::read_to_string(dir.join("checkpoint.json"))
+            .ok()
             .and_then(|c| serde_json::from_str::<serde_json::Value>(&c).ok())
-            .map(|c| c["iterations_done"].to_string()).unwrap_or_else(|| "none".into());
+            .map(|c| c["iterations_done"].to_string())
+            .unwrap_or_else(|| "none".into());
         eprintln!("{name}: kill at {f:.2}: checkpoint at iteration {at}");
         let o = run(&[resume_cmd, "--resume", dir.to_str().unwrap(), "--threads", "1"]);
         assert!(o.status.success(), "resume after {f:.2} of the run: {}", stderr(&o));
@@ -269,10 +366,28 @@ fn kill_and_resume(name: &str, args: &dyn Fn(&Path) -> Vec<String>, resume_cmd: 
 #[test]
 fn killed_at_random_moments_then_resumed_matches_an_uninterrupted_run() {
     let args = |out: &Path| -> Vec<String> {
-        ["pretrain", "--preset", "swimmer-snn-bilinear-mi", "--seed", "8", "--threads", "2",
-            "--set", "batch_size=400", "--set", "max_path_length=100", "--set", "n_iterations=8",
-            "--visit-rollouts", "6", "--out", out.to_str().unwrap()]
-            .iter().map(|s| s.to_string()).collect()
+        [
+            "pretrain",
+            "--preset",
+            "swimmer-snn-bilinear-mi",
+            "--seed",
+            "8",
+            "--threads",
+            "2",
+            "--set",
+            "batch_size=400",
+            "--set",
+            "max_path_length=100",
+            "--set",
+            "n_iterations=8",
+            "--visit-rollouts",
+            "6",
+            "--out",
+            out.to_str().unwrap(),
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
     };
     let (want_rows, want_ck) = kill_and_resume("resume", &args, "pretrain");
     assert_eq!(want_rows.len(), 8);
@@ -303,10 +418,32 @@ fn hier_killed_at_random_moments_then_resumed_matches_an_uninterrupted_run() {
     let snn = tiny_skills("hier-kill-snn", "swimmer-snn-bilinear-mi");
     let skills = snn.to_str().unwrap().to_string();
     let args = move |out: &Path| -> Vec<String> {
-        ["hier", "--preset", "swimmer-gather-hier", "--skills", &skills, "--seed", "4", "--threads", "2",
-            "--set", "batch_size=600", "--set", "max_path_length=200", "--set", "switch_time=10",
-            "--set", "n_iterations=8", "--visit-rollouts", "2", "--out", out.to_str().unwrap()]
-            .iter().map(|s| s.to_string()).collect()
+        [
+            "hier",
+            "--preset",
+            "swimmer-gather-hier",
+            "--skills",
+            &skills,
+            "--seed",
+            "4",
+            "--threads",
+            "2",
+            "--set",
+            "batch_size=600",
+            "--set",
+            "max_path_length=200",
+            "--set",
+            "switch_time=10",
+            "--set",
+            "n_iterations=8",
+            "--visit-rollouts",
+            "2",
+            "--out",
+            out.to_str().unwrap(),
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
     };
     assert_eq!(kill_and_resume("hier-kill", &args, "hier").0.len(), 8);
     fs::remove_dir_all(&snn).unwrap();
@@ -319,7 +456,8 @@ fn a_run_from_before_the_physics_key_resumes_on_mujoco_bitwise() {
     let (reference, old) = (scratch("pre-key-reference"), scratch("pre-key-old"));
     let o = tiny_pretrain(&reference, "swimmer-snn-bilinear-mi", "2", &["--set", "physics=mujoco"]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let o = tiny_pretrain(&old, "swimmer-snn-bilinear-mi", "2", &["--set", "physics=mujoco", "--set", "n_iterations=2"]);
+    let o =
+        tiny_pretrain(&old, "swimmer-snn-bilinear-mi", "2", &["--set", "physics=mujoco", "--set", "n_iterations=2"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let params = fs::read_to_string(old.join("params.json")).unwrap();
     let stripped: String = params
@@ -355,16 +493,35 @@ fn resume_refuses_a_foreign_or_broken_directory() {
 
 #[test]
 fn train_runs_flat_trpo_on_the_downstream_tasks() {
-    for (preset, obs_dim) in [("swimmer-maze0-com", 48), ("snake-maze2-trpo", 52), ("swimmer-gather-com", 28), ("snake-gather-benchmark-trpo", 32)] {
+    for (preset, obs_dim) in [
+        ("swimmer-maze0-com", 48),
+        ("snake-maze2-trpo", 52),
+        ("swimmer-gather-com", 28),
+        ("snake-gather-benchmark-trpo", 32),
+    ] {
         // (obs = robot ego obs + 2 × sensor bins.)
         let dir = scratch(preset);
-        let o = run(&["train", "--preset", preset, "--set", "batch_size=300", "--set", "max_path_length=100",
-            "--set", "n_iterations=2", "--visit-rollouts", "2", "--out", dir.to_str().unwrap()]);
+        let o = run(&[
+            "train",
+            "--preset",
+            preset,
+            "--set",
+            "batch_size=300",
+            "--set",
+            "max_path_length=100",
+            "--set",
+            "n_iterations=2",
+            "--visit-rollouts",
+            "2",
+            "--out",
+            dir.to_str().unwrap(),
+        ]);
         assert!(o.status.success(), "{preset}: {}", stderr(&o));
         let csv = fs::read_to_string(dir.join("progress.csv")).unwrap();
         assert!(csv.lines().next().unwrap().contains("SuccessRate"));
         assert_eq!(csv.lines().count(), 3, "{preset}: header + 2 rows");
-        let ck: serde_json::Value = serde_json::from_str(&fs::read_to_string(dir.join("checkpoint.json")).unwrap()).unwrap();
+        let ck: serde_json::Value =
+            serde_json::from_str(&fs::read_to_string(dir.join("checkpoint.json")).unwrap()).unwrap();
         assert_eq!(ck["obs_dim"], obs_dim, "{preset}");
         assert!(fs::read(dir.join("visitation.png")).unwrap().starts_with(b"\x89PNG"));
         fs::remove_dir_all(&dir).unwrap();
@@ -384,16 +541,47 @@ fn train_runs_flat_trpo_on_the_downstream_tasks() {
 /// A tiny pre-trained SNN (or flat policy) to use as skills.
 fn tiny_skills(name: &str, preset: &str) -> PathBuf {
     let dir = scratch(name);
-    let o = run(&["pretrain", "--preset", preset, "--set", "batch_size=400", "--set", "max_path_length=100",
-        "--set", "n_iterations=1", "--visit-rollouts", "2", "--out", dir.to_str().unwrap()]);
+    let o = run(&[
+        "pretrain",
+        "--preset",
+        preset,
+        "--set",
+        "batch_size=400",
+        "--set",
+        "max_path_length=100",
+        "--set",
+        "n_iterations=1",
+        "--visit-rollouts",
+        "2",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     dir
 }
 
 fn tiny_hier(out: &Path, preset: &str, skills: &Path, iterations: usize) -> Output {
-    run(&["hier", "--preset", preset, "--skills", skills.to_str().unwrap(), "--seed", "2",
-        "--set", "batch_size=400", "--set", "max_path_length=200", "--set", "switch_time=20",
-        "--set", &format!("n_iterations={iterations}"), "--visit-rollouts", "2", "--out", out.to_str().unwrap()])
+    run(&[
+        "hier",
+        "--preset",
+        preset,
+        "--skills",
+        skills.to_str().unwrap(),
+        "--seed",
+        "2",
+        "--set",
+        "batch_size=400",
+        "--set",
+        "max_path_length=200",
+        "--set",
+        "switch_time=20",
+        "--set",
+        &format!("n_iterations={iterations}"),
+        "--visit-rollouts",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ])
 }
 
 #[test]
@@ -405,10 +593,12 @@ fn hier_trains_a_manager_over_snn_and_multi_policy_skills() {
         assert!(o.status.success(), "{preset}: {}", stderr(&o));
         let rows = csv_without_timing(&dir.join("progress.csv"));
         assert_eq!(rows.len(), 2);
-        let ck: serde_json::Value = serde_json::from_str(&fs::read_to_string(dir.join("checkpoint.json")).unwrap()).unwrap();
+        let ck: serde_json::Value =
+            serde_json::from_str(&fs::read_to_string(dir.join("checkpoint.json")).unwrap()).unwrap();
         assert_eq!(ck["policy"]["kind"], "categorical");
         assert_eq!(ck["action_dim"], 6, "one choice per SNN latent");
-        let params: serde_json::Value = serde_json::from_str(&fs::read_to_string(dir.join("params.json")).unwrap()).unwrap();
+        let params: serde_json::Value =
+            serde_json::from_str(&fs::read_to_string(dir.join("params.json")).unwrap()).unwrap();
         assert!(params["skills"].as_str().unwrap().ends_with("hier-snn"));
         assert!(fs::read(dir.join("visitation.png")).unwrap().starts_with(b"\x89PNG"));
         assert!(String::from_utf8_lossy(&o.stdout).contains("skill choices:"));
@@ -431,23 +621,55 @@ fn hier_trains_a_manager_over_snn_and_multi_policy_skills() {
 
     // Multi-policy: two flat members trained by `multipolicy`, then a manager over them.
     let set = scratch("hier-multi");
-    let o = run(&["multipolicy", "--preset", "swimmer-trpo", "--k", "2", "--set", "batch_size=400",
-        "--set", "max_path_length=100", "--set", "n_iterations=1", "--out", set.to_str().unwrap()]);
+    let o = run(&[
+        "multipolicy",
+        "--preset",
+        "swimmer-trpo",
+        "--k",
+        "2",
+        "--set",
+        "batch_size=400",
+        "--set",
+        "max_path_length=100",
+        "--set",
+        "n_iterations=1",
+        "--out",
+        set.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let list: serde_json::Value = serde_json::from_str(&fs::read_to_string(set.join("skillset.json")).unwrap()).unwrap();
+    let list: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(set.join("skillset.json")).unwrap()).unwrap();
     assert_eq!(list["runs"], serde_json::json!(["policy0", "policy1"]));
-    let seed: serde_json::Value = serde_json::from_str(&fs::read_to_string(set.join("policy1/params.json")).unwrap()).unwrap();
+    let seed: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(set.join("policy1/params.json")).unwrap()).unwrap();
     assert_eq!(seed["config"]["seed"], 20, "seeds 10, 20, … as the released code");
     // Running it again trains nothing.
-    let o = run(&["multipolicy", "--preset", "swimmer-trpo", "--k", "2", "--set", "batch_size=400",
-        "--set", "max_path_length=100", "--set", "n_iterations=1", "--out", set.to_str().unwrap()]);
+    let o = run(&[
+        "multipolicy",
+        "--preset",
+        "swimmer-trpo",
+        "--k",
+        "2",
+        "--set",
+        "batch_size=400",
+        "--set",
+        "max_path_length=100",
+        "--set",
+        "n_iterations=1",
+        "--out",
+        set.to_str().unwrap(),
+    ]);
     assert!(o.status.success() && stderr(&o).contains("already trained"), "{}", stderr(&o));
     // The visitation plot of a skill set: every member's rollouts, a row per member.
     let png = set.join("members.png");
     let o = run(&["visit", set.to_str().unwrap(), "--rollouts", "4", "--steps", "50", "--out", png.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     let table = String::from_utf8_lossy(&o.stdout);
-    assert_eq!(table.lines().filter(|l| l.trim_start().starts_with(['0', '1']) && l.contains('°')).count(), 2, "{table}");
+    assert_eq!(
+        table.lines().filter(|l| l.trim_start().starts_with(['0', '1']) && l.contains('°')).count(),
+        2,
+        "{table}"
+    );
     assert!(table.contains("I(Z; C) grid estimate"), "{table}");
     assert!(fs::read(&png).unwrap().starts_with(b"\x89PNG"));
     // The exploration figure over a Multi-policy set.
@@ -457,7 +679,8 @@ fn hier_trains_a_manager_over_snn_and_multi_policy_skills() {
     let dir = scratch("hier-multi-run");
     let o = tiny_hier(&dir, "swimmer-maze1-hier", &set, 1);
     assert!(o.status.success(), "{}", stderr(&o));
-    let ck: serde_json::Value = serde_json::from_str(&fs::read_to_string(dir.join("checkpoint.json")).unwrap()).unwrap();
+    let ck: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(dir.join("checkpoint.json")).unwrap()).unwrap();
     assert_eq!(ck["action_dim"], 2);
     for d in [snn, set, dir] {
         fs::remove_dir_all(d).unwrap();
@@ -470,7 +693,9 @@ fn hier_refuses_skills_that_do_not_fit() {
     let flat = tiny_skills("hier-flat", "swimmer-trpo");
     let empty = scratch("hier-empty");
     fs::create_dir_all(&empty).unwrap();
-    for (skills, want) in [(&snake, "trained for robot `snake`"), (&flat, "holds a flat policy"), (&empty, "holds no skills")] {
+    for (skills, want) in
+        [(&snake, "trained for robot `snake`"), (&flat, "holds a flat policy"), (&empty, "holds no skills")]
+    {
         let out = scratch("hier-refused");
         let o = tiny_hier(&out, "swimmer-maze0-hier", skills, 1);
         assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
@@ -497,7 +722,10 @@ fn hier_resumes_bitwise() {
     let o = run(&["hier", "--resume", cut.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(csv_without_timing(&cut.join("progress.csv")), csv_without_timing(&full.join("progress.csv")));
-    assert_eq!(fs::read_to_string(cut.join("checkpoint.json")).unwrap(), fs::read_to_string(full.join("checkpoint.json")).unwrap());
+    assert_eq!(
+        fs::read_to_string(cut.join("checkpoint.json")).unwrap(),
+        fs::read_to_string(full.join("checkpoint.json")).unwrap()
+    );
     for d in [snn, full, cut] {
         fs::remove_dir_all(d).unwrap();
     }
@@ -519,15 +747,38 @@ fn bench_runs_every_case_on_a_tiny_budget() {
 fn plot_draws_mean_and_std_over_the_runs_of_each_variant() {
     let variant = scratch("plot-variant");
     for seed in ["1", "2"] {
-        let o = run(&["pretrain", "--preset", "swimmer-trpo", "--seed", seed, "--set", "batch_size=300",
-            "--set", "max_path_length=100", "--set", "n_iterations=3", "--visit-rollouts", "2",
-            "--out", variant.join(format!("seed{seed}")).to_str().unwrap()]);
+        let o = run(&[
+            "pretrain",
+            "--preset",
+            "swimmer-trpo",
+            "--seed",
+            seed,
+            "--set",
+            "batch_size=300",
+            "--set",
+            "max_path_length=100",
+            "--set",
+            "n_iterations=3",
+            "--visit-rollouts",
+            "2",
+            "--out",
+            variant.join(format!("seed{seed}")).to_str().unwrap(),
+        ]);
         assert!(o.status.success(), "{}", stderr(&o));
     }
     let single = variant.join("seed1");
     let out = variant.join("curves");
-    let o = run(&["plot", variant.to_str().unwrap(), single.to_str().unwrap(), "--key", "TrueAverageReturn",
-        "--x", "iterations", "--out", out.to_str().unwrap()]);
+    let o = run(&[
+        "plot",
+        variant.to_str().unwrap(),
+        single.to_str().unwrap(),
+        "--key",
+        "TrueAverageReturn",
+        "--x",
+        "iterations",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(text.contains("plot-variant: 2 run(s), 3 points"), "{text}");
@@ -566,21 +817,40 @@ fn unbase64(s: &str) -> Vec<u8> {
 fn report_embeds_every_figure_and_the_final_numbers() {
     let dir = scratch("report");
     for seed in ["1", "2"] {
-        let o = run(&["pretrain", "--preset", "swimmer-snn-bilinear-mi", "--seed", seed, "--set", "batch_size=300",
-            "--set", "max_path_length=100", "--set", "n_iterations=2", "--visit-rollouts", "6",
-            "--out", dir.join(format!("snn/seed{seed}")).to_str().unwrap()]);
+        let o = run(&[
+            "pretrain",
+            "--preset",
+            "swimmer-snn-bilinear-mi",
+            "--seed",
+            seed,
+            "--set",
+            "batch_size=300",
+            "--set",
+            "max_path_length=100",
+            "--set",
+            "n_iterations=2",
+            "--visit-rollouts",
+            "6",
+            "--out",
+            dir.join(format!("snn/seed{seed}")).to_str().unwrap(),
+        ]);
         assert!(o.status.success(), "{}", stderr(&o));
     }
     let o = run(&["report", dir.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(String::from_utf8_lossy(&o.stdout).contains("1 variants, 2 figures"), "{}", String::from_utf8_lossy(&o.stdout));
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("1 variants, 2 figures"),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
     let html = fs::read_to_string(dir.join("report.html")).unwrap();
     assert!(html.starts_with("<!DOCTYPE html>") && html.trim_end().ends_with("</html>"));
     assert!(
         html.contains("<td style=\"text-align:left\">swimmer-snn-bilinear-mi (batch_size=300, max_path_length=100, n_iterations=2)</td><td>2</td>"),
         "two seeds, one variant, named by its preset and overrides"
     );
-    let images: Vec<&str> = html.split("src=\"data:image/png;base64,").skip(1).map(|s| s.split('"').next().unwrap()).collect();
+    let images: Vec<&str> =
+        html.split("src=\"data:image/png;base64,").skip(1).map(|s| s.split('"').next().unwrap()).collect();
     assert_eq!(images.len(), 2);
     for (img, run_dir) in images.iter().zip(["snn/seed1", "snn/seed2"]) {
         assert_eq!(unbase64(img), fs::read(dir.join(run_dir).join("visitation.png")).unwrap(), "image embedded intact");

@@ -51,7 +51,8 @@ fn without_timing(csv: &[u8]) -> String {
     let s = String::from_utf8_lossy(csv);
     let mut lines = s.lines();
     let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let keep: Vec<usize> = (0..header.len()).filter(|&i| !["SampleTime", "UpdateTime", "Time"].contains(&header[i])).collect();
+    let keep: Vec<usize> =
+        (0..header.len()).filter(|&i| !["SampleTime", "UpdateTime", "Time"].contains(&header[i])).collect();
     std::iter::once(s.lines().next().unwrap_or("").to_string())
         .chain(lines.map(|l| {
             let c: Vec<&str> = l.split(',').collect();
@@ -70,8 +71,19 @@ fn list_names_every_row_of_spec_section_7() {
     // exploration, Maze 0, Maze 1, Mazes 2+3, Gather, Gather benchmark, Snake, switch time, seed
     // impact, Ant.
     for name in [
-        "pretrain-grid", "skill-claim", "six-policies", "exploration", "maze0", "maze1", "maze2-3", "gather",
-        "gather-benchmark", "snake", "switch-time", "seed-impact", "ant",
+        "pretrain-grid",
+        "skill-claim",
+        "six-policies",
+        "exploration",
+        "maze0",
+        "maze1",
+        "maze2-3",
+        "gather",
+        "gather-benchmark",
+        "snake",
+        "switch-time",
+        "seed-impact",
+        "ant",
     ] {
         assert!(s.lines().any(|l| l.split_whitespace().next() == Some(name)), "{name} missing from:\n{s}");
     }
@@ -82,13 +94,20 @@ fn tiny_experiments_run_end_to_end_and_draw_every_figure() {
     let root = scratch("tiny");
     // (experiment, figures it draws): every job kind (pretrain, multipolicy, explore, hier, train)
     // and every figure kind (visitation, exploration, learning curves, hierarchy rollouts).
-    for (name, figures) in [("pretrain-grid", 8), ("six-policies", 1), ("exploration", 4), ("ant", 4), ("gather-benchmark", 3)] {
+    for (name, figures) in
+        [("pretrain-grid", 8), ("six-policies", 1), ("exploration", 4), ("ant", 4), ("gather-benchmark", 3)]
+    {
         let o = experiment(name, TINY, &root, &["--jobs", "2", "--threads", "1"]);
         let out = text(&o);
         assert!(o.status.success(), "{name}: {out}");
         assert!(out.contains("expected") && out.contains("robot steps to run"), "{name} prints its plan: {out}");
         let dir = root.join(name);
-        let pngs: Vec<PathBuf> = fs::read_dir(&dir).unwrap().flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|x| x == "png")).collect();
+        let pngs: Vec<PathBuf> = fs::read_dir(&dir)
+            .unwrap()
+            .flatten()
+            .map(|e| e.path())
+            .filter(|p| p.extension().is_some_and(|x| x == "png"))
+            .collect();
         assert_eq!(pngs.len(), figures, "{name}: {pngs:?}");
         for p in &pngs {
             let bytes = fs::read(p).unwrap();
@@ -96,7 +115,10 @@ fn tiny_experiments_run_end_to_end_and_draw_every_figure() {
         }
         let summary = fs::read_to_string(dir.join("summary.md")).unwrap();
         assert!(summary.contains("Paper's claim"), "{summary}");
-        assert!(!summary.contains("not trained yet") && !summary.contains("Unfinished"), "{name}: every job finished: {summary}");
+        assert!(
+            !summary.contains("not trained yet") && !summary.contains("Unfinished"),
+            "{name}: every job finished: {summary}"
+        );
         let html = fs::read_to_string(dir.join("report.html")).unwrap();
         assert_eq!(html.matches("<img").count(), figures, "{name}: the report embeds every figure");
         assert!(html.contains("Summary"), "the report carries the summary");
@@ -136,7 +158,11 @@ fn killed_experiment_resumes_to_the_same_runs() {
         tree(&root.join("runs"), &|p| p.extension().is_some_and(|x| x == "png" || x == "tmp"))
             .into_iter()
             .map(|(p, b)| {
-                let t = if p.ends_with("progress.csv") { without_timing(&b) } else { String::from_utf8_lossy(&b).into_owned() };
+                let t = if p.ends_with("progress.csv") {
+                    without_timing(&b)
+                } else {
+                    String::from_utf8_lossy(&b).into_owned()
+                };
                 (p, t)
             })
             .collect()
@@ -162,7 +188,14 @@ fn killed_experiment_resumes_to_the_same_runs() {
     let o = experiment("skill-claim", "0.0001", &root, &["--jobs", "2", "--threads", "1"]);
     assert!(o.status.success(), "{}", text(&o));
     assert_eq!(comparable(&root), want, "resumed runs equal the uninterrupted ones");
-    assert_eq!(fs::read_to_string(root.join("skill-claim/summary.md")).unwrap().lines().filter(|l| l.contains("I(Z;C)")).count(), 10);
+    assert_eq!(
+        fs::read_to_string(root.join("skill-claim/summary.md"))
+            .unwrap()
+            .lines()
+            .filter(|l| l.contains("I(Z;C)"))
+            .count(),
+        10
+    );
     fs::remove_dir_all(&root).unwrap();
     fs::remove_dir_all(&reference).unwrap();
 }
@@ -186,7 +219,11 @@ fn bad_experiment_input_is_a_clear_error() {
     fs::write(root.join(".lock"), std::process::id().to_string()).unwrap();
     let o = experiment("six-policies", TINY, &root, &[]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
-    assert!(text(&o).contains(&format!("another `snn4hrl experiment` (pid {}) is using", std::process::id())), "{}", text(&o));
+    assert!(
+        text(&o).contains(&format!("another `snn4hrl experiment` (pid {}) is using", std::process::id())),
+        "{}",
+        text(&o)
+    );
     assert!(!root.join("runs").exists(), "nothing ran");
     // A lock left by a killed runner is taken over (pid 0 is never a user process).
     fs::write(root.join(".lock"), "0").unwrap();
@@ -195,7 +232,12 @@ fn bad_experiment_input_is_a_clear_error() {
     let before = tree(&root, &|_| false);
     let o = experiment("six-policies", "0.000004", &root, &[]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
-    assert!(text(&o).contains("was made with other settings (n_iterations") || text(&o).contains("was made with other settings (batch_size"), "{}", text(&o));
+    assert!(
+        text(&o).contains("was made with other settings (n_iterations")
+            || text(&o).contains("was made with other settings (batch_size"),
+        "{}",
+        text(&o)
+    );
     assert_eq!(tree(&root, &|_| false), before, "nothing changed");
     fs::remove_dir_all(&root).unwrap();
 }

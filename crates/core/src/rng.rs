@@ -115,14 +115,18 @@ mod tests {
 
     #[test]
     fn streams_are_reproducible_and_distinct() {
-        let a: Vec<u64> = (0..4).map({
-            let mut r = Rng::stream(&[1, 2, 3]);
-            move |_| r.next_u64()
-        }).collect();
-        let b: Vec<u64> = (0..4).map({
-            let mut r = Rng::stream(&[1, 2, 3]);
-            move |_| r.next_u64()
-        }).collect();
+        let a: Vec<u64> = (0..4)
+            .map({
+                let mut r = Rng::stream(&[1, 2, 3]);
+                move |_| r.next_u64()
+            })
+            .collect();
+        let b: Vec<u64> = (0..4)
+            .map({
+                let mut r = Rng::stream(&[1, 2, 3]);
+                move |_| r.next_u64()
+            })
+            .collect();
         let c = Rng::stream(&[1, 2, 4]).next_u64();
         let d = Rng::stream(&[1, 3, 2]).next_u64();
         assert_eq!(a, b);

@@ -95,8 +95,11 @@ impl SubstepCounts {
             (self.out_of_range, "out of range (MuJoCo)"),
             (self.mujoco, "MuJoCo"),
         ];
-        let shares: Vec<String> =
-            parts.iter().filter(|(n, _)| *n > 0).map(|(n, what)| format!("{:.2} % {what}", 100.0 * *n as f64 / total)).collect();
+        let shares: Vec<String> = parts
+            .iter()
+            .filter(|(n, _)| *n > 0)
+            .map(|(n, what)| format!("{:.2} % {what}", 100.0 * *n as f64 / total))
+            .collect();
         format!("{} substeps: {}", self.total(), shares.join(", "))
     }
 }
@@ -116,7 +119,10 @@ impl PlanarStepper {
     pub(crate) fn new(model: &MjModel) -> Result<Self, EnvError> {
         let planar = PlanarModel::from_mujoco(model).map_err(EnvError::Planar)?;
         let (nq, nv) = (model.ffi().nq as usize, model.ffi().nv as usize);
-        Ok(PlanarStepper { solver: PlanarSolver::new(Arc::new(planar)), qpos: vec![0.0; nq], qvel: vec![0.0; nv],
+        Ok(PlanarStepper {
+            solver: PlanarSolver::new(Arc::new(planar)),
+            qpos: vec![0.0; nq],
+            qvel: vec![0.0; nv],
             ctrl: vec![0.0; model.ffi().nu as usize],
             last_planar: false,
         })

@@ -49,7 +49,8 @@ impl Sim {
             Physics::Planar => Some(PlanarStepper::new(&model)?),
         };
         let start_qpos = start_qpos.unwrap_or_else(|| model.qpos0().to_vec());
-        let (ctrl_low, ctrl_high): (Vec<f64>, Vec<f64>) = model.actuator_ctrlrange().iter().map(|r| (r[0], r[1])).unzip();
+        let (ctrl_low, ctrl_high): (Vec<f64>, Vec<f64>) =
+            model.actuator_ctrlrange().iter().map(|r| (r[0], r[1])).unzip();
         let ctrl = vec![0.0; ctrl_low.len()];
         let mut data = MjData::new(model);
         data.qpos_mut().copy_from_slice(&start_qpos);

@@ -6,7 +6,9 @@ use std::sync::Arc;
 use mujoco_rs::prelude::MjModel;
 use snn4hrl_core::{Env, Rng, Step};
 
-use crate::{EnvError, GatherConfig, GatherEnv, MazeConfig, MazeEnv, ObservationKind, PretrainConfig, PretrainEnv, Robot};
+use crate::{
+    EnvError, GatherConfig, GatherEnv, MazeConfig, MazeEnv, ObservationKind, PretrainConfig, PretrainEnv, Robot,
+};
 
 /// Which task, with its settings.
 #[derive(Clone, Copy, Debug, PartialEq)]

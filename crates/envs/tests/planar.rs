@@ -6,7 +6,9 @@ use std::sync::Arc;
 use mujoco_rs::prelude::{MjData, MjModel};
 use snn4hrl_core::{Env, Rng};
 use snn4hrl_envs::planar::{Handoff, PlanarModel, PlanarSolver, Substep};
-use snn4hrl_envs::{GatherConfig, MazeConfig, MazeEnv, MazeId, Physics, PretrainConfig, PretrainEnv, Robot, TaskConfig};
+use snn4hrl_envs::{
+    GatherConfig, MazeConfig, MazeEnv, MazeId, Physics, PretrainConfig, PretrainEnv, Robot, TaskConfig,
+};
 
 /// `max |a − b| ≤ tol · max(‖b‖∞, 1)`, with a message naming what differs.
 fn assert_close(what: &str, a: &[f64], b: &[f64], tol: f64) {
@@ -102,9 +104,16 @@ fn one_substep_matches_mujoco_from_random_states_on_every_model() {
         // Decisive: both kinds of substep were compared, many times, and few limit substeps
         // went to MuJoCo.
         let count = |k: Substep| seen.get(&k).copied().unwrap_or(0);
-        let (smooth, limit, handed) = (count(Substep::Smooth), count(Substep::Limit), count(Substep::Handoff(Handoff::Limit)));
-        assert!(smooth >= 20 && limit >= 200, "{name}: only {smooth} smooth and {limit} limit substeps compared ({seen:?})");
-        assert!(handed * 10 <= limit, "{name}: {handed} limit substeps went to MuJoCo against {limit} solved ({seen:?})");
+        let (smooth, limit, handed) =
+            (count(Substep::Smooth), count(Substep::Limit), count(Substep::Handoff(Handoff::Limit)));
+        assert!(
+            smooth >= 20 && limit >= 200,
+            "{name}: only {smooth} smooth and {limit} limit substeps compared ({seen:?})"
+        );
+        assert!(
+            handed * 10 <= limit,
+            "{name}: {handed} limit substeps went to MuJoCo against {limit} solved ({seen:?})"
+        );
     }
 }
 
@@ -226,7 +235,9 @@ fn a_snake_whose_limit_set_changes_within_the_solve_goes_to_mujoco() {
     let mut rng = Rng::new(3);
     let (mut handed, mut kept) = (0, 0);
     for t in 0..20_000 {
-        let ctrl: Vec<f64> = (0..4).map(|i| 50.0 * ((t / 3000) as f64 * 1.3 + 0.5 * i as f64).sin().signum() + 20.0 * rng.normal()).collect();
+        let ctrl: Vec<f64> = (0..4)
+            .map(|i| 50.0 * ((t / 3000) as f64 * 1.3 + 0.5 * i as f64).sin().signum() + 20.0 * rng.normal())
+            .collect();
         data.ctrl_mut().copy_from_slice(&ctrl);
         data.forward();
         let (q, v) = (data.qpos().to_vec(), data.qvel().to_vec());
@@ -247,7 +258,10 @@ fn a_snake_whose_limit_set_changes_within_the_solve_goes_to_mujoco() {
 fn armature_damping_and_stiffness_follow_mujoco() {
     // With damping the solver forms the mass matrix (implicit damping needs it); without, it
     // runs the articulated-body algorithm, where armature enters each joint's D.
-    for joint in [r#"<joint armature="0.3" damping="2" stiffness="40"/>"#, r#"<joint armature="0.3" damping="0" stiffness="40"/>"#] {
+    for joint in [
+        r#"<joint armature="0.3" damping="2" stiffness="40"/>"#,
+        r#"<joint armature="0.3" damping="0" stiffness="40"/>"#,
+    ] {
         let xml = Robot::Swimmer
             .mjcf()
             .replace(r#"<joint armature="0" damping="0" stiffness="0"/>"#, joint)
@@ -287,13 +301,43 @@ fn models_it_cannot_reproduce_are_refused_with_what_they_lack() {
     let cases = [
         (swimmer.replace(r#"integrator="Euler""#, r#"integrator="RK4""#), "integrator is not Euler"),
         (swimmer.replace(r#"viscosity="0.1""#, r#"viscosity="0.1" wind="1 0 0""#), "wind"),
-        (swimmer.replace(r#"name="mid_geom" type="capsule""#, r#"name="mid_geom" fluidshape="ellipsoid" type="capsule""#), "ellipsoid"),
-        (swimmer.replace(r#"name="rot3" type="hinge" axis="0 0 1""#, r#"name="rot3" type="hinge" axis="0 1 0""#), "`rot3` does not turn about the z axis"),
-        (swimmer.replace(r#"<joint name="rot3" type="hinge" axis="0 0 1" pos="0 0 0" range="-100 100"/>"#, r#"<joint name="rot3" type="ball" pos="0 0 0"/>"#).replace(r#"<motor joint="rot3" ctrlrange="-50 50" gear="1"/>"#, ""), "`rot3` is a"),
-        (swimmer.replace("<actuator>", r#"<tendon><fixed name="t"><joint joint="rot2" coef="1"/></fixed></tendon><actuator>"#), "tendons"),
-        (swimmer.replace(r#"<motor joint="rot3" ctrlrange="-50 50" gear="1"/>"#, r#"<position joint="rot3" kp="10"/>"#), "not a fixed-gain motor"),
+        (
+            swimmer.replace(
+                r#"name="mid_geom" type="capsule""#,
+                r#"name="mid_geom" fluidshape="ellipsoid" type="capsule""#,
+            ),
+            "ellipsoid",
+        ),
+        (
+            swimmer.replace(r#"name="rot3" type="hinge" axis="0 0 1""#, r#"name="rot3" type="hinge" axis="0 1 0""#),
+            "`rot3` does not turn about the z axis",
+        ),
+        (
+            swimmer
+                .replace(
+                    r#"<joint name="rot3" type="hinge" axis="0 0 1" pos="0 0 0" range="-100 100"/>"#,
+                    r#"<joint name="rot3" type="ball" pos="0 0 0"/>"#,
+                )
+                .replace(r#"<motor joint="rot3" ctrlrange="-50 50" gear="1"/>"#, ""),
+            "`rot3` is a",
+        ),
+        (
+            swimmer.replace(
+                "<actuator>",
+                r#"<tendon><fixed name="t"><joint joint="rot2" coef="1"/></fixed></tendon><actuator>"#,
+            ),
+            "tendons",
+        ),
+        (
+            swimmer
+                .replace(r#"<motor joint="rot3" ctrlrange="-50 50" gear="1"/>"#, r#"<position joint="rot3" kp="10"/>"#),
+            "not a fixed-gain motor",
+        ),
         (swimmer.replace("</actuator>", r#"</actuator><sensor><jointpos joint="rot2"/></sensor>"#), "sensors"),
-        (swimmer.replace(r#"<flag warmstart="disable"/>"#, r#"<flag warmstart="disable" energy="enable"/>"#), "enabled option flags"),
+        (
+            swimmer.replace(r#"<flag warmstart="disable"/>"#, r#"<flag warmstart="disable" energy="enable"/>"#),
+            "enabled option flags",
+        ),
     ];
     for (xml, want) in cases {
         let message = refusal(&xml);
@@ -302,7 +346,9 @@ fn models_it_cannot_reproduce_are_refused_with_what_they_lack() {
     // Solver settings where MuJoCo's Newton iterations may stop short of the optimum (a loose
     // tolerance, a warm start): the model is accepted, but its limit substeps go to MuJoCo.
     let beyond_limit = [0.0, 0.0, 0.3, 1.9, -0.2];
-    for (from, to) in [(r#"iterations="1000""#, r#"iterations="1000" tolerance="1e-2""#), (r#"<flag warmstart="disable"/>"#, "")] {
+    for (from, to) in
+        [(r#"iterations="1000""#, r#"iterations="1000" tolerance="1e-2""#), (r#"<flag warmstart="disable"/>"#, "")]
+    {
         let model = MjModel::from_xml_string(&swimmer.replace(from, to)).unwrap();
         let mut solver = PlanarSolver::new(Arc::new(PlanarModel::from_mujoco(&model).unwrap()));
         assert_eq!(solver.forward(&beyond_limit, &[0.0; 5], &[10.0, 10.0]), Substep::Handoff(Handoff::Limit), "{to}");

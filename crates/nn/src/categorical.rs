@@ -51,7 +51,14 @@ impl CategoricalPolicy {
     }
 
     /// Samples a choice for one input; `logits` is a work buffer of length K.
-    pub fn sample(&self, params: &[f64], input: &[f64], rng: &mut Rng, scratch: &mut MlpScratch, logits: &mut [f64]) -> usize {
+    pub fn sample(
+        &self,
+        params: &[f64],
+        input: &[f64],
+        rng: &mut Rng,
+        scratch: &mut MlpScratch,
+        logits: &mut [f64],
+    ) -> usize {
         self.mlp.forward_one(params, input, scratch, logits);
         rng.categorical(&probabilities(logits))
     }

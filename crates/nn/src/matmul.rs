@@ -3,17 +3,7 @@
 
 /// `C ← A·B + beta·C` where `A` is `m × k`, `B` is `k × n`, `C` is `m × n`, all row-major.
 /// `a_t` / `b_t` say that the stored matrix is the transpose (`k × m` / `n × k`).
-pub(crate) fn gemm(
-    m: usize,
-    k: usize,
-    n: usize,
-    a: &[f64],
-    a_t: bool,
-    b: &[f64],
-    b_t: bool,
-    beta: f64,
-    c: &mut [f64],
-) {
+pub(crate) fn gemm(m: usize, k: usize, n: usize, a: &[f64], a_t: bool, b: &[f64], b_t: bool, beta: f64, c: &mut [f64]) {
     assert!(a.len() >= m * k && b.len() >= k * n && c.len() >= m * n, "gemm: buffer too small");
     if m == 0 || n == 0 {
         return;
@@ -24,7 +14,20 @@ pub(crate) fn gemm(
     // A spans m·k elements in either layout, B spans k·n, C spans m·n with rsc = n, csc = 1.
     unsafe {
         matrixmultiply::dgemm(
-            m, k, n, 1.0, a.as_ptr(), rsa, csa, b.as_ptr(), rsb, csb, beta, c.as_mut_ptr(), n as isize, 1,
+            m,
+            k,
+            n,
+            1.0,
+            a.as_ptr(),
+            rsa,
+            csa,
+            b.as_ptr(),
+            rsb,
+            csb,
+            beta,
+            c.as_mut_ptr(),
+            n as isize,
+            1,
         );
     }
 }

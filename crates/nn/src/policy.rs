@@ -314,8 +314,16 @@ mod tests {
 
     #[test]
     fn sparse_inputs_equal_dense_inputs() {
-        for (integration, k) in [(LatentIntegration::None, 0), (LatentIntegration::Concat, 3), (LatentIntegration::Bilinear, 3)] {
-            let p = GaussianPolicy::new(PolicySpec { obs_dim: 2, action_dim: 1, hidden: vec![4], latent_dim: k, integration });
+        for (integration, k) in
+            [(LatentIntegration::None, 0), (LatentIntegration::Concat, 3), (LatentIntegration::Bilinear, 3)]
+        {
+            let p = GaussianPolicy::new(PolicySpec {
+                obs_dim: 2,
+                action_dim: 1,
+                hidden: vec![4],
+                latent_dim: k,
+                integration,
+            });
             let obs = [1.0, -2.0, 0.5, 3.0];
             let lat = [2, 0];
             let mut dense = Vec::new();

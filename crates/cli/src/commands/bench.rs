@@ -136,7 +136,8 @@ pub fn run(args: Args) -> Result<()> {
         }
         // The yardstick: how far MuJoCo's own replay lands once each start velocity is nudged
         // by 1e-15 (what the dynamics make of a rounding-sized difference over these paths).
-        let ((_, (own, _)), (_, (nudged, _))) = (replay(&mujoco, 1, &batch, true, 0.0)?, replay(&mujoco, 1, &batch, true, 1e-15)?);
+        let ((_, (own, _)), (_, (nudged, _))) =
+            (replay(&mujoco, 1, &batch, true, 0.0)?, replay(&mujoco, 1, &batch, true, 1e-15)?);
         notes.push(format!(
             "{robot}: {} (untrained SNN); final CoMs of the MuJoCo replay within {worst:.1e} of the planar paths; of MuJoCo with each start velocity nudged by 1e-15, within {:.1e} of MuJoCo",
             substeps.summary(),
@@ -151,9 +152,10 @@ pub fn run(args: Args) -> Result<()> {
     let mut config = preset.clone();
     config.batch_size = args.steps;
     println!("\n2. {} on each physics   [env steps/s; seconds per iteration]", args.preset);
-    println!("physics  threads  (a) raw physics  (b) sampling  (c) TRPO iterations  (b)/(a)  (c)/(a)  sample s  update s");
-    let physics: Vec<&str> =
-        if preset.robot == "ant" { vec!["mujoco"] } else { vec!["mujoco", "planar"] };
+    println!(
+        "physics  threads  (a) raw physics  (b) sampling  (c) TRPO iterations  (b)/(a)  (c)/(a)  sample s  update s"
+    );
+    let physics: Vec<&str> = if preset.robot == "ant" { vec!["mujoco"] } else { vec!["mujoco", "planar"] };
     let resolved: Vec<Resolved> = physics.iter().map(|p| on(&config, p)).collect::<Result<_>>()?;
     // rows[physics][thread count] = (a, b, c, sample s, update s)
     let mut rows = vec![Vec::new(); physics.len()];
@@ -164,7 +166,9 @@ pub fn run(args: Args) -> Result<()> {
                 let sampled = sampling(r, t)?;
                 let raw = replay(r, t, &sampled.1, true, 0.0)?;
                 if max_gap(&raw.1.0, &path_ends(&sampled.1)) != 0.0 {
-                    anyhow::bail!("the raw-physics replay did not reproduce the sampled trajectories; (a) would not measure the same work");
+                    anyhow::bail!(
+                        "the raw-physics replay did not reproduce the sampled trajectories; (a) would not measure the same work"
+                    );
                 }
                 b.offer((sampled.0, ()));
                 a.offer((raw.0, ()));
@@ -173,7 +177,12 @@ pub fn run(args: Args) -> Result<()> {
         }
         for (i, (a, b, c)) in best.into_iter().enumerate() {
             let ((a, _), (b, _), (c, (sample, update))) = (a.get(), b.get(), c.get());
-            println!("{:<8} {t:>7}  {a:>15.0}  {b:>12.0}  {c:>19.0}  {:>7.3}  {:>7.3}  {sample:>8.3}  {update:>8.3}", physics[i], b / a, c / a);
+            println!(
+                "{:<8} {t:>7}  {a:>15.0}  {b:>12.0}  {c:>19.0}  {:>7.3}  {:>7.3}  {sample:>8.3}  {update:>8.3}",
+                physics[i],
+                b / a,
+                c / a
+            );
             rows[i].push((t, a, b, c));
         }
     }
@@ -191,7 +200,13 @@ pub fn run(args: Args) -> Result<()> {
     }
     if let [m, p] = rows.as_slice() {
         for (rm, rp) in m.iter().zip(p) {
-            println!("  planar/MuJoCo at {} thread(s): (a) {:.2}×  (b) {:.2}×  (c) {:.2}×", rm.0, rp.1 / rm.1, rp.2 / rm.2, rp.3 / rm.3);
+            println!(
+                "  planar/MuJoCo at {} thread(s): (a) {:.2}×  (b) {:.2}×  (c) {:.2}×",
+                rm.0,
+                rp.1 / rm.1,
+                rp.2 / rm.2,
+                rp.3 / rm.3
+            );
         }
     }
     for s in scaling {
@@ -204,14 +219,21 @@ pub fn run(args: Args) -> Result<()> {
             // The downstream presets are the Swimmer's.
             let robot = snn4hrl_envs::Robot::Swimmer;
             let obs_dim = robot.obs_dim(snn4hrl_envs::ObservationKind::Ego);
-            let spec = PolicySpec { obs_dim, action_dim: robot.nu(), hidden: vec![32, 32], latent_dim: 6, integration: LatentIntegration::Bilinear };
+            let spec = PolicySpec {
+                obs_dim,
+                action_dim: robot.nu(),
+                hidden: vec![32, 32],
+                latent_dim: 6,
+                integration: LatentIntegration::Bilinear,
+            };
             let snn = GaussianPolicy::new(spec);
             let params = snn.init_params(&mut Rng::new(1));
             SkillSet::Snn { policy: snn, params }
         }
     };
     let skills = Arc::new(skills);
-    let which = args.skills.as_ref().map(|d| format!("skills of {}", d.display())).unwrap_or_else(|| "an untrained SNN".into());
+    let which =
+        args.skills.as_ref().map(|d| format!("skills of {}", d.display())).unwrap_or_else(|| "an untrained SNN".into());
     println!("\n3. downstream, hierarchy sampling, an untrained manager over {which}   [robot steps/s]");
     println!("preset                 physics  threads  (a') raw physics  (d) hierarchy sampling  (d)/(a')");
     for preset in ["swimmer-maze0-hier", "swimmer-gather-hier"] {
@@ -235,7 +257,11 @@ pub fn run(args: Args) -> Result<()> {
                 if i == 1 {
                     substeps = c;
                 }
-                println!("{preset:<22} {:<8} {t:>7}  {raw:>16.0}  {d:>22.0}  {:>8.3}", ["mujoco", "planar"][i], d / raw);
+                println!(
+                    "{preset:<22} {:<8} {t:>7}  {raw:>16.0}  {d:>22.0}  {:>8.3}",
+                    ["mujoco", "planar"][i],
+                    d / raw
+                );
                 rates[i] = d;
             }
             ratios.push(format!("{:.2}× at {t} thread(s)", rates[1] / rates[0]));
@@ -255,7 +281,13 @@ type WorkerEnds = (Vec<(usize, [f64; 2])>, SubstepCounts);
 /// joint-limit substep of the planar path to MuJoCo; `nudge` is added to the first velocity of
 /// every start state. Returns steps/s, the final CoM of every path (in path order) and the
 /// substeps taken.
-fn replay(resolved: &Resolved, threads: usize, batch: &Batch, native_limits: bool, nudge: f64) -> Result<(f64, Replayed)> {
+fn replay(
+    resolved: &Resolved,
+    threads: usize,
+    batch: &Batch,
+    native_limits: bool,
+    nudge: f64,
+) -> Result<(f64, Replayed)> {
     let TaskConfig::Pretrain(task) = resolved.task else {
         return Err(InputError::new("bench measures the pre-training task; choose a pretrain preset").into());
     };
@@ -328,7 +360,6 @@ fn max_gap(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
     a.iter().zip(b).fold(0.0f64, |m, (x, y)| m.max((x[0] - y[0]).abs()).max((x[1] - y[1]).abs()))
 }
 
-
 /// (b): the first batch of a fresh run, timed.
 fn sampling(resolved: &Resolved, threads: usize) -> Result<(f64, Batch)> {
     let mut trainer = setup::trainer(resolved, threads)?;
@@ -360,7 +391,13 @@ const DOWNSTREAM_PATH: usize = 2500;
 
 /// (d) and (a′) for a resolved `*-hier` preset with switch time `t`: returns hierarchy steps/s,
 /// and raw steps/s, whether the replay matched, and the hierarchy's substeps.
-fn downstream(resolved: &Resolved, skills: &Arc<SkillSet>, t: usize, threads: usize, steps: usize) -> Result<(f64, (f64, bool, SubstepCounts))> {
+fn downstream(
+    resolved: &Resolved,
+    skills: &Arc<SkillSet>,
+    t: usize,
+    threads: usize,
+    steps: usize,
+) -> Result<(f64, (f64, bool, SubstepCounts))> {
     let robot = resolved.robot;
     let ego = robot.obs_dim(snn4hrl_envs::ObservationKind::Ego);
     let k = skills.num_skills();
@@ -383,7 +420,8 @@ fn downstream(resolved: &Resolved, skills: &Arc<SkillSet>, t: usize, threads: us
                 s.spawn(move || {
                     env.record_actions();
                     let mut scratch = Default::default();
-                    let (mut obs, mut next, mut choice) = (vec![0.0; env.obs_dim()], vec![0.0; env.obs_dim()], vec![0.0; k]);
+                    let (mut obs, mut next, mut choice) =
+                        (vec![0.0; env.obs_dim()], vec![0.0; env.obs_dim()], vec![0.0; k]);
                     let mut out = Vec::new();
                     for p in (w..n_paths).step_by(threads) {
                         let mut rng = path_rng(1, 0, p as u64);

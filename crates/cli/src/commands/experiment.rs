@@ -76,12 +76,15 @@ pub fn run(args: Args) -> Result<()> {
         Some(t) => setup::threads(Some(t))?,
         None => (cores / args.jobs).max(1),
     };
-    let root = args.out.clone().unwrap_or_else(|| PathBuf::from(if args.scale == 1.0 { "experiments".into() } else { format!("experiments-scale{}", args.scale) }));
+    let root = args.out.clone().unwrap_or_else(|| {
+        PathBuf::from(if args.scale == 1.0 { "experiments".into() } else { format!("experiments-scale{}", args.scale) })
+    });
     // One runner per root (a dry run only reads).
     let _lock = if args.dry_run {
         None
     } else {
-        std::fs::create_dir_all(&root).map_err(|e| InputError::new(format!("cannot create the output root {}: {e}", root.display())))?;
+        std::fs::create_dir_all(&root)
+            .map_err(|e| InputError::new(format!("cannot create the output root {}: {e}", root.display())))?;
         Some(runner::RootLock::take(&root)?)
     };
     let plan = Plan::new(&experiment, &root, args.scale)?;
@@ -103,7 +106,14 @@ pub fn run(args: Args) -> Result<()> {
             Status::Partial(done) => format!("{:.0} % done", 100.0 * done as f64 / p.steps.max(1) as f64),
             Status::Finished => "finished".to_string(),
         };
-        println!("{:<44} {:<12} {:>12} {:>10} {:>10}", p.job.id, what, p.steps, status, if p.remaining() > 0 { human(*s) } else { "–".into() });
+        println!(
+            "{:<44} {:<12} {:>12} {:>10} {:>10}",
+            p.job.id,
+            what,
+            p.steps,
+            status,
+            if p.remaining() > 0 { human(*s) } else { "–".into() }
+        );
     }
     let remaining: u64 = plan.jobs.iter().map(|p| p.remaining()).sum();
     let finished = plan.jobs.iter().filter(|p| p.status == Status::Finished).count();
@@ -135,7 +145,11 @@ pub fn run(args: Args) -> Result<()> {
         for f in &failures {
             eprintln!("failed: {} — {} (log: {})", f.id, f.reason, f.log.display());
         }
-        anyhow::bail!("{} of {} jobs did not finish; run the same command again to retry them", failures.len(), plan.jobs.len());
+        anyhow::bail!(
+            "{} of {} jobs did not finish; run the same command again to retry them",
+            failures.len(),
+            plan.jobs.len()
+        );
     }
     Ok(())
 }

@@ -11,9 +11,9 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
+use snn4hrl_algo::sampler::GaussianScratch;
 use snn4hrl_core::{Env, Rng};
 use snn4hrl_envs::{PretrainConfig, Robot, TaskConfig};
-use snn4hrl_algo::sampler::GaussianScratch;
 
 use crate::error::InputError;
 use crate::plot::{self, ColouredPath};
@@ -59,15 +59,18 @@ pub fn run(args: Args) -> Result<()> {
     let (robot, skills, out, label) = match &args.skills {
         Some(dir) => {
             let loaded = skills::load(dir)?;
-            let robot: Robot = loaded.robot.parse().map_err(|e: snn4hrl_envs::EnvError| InputError::new(e.to_string()))?;
+            let robot: Robot =
+                loaded.robot.parse().map_err(|e: snn4hrl_envs::EnvError| InputError::new(e.to_string()))?;
             let out = args.out.clone().unwrap_or_else(|| dir.join("explore.png"));
             let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
             let label = format!("random manager over {} {name} (T = {})", loaded.kind, args.switch_time);
             (robot, Some(loaded.set), out, label)
         }
         None => {
-            let robot: Robot = args.robot.parse().map_err(|e: snn4hrl_envs::EnvError| InputError::new(e.to_string()))?;
-            let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("explore-gaussian-{}.png", robot.name())));
+            let robot: Robot =
+                args.robot.parse().map_err(|e: snn4hrl_envs::EnvError| InputError::new(e.to_string()))?;
+            let out =
+                args.out.clone().unwrap_or_else(|| PathBuf::from(format!("explore-gaussian-{}.png", robot.name())));
             (robot, None, out, "Gaussian actions μ = 0, Σ = I".to_string())
         }
     };
@@ -87,7 +90,10 @@ pub fn run(args: Args) -> Result<()> {
     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
     let mut skill = 0;
     let bar = indicatif::ProgressBar::new(args.steps as u64);
-    bar.set_style(indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} steps | {per_sec} | ETA {eta}").expect("template"));
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} steps | {per_sec} | ETA {eta}")
+            .expect("template"),
+    );
     for t in 0..args.steps {
         if t % args.switch_time == 0 {
             if let Some(set) = &skills {

@@ -14,8 +14,8 @@ use std::sync::Arc;
 
 use anyhow::Result;
 use snn4hrl_algo::hierarchy::{HierarchicalEnv, SkillSet};
-use snn4hrl_algo::trainable::TrainablePolicy;
 use snn4hrl_algo::sampler::{LatentChoice, PathPolicy, path_rng};
+use snn4hrl_algo::trainable::TrainablePolicy;
 use snn4hrl_algo::{Trainer, TrainerConfig};
 use snn4hrl_core::Env;
 use snn4hrl_envs::{ObservationKind, TaskEnv};
@@ -62,7 +62,12 @@ fn check(config: &ExperimentConfig) -> Result<(), InputError> {
 }
 
 /// `threads` task environments seen through the skills in `skills_dir`; also the skill kind.
-fn hier_envs(resolved: &Resolved, config: &ExperimentConfig, skills_dir: &Path, threads: usize) -> Result<(Vec<HierarchicalEnv<TaskEnv>>, &'static str)> {
+fn hier_envs(
+    resolved: &Resolved,
+    config: &ExperimentConfig,
+    skills_dir: &Path,
+    threads: usize,
+) -> Result<(Vec<HierarchicalEnv<TaskEnv>>, &'static str)> {
     let loaded = skills::load(skills_dir)?;
     if loaded.robot != config.robot {
         return Err(InputError::new(format!(
@@ -84,7 +89,12 @@ fn hier_envs(resolved: &Resolved, config: &ExperimentConfig, skills_dir: &Path, 
 }
 
 /// The manager's trainer: T-step chunks over `threads` task environments.
-fn build(resolved: &Resolved, config: &ExperimentConfig, skills_dir: &Path, threads: usize) -> Result<(HierTrainer, Shape)> {
+fn build(
+    resolved: &Resolved,
+    config: &ExperimentConfig,
+    skills_dir: &Path,
+    threads: usize,
+) -> Result<(HierTrainer, Shape)> {
     let (envs, kind) = hier_envs(resolved, config, skills_dir, threads)?;
     let k = envs[0].action_dim();
     let obs_dim = resolved.task.obs_dim();
@@ -114,7 +124,10 @@ pub fn run(args: Args) -> Result<()> {
         Some(dir) => {
             let params = RunParams::load(dir)?;
             check(&params.config)?;
-            let skills_dir = PathBuf::from(params.skills.clone().ok_or_else(|| InputError::new(format!("{}: not a hier run (no skills recorded)", dir.display())))?);
+            let skills_dir =
+                PathBuf::from(params.skills.clone().ok_or_else(|| {
+                    InputError::new(format!("{}: not a hier run (no skills recorded)", dir.display()))
+                })?);
             let resolved = params.config.resolve()?;
             let (mut trainer, shape) = build(&resolved, &params.config, &skills_dir, threads)?;
             let header = progress::Columns::new(&params.config, 0).header();
@@ -126,7 +139,8 @@ pub fn run(args: Args) -> Result<()> {
             (params, dir.clone(), trainer, shape, log, offset)
         }
         None => {
-            let (preset, config, resolved) = configure(args.preset.as_deref().expect("clap requires --preset"), &args.run)?;
+            let (preset, config, resolved) =
+                configure(args.preset.as_deref().expect("clap requires --preset"), &args.run)?;
             check(&config)?;
             let skills_dir = skills::absolute(args.skills.as_deref().expect("clap requires --skills"));
             let (trainer, shape) = build(&resolved, &config, &skills_dir, threads)?;
@@ -151,7 +165,17 @@ pub fn run(args: Args) -> Result<()> {
     );
     let columns = progress::Columns::new(&params.config, 0);
     let label = ended_label(&params.config.task, &params.config.robot);
-    drive(&mut trainer, &shape, &params.config.robot, &dir, &mut log, &columns, offset, params.config.n_iterations as u64, label)?;
+    drive(
+        &mut trainer,
+        &shape,
+        &params.config.robot,
+        &dir,
+        &mut log,
+        &columns,
+        offset,
+        params.config.n_iterations as u64,
+        label,
+    )?;
     let resolved = params.config.resolve()?;
     draw(&mut trainer, &resolved, &params, &dir.join("visitation.png"), args.visit_rollouts)?;
     println!("visitation plot: {}", dir.join("visitation.png").display());
@@ -225,7 +249,8 @@ fn draw(trainer: &mut HierTrainer, resolved: &Resolved, params: &RunParams, out:
         println!("skill changes before the end (those episodes): mean {mean:.2}, each {changes_when_ended:?}");
     }
     let total: usize = uses.iter().sum::<usize>().max(1);
-    let share: Vec<String> = uses.iter().enumerate().map(|(i, u)| format!("{i}: {:.0}%", 100.0 * *u as f64 / total as f64)).collect();
+    let share: Vec<String> =
+        uses.iter().enumerate().map(|(i, u)| format!("{i}: {:.0}%", 100.0 * *u as f64 / total as f64)).collect();
     println!("skill choices: {}", share.join(", "));
     println!("rollout table: {}", csv.display());
     Ok(())

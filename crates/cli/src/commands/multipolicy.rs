@@ -44,7 +44,11 @@ pub fn run(args: Args) -> Result<()> {
     }
     let preset = presets::find(&args.preset)?;
     if preset.config.integration != "none" || preset.config.task != "pretrain" {
-        return Err(InputError::new(format!("{} is not a flat pre-training preset (use e.g. swimmer-trpo)", preset.name)).into());
+        return Err(InputError::new(format!(
+            "{} is not a flat pre-training preset (use e.g. swimmer-trpo)",
+            preset.name
+        ))
+        .into());
     }
     let mut probe = preset.config.clone();
     for s in &args.set {
@@ -52,7 +56,8 @@ pub fn run(args: Args) -> Result<()> {
     }
     probe.resolve()?;
     setup::threads(args.threads)?;
-    std::fs::create_dir_all(&args.out).map_err(|e| InputError::new(format!("cannot create {}: {e}", args.out.display())))?;
+    std::fs::create_dir_all(&args.out)
+        .map_err(|e| InputError::new(format!("cannot create {}: {e}", args.out.display())))?;
     let mut runs = Vec::new();
     for i in 0..args.k {
         let name = format!("policy{i}");
@@ -71,7 +76,17 @@ pub fn run(args: Args) -> Result<()> {
             }
             _ => {
                 eprintln!("multipolicy: training {name} (seed {seed}), {}/{}", i + 1, args.k);
-                pretrain::run(pretrain::Args::fresh(&preset.name, seed, args.set.clone(), dir.clone(), args.threads, args.visit_rollouts), Mode::Pretrain)?;
+                pretrain::run(
+                    pretrain::Args::fresh(
+                        &preset.name,
+                        seed,
+                        args.set.clone(),
+                        dir.clone(),
+                        args.threads,
+                        args.visit_rollouts,
+                    ),
+                    Mode::Pretrain,
+                )?;
             }
         }
         runs.push(name);

@@ -32,7 +32,8 @@ pub struct Args {
 
 /// One column of a progress.csv.
 fn column(csv: &Path, key: &str) -> Result<Vec<f64>, InputError> {
-    let text = std::fs::read_to_string(csv).map_err(|e| InputError::new(format!("cannot read {}: {e}", csv.display())))?;
+    let text =
+        std::fs::read_to_string(csv).map_err(|e| InputError::new(format!("cannot read {}: {e}", csv.display())))?;
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
     let i = header.iter().position(|h| *h == key).ok_or_else(|| {
@@ -41,7 +42,10 @@ fn column(csv: &Path, key: &str) -> Result<Vec<f64>, InputError> {
     lines
         .filter(|l| !l.is_empty())
         .map(|l| {
-            l.split(',').nth(i).and_then(|v| v.parse::<f64>().ok()).ok_or_else(|| InputError::new(format!("{}: bad value in `{key}`", csv.display())))
+            l.split(',')
+                .nth(i)
+                .and_then(|v| v.parse::<f64>().ok())
+                .ok_or_else(|| InputError::new(format!("{}: bad value in `{key}`", csv.display())))
         })
         .collect()
 }
@@ -58,7 +62,10 @@ fn runs(dir: &Path) -> Result<Vec<PathBuf>, InputError> {
         .collect();
     found.sort();
     if found.is_empty() {
-        return Err(InputError::new(format!("{} holds no progress.csv (neither itself nor its subdirectories)", dir.display())));
+        return Err(InputError::new(format!(
+            "{} holds no progress.csv (neither itself nor its subdirectories)",
+            dir.display()
+        )));
     }
     Ok(found)
 }
@@ -101,10 +108,18 @@ pub fn run(args: Args) -> Result<()> {
     let mut curves = Vec::new();
     for dir in &args.dirs {
         let csvs = runs(dir)?;
-        let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| dir.display().to_string());
+        let name =
+            dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| dir.display().to_string());
         let c = curve(&name, &csvs, &args.key, x_key)?;
         let last = c.mean.len() - 1;
-        println!("{name}: {} run(s), {} points, final {} = {:.4} ± {:.4}", csvs.len(), last + 1, args.key, c.mean[last], c.std[last]);
+        println!(
+            "{name}: {} run(s), {} points, final {} = {:.4} ± {:.4}",
+            csvs.len(),
+            last + 1,
+            args.key,
+            c.mean[last],
+            c.std[last]
+        );
         curves.push(c);
     }
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("plot-{}", args.key)));

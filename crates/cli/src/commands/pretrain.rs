@@ -15,10 +15,10 @@ use snn4hrl_algo::Trainer;
 use snn4hrl_envs::TaskEnv;
 
 use crate::checkpoint::Shape;
+use crate::commands::run_loop::{RunArgs, configure, create_run, drive, ended_label, restore};
 use crate::config::RunParams;
 use crate::error::InputError;
 use crate::run_dir::CsvLog;
-use crate::commands::run_loop::{RunArgs, configure, create_run, drive, ended_label, restore};
 use crate::{progress, setup};
 
 /// Which subcommand is running: the same loop serves both.
@@ -49,8 +49,6 @@ impl Mode {
     }
 }
 
-
-
 /// Arguments of `snn4hrl pretrain`.
 #[derive(clap::Args)]
 pub struct Args {
@@ -70,13 +68,30 @@ pub struct Args {
 
 impl Args {
     /// A fresh run of `preset` with `seed` into `out` (for `multipolicy`).
-    pub fn fresh(preset: &str, seed: u64, set: Vec<String>, out: PathBuf, threads: Option<usize>, visit_rollouts: usize) -> Self {
-        Args { preset: Some(preset.into()), resume: None, run: RunArgs { seed: Some(seed), set, threads, out: Some(out), force: false }, visit_rollouts }
+    pub fn fresh(
+        preset: &str,
+        seed: u64,
+        set: Vec<String>,
+        out: PathBuf,
+        threads: Option<usize>,
+        visit_rollouts: usize,
+    ) -> Self {
+        Args {
+            preset: Some(preset.into()),
+            resume: None,
+            run: RunArgs { seed: Some(seed), set, threads, out: Some(out), force: false },
+            visit_rollouts,
+        }
     }
 
     /// Resuming the run in `dir` (for `multipolicy`).
     pub fn resume(dir: PathBuf, threads: Option<usize>, visit_rollouts: usize) -> Self {
-        Args { preset: None, resume: Some(dir), run: RunArgs { seed: None, set: Vec::new(), threads, out: None, force: false }, visit_rollouts }
+        Args {
+            preset: None,
+            resume: Some(dir),
+            run: RunArgs { seed: None, set: Vec::new(), threads, out: None, force: false },
+            visit_rollouts,
+        }
     }
 }
 
@@ -105,9 +120,25 @@ pub fn run(args: Args, mode: Mode) -> Result<()> {
     let shape = Shape::from(trainer.policy.spec());
     let label = ended_label(&config.task, &config.robot);
     let columns = progress::Columns::new(&config, config.num_skills);
-    drive(&mut trainer, &shape, &config.robot, &dir, &mut log, &columns, time_offset, config.n_iterations as u64, label)?;
+    drive(
+        &mut trainer,
+        &shape,
+        &config.robot,
+        &dir,
+        &mut log,
+        &columns,
+        time_offset,
+        config.n_iterations as u64,
+        label,
+    )?;
     eprintln!("drawing the visitation plot");
-    let report = crate::commands::visit::analyse(&dir, args.visit_rollouts, config.max_path_length, threads, &dir.join("visitation.png"))?;
+    let report = crate::commands::visit::analyse(
+        &dir,
+        args.visit_rollouts,
+        config.max_path_length,
+        threads,
+        &dir.join("visitation.png"),
+    )?;
     report.print();
     println!("visitation plot: {}", dir.join("visitation.png").display());
     Ok(())
@@ -117,11 +148,13 @@ type Started = (RunParams, PathBuf, Trainer<TaskEnv>, CsvLog, f64);
 
 /// A fresh run: resolve the configuration, create the directory, write params.json.
 fn start(args: &Args, threads: usize, mode: Mode) -> Result<Started> {
-    let (preset, config, resolved) = configure(args.preset.as_deref().expect("clap requires --preset without --resume"), &args.run)?;
+    let (preset, config, resolved) =
+        configure(args.preset.as_deref().expect("clap requires --preset without --resume"), &args.run)?;
     mode.check(&config)?;
     let trainer = setup::trainer(&resolved, threads)?;
     let params = RunParams { preset, snn4hrl_version: env!("CARGO_PKG_VERSION").into(), config, skills: None };
-    let (dir, log) = create_run(&args.run, &params, &progress::Columns::new(&params.config, params.config.num_skills).header())?;
+    let (dir, log) =
+        create_run(&args.run, &params, &progress::Columns::new(&params.config, params.config.num_skills).header())?;
     Ok((params, dir, trainer, log, 0.0))
 }
 

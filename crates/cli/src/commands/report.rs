@@ -76,10 +76,16 @@ fn last_row(csv: &Path) -> Option<BTreeMap<String, f64>> {
 /// A variant's name: its preset, and the settings (seed aside) that differ from the preset's.
 fn variant_label(preset: &str, config: &crate::config::ExperimentConfig) -> String {
     let Ok(p) = crate::presets::find(preset) else { return preset.to_string() };
-    let (a, b) = (serde_json::to_value(&p.config).unwrap_or_default(), serde_json::to_value(config).unwrap_or_default());
+    let (a, b) =
+        (serde_json::to_value(&p.config).unwrap_or_default(), serde_json::to_value(config).unwrap_or_default());
     let changed: Vec<String> = b
         .as_object()
-        .map(|m| m.iter().filter(|(k, v)| k.as_str() != "seed" && a.get(k.as_str()) != Some(v)).map(|(k, v)| format!("{k}={v}")).collect())
+        .map(|m| {
+            m.iter()
+                .filter(|(k, v)| k.as_str() != "seed" && a.get(k.as_str()) != Some(v))
+                .map(|(k, v)| format!("{k}={v}"))
+                .collect()
+        })
         .unwrap_or_default();
     if changed.is_empty() { preset.to_string() } else { format!("{preset} ({})", changed.join(", ")) }
 }
@@ -95,7 +101,11 @@ pub fn run(args: Args) -> Result<()> {
     let mut figures: Vec<(String, PathBuf)> = Vec::new();
     for d in &dirs {
         let mut pngs: Vec<PathBuf> = std::fs::read_dir(d)
-            .map(|r| r.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "png")).collect())
+            .map(|r| {
+                r.filter_map(|e| e.ok().map(|e| e.path()))
+                    .filter(|p| p.extension().is_some_and(|x| x == "png"))
+                    .collect()
+            })
             .unwrap_or_default();
         pngs.sort();
         for p in pngs {
@@ -116,7 +126,13 @@ pub fn run(args: Args) -> Result<()> {
 /// progress.csv; others are ignored) grouped into variants, `notes` (preformatted) if given,
 /// `figures` as (caption, PNG), and each variant's settings. Returns (variants, figures); writes
 /// nothing when both are zero.
-pub fn render(title: &str, dirs: &[PathBuf], figures: &[(String, PathBuf)], notes: Option<&str>, out: &Path) -> Result<(usize, usize)> {
+pub fn render(
+    title: &str,
+    dirs: &[PathBuf],
+    figures: &[(String, PathBuf)],
+    notes: Option<&str>,
+    out: &Path,
+) -> Result<(usize, usize)> {
     // variant key → (preset, settings JSON, runs' last rows)
     let mut variants: BTreeMap<String, Variant> = BTreeMap::new();
     for d in dirs {
@@ -125,7 +141,11 @@ pub fn render(title: &str, dirs: &[PathBuf], figures: &[(String, PathBuf)], note
             config.seed = 0;
             let settings = serde_json::to_string_pretty(&config)?;
             let key = format!("{}\n{settings}", params.preset);
-            variants.entry(key).or_insert_with(|| (variant_label(&params.preset, &config), settings, Vec::new())).2.push(row);
+            variants
+                .entry(key)
+                .or_insert_with(|| (variant_label(&params.preset, &config), settings, Vec::new()))
+                .2
+                .push(row);
         }
     }
     if variants.is_empty() && figures.is_empty() {
@@ -164,7 +184,12 @@ pub fn render(title: &str, dirs: &[PathBuf], figures: &[(String, PathBuf)], note
     html.push_str("</table>\n<h2>Figures</h2>\n");
     for (label, path) in figures {
         let bytes = std::fs::read(path).map_err(|e| InputError::new(format!("cannot read {}: {e}", path.display())))?;
-        let _ = write!(html, "<h3>{}</h3>\n<img alt=\"{0}\" src=\"data:image/png;base64,{}\">\n", escape(label), base64(&bytes));
+        let _ = write!(
+            html,
+            "<h3>{}</h3>\n<img alt=\"{0}\" src=\"data:image/png;base64,{}\">\n",
+            escape(label),
+            base64(&bytes)
+        );
     }
     html.push_str("<h2>Settings</h2>\n");
     for (preset, settings, rows) in variants.values() {
@@ -182,7 +207,15 @@ mod tests {
     #[test]
     fn base64_known_answers() {
         // RFC 4648 §10 test vectors.
-        for (i, o) in [("", ""), ("f", "Zg=="), ("fo", "Zm8="), ("foo", "Zm9v"), ("foob", "Zm9vYg=="), ("fooba", "Zm9vYmE="), ("foobar", "Zm9vYmFy")] {
+        for (i, o) in [
+            ("", ""),
+            ("f", "Zg=="),
+            ("fo", "Zm8="),
+            ("foo", "Zm9v"),
+            ("foob", "Zm9vYg=="),
+            ("fooba", "Zm9vYmE="),
+            ("foobar", "Zm9vYmFy"),
+        ] {
             assert_eq!(base64(i.as_bytes()), o);
         }
     }

@@ -57,7 +57,8 @@ pub fn configure(preset: &str, run: &RunArgs) -> Result<(String, ExperimentConfi
 /// Creates the run directory (`--out`, or runs/PRESET-seedSEED), writes params.json and the
 /// header of progress.csv.
 pub fn create_run(run: &RunArgs, params: &RunParams, header: &[String]) -> Result<(PathBuf, CsvLog)> {
-    let out = run.out.clone().unwrap_or_else(|| PathBuf::from(format!("runs/{}-seed{}", params.preset, params.config.seed)));
+    let out =
+        run.out.clone().unwrap_or_else(|| PathBuf::from(format!("runs/{}-seed{}", params.preset, params.config.seed)));
     let dir = run_dir::create(&out, run.force)?;
     write_atomic(&dir.join("params.json"), serde_json::to_string_pretty(params)?.as_bytes())?;
     let log = CsvLog::create(&dir.join("progress.csv"), header)?;
@@ -85,7 +86,8 @@ pub fn drive<E: Env, P: TrainablePolicy>(
     let bar = if std::io::stderr().is_terminal() {
         let b = ProgressBar::new(n_iter);
         b.set_style(
-            ProgressStyle::with_template("{bar:30} itr {pos}/{len} | {msg} | {elapsed_precise} ETA {eta}").expect("valid template"),
+            ProgressStyle::with_template("{bar:30} itr {pos}/{len} | {msg} | {elapsed_precise} ETA {eta}")
+                .expect("valid template"),
         );
         b.set_position(trainer.iteration);
         Some(b)
@@ -130,7 +132,9 @@ pub fn drive<E: Env, P: TrainablePolicy>(
         }
         let sps = (stats.env_steps - steps_at_start) as f64 / (elapsed - time_offset);
         let task = match ended_label {
-            _ if columns.objects => format!("apples {:.2} bombs {:.2}", stats.average_caught[0], stats.average_caught[1]),
+            _ if columns.objects => {
+                format!("apples {:.2} bombs {:.2}", stats.average_caught[0], stats.average_caught[1])
+            }
             Some(label) => format!("{label} {:.2}", stats.success_rate),
             None => format!("I(Z;C) {:.3}", stats.mutual_information),
         };

@@ -127,10 +127,20 @@ fn sample(run_dir: &Path, rollouts: usize, steps: usize, threads: usize) -> Resu
     let params = RunParams::load(run_dir)?;
     let resolved = params.config.resolve()?;
     let policy = GaussianPolicy::new(resolved.policy.clone());
-    let ck = Checkpoint::load(&run_dir.join("checkpoint.json"), &params.config.robot, &Shape::from(policy.spec()), policy.param_count())?;
+    let ck = Checkpoint::load(
+        &run_dir.join("checkpoint.json"),
+        &params.config.robot,
+        &Shape::from(policy.spec()),
+        policy.param_count(),
+    )?;
     let mut sampler = Sampler::new(setup::envs(resolved.task, threads)?);
     let actor = GaussianActor { policy: &policy, params: &ck.params, latents: LatentChoice::RoundRobin };
-    let req = SampleRequest { seed: params.config.seed, iteration: u64::MAX - 1, batch_size: rollouts * steps, max_path_length: steps };
+    let req = SampleRequest {
+        seed: params.config.seed,
+        iteration: u64::MAX - 1,
+        batch_size: rollouts * steps,
+        max_path_length: steps,
+    };
     let batch = sampler.sample(&actor, req);
     Ok(Sampled { params, task: resolved.task, batch, iterations_done: ck.iterations_done })
 }
@@ -169,8 +179,15 @@ pub fn analyse(run_dir: &Path, rollouts: usize, steps: usize, threads: usize, ou
         .map(|p| ColouredPath { latent: batch.latents[p.start], points: batch.com[p.start..p.end].to_vec() })
         .collect();
     let grid = VisitationGrid::new(&batch.com, &batch.latents, k.max(1), params.config.mesh_density);
-    let bonus = if k > 0 { format!(" (α_H = {}, seed {})", params.config.mi_bonus_coef, params.config.seed) } else { format!(" (seed {})", params.config.seed) };
-    let title = format!("{}{bonus} — {} rollouts × {} steps, after {} iterations", params.preset, rollouts, steps, iterations_done);
+    let bonus = if k > 0 {
+        format!(" (α_H = {}, seed {})", params.config.mi_bonus_coef, params.config.seed)
+    } else {
+        format!(" (seed {})", params.config.seed)
+    };
+    let title = format!(
+        "{}{bonus} — {} rollouts × {} steps, after {} iterations",
+        params.preset, rollouts, steps, iterations_done
+    );
     plot::visitation_png(out_png, &title, &paths, k, &task_arena(&task), "latent")?;
     Ok(VisitReport {
         rows: rows(&batch, &batch.latents, k),
@@ -182,7 +199,14 @@ pub fn analyse(run_dir: &Path, rollouts: usize, steps: usize, threads: usize, ou
 
 /// [`analyse`] for a Multi-policy skill set: the members' rollouts superposed, member `i` as
 /// skill `i` (the paper's Figure of six independently trained policies).
-fn analyse_set(dir: &Path, members: &[PathBuf], rollouts: usize, steps: usize, threads: usize, out_png: &Path) -> Result<VisitReport> {
+fn analyse_set(
+    dir: &Path,
+    members: &[PathBuf],
+    rollouts: usize,
+    steps: usize,
+    threads: usize,
+    out_png: &Path,
+) -> Result<VisitReport> {
     let k = members.len();
     let each = rollouts.div_ceil(k.max(1));
     let mut all = snn4hrl_core::Batch::new(0, 0);
@@ -197,13 +221,21 @@ fn analyse_set(dir: &Path, members: &[PathBuf], rollouts: usize, steps: usize, t
         (b.obs, b.actions, b.obs_dim, b.action_dim) = (Vec::new(), Vec::new(), 0, 0);
         all.append(&b);
     }
-    let paths: Vec<ColouredPath> =
-        all.paths.iter().map(|p| ColouredPath { latent: skill[p.start], points: all.com[p.start..p.end].to_vec() }).collect();
+    let paths: Vec<ColouredPath> = all
+        .paths
+        .iter()
+        .map(|p| ColouredPath { latent: skill[p.start], points: all.com[p.start..p.end].to_vec() })
+        .collect();
     let grid = VisitationGrid::new(&all.com, &skill, k.max(1), mesh);
     let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let title = format!("{name}: {k} independent policies, {each} rollouts × {steps} steps each");
     plot::visitation_png(out_png, &title, &paths, k, &Arena::default(), "policy")?;
-    Ok(VisitReport { rows: rows(&all, &skill, k), mutual_information: grid.mutual_information(), num_skills: k, mesh_density: mesh })
+    Ok(VisitReport {
+        rows: rows(&all, &skill, k),
+        mutual_information: grid.mutual_information(),
+        num_skills: k,
+        mesh_density: mesh,
+    })
 }
 
 #[cfg(test)]

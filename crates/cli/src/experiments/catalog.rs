@@ -26,12 +26,24 @@ fn snn(robot: &str, integration: &str, alpha: f64, seed: u64) -> Job {
         _ if alpha == 0.0 => (format!("{robot}-snn-{integration}"), vec![]),
         _ => (format!("{robot}-snn-{integration}"), vec![format!("mi_bonus_coef={alpha}")]),
     };
-    Job { id: format!("pretrain/{robot}-snn-{integration}-a{alpha}-s{seed}"), kind: JobKind::Pretrain, preset, seed, sets }
+    Job {
+        id: format!("pretrain/{robot}-snn-{integration}-a{alpha}-s{seed}"),
+        kind: JobKind::Pretrain,
+        preset,
+        seed,
+        sets,
+    }
 }
 
 /// The six independently trained flat policies of a robot (one skill set).
 fn multipolicy(robot: &str) -> Job {
-    Job { id: format!("pretrain/{robot}-multipolicy"), kind: JobKind::Multipolicy { k: 6 }, preset: format!("{robot}-trpo"), seed: 10, sets: vec![] }
+    Job {
+        id: format!("pretrain/{robot}-multipolicy"),
+        kind: JobKind::Multipolicy { k: 6 },
+        preset: format!("{robot}-trpo"),
+        seed: 10,
+        sets: vec![],
+    }
 }
 
 /// One downstream setting: where its runs go, its presets and overrides.
@@ -82,7 +94,12 @@ impl Setting {
     fn multi_curve(&self, seeds: &[u64], jobs: &mut Vec<Job>) -> Variant {
         let set = multipolicy(self.robot);
         jobs.push(set.clone());
-        let runs = seeds.iter().map(|&s| self.hier(&set, "multi", s)).inspect(|j| jobs.push(j.clone())).map(|j| j.id).collect();
+        let runs = seeds
+            .iter()
+            .map(|&s| self.hier(&set, "multi", s))
+            .inspect(|j| jobs.push(j.clone()))
+            .map(|j| j.id)
+            .collect();
         Variant { label: "Multi-policy hierarchy".into(), runs }
     }
 
@@ -108,7 +125,8 @@ fn seeds(n: u64) -> Vec<u64> {
 /// the CoM baseline (and flat TRPO with `with_trpo`).
 fn comparison(setting: &Setting, key: &str, with_trpo: bool, figures_name: &str) -> (Vec<Job>, Vec<Figure>) {
     let mut jobs = Vec::new();
-    let mut variants = vec![setting.snn_curve(&swimmer_snns(), &[1, 2], &mut jobs), setting.multi_curve(&seeds(10), &mut jobs)];
+    let mut variants =
+        vec![setting.snn_curve(&swimmer_snns(), &[1, 2], &mut jobs), setting.multi_curve(&seeds(10), &mut jobs)];
     variants.push(setting.flat_curve("com", "CoM baseline (flat TRPO + CoM reward)", &seeds(5), &mut jobs));
     if with_trpo {
         variants.push(setting.flat_curve("trpo", "flat TRPO", &seeds(5), &mut jobs));
@@ -116,7 +134,11 @@ fn comparison(setting: &Setting, key: &str, with_trpo: bool, figures_name: &str)
     let mut figures = vec![Figure::Curves { name: figures_name.into(), key: key.into(), variants: variants.clone() }];
     if setting.task.starts_with("gather") {
         for k in ["AverageApples", "AverageBombs"] {
-            figures.push(Figure::Curves { name: format!("{figures_name}-{k}"), key: k.into(), variants: variants.clone() });
+            figures.push(Figure::Curves {
+                name: format!("{figures_name}-{k}"),
+                key: k.into(),
+                variants: variants.clone(),
+            });
         }
     }
     (jobs, figures)
@@ -187,7 +209,12 @@ pub fn all() -> Vec<Experiment> {
     for (label, skills) in sources {
         let e = Job {
             id: format!("explore/swimmer-{label}"),
-            kind: JobKind::Explore { skills: skills.as_ref().map(|s| s.id.clone()), robot: "swimmer".into(), steps: EXPLORE_STEPS, switch_time: 500 },
+            kind: JobKind::Explore {
+                skills: skills.as_ref().map(|s| s.id.clone()),
+                robot: "swimmer".into(),
+                steps: EXPLORE_STEPS,
+                switch_time: 500,
+            },
             preset: String::new(),
             seed: 1,
             sets: vec![],
@@ -205,8 +232,16 @@ pub fn all() -> Vec<Experiment> {
     });
 
     for (name, maze, paper) in [
-        ("maze0", "maze0", "Fig. “Faster learning of the hierarchical architectures” (a): Swimmer Maze 0 (success rate)"),
-        ("maze1", "maze1", "Fig. “Faster learning of the hierarchical architectures” (b): Swimmer Maze 1 (success rate)"),
+        (
+            "maze0",
+            "maze0",
+            "Fig. “Faster learning of the hierarchical architectures” (a): Swimmer Maze 0 (success rate)",
+        ),
+        (
+            "maze1",
+            "maze1",
+            "Fig. “Faster learning of the hierarchical architectures” (b): Swimmer Maze 1 (success rate)",
+        ),
     ] {
         let (jobs, figures) = comparison(&swimmer(maze), "SuccessRate", false, &format!("{name}-success"));
         let claim = "the SNN and Multi-policy hierarchies learn to reach the goal; the CoM baseline does not";
@@ -222,7 +257,11 @@ pub fn all() -> Vec<Experiment> {
     ];
     for maze in ["maze2", "maze3"] {
         let s = swimmer(maze);
-        let v = [s.snn_curve(&swimmer_snns(), &[1], &mut jobs), s.multi_curve(&seeds(5), &mut jobs), s.flat_curve("com", "", &seeds(5), &mut jobs)];
+        let v = [
+            s.snn_curve(&swimmer_snns(), &[1], &mut jobs),
+            s.multi_curve(&seeds(5), &mut jobs),
+            s.flat_curve("com", "", &seeds(5), &mut jobs),
+        ];
         for (all, one) in variants.iter_mut().zip(v) {
             all.runs.extend(one.runs);
         }
@@ -244,7 +283,8 @@ pub fn all() -> Vec<Experiment> {
         claim: "the hierarchies collect more apples than the CoM baseline",
     });
 
-    let (jobs, figures) = comparison(&swimmer("gather-benchmark"), "TrueAverageReturn", true, "gather-benchmark-return");
+    let (jobs, figures) =
+        comparison(&swimmer("gather-benchmark"), "TrueAverageReturn", true, "gather-benchmark-return");
     out.push(Experiment {
         name: "gather-benchmark",
         paper: "Appendix B: Gather in the benchmark setting (path 500, batch 50k, sensor span π)",
@@ -287,8 +327,14 @@ fn snake_gather(range: u32, t: usize) -> Setting {
 
 fn snake() -> Experiment {
     let mut jobs = Vec::new();
-    let mut figures: Vec<Figure> = snake_snns().iter().map(|j| Figure::Visit { name: format!("visit-snake-s{}", j.seed), run: j.id.clone() }).collect();
-    for (setting, key, name) in [(snake_maze(7, 500), "SuccessRate", "snake-maze0-success"), (snake_gather(10, 10), "TrueAverageReturn", "snake-gather-return")] {
+    let mut figures: Vec<Figure> = snake_snns()
+        .iter()
+        .map(|j| Figure::Visit { name: format!("visit-snake-s{}", j.seed), run: j.id.clone() })
+        .collect();
+    for (setting, key, name) in [
+        (snake_maze(7, 500), "SuccessRate", "snake-maze0-success"),
+        (snake_gather(10, 10), "TrueAverageReturn", "snake-gather-return"),
+    ] {
         let variants = vec![
             setting.snn_curve(&snake_snns(), &[1, 2], &mut jobs),
             setting.flat_curve("com", "CoM baseline (flat TRPO + CoM reward)", &seeds(5), &mut jobs),
@@ -373,7 +419,13 @@ fn ant() -> Experiment {
         jobs.push(j);
     }
     let skills = snn("ant", "bilinear", 0.05, 10);
-    let h = Job { id: "ant-gather/snn10-seed1".into(), kind: JobKind::Hier { skills: skills.id }, preset: "ant-gather-hier".into(), seed: 1, sets: vec![] };
+    let h = Job {
+        id: "ant-gather/snn10-seed1".into(),
+        kind: JobKind::Hier { skills: skills.id },
+        preset: "ant-gather-hier".into(),
+        seed: 1,
+        sets: vec![],
+    };
     figures.push(Figure::Rollouts { run: h.id.clone() });
     jobs.push(h);
     Experiment {

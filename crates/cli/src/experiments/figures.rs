@@ -58,7 +58,14 @@ fn rollouts_table(csv: &Path) -> Option<Vec<BTreeMap<String, f64>>> {
     let text = std::fs::read_to_string(csv).ok()?;
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next()?.split(',').collect();
-    Some(lines.filter(|l| !l.is_empty()).map(|l| header.iter().zip(l.split(',')).filter_map(|(h, v)| Some((h.to_string(), v.parse().ok()?))).collect()).collect())
+    Some(
+        lines
+            .filter(|l| !l.is_empty())
+            .map(|l| {
+                header.iter().zip(l.split(',')).filter_map(|(h, v)| Some((h.to_string(), v.parse().ok()?))).collect()
+            })
+            .collect(),
+    )
 }
 
 /// Draws every figure of `experiment` from the finished jobs of `plan` (made after the runs), writes `NAME/summary.md` and
@@ -71,7 +78,14 @@ pub fn render(experiment: &Experiment, plan: &Plan, threads: usize, wall: Option
     let _ = writeln!(s, "# {} — {}\n", experiment.name, experiment.paper);
     let _ = writeln!(s, "Paper's claim: {}.\n", experiment.claim);
     let total: u64 = plan.jobs.iter().map(|p| p.steps).sum();
-    let _ = writeln!(s, "Scale {} ({} jobs, {} robot steps in all){}.\n", plan.scale, plan.jobs.len(), total, wall.map(|w| format!("; this invocation ran for {}", super::plan::human(w))).unwrap_or_default());
+    let _ = writeln!(
+        s,
+        "Scale {} ({} jobs, {} robot steps in all){}.\n",
+        plan.scale,
+        plan.jobs.len(),
+        total,
+        wall.map(|w| format!("; this invocation ran for {}", super::plan::human(w))).unwrap_or_default()
+    );
     let mut figures: Vec<(String, PathBuf)> = Vec::new();
     let mut both: BTreeMap<String, (usize, usize)> = BTreeMap::new();
     for f in &experiment.figures {
@@ -107,7 +121,12 @@ pub fn render(experiment: &Experiment, plan: &Plan, threads: usize, wall: Option
                 let mut curves = Vec::new();
                 let _ = writeln!(s, "- {name} ({key}, final iteration, mean ± std over runs):");
                 for Variant { label, runs } in variants {
-                    let csvs: Vec<PathBuf> = runs.iter().filter(|id| finished(id)).filter_map(|id| plan.get(id)).map(|p| p.dir.join("progress.csv")).collect();
+                    let csvs: Vec<PathBuf> = runs
+                        .iter()
+                        .filter(|id| finished(id))
+                        .filter_map(|id| plan.get(id))
+                        .map(|p| p.dir.join("progress.csv"))
+                        .collect();
                     if csvs.is_empty() {
                         let _ = writeln!(s, "  - {label}: no finished runs yet (of {})", runs.len());
                         continue;
@@ -136,7 +155,10 @@ pub fn render(experiment: &Experiment, plan: &Plan, threads: usize, wall: Option
                     continue;
                 };
                 let text = std::fs::read_to_string(p.dir.join("explore.txt")).unwrap_or_default();
-                let line = text.lines().find(|l| l.starts_with("visited CoM bounding box")).unwrap_or("(no bounding box printed)");
+                let line = text
+                    .lines()
+                    .find(|l| l.starts_with("visited CoM bounding box"))
+                    .unwrap_or("(no bounding box printed)");
                 let name = run.replace('/', "-");
                 let png = out.join(format!("{name}.png"));
                 std::fs::copy(p.dir.join("explore.png"), &png)?;
@@ -152,16 +174,25 @@ pub fn render(experiment: &Experiment, plan: &Plan, threads: usize, wall: Option
                 let png = out.join(format!("{name}-rollouts.png"));
                 std::fs::copy(p.dir.join("visitation.png"), &png)?;
                 let rows = rollouts_table(&p.dir.join("rollouts.csv")).unwrap_or_default();
-                let ended: Vec<&BTreeMap<String, f64>> = rows.iter().filter(|r| r.get("EndedByTask") == Some(&1.0)).collect();
+                let ended: Vec<&BTreeMap<String, f64>> =
+                    rows.iter().filter(|r| r.get("EndedByTask") == Some(&1.0)).collect();
                 let changes: Vec<f64> = ended.iter().filter_map(|r| r.get("SkillChanges").copied()).collect();
                 let decisions: Vec<f64> = ended.iter().filter_map(|r| r.get("Decisions").copied()).collect();
                 let summary = if changes.is_empty() {
                     String::from("no rollout ended by the task")
                 } else {
                     let (c, d) = (mean_std(&changes), mean_std(&decisions));
-                    format!("skill changes before the end {:.1} ± {:.1} ({:.1} ± {:.1} manager decisions)", c.0, c.1, d.0, d.1)
+                    format!(
+                        "skill changes before the end {:.1} ± {:.1} ({:.1} ± {:.1} manager decisions)",
+                        c.0, c.1, d.0, d.1
+                    )
                 };
-                let _ = writeln!(s, "- {name}: {} of {} final manager rollouts ended by the task (Ant: a fall); {summary}", ended.len(), rows.len());
+                let _ = writeln!(
+                    s,
+                    "- {name}: {} of {} final manager rollouts ended by the task (Ant: a fall); {summary}",
+                    ended.len(),
+                    rows.len()
+                );
                 figures.push((format!("{name}-rollouts"), png));
             }
         }
@@ -172,18 +203,29 @@ pub fn render(experiment: &Experiment, plan: &Plan, threads: usize, wall: Option
             let _ = writeln!(s, "- {group}: {k} of {n} ({:.0} %)", 100.0 * *k as f64 / *n as f64);
         }
     }
-    let failed: Vec<&str> = plan.jobs.iter().filter(|p| p.status != Status::Finished).map(|p| p.job.id.as_str()).collect();
+    let failed: Vec<&str> =
+        plan.jobs.iter().filter(|p| p.status != Status::Finished).map(|p| p.job.id.as_str()).collect();
     if !failed.is_empty() {
         let _ = writeln!(s, "\nUnfinished jobs ({}): {}", failed.len(), failed.join(", "));
     }
     write_atomic(&out.join("summary.md"), s.as_bytes())?;
-    let dirs: Vec<PathBuf> = plan.jobs.iter().flat_map(|p| {
-        let mut d = vec![p.dir.clone()];
-        if let Ok(entries) = std::fs::read_dir(&p.dir) {
-            d.extend(entries.flatten().map(|e| e.path()).filter(|m| m.join("params.json").exists()));
-        }
-        d
-    }).collect();
-    report::render(&format!("snn4hrl experiment {} (scale {})", experiment.name, plan.scale), &dirs, &figures, Some(&s), &out.join("report.html"))?;
+    let dirs: Vec<PathBuf> = plan
+        .jobs
+        .iter()
+        .flat_map(|p| {
+            let mut d = vec![p.dir.clone()];
+            if let Ok(entries) = std::fs::read_dir(&p.dir) {
+                d.extend(entries.flatten().map(|e| e.path()).filter(|m| m.join("params.json").exists()));
+            }
+            d
+        })
+        .collect();
+    report::render(
+        &format!("snn4hrl experiment {} (scale {})", experiment.name, plan.scale),
+        &dirs,
+        &figures,
+        Some(&s),
+        &out.join("report.html"),
+    )?;
     Ok(s)
 }

@@ -221,7 +221,13 @@ fn plan_job(job: &Job, root: &Path, scale: f64) -> Result<Planned, InputError> {
                 }
             }
             member.seed = 10;
-            let status = if all { Status::Finished } else if done > 0 { Status::Partial(done) } else { Status::Fresh };
+            let status = if all {
+                Status::Finished
+            } else if done > 0 {
+                Status::Partial(done)
+            } else {
+                Status::Fresh
+            };
             (Some(member), per * *k as u64, status)
         }
         JobKind::Pretrain | JobKind::Train | JobKind::Hier { .. } => {
@@ -262,7 +268,10 @@ impl Throughput {
 
     /// Robot steps per second of one thread on `config`'s task.
     pub fn physics(&mut self, config: &ExperimentConfig) -> anyhow::Result<f64> {
-        let key = format!("{} {} {} {:?} {:?}", config.robot, config.physics, config.task, config.cell_size, config.activity_range);
+        let key = format!(
+            "{} {} {} {:?} {:?}",
+            config.robot, config.physics, config.task, config.cell_size, config.activity_range
+        );
         if let Some(r) = self.cache.get(&key) {
             return Ok(*r);
         }
@@ -296,7 +305,11 @@ pub fn estimate(plan: &Plan, jobs: usize, threads: usize, tp: &mut Throughput) -
     for p in &plan.jobs {
         let s = match (&p.job.kind, &p.config) {
             (JobKind::Explore { robot, .. }, _) => {
-                let config = ExperimentConfig { robot: robot.clone(), physics: default_physics(robot), ..ExperimentConfig::default() };
+                let config = ExperimentConfig {
+                    robot: robot.clone(),
+                    physics: default_physics(robot),
+                    ..ExperimentConfig::default()
+                };
                 p.remaining() as f64 / tp.physics(&config)?
             }
             (kind, Some(config)) => {

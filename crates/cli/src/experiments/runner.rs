@@ -15,8 +15,8 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use super::plan::{Plan, Planned, Status, human, visit_rollouts};
 use super::JobKind;
+use super::plan::{Plan, Planned, Status, human, visit_rollouts};
 use crate::error::InputError;
 
 /// A job that did not finish.
@@ -48,7 +48,8 @@ impl RootLock {
                 }
                 Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
                     let owner = std::fs::read_to_string(&path).unwrap_or_default();
-                    let alive = owner.trim().parse::<u32>().is_ok_and(|pid| Path::new(&format!("/proc/{pid}")).exists());
+                    let alive =
+                        owner.trim().parse::<u32>().is_ok_and(|pid| Path::new(&format!("/proc/{pid}")).exists());
                     if alive {
                         return Err(InputError::new(format!(
                             "another `snn4hrl experiment` (pid {}) is using {}; wait for it to finish or choose another --out",
@@ -91,11 +92,14 @@ fn args(p: &Planned, root: &Path, scale: f64, threads: usize) -> Vec<OsString> {
     let seed = p.job.seed.to_string();
     match &p.job.kind {
         JobKind::Pretrain | JobKind::Train | JobKind::Hier { .. } => {
-            add(&mut a, [match &p.job.kind {
-                JobKind::Pretrain => "pretrain",
-                JobKind::Train => "train",
-                _ => "hier",
-            }]);
+            add(
+                &mut a,
+                [match &p.job.kind {
+                    JobKind::Pretrain => "pretrain",
+                    JobKind::Train => "train",
+                    _ => "hier",
+                }],
+            );
             if matches!(p.status, Status::Partial(_)) {
                 add(&mut a, [OsString::from("--resume"), p.dir.clone().into()]);
             } else {
@@ -166,19 +170,26 @@ fn say(bar: &Option<ProgressBar>, msg: String) {
 }
 
 fn last_line(log: &Path) -> String {
-    std::fs::read_to_string(log).ok().and_then(|t| t.lines().rfind(|l| !l.trim().is_empty()).map(str::to_string)).unwrap_or_default()
+    std::fs::read_to_string(log)
+        .ok()
+        .and_then(|t| t.lines().rfind(|l| !l.trim().is_empty()).map(str::to_string))
+        .unwrap_or_default()
 }
 
 /// Runs every unfinished job of `plan`; returns the jobs that failed or were skipped.
 pub fn run(plan: &Plan, jobs: usize, threads: usize) -> Result<Vec<Failure>> {
     let exe = std::env::current_exe().context("cannot find the snn4hrl binary to run jobs with")?;
-    let mut done: BTreeSet<String> = plan.jobs.iter().filter(|p| p.status == Status::Finished).map(|p| p.job.id.clone()).collect();
+    let mut done: BTreeSet<String> =
+        plan.jobs.iter().filter(|p| p.status == Status::Finished).map(|p| p.job.id.clone()).collect();
     let mut pending: Vec<usize> = (0..plan.jobs.len()).filter(|&i| plan.jobs[i].status != Status::Finished).collect();
     let total_steps: u64 = plan.jobs.iter().map(|p| p.remaining()).sum();
     let bar = std::io::stderr().is_terminal().then(|| {
         let b = ProgressBar::new(total_steps);
         b.set_style(
-            ProgressStyle::with_template("{bar:30} {human_pos}/{human_len} robot steps | {msg} | {elapsed_precise} ETA {eta}").expect("template"),
+            ProgressStyle::with_template(
+                "{bar:30} {human_pos}/{human_len} robot steps | {msg} | {elapsed_precise} ETA {eta}",
+            )
+            .expect("template"),
         );
         b
     });
@@ -196,7 +207,11 @@ pub fn run(plan: &Plan, jobs: usize, threads: usize) -> Result<Vec<Failure>> {
             let deps = p.job.deps();
             if let Some(bad) = deps.iter().find(|d| failed.contains(**d)) {
                 let log = log_path(&plan.root, bad);
-                failures.push(Failure { id: p.job.id.clone(), reason: format!("skipped: it needs {bad}, which failed"), log });
+                failures.push(Failure {
+                    id: p.job.id.clone(),
+                    reason: format!("skipped: it needs {bad}, which failed"),
+                    log,
+                });
                 failed.insert(p.job.id.clone());
                 pending.remove(i);
                 continue;
@@ -205,8 +220,13 @@ pub fn run(plan: &Plan, jobs: usize, threads: usize) -> Result<Vec<Failure>> {
                 let index = pending.remove(i);
                 let p = &plan.jobs[index];
                 let log = log_path(&plan.root, &p.job.id);
-                std::fs::create_dir_all(log.parent().expect("log dir")).with_context(|| format!("cannot create {}", log.display()))?;
-                let out = OpenOptions::new().create(true).append(true).open(&log).with_context(|| format!("cannot open {}", log.display()))?;
+                std::fs::create_dir_all(log.parent().expect("log dir"))
+                    .with_context(|| format!("cannot create {}", log.display()))?;
+                let out = OpenOptions::new()
+                    .create(true)
+                    .append(true)
+                    .open(&log)
+                    .with_context(|| format!("cannot open {}", log.display()))?;
                 let stdout: Stdio = if matches!(p.job.kind, JobKind::Explore { .. }) {
                     std::fs::create_dir_all(&p.dir).with_context(|| format!("cannot create {}", p.dir.display()))?;
                     File::create(p.dir.join("explore.txt.tmp")).context("cannot create explore.txt.tmp")?.into()
@@ -240,7 +260,8 @@ pub fn run(plan: &Plan, jobs: usize, threads: usize) -> Result<Vec<Failure>> {
             let log = log_path(&plan.root, &p.job.id);
             if status.success() {
                 if matches!(p.job.kind, JobKind::Explore { .. }) {
-                    std::fs::rename(p.dir.join("explore.txt.tmp"), p.dir.join("explore.txt")).context("cannot finish explore.txt")?;
+                    std::fs::rename(p.dir.join("explore.txt.tmp"), p.dir.join("explore.txt"))
+                        .context("cannot finish explore.txt")?;
                 }
                 finished_steps += p.remaining();
                 done.insert(p.job.id.clone());
@@ -253,7 +274,8 @@ pub fn run(plan: &Plan, jobs: usize, threads: usize) -> Result<Vec<Failure>> {
             }
         }
         if let Some(b) = &bar {
-            let live: u64 = running.iter().map(|r| steps_on_disk(&plan.jobs[r.index].dir).saturating_sub(r.steps_at_start)).sum();
+            let live: u64 =
+                running.iter().map(|r| steps_on_disk(&plan.jobs[r.index].dir).saturating_sub(r.steps_at_start)).sum();
             b.set_position((finished_steps + live).min(total_steps));
             let names: Vec<&str> = running.iter().map(|r| plan.jobs[r.index].job.id.as_str()).collect();
             b.set_message(names.join(", "));

@@ -109,7 +109,10 @@ impl PlanarData {
             let (mut o, mut theta, mut r) = match body.parent {
                 Some(p) => {
                     let (op, rp) = (self.origin[p], self.rot[p]);
-                    let o = [op[0] + rp[0] * body.pos[0] - rp[1] * body.pos[1], op[1] + rp[1] * body.pos[0] + rp[0] * body.pos[1]];
+                    let o = [
+                        op[0] + rp[0] * body.pos[0] - rp[1] * body.pos[1],
+                        op[1] + rp[1] * body.pos[0] + rp[0] * body.pos[1],
+                    ];
                     let r = [rp[0] * body.rot[0] - rp[1] * body.rot[1], rp[1] * body.rot[0] + rp[0] * body.rot[1]];
                     (o, self.angle[p] + body.angle, r)
                 }
@@ -120,7 +123,8 @@ impl PlanarData {
                 let dq = qpos[j] - joint.qpos0;
                 match joint.kind {
                     JointKind::Hinge { sign, anchor } => {
-                        let a = [o[0] + r[0] * anchor[0] - r[1] * anchor[1], o[1] + r[1] * anchor[0] + r[0] * anchor[1]];
+                        let a =
+                            [o[0] + r[0] * anchor[0] - r[1] * anchor[1], o[1] + r[1] * anchor[0] + r[0] * anchor[1]];
                         theta += sign * dq;
                         let (s, c) = super::trig::sin_cos(theta);
                         r = [c, s];
@@ -137,7 +141,8 @@ impl PlanarData {
             self.origin[b] = o;
             self.angle[b] = theta;
             self.rot[b] = r;
-            let com = [o[0] + r[0] * body.ipos[0] - r[1] * body.ipos[1], o[1] + r[1] * body.ipos[0] + r[0] * body.ipos[1]];
+            let com =
+                [o[0] + r[0] * body.ipos[0] - r[1] * body.ipos[1], o[1] + r[1] * body.ipos[0] + r[0] * body.ipos[1]];
             self.com[b] = com;
             // Spatial quantities about the reference point, the first body's origin (known once
             // that body's joints are done; bodies come in tree order, so it is body 0).

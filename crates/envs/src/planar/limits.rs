@@ -18,7 +18,6 @@
 use super::dynamics::{Matrix, ldl_solve};
 use super::model::{LimitModel, MAX_DOF, MJ_MINVAL, PlanarModel};
 
-
 /// One active limit row.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct LimitRow {

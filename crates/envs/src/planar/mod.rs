@@ -18,8 +18,8 @@ mod dynamics;
 mod limits;
 mod model;
 mod solver;
-mod trig;
 pub mod spatial;
+mod trig;
 mod walls;
 
 pub use dynamics::PlanarData;

@@ -10,9 +10,7 @@
 
 use std::ops::Range;
 
-use mujoco_rs::mujoco_c::{
-    mjtBias, mjtDisableBit, mjtDyn, mjtGain, mjtIntegrator, mjtJoint, mjtSolver, mjtTrn,
-};
+use mujoco_rs::mujoco_c::{mjtBias, mjtDisableBit, mjtDyn, mjtGain, mjtIntegrator, mjtJoint, mjtSolver, mjtTrn};
 use mujoco_rs::prelude::{MjModel, MjtGeomBase, MjtObjBase};
 
 /// Largest number of moving bodies and of degrees of freedom the solver takes (its scratch is
@@ -254,13 +252,19 @@ impl PlanarModel {
         let nbody = m.nbody as usize;
         let (nv, njnt) = (m.nv as usize, m.njnt as usize);
         if nv > MAX_DOF || nbody > MAX_BODIES + 1 {
-            return refuse(format!("the model has {nv} degrees of freedom and {} bodies (at most {MAX_DOF} and {MAX_BODIES})", nbody - 1));
+            return refuse(format!(
+                "the model has {nv} degrees of freedom and {} bodies (at most {MAX_DOF} and {MAX_BODIES})",
+                nbody - 1
+            ));
         }
         let jnt_type = model.jnt_type();
         for j in 0..njnt {
             let t = jnt_type[j];
             if t != mjtJoint::mjJNT_HINGE && t != mjtJoint::mjJNT_SLIDE {
-                return refuse(format!("joint `{}` is a {t:?} joint (only hinges and slides)", name(MjtObjBase::mjOBJ_JOINT, j)));
+                return refuse(format!(
+                    "joint `{}` is a {t:?} joint (only hinges and slides)",
+                    name(MjtObjBase::mjOBJ_JOINT, j)
+                ));
             }
             if model.jnt_qposadr()[j] as usize != j || model.jnt_dofadr()[j] as usize != j {
                 return refuse("joint addresses are not in order");
@@ -304,12 +308,16 @@ impl PlanarModel {
             let inertia = model.body_inertia()[b];
             let mass = model.body_mass()[b];
             // (R I Rᵀ)_zz: the moment about z of the principal inertia `inertia` in frame `iq`.
-            let izz = iframe[6] * iframe[6] * inertia[0] + iframe[7] * iframe[7] * inertia[1] + iframe[8] * iframe[8] * inertia[2];
-            let geoms = model.body_geomadr()[b].max(0) as usize..(model.body_geomadr()[b].max(0) + model.body_geomnum()[b]) as usize;
+            let izz = iframe[6] * iframe[6] * inertia[0]
+                + iframe[7] * iframe[7] * inertia[1]
+                + iframe[8] * iframe[8] * inertia[2];
+            let geoms = model.body_geomadr()[b].max(0) as usize
+                ..(model.body_geomadr()[b].max(0) + model.body_geomnum()[b]) as usize;
             if geoms.clone().any(|g| model.geom_fluid()[g][0] > 0.0) {
                 return refuse(format!("body `{bname}` has a geom with fluidshape=\"ellipsoid\""));
             }
-            let fluid = (fluid_on && mass >= MJ_MINVAL).then(|| fluid_box(inertia, mass, opt.viscosity, opt.density, &iframe));
+            let fluid =
+                (fluid_on && mass >= MJ_MINVAL).then(|| fluid_box(inertia, mass, opt.viscosity, opt.density, &iframe));
             let ipos = model.body_ipos()[b];
             bodies.push(BodyModel {
                 parent: (parent != 0).then(|| parent - 1),
@@ -347,11 +355,15 @@ impl PlanarModel {
                 }
                 JointKind::Slide { axis: [axis[0], axis[1]] }
             };
-            if model.jnt_stiffnesspoly()[j].iter().any(|&c| c != 0.0) || model.dof_dampingpoly()[j].iter().any(|&c| c != 0.0) {
+            if model.jnt_stiffnesspoly()[j].iter().any(|&c| c != 0.0)
+                || model.dof_dampingpoly()[j].iter().any(|&c| c != 0.0)
+            {
                 return refuse(format!("joint `{jname}` has a polynomial spring or damper"));
             }
             if model.jnt_actfrclimited()[j] || model.jnt_actgravcomp()[j] || model.jnt_actuatorid()[j] != -1 {
-                return refuse(format!("joint `{jname}` has actuator force limits, gravity compensation or actuator damping"));
+                return refuse(format!(
+                    "joint `{jname}` has actuator force limits, gravity compensation or actuator damping"
+                ));
             }
             if model.dof_frictionloss()[j] != 0.0 {
                 return refuse(format!("joint `{jname}` has friction loss"));
@@ -488,7 +500,8 @@ fn fluid_box(inertia: [f64; 3], mass: f64, viscosity: f64, density: f64, frame: 
         density * b[1] * (pow4(b[0]) + pow4(b[2])),
         density * b[2] * (pow4(b[0]) + pow4(b[1])),
     ];
-    let mut fluid = FluidBox { linear: [FluidAxis::default(); 3], n_linear: 0, angular: [FluidAxis::default(); 3], n_angular: 0 };
+    let mut fluid =
+        FluidBox { linear: [FluidAxis::default(); 3], n_linear: 0, angular: [FluidAxis::default(); 3], n_angular: 0 };
     for k in 0..3 {
         if frame[k] != 0.0 || frame[3 + k] != 0.0 {
             let drag = if dense { linear_drag[k] } else { 0.0 };
@@ -543,7 +556,10 @@ fn wall_pairs(model: &MjModel) -> Result<(Vec<WallPair>, Vec<WallBox>), Unsuppor
             continue;
         }
         for h in 0..ngeom {
-            if h != g && body_of[h] != body_of[g] && (contype[g] & conaffinity[h] != 0 || contype[h] & conaffinity[g] != 0) {
+            if h != g
+                && body_of[h] != body_of[g]
+                && (contype[g] & conaffinity[h] != 0 || contype[h] & conaffinity[g] != 0)
+            {
                 return refuse(format!("geoms `{}` and `{}` can collide outside a declared pair", gname(g), gname(h)));
             }
         }
@@ -556,9 +572,16 @@ fn wall_pairs(model: &MjModel) -> Result<(Vec<WallPair>, Vec<WallBox>), Unsuppor
         let (wall, robot) = match (body_of[g1], body_of[g2]) {
             (0, b) if b != 0 => (g1, g2),
             (b, 0) if b != 0 => (g2, g1),
-            _ => return refuse(format!("contact pair `{}`–`{}` is not between the world and the robot", gname(g1), gname(g2))),
+            _ => {
+                return refuse(format!(
+                    "contact pair `{}`–`{}` is not between the world and the robot",
+                    gname(g1),
+                    gname(g2)
+                ));
+            }
         };
-        if model.geom_type()[wall] != MjtGeomBase::mjGEOM_BOX || model.geom_type()[robot] != MjtGeomBase::mjGEOM_CAPSULE {
+        if model.geom_type()[wall] != MjtGeomBase::mjGEOM_BOX || model.geom_type()[robot] != MjtGeomBase::mjGEOM_CAPSULE
+        {
             return refuse(format!("contact pair `{}`–`{}` is not a box against a capsule", gname(wall), gname(robot)));
         }
         if box_index[wall] == usize::MAX {
@@ -569,7 +592,12 @@ fn wall_pairs(model: &MjModel) -> Result<(Vec<WallPair>, Vec<WallBox>), Unsuppor
             // The world-aligned extent of a rotated box: Σ_k |R_ik| h_k per axis.
             let ext = |i: usize| (0..3).map(|k| rot[3 * i + k].abs() * half[k]).sum::<f64>();
             let (ex, ey) = (ext(0), ext(1));
-            boxes.push(WallBox { center, rot, half, aabb: [center[0] - ex, center[1] - ey, center[0] + ex, center[1] + ey] });
+            boxes.push(WallBox {
+                center,
+                rot,
+                half,
+                aabb: [center[0] - ex, center[1] - ey, center[0] + ex, center[1] + ey],
+            });
         }
         let r = quat_to_mat(model.geom_quat()[robot]);
         let size = model.geom_size()[robot];

@@ -3,8 +3,8 @@
 use std::sync::Arc;
 
 use super::dynamics::{PlanarData, joint_forces, ldl_factor, ldl_solve};
-use super::model::MAX_DOF;
 use super::limits::{self, LimitRow, LimitScratch};
+use super::model::MAX_DOF;
 use super::model::PlanarModel;
 use super::walls;
 
@@ -54,7 +54,14 @@ impl PlanarSolver {
     pub fn new(model: Arc<PlanarModel>) -> Self {
         let data = PlanarData::new(&model);
         let native_limits = model.limits_native;
-        PlanarSolver { model, data, rows: Vec::new(), scratch: LimitScratch::default(), qfrc_constraint: [0.0; MAX_DOF], native_limits }
+        PlanarSolver {
+            model,
+            data,
+            rows: Vec::new(),
+            scratch: LimitScratch::default(),
+            qfrc_constraint: [0.0; MAX_DOF],
+            native_limits,
+        }
     }
 
     /// Sends every substep with an active joint limit to MuJoCo instead (`false`), to measure
@@ -117,8 +124,15 @@ impl PlanarSolver {
                 }
             };
             let mut qacc = [0.0; MAX_DOF];
-            let settled =
-                limits::solve(model.nv, column, &data.qacc_smooth, &self.rows, &mut self.scratch, &mut qacc, &mut self.qfrc_constraint);
+            let settled = limits::solve(
+                model.nv,
+                column,
+                &data.qacc_smooth,
+                &self.rows,
+                &mut self.scratch,
+                &mut qacc,
+                &mut self.qfrc_constraint,
+            );
             if !settled {
                 return Substep::Handoff(Handoff::Limit);
             }

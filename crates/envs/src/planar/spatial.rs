@@ -81,11 +81,7 @@ impl Inertia {
     #[inline]
     pub fn apply(&self, m: &Motion) -> Force {
         let [hx, hy] = self.first_moment;
-        [
-            self.rot * m[0] - hy * m[1] + hx * m[2],
-            -hy * m[0] + self.mass * m[1],
-            hx * m[0] + self.mass * m[2],
-        ]
+        [self.rot * m[0] - hy * m[1] + hx * m[2], -hy * m[0] + self.mass * m[1], hx * m[0] + self.mass * m[2]]
     }
 }
 

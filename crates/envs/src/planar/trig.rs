@@ -64,7 +64,17 @@ mod tests {
     fn agrees_with_the_library_to_a_few_units_in_the_last_place() {
         let mut rng = Rng::new(5);
         let mut worst = 0.0f64;
-        let special = [0.0, -0.0, 1e-300, std::f64::consts::FRAC_PI_4, std::f64::consts::FRAC_PI_2, std::f64::consts::PI, 1e5, -1e6, 1.7e6];
+        let special = [
+            0.0,
+            -0.0,
+            1e-300,
+            std::f64::consts::FRAC_PI_4,
+            std::f64::consts::FRAC_PI_2,
+            std::f64::consts::PI,
+            1e5,
+            -1e6,
+            1.7e6,
+        ];
         let random = (0..200_000).map(|i| match i % 3 {
             0 => rng.uniform_range(-4.0, 4.0),
             1 => rng.uniform_range(-1e3, 1e3),

@@ -106,9 +106,19 @@ impl Robot {
             Robot::Swimmer => &["torso_geom", "mid_geom", "back_geom"],
             Robot::Snake => &["torso_geom", "mid_geom", "back_geom", "back2_geom", "back3_geom"],
             Robot::Ant => &[
-                "torso_geom", "aux_1_geom", "left_leg_geom", "left_ankle_geom", "aux_2_geom", "right_leg_geom",
-                "right_ankle_geom", "aux_3_geom", "back_leg_geom", "third_ankle_geom", "aux_4_geom",
-                "rightback_leg_geom", "fourth_ankle_geom",
+                "torso_geom",
+                "aux_1_geom",
+                "left_leg_geom",
+                "left_ankle_geom",
+                "aux_2_geom",
+                "right_leg_geom",
+                "right_ankle_geom",
+                "aux_3_geom",
+                "back_leg_geom",
+                "third_ankle_geom",
+                "aux_4_geom",
+                "rightback_leg_geom",
+                "fourth_ankle_geom",
             ],
         }
     }
@@ -158,9 +168,9 @@ impl Robot {
         if self == Robot::Ant && physics == Physics::Planar {
             return Err(EnvError::PlanarRobot { robot: self.name().into() });
         }
-        let root = model.name_to_id(MjtObjBase::mjOBJ_BODY, self.root_body()).ok_or_else(|| {
-            EnvError::MissingBody { robot: self.name().into(), body: self.root_body().into() }
-        })?;
+        let root = model
+            .name_to_id(MjtObjBase::mjOBJ_BODY, self.root_body())
+            .ok_or_else(|| EnvError::MissingBody { robot: self.name().into(), body: self.root_body().into() })?;
         let start = match self {
             Robot::Ant => Some(ANT_INIT_QPOS.to_vec()),
             _ => None,

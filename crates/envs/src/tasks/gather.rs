@@ -80,7 +80,9 @@ impl GatherConfig {
     pub fn mjcf(&self) -> String {
         let d = self.activity_range + 1.0;
         let mut walls = String::new();
-        for (k, (x, y, sx, sy)) in [(d, 0.0, 0.1, d), (-d, 0.0, 0.1, d), (0.0, d, d, 0.1), (0.0, -d, d, 0.1)].iter().enumerate() {
+        for (k, (x, y, sx, sy)) in
+            [(d, 0.0, 0.1, d), (-d, 0.0, 0.1, d), (0.0, d, d, 0.1), (0.0, -d, d, 0.1)].iter().enumerate()
+        {
             walls.push_str(&format!(
                 "<geom name=\"boundary{k}\" type=\"box\" pos=\"{x} {y} 0.5\" size=\"{sx} {sy} 0.5\" {} rgba=\"0.5 0.5 0.5 1\"/>\n",
                 // The Ant collides with them (SPEC §6.2); the swimmers pass through, as in the original.
@@ -163,7 +165,6 @@ impl GatherEnv {
         self.bombs = bombs;
     }
 
-
     /// Writes the observation of the current state.
     pub fn observe(&self, obs: &mut [f64]) {
         let d = self.config.robot.obs_dim(ObservationKind::Ego);
@@ -208,7 +209,8 @@ impl Env for GatherEnv {
         self.caught[1] += bombs;
         let mut reward = apples as f64 - bombs as f64;
         if self.config.coef_inner_rew != 0.0 {
-            reward += self.config.coef_inner_rew * self.config.robot.pretrain_reward(&self.sim, action, self.config.ctrl_cost_coef);
+            reward += self.config.coef_inner_rew
+                * self.config.robot.pretrain_reward(&self.sim, action, self.config.ctrl_cost_coef);
         }
         self.observe(obs);
         if self.config.robot.has_fallen(&self.sim) {
@@ -242,7 +244,10 @@ mod tests {
             assert_eq!((a.len(), b.len()), (8, 8));
             let all: Vec<_> = a.iter().chain(&b).collect();
             for (i, p) in all.iter().enumerate() {
-                assert!([-6.0, -4.0, -2.0, 0.0, 2.0, 4.0].contains(&p[0]) && [-6.0, -4.0, -2.0, 0.0, 2.0, 4.0].contains(&p[1]));
+                assert!(
+                    [-6.0, -4.0, -2.0, 0.0, 2.0, 4.0].contains(&p[0])
+                        && [-6.0, -4.0, -2.0, 0.0, 2.0, 4.0].contains(&p[1])
+                );
                 assert!((p[0] * p[0] + p[1] * p[1]).sqrt() >= 2.0);
                 assert!(all[i + 1..].iter().all(|q| q != p), "no two objects on one spot");
             }

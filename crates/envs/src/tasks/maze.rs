@@ -136,7 +136,6 @@ impl MazeEnv {
         &mut self.sim
     }
 
-
     /// Length of the robot part of the observation.
     pub fn robot_obs_dim(&self) -> usize {
         self.config.robot.obs_dim(ObservationKind::Ego)
@@ -150,7 +149,16 @@ impl MazeEnv {
         let c = self.sim.com();
         let (walls, goals) = obs[d..d + 2 * n].split_at_mut(n);
         let ori = self.config.robot.heading(&self.sim);
-        maze_readings([c[0], c[1]], ori, &self.walls, &self.goal, self.config.sensor_span, self.config.sensor_range, walls, goals);
+        maze_readings(
+            [c[0], c[1]],
+            ori,
+            &self.walls,
+            &self.goal,
+            self.config.sensor_span,
+            self.config.sensor_range,
+            walls,
+            goals,
+        );
     }
 }
 
@@ -176,7 +184,8 @@ impl Env for MazeEnv {
             return Step { reward: self.config.goal_reward, done: true, com };
         }
         let inner = if self.config.coef_inner_rew != 0.0 {
-            self.config.coef_inner_rew * self.config.robot.pretrain_reward(&self.sim, action, self.config.ctrl_cost_coef)
+            self.config.coef_inner_rew
+                * self.config.robot.pretrain_reward(&self.sim, action, self.config.ctrl_cost_coef)
         } else {
             0.0
         };

@@ -74,7 +74,6 @@ impl PretrainEnv {
         &mut self.sim
     }
 
-
     /// The controls the last step applied (after scaling and clipping).
     pub fn last_ctrl(&self) -> &[f64] {
         self.sim.last_ctrl()
