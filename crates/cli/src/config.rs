@@ -16,6 +16,8 @@ const MAX_LAYERS: usize = 16;
 const MAX_SKILLS: usize = 1024;
 /// Largest accepted batch size or path length.
 const MAX_STEPS: usize = 100_000_000;
+/// Largest accepted number of iterations.
+const MAX_ITERATIONS: usize = 10_000_000;
 
 /// Everything that defines a pre-training run. Defaults are the paper's (SPEC §3–§5, §7).
 /// Keys missing from a `params.json` take these defaults (so run directories written before a
@@ -32,61 +34,63 @@ pub struct ExperimentConfig {
     /// Ant's only choice). A `params.json` written before this key existed means `mujoco`.
     #[serde(default = "physics_before_the_key")]
     pub physics: String,
-    /// Maze cell size s (`null`: the paper's, Swimmer 2, Snake 7; code: Swimmer 3).
+    /// Maze cell size s (`null`: the paper's, Swimmer 2, Snake 7; code: Swimmer 3). Range (0, 100].
     #[serde(alias = "maze_size_scaling")]
     pub cell_size: Option<f64>,
     /// Gather activity range R (`null`: Swimmer 6, Snake 10); also the Gather sensor range.
+    /// Range (0, 1000].
     pub activity_range: Option<f64>,
-    /// Gather sensor span in radians (`null`: 2π; the benchmark setting uses π).
+    /// Gather sensor span in radians (`null`: 2π; the benchmark setting uses π). Range (0, 2π].
     pub sensor_span: Option<f64>,
     /// Maze goal reward (1, so the average return is the success rate; the code's CoM baseline
-    /// uses 1e6).
+    /// uses 1e6). Range [−1e9, 1e9].
     pub goal_reward: f64,
     /// Weight of the CoM pre-training reward added to the downstream reward (0; the CoM
-    /// baseline of §6.4 adds it).
+    /// baseline of §6.4 adds it). Range [0, 1000].
     pub coef_inner_rew: f64,
     /// Switch time T of the hierarchy: robot steps per manager decision (0: no hierarchy;
     /// paper: 500 for mazes, 10 for Gather). With T > 0, `batch_size` and `max_path_length` still
-    /// count robot steps.
+    /// count robot steps. Range 0 to `max_path_length`.
     pub switch_time: usize,
     /// Observation: `ego` (`qpos[2:], qvel`; default) or `full` (`qpos, qvel, com`).
     pub observation: String,
     /// Latent integration: `none` (flat Gaussian policy), `concat` or `bilinear`.
     pub integration: String,
-    /// Number of skills K (paper: 6; 0 for a flat policy).
+    /// Number of skills K (paper: 6; 0 for a flat policy). Range 0 to 1024.
     #[serde(alias = "latent_dim")]
     pub num_skills: usize,
-    /// Hidden layer widths (paper: [32, 32]; code: [64, 64]).
+    /// Hidden layer widths (paper: [32, 32]; code: [64, 64]). 1 to 16 layers of 1 to 4096.
     pub hidden_sizes: Vec<usize>,
-    /// Minimum environment steps per iteration (paper: 50,000).
+    /// Minimum environment steps per iteration (paper: 50,000). Range 1 to 10⁸, and what fits in
+    /// memory (checked before the run starts).
     pub batch_size: usize,
-    /// Maximum path length (paper: 500).
+    /// Maximum path length (paper: 500). Range 1 to 10⁸, and what fits in memory.
     pub max_path_length: usize,
-    /// TRPO iterations (code: 500).
+    /// TRPO iterations (code: 500). Range 0 to 10⁷.
     pub n_iterations: usize,
-    /// Discount γ (0.99).
+    /// Discount γ (0.99). Range [0, 1].
     pub discount: f64,
-    /// GAE λ (1.0, rllab default).
+    /// GAE λ (1.0, rllab default). Range [0, 1].
     pub gae_lambda: f64,
-    /// KL trust region δ (0.01).
+    /// KL trust region δ (0.01). Range (0, 1].
     #[serde(alias = "step_size")]
     pub max_kl: f64,
-    /// Conjugate-gradient iterations (10).
+    /// Conjugate-gradient iterations (10). Range 1 to 1000.
     pub cg_iters: usize,
-    /// Fisher damping (1e-5).
+    /// Fisher damping (1e-5). Range [0, 1e6].
     pub cg_damping: f64,
-    /// Line-search backtracking factor (0.8).
+    /// Line-search backtracking factor (0.8). Range (0, 1].
     pub backtrack_ratio: f64,
-    /// Line-search steps (15).
+    /// Line-search steps (15). Range 1 to 1000.
     pub max_backtracks: usize,
-    /// MI bonus coefficient α_H (0 = no bonus).
+    /// MI bonus coefficient α_H (0 = no bonus). Range [0, 1000].
     #[serde(alias = "snn_H_bonus")]
     pub mi_bonus_coef: f64,
-    /// Bonus grid cells per unit length (paper: 10; code: 5).
+    /// Bonus grid cells per unit length (paper: 10; code: 5). Range (0, 1000].
     pub mesh_density: f64,
-    /// Control cost coefficient (0.005).
+    /// Control cost coefficient (0.005). Range [0, 1000].
     pub ctrl_cost_coef: f64,
-    /// Run seed.
+    /// Run seed (any 64-bit unsigned integer).
     pub seed: u64,
 }
 
@@ -122,6 +126,11 @@ impl Default for ExperimentConfig {
             seed: 1,
         }
     }
+}
+
+/// `x` for a message: plain, or in exponent form when very large or very small (`1e300`).
+fn number(x: f64) -> String {
+    if x != 0.0 && !(1e-3..1e6).contains(&x.abs()) { format!("{x:e}") } else { format!("{x}") }
 }
 
 /// What a `params.json` without the `physics` key ran on.
@@ -221,41 +230,48 @@ impl ExperimentConfig {
         unit("discount", self.discount, false)?;
         unit("gae_lambda", self.gae_lambda, false)?;
         unit("backtrack_ratio", self.backtrack_ratio, true)?;
-        if !(self.max_kl.is_finite() && self.max_kl > 0.0) {
-            return bad(format!("max_kl must be > 0, got {}", self.max_kl));
+        // Every other number in a finite range, so that no single setting makes a return or a
+        // loss infinite (the largest return is then bounded by path length × bounded rewards).
+        let within = |name: &str, v: f64, lo: f64, lo_open: bool, hi: f64| -> Result<(), InputError> {
+            let ok = v.is_finite() && if lo_open { v > lo } else { v >= lo } && v <= hi;
+            if ok {
+                Ok(())
+            } else {
+                let (lo, hi, v) = (number(lo), number(hi), number(v));
+                Err(InputError::new(format!(
+                    "{name} must be in {}{lo}, {hi}], got {v}",
+                    if lo_open { "(" } else { "[" }
+                )))
+            }
+        };
+        within("max_kl", self.max_kl, 0.0, true, 1.0)?;
+        within("cg_damping", self.cg_damping, 0.0, false, 1e6)?;
+        within("mi_bonus_coef", self.mi_bonus_coef, 0.0, false, 1e3)?;
+        within("mesh_density", self.mesh_density, 0.0, true, 1e3)?;
+        within("ctrl_cost_coef", self.ctrl_cost_coef, 0.0, false, 1e3)?;
+        within("goal_reward", self.goal_reward, -1e9, false, 1e9)?;
+        within("coef_inner_rew", self.coef_inner_rew, 0.0, false, 1e3)?;
+        let optional = |name: &str, v: Option<f64>, hi: f64| v.map_or(Ok(()), |x| within(name, x, 0.0, true, hi));
+        optional("cell_size", self.cell_size, 100.0)?;
+        optional("activity_range", self.activity_range, 1e3)?;
+        optional("sensor_span", self.sensor_span, std::f64::consts::TAU)?;
+        if !(1..=1000).contains(&self.cg_iters) || !(1..=1000).contains(&self.max_backtracks) {
+            return bad(format!(
+                "cg_iters and max_backtracks must be in 1..=1000, got {} and {}",
+                self.cg_iters, self.max_backtracks
+            ));
         }
-        if self.cg_iters == 0 || self.max_backtracks == 0 {
-            return bad("cg_iters and max_backtracks must be ≥ 1".into());
+        if self.n_iterations > MAX_ITERATIONS {
+            return bad(format!("n_iterations must be in 0..={MAX_ITERATIONS}, got {}", self.n_iterations));
         }
-        if !(self.cg_damping.is_finite() && self.cg_damping >= 0.0) {
-            return bad(format!("cg_damping must be ≥ 0, got {}", self.cg_damping));
-        }
-        if !(self.mi_bonus_coef.is_finite() && self.mi_bonus_coef >= 0.0) {
-            return bad(format!("mi_bonus_coef must be ≥ 0, got {}", self.mi_bonus_coef));
+        if self.switch_time > self.max_path_length {
+            return bad(format!(
+                "switch_time must be in 0..=max_path_length ({}), got {}",
+                self.max_path_length, self.switch_time
+            ));
         }
         if self.mi_bonus_coef > 0.0 && self.num_skills == 0 {
             return bad("mi_bonus_coef > 0 needs a latent (num_skills ≥ 1)".into());
-        }
-        if !(self.mesh_density.is_finite() && self.mesh_density > 0.0) {
-            return bad(format!("mesh_density must be > 0, got {}", self.mesh_density));
-        }
-        if !(self.ctrl_cost_coef.is_finite() && self.ctrl_cost_coef >= 0.0) {
-            return bad(format!("ctrl_cost_coef must be ≥ 0, got {}", self.ctrl_cost_coef));
-        }
-        let positive = |name: &str, v: Option<f64>| -> Result<(), InputError> {
-            match v {
-                Some(x) if !(x.is_finite() && x > 0.0) => Err(InputError::new(format!("{name} must be > 0, got {x}"))),
-                _ => Ok(()),
-            }
-        };
-        positive("cell_size", self.cell_size)?;
-        positive("activity_range", self.activity_range)?;
-        positive("sensor_span", self.sensor_span)?;
-        if !(self.goal_reward.is_finite() && self.coef_inner_rew.is_finite() && self.coef_inner_rew >= 0.0) {
-            return bad(format!(
-                "goal_reward must be finite and coef_inner_rew ≥ 0, got {} and {}",
-                self.goal_reward, self.coef_inner_rew
-            ));
         }
         let task = match self.task.as_str() {
             "pretrain" => {

@@ -1,19 +1,23 @@
 //! `snn4hrl`: Stochastic Neural Networks for Hierarchical RL on MuJoCo robots.
 //!
 //! Exit codes: 0 success, 1 failure of the program, 2 bad input (unknown preset, malformed
-//! config, out-of-range value, unusable run directory or checkpoint).
+//! config, out-of-range value, unusable run directory or checkpoint, a run directory in use),
+//! 130 / 143 a run stopped by SIGINT / SIGTERM at a safe point (it says how to continue).
 
 mod checkpoint;
 mod commands;
 mod config;
 mod error;
 mod experiments;
+mod lock;
 mod plot;
 mod presets;
 mod progress;
+mod resources;
 mod run_dir;
 mod setup;
 mod skills;
+mod stop;
 
 use clap::{Parser, Subcommand};
 
@@ -54,6 +58,7 @@ enum Command {
 
 fn main() {
     let cli = Cli::parse();
+    stop::catch_file_size_signal();
     let result = match cli.command {
         Command::Presets => commands::presets::run(),
         Command::Pretrain(a) => commands::pretrain::run(a, commands::pretrain::Mode::Pretrain),
@@ -68,6 +73,10 @@ fn main() {
         Command::Experiment(a) => commands::experiment::run(a),
     };
     if let Err(e) = result {
+        if let Some(stopped) = e.downcast_ref::<stop::Stopped>() {
+            eprintln!("{stopped}");
+            std::process::exit(stopped.exit_code());
+        }
         let input = e.downcast_ref::<error::InputError>().is_some();
         eprintln!("error: {e:#}");
         std::process::exit(if input { 2 } else { 1 });

@@ -5,23 +5,31 @@
 
 use std::fs::{self, File, OpenOptions};
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use anyhow::{Context, Result};
 
 use crate::error::InputError;
+use crate::lock::{DirLock, LOCK_FILE};
 
-/// Writes `bytes` to `path` atomically.
+/// Writes `bytes` to `path` atomically. If any step fails (a full disk, a file-size limit), the
+/// temporary file is removed and `path` keeps its previous content.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let tmp = path.with_extension(match path.extension() {
         Some(e) => format!("{}.tmp", e.to_string_lossy()),
         None => "tmp".into(),
     });
-    let mut f = File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
-    f.write_all(bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
-    f.sync_all().with_context(|| format!("cannot sync {}", tmp.display()))?;
-    drop(f);
-    fs::rename(&tmp, path).with_context(|| format!("cannot rename {} to {}", tmp.display(), path.display()))?;
+    let written = (|| -> Result<()> {
+        let mut f = File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
+        f.write_all(bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
+        f.sync_all().with_context(|| format!("cannot sync {}", tmp.display()))?;
+        drop(f);
+        fs::rename(&tmp, path).with_context(|| format!("cannot rename {} to {}", tmp.display(), path.display()))
+    })();
+    if written.is_err() {
+        let _ = fs::remove_file(&tmp);
+        return written;
+    }
     if let Some(dir) = path.parent()
         && let Ok(d) = File::open(dir)
     {
@@ -30,26 +38,41 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     Ok(())
 }
 
-/// Creates a fresh run directory. An existing non-empty directory is refused unless `force`.
-pub fn create(dir: &Path, force: bool) -> Result<PathBuf> {
-    if dir.exists() {
-        let non_empty = fs::read_dir(dir).map(|mut d| d.next().is_some()).unwrap_or(true);
-        if non_empty && !force {
-            return Err(InputError::new(format!(
-                "run directory {} already exists and is not empty; pass --force to overwrite it or choose another --out",
-                dir.display()
-            ))
-            .into());
-        }
-    }
+/// Creates a fresh run directory and locks it for this process (the lock lives as long as the
+/// returned guard). An existing non-empty directory is refused unless `force`; one that another
+/// process is writing is refused even with `force`.
+pub fn create(dir: &Path, force: bool) -> Result<DirLock> {
+    let existed = dir.join(LOCK_FILE).exists();
     fs::create_dir_all(dir)
         .map_err(|e| InputError::new(format!("cannot create run directory {}: {e}", dir.display())))?;
+    let lock = DirLock::take(dir, "run directory")?;
+    // Checked under the lock, so a writer that finished a moment ago is not overwritten.
+    let non_empty =
+        fs::read_dir(dir).map(|d| d.filter_map(|e| e.ok()).any(|e| e.file_name() != LOCK_FILE)).unwrap_or(true);
+    if non_empty && !force {
+        if !existed {
+            let _ = fs::remove_file(lock.path());
+        }
+        return Err(InputError::new(format!(
+            "run directory {} already exists and is not empty; pass --force to overwrite it or choose another --out",
+            dir.display()
+        ))
+        .into());
+    }
     // Probe writability now rather than after the first iteration.
     let probe = dir.join(".write-probe");
     File::create(&probe)
         .map_err(|e| InputError::new(format!("run directory {} is not writable: {e}", dir.display())))?;
     let _ = fs::remove_file(&probe);
-    Ok(dir.to_path_buf())
+    Ok(lock)
+}
+
+/// Locks the existing run directory `dir` to continue writing it (`--resume`).
+pub fn lock_existing(dir: &Path) -> Result<DirLock, InputError> {
+    if !dir.is_dir() {
+        return Err(InputError::new(format!("run directory {} does not exist", dir.display())));
+    }
+    DirLock::take(dir, "run directory")
 }
 
 /// An append-only CSV log: header once, then one complete row per call, flushed and fsynced.

@@ -6,16 +6,6 @@ use snn4hrl_envs::{TaskConfig, TaskEnv};
 use snn4hrl_nn::GaussianPolicy;
 
 use crate::config::Resolved;
-use crate::error::InputError;
-
-/// Worker threads: `requested` (≥ 1), or every core.
-pub fn threads(requested: Option<usize>) -> Result<usize, InputError> {
-    match requested {
-        Some(0) => Err(InputError::new("--threads must be ≥ 1")),
-        Some(n) => Ok(n),
-        None => Ok(std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)),
-    }
-}
 
 /// `n` environments of `task` sharing one compiled model.
 pub fn envs(task: TaskConfig, n: usize) -> Result<Vec<TaskEnv>> {

@@ -222,9 +222,26 @@ fn bad_input_is_a_clear_error_with_exit_code_2_and_changes_nothing() {
         (vec!["pretrain", "--preset", "swimmer-trpo", "--set", "batch_size=lots"], "batch_size"),
         (vec!["pretrain", "--preset", "swimmer-trpo", "--set", "batch_size=0"], "batch_size must be in 1..="),
         (vec!["pretrain", "--preset", "swimmer-snn-bilinear", "--set", "num_skills=0"], "needs num_skills ≥ 1"),
-        (vec!["pretrain", "--preset", "swimmer-trpo", "--set", "max_kl=-1"], "max_kl must be > 0"),
-        (vec!["pretrain", "--preset", "swimmer-snn-bilinear", "--set", "mesh_density=0"], "mesh_density must be > 0"),
+        (vec!["pretrain", "--preset", "swimmer-trpo", "--set", "max_kl=-1"], "max_kl must be in (0, 1], got -1"),
+        (
+            vec!["pretrain", "--preset", "swimmer-snn-bilinear", "--set", "mesh_density=0"],
+            "mesh_density must be in (0, 1000], got 0",
+        ),
         (vec!["pretrain", "--preset", "swimmer-trpo", "--set", "robot=octopus"], "unknown robot `octopus`"),
+        (vec!["pretrain", "--preset", "swimmer-trpo", "--set", "max_kl=5"], "max_kl must be in (0, 1], got 5"),
+        (
+            vec!["pretrain", "--preset", "swimmer-trpo", "--set", "goal_reward=1e300"],
+            "goal_reward must be in [-1e9, 1e9], got 1e300",
+        ),
+        (vec!["pretrain", "--preset", "swimmer-trpo", "--set", "cg_iters=100000"], "must be in 1..=1000"),
+        (vec!["pretrain", "--preset", "swimmer-trpo", "--threads", "100000"], "--threads 100000 is more than"),
+        (vec!["visit", dir.to_str().unwrap(), "--threads", "100000"], "--threads 100000 is more than"),
+        // Refused before any work: 10⁸ steps of batch would need hundreds of GiB.
+        (vec!["pretrain", "--preset", "swimmer-trpo", "--set", "batch_size=100000000"], "this run needs about"),
+        (
+            vec!["pretrain", "--preset", "swimmer-trpo", "--set", "max_path_length=100000000"],
+            "lower batch_size, max_path_length",
+        ),
         (
             vec!["pretrain", "--preset", "swimmer-trpo", "--out", dir.to_str().unwrap()],
             "already exists and is not empty",

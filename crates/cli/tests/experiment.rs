@@ -145,6 +145,55 @@ fn tiny_experiments_run_end_to_end_and_draw_every_figure() {
     fs::remove_dir_all(&root).unwrap();
 }
 
+/// What an experiment's runs hold, to compare two roots: every file under `ROOT/runs` but the
+/// plots (drawn from the runs) and `.tmp` files (a killed write's leftovers), with progress.csv
+/// read without its wall-clock columns.
+fn comparable(root: &Path) -> Vec<(PathBuf, String)> {
+    tree(&root.join("runs"), &|p| p.extension().is_some_and(|x| x == "png" || x == "tmp"))
+        .into_iter()
+        .map(|(p, b)| {
+            let t =
+                if p.ends_with("progress.csv") { without_timing(&b) } else { String::from_utf8_lossy(&b).into_owned() };
+            (p, t)
+        })
+        .collect()
+}
+
+#[test]
+fn sigterm_stops_an_experiment_and_the_command_it_prints_continues_it() {
+    let reference = scratch("term-ref");
+    let o = experiment("skill-claim", "0.0001", &reference, &["--threads", "2"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let want = comparable(&reference);
+    let root = scratch("term");
+    let child = Command::new(BIN)
+        .args(["experiment", "skill-claim", "--scale", "0.0001", "--out", root.to_str().unwrap(), "--threads", "2"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Once the first job has checkpointed, SIGTERM to the runner alone: it passes it on.
+    let first = root.join("runs/pretrain/swimmer-snn-bilinear-a0-s10/checkpoint.json");
+    let start = std::time::Instant::now();
+    while !first.exists() {
+        assert!(start.elapsed().as_secs() < 120, "no checkpoint after 2 minutes");
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    let _ = Command::new("kill").args(["-TERM", &child.id().to_string()]).status();
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(143), "{err}");
+    let last = err.trim().lines().last().unwrap_or("").to_string();
+    let resume = last.split_once("; continue with: snn4hrl ").map(|(_, c)| c.to_string()).unwrap_or_default();
+    assert!(last.starts_with("stopped with ") && !resume.is_empty(), "{err}");
+    assert!(!err.contains("FAILED"), "a stopped job is not a failure: {err}");
+    let o = Command::new(BIN).args(resume.split(' ')).output().unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(comparable(&root), want, "stopped and continued runs equal the uninterrupted ones");
+    fs::remove_dir_all(&root).unwrap();
+    fs::remove_dir_all(&reference).unwrap();
+}
+
 #[test]
 fn killed_experiment_resumes_to_the_same_runs() {
     // Reference: uninterrupted, one job at a time.
@@ -153,20 +202,6 @@ fn killed_experiment_resumes_to_the_same_runs() {
     let o = experiment("skill-claim", "0.0001", &reference, &["--threads", "2"]);
     assert!(o.status.success(), "{}", text(&o));
     let full = started.elapsed().as_secs_f64();
-    let comparable = |root: &Path| -> Vec<(PathBuf, String)> {
-        // Plots are drawn from the runs; `.tmp` files are a killed write's leftovers, not outputs.
-        tree(&root.join("runs"), &|p| p.extension().is_some_and(|x| x == "png" || x == "tmp"))
-            .into_iter()
-            .map(|(p, b)| {
-                let t = if p.ends_with("progress.csv") {
-                    without_timing(&b)
-                } else {
-                    String::from_utf8_lossy(&b).into_owned()
-                };
-                (p, t)
-            })
-            .collect()
-    };
     let want = comparable(&reference);
     assert!(want.iter().filter(|(p, _)| p.ends_with("checkpoint.json")).count() == 10, "ten SNNs");
     // Killed (the whole process group: the runner and its jobs) at a pseudo-random moment, then
@@ -208,25 +243,30 @@ fn bad_experiment_input_is_a_clear_error() {
         (vec!["experiment", "maze0", "--scale", "0"], "--scale must be in (0, 1]"),
         (vec!["experiment", "maze0", "--scale", "2"], "--scale must be in (0, 1]"),
         (vec!["experiment", "maze0", "--jobs", "0"], "--jobs must be ≥ 1"),
+        (vec!["experiment", "maze0", "--jobs", "100000"], "--jobs 100000 × 1 thread(s) is more than"),
     ] {
         let o = Command::new(BIN).args(&args).arg("--out").arg(&root).output().unwrap();
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o));
         assert!(text(&o).contains(message), "{args:?}: {}", text(&o));
         assert!(!root.exists(), "{args:?} created nothing");
     }
-    // A root in use by a live runner is refused (this test process plays the runner).
+    // A root in use by a live runner is refused (this test process plays the runner: it holds
+    // the lock and wrote its pid).
     fs::create_dir_all(&root).unwrap();
+    let held = fs::File::create(root.join(".lock")).unwrap();
+    held.try_lock().unwrap();
     fs::write(root.join(".lock"), std::process::id().to_string()).unwrap();
     let o = experiment("six-policies", TINY, &root, &[]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(
-        text(&o).contains(&format!("another `snn4hrl experiment` (pid {}) is using", std::process::id())),
+        text(&o).contains(&format!("is in use by another snn4hrl process (pid {})", std::process::id())),
         "{}",
         text(&o)
     );
     assert!(!root.join("runs").exists(), "nothing ran");
-    // A lock left by a killed runner is taken over (pid 0 is never a user process).
-    fs::write(root.join(".lock"), "0").unwrap();
+    // A lock file left by a killed runner (its pid, no lock held) is taken over.
+    drop(held);
+    fs::write(root.join(".lock"), "999999999").unwrap();
     // Runs made at one scale are never taken for another's.
     assert!(experiment("six-policies", TINY, &root, &[]).status.success());
     let before = tree(&root, &|_| false);

@@ -32,6 +32,7 @@ use snn4hrl_nn::{CategoricalPolicy, GaussianPolicy, LatentIntegration, PolicySpe
 
 use crate::config::{ExperimentConfig, Resolved};
 use crate::error::InputError;
+use crate::resources;
 use crate::{presets, setup, skills};
 
 /// Arguments of `snn4hrl bench`.
@@ -91,7 +92,7 @@ pub fn run(args: Args) -> Result<()> {
     if args.steps == 0 || args.iterations == 0 {
         return Err(InputError::new("--steps and --iterations must be ≥ 1").into());
     }
-    let all = setup::threads(args.threads)?;
+    let all = resources::threads(args.threads)?;
     let mut counts = vec![1];
     if all > 1 {
         counts.push(all);

@@ -13,7 +13,8 @@ use anyhow::Result;
 use crate::error::InputError;
 use crate::experiments::plan::{self, Plan, Status, Throughput, human};
 use crate::experiments::{JobKind, catalog, figures, runner};
-use crate::setup;
+use crate::lock::DirLock;
+use crate::resources;
 
 /// Arguments of `snn4hrl experiment`.
 #[derive(clap::Args)]
@@ -71,11 +72,21 @@ pub fn run(args: Args) -> Result<()> {
     if args.jobs == 0 {
         return Err(InputError::new("--jobs must be ≥ 1").into());
     }
-    let cores = setup::threads(None)?;
+    let cores = resources::cores();
     let threads = match args.threads {
-        Some(t) => setup::threads(Some(t))?,
+        Some(t) => resources::threads(Some(t))?,
         None => (cores / args.jobs).max(1),
     };
+    let max = resources::THREADS_PER_CORE * cores;
+    if args.jobs.saturating_mul(threads) > max {
+        return Err(InputError::new(format!(
+            "--jobs {} × {threads} thread(s) is more than {} per core ({max} on this machine's {cores} cores); results \
+             are the same for any split, so use --jobs {cores} or fewer",
+            args.jobs,
+            resources::THREADS_PER_CORE
+        ))
+        .into());
+    }
     let root = args.out.clone().unwrap_or_else(|| {
         PathBuf::from(if args.scale == 1.0 { "experiments".into() } else { format!("experiments-scale{}", args.scale) })
     });
@@ -85,7 +96,7 @@ pub fn run(args: Args) -> Result<()> {
     } else {
         std::fs::create_dir_all(&root)
             .map_err(|e| InputError::new(format!("cannot create the output root {}: {e}", root.display())))?;
-        Some(runner::RootLock::take(&root)?)
+        Some(DirLock::take(&root, "experiment root")?)
     };
     let plan = Plan::new(&experiment, &root, args.scale)?;
     let mut tp = Throughput::new();
@@ -133,7 +144,14 @@ pub fn run(args: Args) -> Result<()> {
         return Ok(());
     }
     let start = Instant::now();
-    let failures = runner::run(&plan, args.jobs, threads)?;
+    let resume = format!(
+        "snn4hrl experiment {} --scale {} --jobs {} --threads {threads} --out {}",
+        experiment.name,
+        args.scale,
+        args.jobs,
+        root.display()
+    );
+    let failures = runner::run(&plan, args.jobs, threads, &resume)?;
     let wall = start.elapsed().as_secs_f64();
     let plan = Plan::new(&experiment, &root, args.scale)?;
     eprintln!("drawing the figures");

@@ -19,14 +19,16 @@ use snn4hrl_algo::trainable::TrainablePolicy;
 use snn4hrl_algo::{Trainer, TrainerConfig};
 use snn4hrl_core::Env;
 use snn4hrl_envs::{ObservationKind, TaskEnv};
-use snn4hrl_nn::CategoricalPolicy;
+use snn4hrl_nn::{CategoricalPolicy, DiffPolicy};
 
 use crate::checkpoint::Shape;
 use crate::commands::run_loop::{RunArgs, configure, create_run, drive, ended_label, restore};
 use crate::config::{ExperimentConfig, Resolved, RunParams};
 use crate::error::InputError;
 use crate::plot::{self, ColouredPath};
-use crate::run_dir::{CsvLog, write_atomic};
+use crate::resources;
+use crate::resources::BatchShape;
+use crate::run_dir::{self, CsvLog, write_atomic};
 use crate::{progress, setup, skills};
 
 /// Arguments of `snn4hrl hier`.
@@ -106,6 +108,17 @@ fn build(
         mi_bonus_coef: 0.0,
         ..resolved.trainer.clone()
     };
+    BatchShape {
+        batch_steps: trainer_config.batch_size,
+        max_path: trainer_config.max_path_length,
+        threads,
+        obs_dim,
+        hidden: &config.hidden_sizes,
+        latents: 0,
+        params: manager.param_count(),
+        visit_steps: 0,
+    }
+    .check()?;
     eprintln!(
         "hier: {} skills ({}) from {}, T = {t}, manager batch {} decisions, path ≤ {} decisions",
         k,
@@ -119,9 +132,10 @@ fn build(
 
 /// Runs `snn4hrl hier`.
 pub fn run(args: Args) -> Result<()> {
-    let threads = setup::threads(args.run.threads)?;
-    let (params, dir, mut trainer, shape, mut log, offset) = match &args.resume {
+    let threads = resources::threads(args.run.threads)?;
+    let (params, dir, mut trainer, shape, mut log, offset, _lock) = match &args.resume {
         Some(dir) => {
+            let lock = run_dir::lock_existing(dir)?;
             let params = RunParams::load(dir)?;
             check(&params.config)?;
             let skills_dir =
@@ -136,7 +150,7 @@ pub fn run(args: Args) -> Result<()> {
             } else {
                 (CsvLog::create(&dir.join("progress.csv"), &header)?, 0.0)
             };
-            (params, dir.clone(), trainer, shape, log, offset)
+            (params, dir.clone(), trainer, shape, log, offset, lock)
         }
         None => {
             let (preset, config, resolved) =
@@ -150,8 +164,8 @@ pub fn run(args: Args) -> Result<()> {
                 config,
                 skills: Some(skills_dir.display().to_string()),
             };
-            let (dir, log) = create_run(&args.run, &params, &progress::Columns::new(&params.config, 0).header())?;
-            (params, dir, trainer, shape, log, 0.0)
+            let (dir, log, lock) = create_run(&args.run, &params, &progress::Columns::new(&params.config, 0).header())?;
+            (params, dir, trainer, shape, log, 0.0, lock)
         }
     };
     eprintln!(
@@ -175,6 +189,7 @@ pub fn run(args: Args) -> Result<()> {
         offset,
         params.config.n_iterations as u64,
         label,
+        &format!("snn4hrl hier --resume {}", dir.display()),
     )?;
     let resolved = params.config.resolve()?;
     draw(&mut trainer, &resolved, &params, &dir.join("visitation.png"), args.visit_rollouts)?;

@@ -10,9 +10,12 @@ use anyhow::Result;
 use crate::commands::pretrain::{self, Mode};
 use crate::config::RunParams;
 use crate::error::InputError;
+use crate::lock::DirLock;
+use crate::presets;
+use crate::resources;
 use crate::run_dir::write_atomic;
 use crate::skills::{SKILLSET_FORMAT, SkillSetFile};
-use crate::{presets, setup};
+use crate::stop::Stopped;
 
 /// Arguments of `snn4hrl multipolicy`.
 #[derive(clap::Args)]
@@ -55,9 +58,19 @@ pub fn run(args: Args) -> Result<()> {
         probe.set(s)?;
     }
     probe.resolve()?;
-    setup::threads(args.threads)?;
+    resources::threads(args.threads)?;
     std::fs::create_dir_all(&args.out)
         .map_err(|e| InputError::new(format!("cannot create {}: {e}", args.out.display())))?;
+    let _lock = DirLock::take(&args.out, "skill-set directory")?;
+    // A member stopped by a signal is continued by running this same command again.
+    let again = || {
+        let sets: String = args.set.iter().map(|s| format!(" --set {s}")).collect();
+        format!("snn4hrl multipolicy --preset {} --k {}{sets} --out {}", preset.name, args.k, args.out.display())
+    };
+    let continue_with_this_command = |e: anyhow::Error| match e.downcast::<Stopped>() {
+        Ok(stopped) => Stopped { resume: again(), ..stopped }.into(),
+        Err(e) => e,
+    };
     let mut runs = Vec::new();
     for i in 0..args.k {
         let name = format!("policy{i}");
@@ -72,7 +85,8 @@ pub fn run(args: Args) -> Result<()> {
             Some(true) => eprintln!("multipolicy: {name} (seed {seed}) already trained"),
             Some(false) | None if dir.join("params.json").exists() => {
                 eprintln!("multipolicy: resuming {name} (seed {seed})");
-                pretrain::run(pretrain::Args::resume(dir.clone(), args.threads, args.visit_rollouts), Mode::Pretrain)?;
+                pretrain::run(pretrain::Args::resume(dir.clone(), args.threads, args.visit_rollouts), Mode::Pretrain)
+                    .map_err(continue_with_this_command)?;
             }
             _ => {
                 eprintln!("multipolicy: training {name} (seed {seed}), {}/{}", i + 1, args.k);
@@ -86,7 +100,8 @@ pub fn run(args: Args) -> Result<()> {
                         args.visit_rollouts,
                     ),
                     Mode::Pretrain,
-                )?;
+                )
+                .map_err(continue_with_this_command)?;
             }
         }
         runs.push(name);

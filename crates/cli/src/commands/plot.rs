@@ -12,6 +12,7 @@ use anyhow::Result;
 
 use crate::error::InputError;
 use crate::plot::{Curve, learning_curves};
+use crate::progress::Table;
 
 /// Arguments of `snn4hrl plot`.
 #[derive(clap::Args)]
@@ -30,24 +31,9 @@ pub struct Args {
     pub out: Option<PathBuf>,
 }
 
-/// One column of a progress.csv.
+/// One column of a progress.csv, cut to its run's checkpoint.
 fn column(csv: &Path, key: &str) -> Result<Vec<f64>, InputError> {
-    let text =
-        std::fs::read_to_string(csv).map_err(|e| InputError::new(format!("cannot read {}: {e}", csv.display())))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let i = header.iter().position(|h| *h == key).ok_or_else(|| {
-        InputError::new(format!("{} has no column `{key}` (it has: {})", csv.display(), header.join(", ")))
-    })?;
-    lines
-        .filter(|l| !l.is_empty())
-        .map(|l| {
-            l.split(',')
-                .nth(i)
-                .and_then(|v| v.parse::<f64>().ok())
-                .ok_or_else(|| InputError::new(format!("{}: bad value in `{key}`", csv.display())))
-        })
-        .collect()
+    Table::read(csv)?.column(key, csv)
 }
 
 /// The runs of a variant directory.

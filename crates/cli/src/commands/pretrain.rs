@@ -13,12 +13,16 @@ use std::path::{Path, PathBuf};
 use anyhow::Result;
 use snn4hrl_algo::Trainer;
 use snn4hrl_envs::TaskEnv;
+use snn4hrl_nn::GaussianPolicy;
 
 use crate::checkpoint::Shape;
 use crate::commands::run_loop::{RunArgs, configure, create_run, drive, ended_label, restore};
-use crate::config::RunParams;
+use crate::config::{Resolved, RunParams};
 use crate::error::InputError;
-use crate::run_dir::CsvLog;
+use crate::lock::DirLock;
+use crate::resources;
+use crate::resources::BatchShape;
+use crate::run_dir::{self, CsvLog};
 use crate::{progress, setup};
 
 /// Which subcommand is running: the same loop serves both.
@@ -31,6 +35,14 @@ pub enum Mode {
 }
 
 impl Mode {
+    /// The subcommand's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::Pretrain => "pretrain",
+            Mode::Train => "train",
+        }
+    }
+
     fn check(self, config: &crate::config::ExperimentConfig) -> Result<(), InputError> {
         match self {
             Mode::Pretrain if config.task != "pretrain" => Err(InputError::new(format!(
@@ -97,9 +109,9 @@ impl Args {
 
 /// Runs `snn4hrl pretrain`.
 pub fn run(args: Args, mode: Mode) -> Result<()> {
-    let threads = setup::threads(args.run.threads)?;
-    let (params, dir, mut trainer, mut log, time_offset) = match &args.resume {
-        Some(dir) => resume(dir, threads, mode)?,
+    let threads = resources::threads(args.run.threads)?;
+    let (params, dir, mut trainer, mut log, time_offset, _lock) = match &args.resume {
+        Some(dir) => resume(dir, threads, mode, args.visit_rollouts)?,
         None => start(&args, threads, mode)?,
     };
     let config = params.config.clone();
@@ -130,6 +142,7 @@ pub fn run(args: Args, mode: Mode) -> Result<()> {
         time_offset,
         config.n_iterations as u64,
         label,
+        &format!("snn4hrl {} --resume {}", mode.name(), dir.display()),
     )?;
     eprintln!("drawing the visitation plot");
     let report = crate::commands::visit::analyse(
@@ -144,25 +157,28 @@ pub fn run(args: Args, mode: Mode) -> Result<()> {
     Ok(())
 }
 
-type Started = (RunParams, PathBuf, Trainer<TaskEnv>, CsvLog, f64);
+type Started = (RunParams, PathBuf, Trainer<TaskEnv>, CsvLog, f64, DirLock);
 
 /// A fresh run: resolve the configuration, create the directory, write params.json.
 fn start(args: &Args, threads: usize, mode: Mode) -> Result<Started> {
     let (preset, config, resolved) =
         configure(args.preset.as_deref().expect("clap requires --preset without --resume"), &args.run)?;
     mode.check(&config)?;
+    check_memory(&resolved, threads, args.visit_rollouts)?;
     let trainer = setup::trainer(&resolved, threads)?;
     let params = RunParams { preset, snn4hrl_version: env!("CARGO_PKG_VERSION").into(), config, skills: None };
-    let (dir, log) =
+    let (dir, log, lock) =
         create_run(&args.run, &params, &progress::Columns::new(&params.config, params.config.num_skills).header())?;
-    Ok((params, dir, trainer, log, 0.0))
+    Ok((params, dir, trainer, log, 0.0, lock))
 }
 
 /// Continue the run in `dir` from its checkpoint (or from scratch if none was written yet).
-fn resume(dir: &Path, threads: usize, mode: Mode) -> Result<Started> {
+fn resume(dir: &Path, threads: usize, mode: Mode, visit_rollouts: usize) -> Result<Started> {
+    let lock = run_dir::lock_existing(dir)?;
     let params = RunParams::load(dir)?;
     mode.check(&params.config)?;
     let resolved = params.config.resolve()?;
+    check_memory(&resolved, threads, visit_rollouts)?;
     let mut trainer = setup::trainer(&resolved, threads)?;
     let header = progress::Columns::new(&params.config, params.config.num_skills).header();
     let ck_path = dir.join("checkpoint.json");
@@ -170,9 +186,24 @@ fn resume(dir: &Path, threads: usize, mode: Mode) -> Result<Started> {
     if !ck_path.exists() {
         // Killed before the first checkpoint: start over in the same directory.
         let log = CsvLog::create(&csv, &header)?;
-        return Ok((params, dir.to_path_buf(), trainer, log, 0.0));
+        return Ok((params, dir.to_path_buf(), trainer, log, 0.0, lock));
     }
     let shape = Shape::from(trainer.policy.spec());
     let (log, offset) = restore(&mut trainer, &shape, &params.config.robot, dir, &header)?;
-    Ok((params, dir.to_path_buf(), trainer, log, offset))
+    Ok((params, dir.to_path_buf(), trainer, log, offset, lock))
+}
+
+/// Refuses a run whose batch, or whose final visitation plot, would not fit in memory.
+fn check_memory(resolved: &Resolved, threads: usize, visit_rollouts: usize) -> Result<(), InputError> {
+    BatchShape {
+        batch_steps: resolved.trainer.batch_size,
+        max_path: resolved.trainer.max_path_length,
+        threads,
+        obs_dim: resolved.policy.obs_dim,
+        hidden: &resolved.policy.hidden,
+        latents: resolved.policy.latent_dim,
+        params: GaussianPolicy::new(resolved.policy.clone()).param_count(),
+        visit_steps: visit_rollouts.saturating_mul(resolved.trainer.max_path_length),
+    }
+    .check()
 }

@@ -13,6 +13,7 @@ use anyhow::Result;
 
 use crate::config::RunParams;
 use crate::error::InputError;
+use crate::progress::Table;
 use crate::run_dir::write_atomic;
 
 /// Arguments of `snn4hrl report`.
@@ -64,13 +65,9 @@ fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
     }
 }
 
-/// The last row of a progress.csv as (column → value).
+/// The last row of a progress.csv (as far as its run's checkpoint) as (column → value).
 fn last_row(csv: &Path) -> Option<BTreeMap<String, f64>> {
-    let text = std::fs::read_to_string(csv).ok()?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next()?.split(',').collect();
-    let last = lines.rfind(|l| !l.is_empty())?;
-    Some(header.iter().zip(last.split(',')).filter_map(|(h, v)| Some((h.to_string(), v.parse().ok()?))).collect())
+    Table::read(csv).ok()?.last()
 }
 
 /// A variant's name: its preset, and the settings (seed aside) that differ from the preset's.

@@ -6,7 +6,7 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use snn4hrl_algo::Trainer;
 use snn4hrl_algo::baseline::LinearFeatureBaseline;
@@ -16,8 +16,9 @@ use snn4hrl_core::Env;
 use crate::checkpoint::{Checkpoint, Shape};
 use crate::config::{ExperimentConfig, Resolved, RunParams};
 use crate::error::InputError;
+use crate::lock::DirLock;
 use crate::run_dir::{self, CsvLog, write_atomic};
-use crate::{presets, progress};
+use crate::{presets, progress, stop};
 
 /// Arguments every training command takes.
 #[derive(clap::Args)]
@@ -54,22 +55,24 @@ pub fn configure(preset: &str, run: &RunArgs) -> Result<(String, ExperimentConfi
     Ok((preset.name, config, resolved))
 }
 
-/// Creates the run directory (`--out`, or runs/PRESET-seedSEED), writes params.json and the
-/// header of progress.csv.
-pub fn create_run(run: &RunArgs, params: &RunParams, header: &[String]) -> Result<(PathBuf, CsvLog)> {
-    let out =
+/// Creates and locks the run directory (`--out`, or runs/PRESET-seedSEED), writes params.json
+/// and the header of progress.csv. The directory is this process's while the lock lives.
+pub fn create_run(run: &RunArgs, params: &RunParams, header: &[String]) -> Result<(PathBuf, CsvLog, DirLock)> {
+    let dir =
         run.out.clone().unwrap_or_else(|| PathBuf::from(format!("runs/{}-seed{}", params.preset, params.config.seed)));
-    let dir = run_dir::create(&out, run.force)?;
+    let lock = run_dir::create(&dir, run.force)?;
     write_atomic(&dir.join("params.json"), serde_json::to_string_pretty(params)?.as_bytes())?;
     let log = CsvLog::create(&dir.join("progress.csv"), header)?;
-    Ok((dir, log))
+    Ok((dir, log, lock))
 }
 
 /// A run stops after this many consecutive iterations rejected for non-finite values.
 pub const MAX_CONSECUTIVE_NONFINITE: u32 = 5;
 
 /// Runs `trainer` up to `n_iter` iterations: after each, one `progress.csv` row and an atomic
-/// `checkpoint.json`. `time_offset` is the wall time of the run's earlier sessions; the progress
+/// `checkpoint.json`. On SIGINT or SIGTERM it stops before the next iteration with
+/// [`Stopped`](crate::stop::Stopped), which names `resume`, the command that continues the run.
+/// `time_offset` is the wall time of the run's earlier sessions; the progress
 /// line shows the fraction of paths that ended by themselves under `ended_label` (tasks that can
 /// end: "success" in mazes, "fell" for the Ant's pre-training), else the MI estimate.
 pub fn drive<E: Env, P: TrainablePolicy>(
@@ -82,7 +85,9 @@ pub fn drive<E: Env, P: TrainablePolicy>(
     time_offset: f64,
     n_iter: u64,
     ended_label: Option<&str>,
+    resume: &str,
 ) -> Result<()> {
+    stop::on_signal("after the current iteration");
     let bar = if std::io::stderr().is_terminal() {
         let b = ProgressBar::new(n_iter);
         b.set_style(
@@ -98,9 +103,23 @@ pub fn drive<E: Env, P: TrainablePolicy>(
     let mut consecutive_nonfinite = 0;
     let (iteration_at_start, steps_at_start) = (trainer.iteration, trainer.env_steps);
     while trainer.iteration < n_iter {
+        let stopped = stop::check(|| format!("after iteration {}", trainer.iteration), || resume.to_string());
+        if let Err(stopped) = stopped {
+            if let Some(b) = &bar {
+                b.abandon();
+            }
+            return Err(stopped.into());
+        }
         let stats = trainer.iterate();
         let elapsed = time_offset + start.elapsed().as_secs_f64();
-        log.append(&columns.row(&stats, elapsed))?;
+        let unsaved = || {
+            format!(
+                "iteration {} was not saved (the run is whole as of iteration {}; continue with: {resume})",
+                stats.iteration,
+                stats.iteration - 1
+            )
+        };
+        log.append(&columns.row(&stats, elapsed)).with_context(unsaved)?;
         Checkpoint::new(
             robot,
             shape,
@@ -110,7 +129,8 @@ pub fn drive<E: Env, P: TrainablePolicy>(
             &trainer.params,
             trainer.baseline.weights(),
         )
-        .save(&dir.join("checkpoint.json"))?;
+        .save(&dir.join("checkpoint.json"))
+        .with_context(unsaved)?;
         if stats.nonfinite {
             consecutive_nonfinite += 1;
             let warning = format!(

@@ -18,6 +18,7 @@ use crate::checkpoint::{Checkpoint, Shape};
 use crate::config::RunParams;
 use crate::error::InputError;
 use crate::plot::{self, Arena, ColouredPath};
+use crate::resources;
 use crate::{setup, skills};
 
 /// Arguments of `snn4hrl visit`.
@@ -96,7 +97,7 @@ pub fn run(args: Args) -> Result<()> {
         return Err(InputError::new("--rollouts and --steps must be ≥ 1").into());
     }
     let out = args.out.clone().unwrap_or_else(|| args.run_dir.join("visitation.png"));
-    let report = analyse(&args.run_dir, args.rollouts, args.steps, setup::threads(args.threads)?, &out)?;
+    let report = analyse(&args.run_dir, args.rollouts, args.steps, resources::threads(args.threads)?, &out)?;
     report.print();
     println!("visitation plot: {}", out.display());
     Ok(())

@@ -3,21 +3,30 @@
 //! output goes to `ROOT/logs/ID.log` (appended, so a resumed job keeps its history); an
 //! interrupted training job is continued with `--resume`, which reproduces an uninterrupted run
 //! exactly. A failed job is reported with its log and its dependents are skipped; the others go on.
+//!
+//! On SIGINT or SIGTERM the runner starts nothing new, passes the signal on to the running jobs
+//! (each stops after its current iteration, checkpoint written; one that got it from the
+//! terminal too counts the two as one), waits for them, and stops with [`Stopped`], naming the
+//! command that continues the experiment.
 
 use std::collections::BTreeSet;
 use std::ffi::OsString;
 use std::fs::{File, OpenOptions};
-use std::io::{IsTerminal, Write as _};
+use std::io::IsTerminal;
+use std::os::unix::process::ExitStatusExt;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
+use nix::sys::signal::{Signal, kill};
+use nix::unistd::Pid;
 
 use super::JobKind;
 use super::plan::{Plan, Planned, Status, human, visit_rollouts};
-use crate::error::InputError;
+use crate::progress::Table;
+use crate::stop::{self, Stopped};
 
 /// A job that did not finish.
 pub struct Failure {
@@ -27,49 +36,6 @@ pub struct Failure {
     pub reason: String,
     /// Its log.
     pub log: PathBuf,
-}
-
-/// Exclusive use of an output root by one `snn4hrl experiment` process (two runners would train
-/// the same shared job into one directory): `ROOT/.lock` holds the owner's pid and is removed on
-/// drop; a lock whose process is gone (killed) is taken over.
-pub struct RootLock {
-    path: PathBuf,
-}
-
-impl RootLock {
-    /// Takes the lock of `root`, or says which process holds it.
-    pub fn take(root: &Path) -> Result<Self, InputError> {
-        let path = root.join(".lock");
-        for _ in 0..2 {
-            match OpenOptions::new().write(true).create_new(true).open(&path) {
-                Ok(mut f) => {
-                    let _ = write!(f, "{}", std::process::id());
-                    return Ok(RootLock { path });
-                }
-                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                    let owner = std::fs::read_to_string(&path).unwrap_or_default();
-                    let alive =
-                        owner.trim().parse::<u32>().is_ok_and(|pid| Path::new(&format!("/proc/{pid}")).exists());
-                    if alive {
-                        return Err(InputError::new(format!(
-                            "another `snn4hrl experiment` (pid {}) is using {}; wait for it to finish or choose another --out",
-                            owner.trim(),
-                            root.display()
-                        )));
-                    }
-                    let _ = std::fs::remove_file(&path); // its owner was killed
-                }
-                Err(e) => return Err(InputError::new(format!("cannot create {}: {e}", path.display()))),
-            }
-        }
-        Err(InputError::new(format!("cannot take {}", path.display())))
-    }
-}
-
-impl Drop for RootLock {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_file(&self.path);
-    }
 }
 
 /// The log file of job `id`.
@@ -138,12 +104,7 @@ fn args(p: &Planned, root: &Path, scale: f64, threads: usize) -> Vec<OsString> {
 
 /// Robot steps recorded so far by the run(s) in `dir` (the last EnvSteps of each progress.csv).
 fn steps_on_disk(dir: &Path) -> u64 {
-    let one = |csv: &Path| -> Option<u64> {
-        let text = std::fs::read_to_string(csv).ok()?;
-        let mut lines = text.lines();
-        let col = lines.next()?.split(',').position(|h| h == "EnvSteps")?;
-        lines.rfind(|l| !l.is_empty())?.split(',').nth(col)?.parse().ok()
-    };
+    let one = |csv: &Path| -> Option<u64> { Some(Table::read(csv).ok()?.last()?.get("EnvSteps").copied()? as u64) };
     let mut total = one(&dir.join("progress.csv")).unwrap_or(0);
     if let Ok(entries) = std::fs::read_dir(dir) {
         for e in entries.flatten() {
@@ -153,6 +114,12 @@ fn steps_on_disk(dir: &Path) -> u64 {
         }
     }
     total
+}
+
+/// Whether a job ended because of `signal`: stopped at a safe point (exit 128 + signal) or
+/// killed by it.
+fn stopped_by(status: ExitStatus, signal: i32) -> bool {
+    status.code() == Some(128 + signal) || status.signal() == Some(signal)
 }
 
 struct Running {
@@ -176,8 +143,11 @@ fn last_line(log: &Path) -> String {
         .unwrap_or_default()
 }
 
-/// Runs every unfinished job of `plan`; returns the jobs that failed or were skipped.
-pub fn run(plan: &Plan, jobs: usize, threads: usize) -> Result<Vec<Failure>> {
+/// Runs every unfinished job of `plan`; returns the jobs that failed or were skipped. `resume` is
+/// the command that continues the experiment, for the message of a stop.
+pub fn run(plan: &Plan, jobs: usize, threads: usize, resume: &str) -> Result<Vec<Failure>> {
+    stop::on_signal("once the running jobs have stopped after their current iteration");
+    let mut stopping: Option<i32> = None;
     let exe = std::env::current_exe().context("cannot find the snn4hrl binary to run jobs with")?;
     let mut done: BTreeSet<String> =
         plan.jobs.iter().filter(|p| p.status == Status::Finished).map(|p| p.job.id.clone()).collect();
@@ -199,7 +169,16 @@ pub fn run(plan: &Plan, jobs: usize, threads: usize) -> Result<Vec<Failure>> {
     let mut finished_steps = 0u64;
     let n_todo = pending.len();
     let mut n_started = 0;
-    while !pending.is_empty() || !running.is_empty() {
+    while !running.is_empty() || (!pending.is_empty() && stopping.is_none()) {
+        if stopping.is_none()
+            && let Some(signal) = stop::requested()
+        {
+            stopping = Some(signal);
+            let forwarded = Signal::try_from(signal).unwrap_or(Signal::SIGTERM);
+            for r in &running {
+                let _ = kill(Pid::from_raw(r.child.id() as i32), forwarded);
+            }
+        }
         // Skip jobs whose dependency failed; start ready ones while slots are free.
         let mut i = 0;
         while i < pending.len() {
@@ -216,7 +195,7 @@ pub fn run(plan: &Plan, jobs: usize, threads: usize) -> Result<Vec<Failure>> {
                 pending.remove(i);
                 continue;
             }
-            if running.len() < jobs && deps.iter().all(|d| done.contains(*d)) {
+            if stopping.is_none() && running.len() < jobs && deps.iter().all(|d| done.contains(*d)) {
                 let index = pending.remove(i);
                 let p = &plan.jobs[index];
                 let log = log_path(&plan.root, &p.job.id);
@@ -266,6 +245,8 @@ pub fn run(plan: &Plan, jobs: usize, threads: usize) -> Result<Vec<Failure>> {
                 finished_steps += p.remaining();
                 done.insert(p.job.id.clone());
                 say(&bar, format!("finished {} in {}", p.job.id, human(r.started.elapsed().as_secs_f64())));
+            } else if stopping.is_some_and(|signal| stopped_by(status, signal)) {
+                say(&bar, format!("stopped {} ({})", p.job.id, last_line(&log)));
             } else {
                 let reason = format!("{status}: {}", last_line(&log));
                 say(&bar, format!("FAILED {} ({reason}); log: {}", p.job.id, log.display()));
@@ -286,6 +267,16 @@ pub fn run(plan: &Plan, jobs: usize, threads: usize) -> Result<Vec<Failure>> {
     }
     if let Some(b) = bar {
         b.finish_and_clear();
+    }
+    if let Some(signal) = stopping
+        && done.len() < plan.jobs.len()
+    {
+        return Err(Stopped {
+            signal,
+            after: format!("with {} of {} jobs finished", done.len(), plan.jobs.len()),
+            resume: resume.to_string(),
+        }
+        .into());
     }
     Ok(failures)
 }
