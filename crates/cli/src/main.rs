@@ -57,6 +57,7 @@ enum Command {
 }
 
 fn main() {
+    quiet_on_a_closed_pipe();
     let cli = Cli::parse();
     stop::catch_file_size_signal();
     let result = match cli.command {
@@ -81,4 +82,23 @@ fn main() {
         eprintln!("error: {e:#}");
         std::process::exit(if input { 2 } else { 1 });
     }
+}
+
+/// `snn4hrl … | head` closes stdout early; Rust then panics in `println!`. Such a reader wants
+/// no more output, so end as a shell pipeline would (exit 141, as if killed by SIGPIPE), without
+/// a panic trace; any other panic is reported as usual.
+fn quiet_on_a_closed_pipe() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let message = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if message.starts_with("failed printing to stdout") && message.contains("Broken pipe") {
+            std::process::exit(141);
+        }
+        default(info);
+    }));
 }

@@ -156,6 +156,36 @@ fn pretrain_writes_every_output_and_visit_reads_it() {
     fs::remove_dir_all(&dir).unwrap();
 }
 
+/// The bounding box `[x_lo, x_hi, y_lo, y_hi]` that `explore` prints.
+fn explore_box(args: &[&str]) -> [f64; 4] {
+    let o = run(args);
+    assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    let line = out.lines().find(|l| l.starts_with("visited CoM bounding box")).expect("a box");
+    let nums: Vec<f64> =
+        line.split(|c: char| !(c.is_ascii_digit() || c == '.' || c == '-')).filter_map(|t| t.parse().ok()).collect();
+    [nums[0], nums[1], nums[2], nums[3]]
+}
+
+#[test]
+fn explore_restarts_each_path_at_the_origin_unless_unbroken() {
+    let png = scratch("explore-paths").with_extension("png");
+    let p = png.to_str().unwrap();
+    let gauss = ["explore", "--gaussian", "--steps", "2000", "--out", p];
+    // Paths of one step: every CoM is one control step (0.05 s) from a reset near the origin.
+    let one = explore_box(&[&gauss[..], &["--path-length", "1"]].concat());
+    assert!(one.iter().all(|v| v.abs() < 0.1), "{one:?}");
+    // One unbroken rollout drifts much further in the same number of steps.
+    let unbroken = explore_box(&[&gauss[..], &["--unbroken"]].concat());
+    let span = |b: [f64; 4]| (b[1] - b[0]).max(b[3] - b[2]);
+    assert!(span(unbroken) > 3.0 * span(one), "{unbroken:?} against {one:?}");
+    // A single path as long as the rollout is the unbroken rollout.
+    assert_eq!(explore_box(&[&gauss[..], &["--path-length", "2000"]].concat()), unbroken);
+    let o = run(&[&gauss[..], &["--path-length", "10", "--unbroken"]].concat());
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let _ = fs::remove_file(&png);
+}
+
 #[test]
 fn same_seed_same_rows_for_any_thread_count() {
     // On both physics: the planar solver (the default) and MuJoCo.
@@ -873,4 +903,14 @@ fn report_embeds_every_figure_and_the_final_numbers() {
         assert_eq!(unbase64(img), fs::read(dir.join(run_dir).join("visitation.png")).unwrap(), "image embedded intact");
     }
     fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn output_into_a_closed_pipe_ends_quietly_like_a_shell_pipeline() {
+    // `snn4hrl presets | head -0`: the reader is gone before the first line is written.
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let o = Command::new(BIN).arg("presets").stdout(writer).stderr(std::process::Stdio::piped()).output().unwrap();
+    assert_eq!(o.status.code(), Some(141), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
 }

@@ -95,7 +95,7 @@ fn tiny_experiments_run_end_to_end_and_draw_every_figure() {
     // (experiment, figures it draws): every job kind (pretrain, multipolicy, explore, hier, train)
     // and every figure kind (visitation, exploration, learning curves, hierarchy rollouts).
     for (name, figures) in
-        [("pretrain-grid", 8), ("six-policies", 1), ("exploration", 4), ("ant", 4), ("gather-benchmark", 3)]
+        [("pretrain-grid", 8), ("six-policies", 1), ("exploration", 8), ("ant", 4), ("gather-benchmark", 3)]
     {
         let o = experiment(name, TINY, &root, &["--jobs", "2", "--threads", "1"]);
         let out = text(&o);
@@ -125,7 +125,9 @@ fn tiny_experiments_run_end_to_end_and_draw_every_figure() {
     }
     // Headlines from each figure kind.
     let s = fs::read_to_string(root.join("exploration/summary.md")).unwrap();
-    assert_eq!(s.matches("visited CoM bounding box").count(), 4, "{s}");
+    assert_eq!(s.matches("visited CoM bounding box").count(), 8, "{s}");
+    assert_eq!(s.matches("in paths of 10000 from the origin").count(), 4, "{s}");
+    assert_eq!(s.matches("one unbroken rollout of").count(), 4, "{s}");
     let s = fs::read_to_string(root.join("ant/summary.md")).unwrap();
     assert!(s.contains("final manager rollouts ended by the task"), "{s}");
     let s = fs::read_to_string(root.join("gather-benchmark/summary.md")).unwrap();
@@ -139,7 +141,7 @@ fn tiny_experiments_run_end_to_end_and_draw_every_figure() {
     let before = tree(&root.join("runs"), &|_| false);
     let o = experiment("exploration", TINY, &root, &[]);
     assert!(o.status.success(), "{}", text(&o));
-    assert!(text(&o).contains("(7 finished); 0 robot steps to run"), "{}", text(&o));
+    assert!(text(&o).contains("(11 finished); 0 robot steps to run"), "{}", text(&o));
     assert!(!text(&o).contains("starting"), "{}", text(&o));
     assert_eq!(tree(&root.join("runs"), &|_| false), before, "finished runs are not touched");
     fs::remove_dir_all(&root).unwrap();

@@ -1,12 +1,16 @@
-//! `snn4hrl explore`: the paper's exploration figure (§6, Figure 4): one long rollout from the
-//! origin, never reset, with either
+//! `snn4hrl explore`: the paper's exploration figure (§6, Figure 4): `--steps` robot steps from
+//! the origin, in paths of `--path-length` steps that each restart at the origin (default: the
+//! robot's maze path length, as a downstream task samples them) or, with `--unbroken`, one long
+//! rollout that is never reset, with either
 //! * `--gaussian`: actions `a ~ N(0, I)` at every step (the exploration a flat policy starts
 //!   with), or
 //! * `--skills DIR`: a manager that picks a skill uniformly at random every `--switch-time`
 //!   steps and runs it (an SNN run, or a Multi-policy skill set), actions sampled from the skill;
 //!
 //! drawn with the CoM coloured by the running skill, axes fitted to the data, and the bounding
-//! box of the visited CoM printed.
+//! box of the visited CoM printed. The paper's claim that Gaussian actions keep the Swimmer
+//! inside [−2, 2]² fails for one unbroken rollout and nearly holds for restarted paths
+//! (docs/RESULTS.md), so both are here.
 
 use std::path::PathBuf;
 
@@ -17,7 +21,7 @@ use snn4hrl_envs::{PretrainConfig, Robot, TaskConfig};
 
 use crate::error::InputError;
 use crate::plot::{self, ColouredPath};
-use crate::{setup, skills};
+use crate::{presets, setup, skills};
 
 /// Arguments of `snn4hrl explore`.
 #[derive(clap::Args)]
@@ -38,6 +42,13 @@ pub struct Args {
     /// Steps between the manager's random skill choices.
     #[arg(long, default_value_t = 500)]
     pub switch_time: usize,
+    /// Steps of each path; every path restarts at the origin (default: the maximum path length
+    /// of the robot's Maze 0, e.g. 10,000 for the Swimmer; the Ant's Gather).
+    #[arg(long, conflicts_with = "unbroken")]
+    pub path_length: Option<usize>,
+    /// One unbroken rollout of `--steps`, never reset.
+    #[arg(long)]
+    pub unbroken: bool,
     /// Seed of the rollout.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -52,8 +63,8 @@ pub struct Args {
 
 /// Runs `snn4hrl explore`.
 pub fn run(args: Args) -> Result<()> {
-    if args.steps == 0 || args.switch_time == 0 {
-        return Err(InputError::new("--steps and --switch-time must be ≥ 1").into());
+    if args.steps == 0 || args.switch_time == 0 || args.path_length == Some(0) {
+        return Err(InputError::new("--steps, --switch-time and --path-length must be ≥ 1").into());
     }
     let mut rng = Rng::stream(&[args.seed, 0xE8_F10E]);
     let (robot, skills, out, label) = match &args.skills {
@@ -73,6 +84,16 @@ pub fn run(args: Args) -> Result<()> {
                 args.out.clone().unwrap_or_else(|| PathBuf::from(format!("explore-gaussian-{}.png", robot.name())));
             (robot, None, out, "Gaussian actions μ = 0, Σ = I".to_string())
         }
+    };
+    let path_length = match (args.unbroken, args.path_length) {
+        (true, _) => args.steps,
+        (false, Some(n)) => n,
+        (false, None) => downstream_path_length(robot)?,
+    };
+    let sampling = if args.unbroken {
+        format!("one unbroken rollout of {} steps", args.steps)
+    } else {
+        format!("{} steps in paths of {path_length} from the origin", args.steps)
     };
     // Skills are pre-trained on the ego observation, which is what the pre-training task gives.
     let mut task = PretrainConfig::new(robot);
@@ -95,11 +116,18 @@ pub fn run(args: Args) -> Result<()> {
             .expect("template"),
     );
     for t in 0..args.steps {
-        if t % args.switch_time == 0 {
+        let in_path = t % path_length;
+        if in_path == 0 && t > 0 {
+            env.reset(&mut rng, &mut obs);
+        }
+        if in_path % args.switch_time == 0 {
             if let Some(set) = &skills {
                 skill = rng.below(set.num_skills());
             }
-            let start = segments.last().and_then(|s| s.points.last().copied()).unwrap_or(env.com());
+            let start = match segments.last().and_then(|s| s.points.last().copied()) {
+                Some(end) if in_path > 0 => end,
+                _ => env.com(),
+            };
             segments.push(ColouredPath { latent: skill, points: vec![start] });
         }
         match &skills {
@@ -119,13 +147,21 @@ pub fn run(args: Args) -> Result<()> {
     }
     bar.finish_and_clear();
     let k = skills.as_ref().map(|s| s.num_skills()).unwrap_or(1);
-    let title = format!("{} — {}, {} steps", robot.name(), label, args.steps);
+    let title = format!("{} — {}, {sampling}", robot.name(), label);
     plot::visitation_png(&out, &title, &segments, k, &plot::Arena::default(), "skill")?;
     println!(
-        "visited CoM bounding box: x ∈ [{:.3}, {:.3}], y ∈ [{:.3}, {:.3}] ({} steps, {})",
-        lo[0], hi[0], lo[1], hi[1], args.steps, label
+        "visited CoM bounding box: x ∈ [{:.3}, {:.3}], y ∈ [{:.3}, {:.3}] ({sampling}, {label})",
+        lo[0], hi[0], lo[1], hi[1]
     );
     println!("physics {}: {}", task.physics.name(), env.sim_mut().substep_counts().summary());
     println!("exploration plot: {}", out.display());
     Ok(())
+}
+
+/// The maximum path length of the downstream task the exploration is for: the robot's Maze 0
+/// (Swimmer 10,000, Snake 35,000), or its Gather where it has no maze (the Ant).
+fn downstream_path_length(robot: Robot) -> Result<usize, InputError> {
+    let maze = presets::find(&format!("{}-maze0-hier", robot.name()));
+    let preset = maze.or_else(|_| presets::find(&format!("{}-gather-hier", robot.name())))?;
+    Ok(preset.config.max_path_length)
 }

@@ -15,6 +15,8 @@ use super::{Experiment, Figure, Job, JobKind, Variant};
 const SNN_SEEDS: [u64; 5] = [10, 20, 30, 40, 50];
 /// The exploration rollout's length and switch time (paper Figure 4).
 const EXPLORE_STEPS: usize = 1_000_000;
+/// The Swimmer's maximum path length in the mazes (5,000 · s with s = 2): the exploration's paths.
+const SWIMMER_MAZE_PATH: usize = 10_000;
 
 /// An SNN pre-training job.
 fn snn(robot: &str, integration: &str, alpha: f64, seed: u64) -> Job {
@@ -197,7 +199,8 @@ pub fn all() -> Vec<Experiment> {
         claim: "without an extra incentive the visitation concentrates on the direction the robot starts in (forward/backward)",
     });
 
-    // Exploration: one 1M-step rollout per source.
+    // Exploration: 1M steps per source, in paths of the Swimmer maze's length (10,000) that
+    // each restart at the origin, and as one unbroken rollout.
     let sources = [
         ("gaussian", None),
         ("multi-policy", Some(multipolicy("swimmer"))),
@@ -207,25 +210,29 @@ pub fn all() -> Vec<Experiment> {
     let mut jobs = Vec::new();
     let mut figures = Vec::new();
     for (label, skills) in sources {
-        let e = Job {
-            id: format!("explore/swimmer-{label}"),
-            kind: JobKind::Explore {
-                skills: skills.as_ref().map(|s| s.id.clone()),
-                robot: "swimmer".into(),
-                steps: EXPLORE_STEPS,
-                switch_time: 500,
-            },
-            preset: String::new(),
-            seed: 1,
-            sets: vec![],
-        };
-        figures.push(Figure::Explore { run: e.id.clone() });
+        let skills_id = skills.as_ref().map(|s| s.id.clone());
         jobs.extend(skills);
-        jobs.push(e);
+        for (suffix, path_length) in [("", Some(SWIMMER_MAZE_PATH)), ("-unbroken", None)] {
+            let e = Job {
+                id: format!("explore/swimmer-{label}{suffix}"),
+                kind: JobKind::Explore {
+                    skills: skills_id.clone(),
+                    robot: "swimmer".into(),
+                    steps: EXPLORE_STEPS,
+                    switch_time: 500,
+                    path_length,
+                },
+                preset: String::new(),
+                seed: 1,
+                sets: vec![],
+            };
+            figures.push(Figure::Explore { run: e.id.clone() });
+            jobs.push(e);
+        }
     }
     out.push(Experiment {
         name: "exploration",
-        paper: "Fig. “Visitation plots … one rollout of 1M steps”: Gaussian actions vs a random manager (T = 500) over Multi-policy, Bil-SNN α_H = 0, 0.01",
+        paper: "Fig. “Visitation plots … one rollout of 1M steps”: Gaussian actions vs a random manager (T = 500) over Multi-policy, Bil-SNN α_H = 0, 0.01; paths of 10,000 steps from the origin and one unbroken rollout",
         jobs,
         figures,
         claim: "Gaussian exploration stays within [−2, 2]²; random managers over skills cover a far larger area",

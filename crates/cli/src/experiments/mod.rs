@@ -44,6 +44,8 @@ pub enum JobKind {
         steps: usize,
         /// Steps between skill choices.
         switch_time: usize,
+        /// Paths of this many steps, each from the origin (`None`: one unbroken rollout).
+        path_length: Option<usize>,
     },
 }
 

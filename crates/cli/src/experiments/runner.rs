@@ -89,13 +89,17 @@ fn args(p: &Planned, root: &Path, scale: f64, threads: usize) -> Vec<OsString> {
             sets(&mut a);
             add(&mut a, [OsString::from("--out"), p.dir.clone().into(), "--threads".into(), threads.into()]);
         }
-        JobKind::Explore { skills, robot, switch_time, .. } => {
+        JobKind::Explore { skills, robot, switch_time, path_length, .. } => {
             add(&mut a, ["explore"]);
             match skills {
                 Some(s) => add(&mut a, [OsString::from("--skills"), root.join("runs").join(s).into()]),
                 None => add(&mut a, ["--gaussian", "--robot", robot]),
             }
             add(&mut a, ["--steps", &p.steps.to_string(), "--switch-time", &switch_time.to_string(), "--seed", &seed]);
+            match path_length {
+                Some(n) => add(&mut a, ["--path-length".to_string(), n.to_string()]),
+                None => add(&mut a, ["--unbroken"]),
+            }
             add(&mut a, [OsString::from("--out"), p.dir.join("explore.png").into()]);
         }
     }
