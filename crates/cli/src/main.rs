@@ -16,6 +16,7 @@ mod progress;
 mod resources;
 mod run_dir;
 mod setup;
+mod skill_search;
 mod skills;
 mod stop;
 
@@ -50,6 +51,8 @@ enum Command {
     Plot(commands::plot::Args),
     /// One self-contained HTML page with every figure, the settings and the final numbers of the runs under DIR.
     Report(commands::report::Args),
+    /// Whether any sequence of a skill set's skills reaches a maze's goal (a beam search).
+    SkillSearch(commands::skill_search::Args),
     /// Environment steps per second: raw physics, sampling, full TRPO iterations.
     Bench(commands::bench::Args),
     /// Run one of the paper's experiments end to end (runs, figures, report); --list shows them.
@@ -70,6 +73,7 @@ fn main() {
         Command::Explore(a) => commands::explore::run(a),
         Command::Plot(a) => commands::plot::run(a),
         Command::Report(a) => commands::report::run(a),
+        Command::SkillSearch(a) => commands::skill_search::run(a),
         Command::Bench(a) => commands::bench::run(a),
         Command::Experiment(a) => commands::experiment::run(a),
     };

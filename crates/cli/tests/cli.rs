@@ -914,3 +914,31 @@ fn output_into_a_closed_pipe_ends_quietly_like_a_shell_pipeline() {
     assert_eq!(o.status.code(), Some(141), "{}", stderr(&o));
     assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
 }
+
+#[test]
+fn skill_search_runs_on_the_real_maze_and_says_when_no_sequence_gets_there() {
+    let skills = tiny_skills("search-skills", "swimmer-snn-bilinear-mi");
+    let dir = skills.to_str().unwrap();
+    // Two decisions of 100 steps (10 s of swimming) cannot cover the 7.9 m of the U around the
+    // wall; 6 expansions at the first decision, 3 kept × 6 at the second.
+    let args = ["skill-search", "--skills", dir, "--switch-time", "100", "--path-length", "200", "--beam", "3"];
+    let o = run(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(out.contains("on maze0 (s = 2), 2 decisions of T = 100"), "{out}");
+    assert!(out.contains("(the start is 7.91)"), "{out}");
+    assert!(out.contains("no sequence reached the goal within the search (24 decisions expanded)"), "{out}");
+    // The same search on one thread prints the same verdict.
+    let one = run(&[&args[..], &["--threads", "1"]].concat());
+    assert_eq!(String::from_utf8_lossy(&one.stdout), out);
+    for (bad, message) in [
+        (vec!["--maze", "maze9"], "unknown maze `maze9`"),
+        (vec!["--beam", "0"], "--beam, --switch-time and --path-length must be ≥ 1"),
+        (vec!["--cell-size", "1000"], "--cell-size must be in (0, 100]"),
+    ] {
+        let o = run(&[&["skill-search", "--skills", dir][..], &bad[..]].concat());
+        assert_eq!(o.status.code(), Some(2), "{bad:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(message), "{bad:?}: {}", stderr(&o));
+    }
+    fs::remove_dir_all(&skills).unwrap();
+}

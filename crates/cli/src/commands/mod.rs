@@ -10,4 +10,5 @@ pub mod presets;
 pub mod pretrain;
 pub mod report;
 pub mod run_loop;
+pub mod skill_search;
 pub mod visit;
