@@ -122,7 +122,89 @@ pub fn load(dir: &Path) -> Result<LoadedSkills, InputError> {
     Ok(LoadedSkills { set: SkillSet::Snn { policy, params }, robot, kind: "snn" })
 }
 
-/// Absolute form of `dir` for recording in params.json.
+/// Absolute form of `dir`.
 pub fn absolute(dir: &Path) -> PathBuf {
     std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf())
+}
+
+/// How a hierarchy run in `run_dir` records its skills `skills_dir` in params.json: relative to
+/// the run directory when they share a parent (a run and its skills in one experiment root, or
+/// in one repository clone: the pair can move together), else absolute.
+pub fn recorded(run_dir: &Path, skills_dir: &Path) -> String {
+    let (from, to) = (lexical_absolute(run_dir), absolute(skills_dir));
+    let (a, b): (Vec<_>, Vec<_>) = (from.components().collect(), to.components().collect());
+    let common = a.iter().zip(&b).take_while(|(x, y)| x == y).count();
+    if common <= 1 {
+        return to.display().to_string();
+    }
+    let mut rel = PathBuf::new();
+    for _ in common..a.len() {
+        rel.push("..");
+    }
+    for c in &b[common..] {
+        rel.push(c);
+    }
+    rel.display().to_string()
+}
+
+/// The skills directory a run in `run_dir` recorded (relative to the run, or absolute).
+pub fn resolve_recorded(run_dir: &Path, recorded: &str) -> PathBuf {
+    let p = Path::new(recorded);
+    if p.is_absolute() { p.to_path_buf() } else { run_dir.join(p) }
+}
+
+/// `path` made absolute against the working directory, with `.` and `..` removed, without
+/// touching the file system (the run directory may not exist yet).
+fn lexical_absolute(path: &Path) -> PathBuf {
+    let joined = if path.is_absolute() {
+        path.to_path_buf()
+    } else {
+        std::env::current_dir().map(|d| d.join(path)).unwrap_or_else(|_| path.to_path_buf())
+    };
+    let mut out = PathBuf::new();
+    for c in joined.components() {
+        match c {
+            std::path::Component::CurDir => {}
+            std::path::Component::ParentDir => {
+                out.pop();
+            }
+            other => out.push(other),
+        }
+    }
+    // The run directory's existing ancestors in their canonical form, so that symbolic links
+    // on either side agree.
+    let mut existing = out.clone();
+    let mut rest = Vec::new();
+    while !existing.exists() {
+        match existing.file_name() {
+            Some(n) => rest.push(n.to_os_string()),
+            None => break,
+        }
+        existing.pop();
+    }
+    let mut canonical = absolute(&existing);
+    for n in rest.iter().rev() {
+        canonical.push(n);
+    }
+    canonical
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn skills_are_recorded_relative_to_the_run_when_they_share_a_parent() {
+        let root = std::env::temp_dir().join(format!("snn4hrl-recorded-{}", std::process::id()));
+        let skills = root.join("pretrained/swimmer-snn");
+        std::fs::create_dir_all(&skills).unwrap();
+        let run = root.join("results/maze0/runs/hier/x");
+        let rec = recorded(&run, &skills);
+        assert_eq!(rec, "../../../../../pretrained/swimmer-snn");
+        std::fs::create_dir_all(&run).unwrap();
+        assert_eq!(absolute(&resolve_recorded(&run, &rec)), absolute(&skills));
+        // Only the root in common: absolute.
+        assert!(Path::new(&recorded(Path::new("/nonexistent-a/run"), &skills)).is_absolute());
+        let _ = std::fs::remove_dir_all(&root);
+    }
 }

@@ -283,3 +283,48 @@ fn bad_experiment_input_is_a_clear_error() {
     assert_eq!(tree(&root, &|_| false), before, "nothing changed");
     fs::remove_dir_all(&root).unwrap();
 }
+
+/// Copies the directory tree `from` to `to`.
+fn copy_tree(from: &Path, to: &Path) {
+    fs::create_dir_all(to).unwrap();
+    for e in fs::read_dir(from).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            copy_tree(&p, &to.join(e.file_name()));
+        } else {
+            fs::copy(&p, to.join(e.file_name())).unwrap();
+        }
+    }
+}
+
+#[test]
+fn shipped_skill_sets_with_the_same_settings_are_used_instead_of_trained() {
+    // Root A trains everything; its skill sets become the "shipped" ones for root B.
+    let (a, b, shipped) = (scratch("ship-a"), scratch("ship-b"), scratch("ship-pretrained"));
+    let o = experiment("gather-benchmark", TINY, &a, &["--no-pretrained"]);
+    assert!(o.status.success(), "{}", text(&o));
+    copy_tree(&a.join("runs/pretrain"), &shipped);
+    let o = experiment("gather-benchmark", TINY, &b, &["--pretrained", shipped.to_str().unwrap()]);
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    // 5 SNNs and the Multi-policy set come from the shipped directory; nothing of them is trained.
+    assert!(out.contains(&format!("shipped skill sets: {} (6 used)", shipped.display())), "{out}");
+    assert_eq!(out.matches(" shipped ").count(), 6, "{out}");
+    assert!(!b.join("runs/pretrain").exists(), "no skill set trained in B");
+    // The downstream runs over them are bitwise those over the skills trained in A.
+    let runs = |root: &Path| -> Vec<(PathBuf, String)> {
+        comparable(root).into_iter().filter(|(p, _)| !p.ends_with("params.json")).collect()
+    };
+    assert_eq!(runs(&b), runs(&a).into_iter().filter(|(p, _)| !p.starts_with("pretrain")).collect::<Vec<_>>());
+    // Other settings (another scale) do not match: the skills are trained.
+    let o = Command::new(BIN)
+        .args(["experiment", "gather-benchmark", "--scale", "0.000002", "--dry-run", "--out"])
+        .arg(scratch("ship-c"))
+        .args(["--pretrained", shipped.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(text(&o).contains("(0 used)"), "{}", text(&o));
+    for d in [a, b, shipped] {
+        fs::remove_dir_all(d).unwrap();
+    }
+}

@@ -11,6 +11,9 @@ use std::time::Instant;
 use anyhow::Result;
 
 use crate::error::InputError;
+
+/// The repository's shipped skill sets, found from where this binary was built.
+const SHIPPED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../pretrained");
 use crate::experiments::plan::{self, Plan, Status, Throughput, human};
 use crate::experiments::{JobKind, catalog, figures, runner};
 use crate::lock::DirLock;
@@ -29,6 +32,18 @@ pub struct Args {
     /// times kept), for a quick look.
     #[arg(long, default_value_t = 1.0)]
     pub scale: f64,
+    /// Budget factor of skill pre-training (SNNs, Multi-policy sets) apart from the rest
+    /// (default: --scale); with 1, downstream runs at --scale use skills at the full budget, the
+    /// shipped ones where they exist.
+    #[arg(long)]
+    pub skills_scale: Option<f64>,
+    /// Shipped skill sets: a skill job finished there with the job's exact settings is used
+    /// as it is instead of being trained (default: the repository's `pretrained/`).
+    #[arg(long, value_name = "DIR", conflicts_with = "no_pretrained")]
+    pub pretrained: Option<PathBuf>,
+    /// Train every skill set, even where a shipped one matches.
+    #[arg(long)]
+    pub no_pretrained: bool,
     /// Jobs run at a time.
     #[arg(long, default_value_t = 1)]
     pub jobs: usize,
@@ -48,7 +63,7 @@ fn list() {
     println!("{:<18} {:>5} {:>12}  reproduces", "experiment", "jobs", "robot steps");
     for e in catalog::all() {
         // A root that does not exist: every job counts as to run, so these are the full budgets.
-        let plan = Plan::new(&e, std::path::Path::new("/nonexistent-snn4hrl-root"), 1.0);
+        let plan = Plan::new(&e, std::path::Path::new("/nonexistent-snn4hrl-root"), &plan::Options::at(1.0));
         let (jobs, steps) = plan.map(|p| (p.jobs.len(), p.jobs.iter().map(|j| j.steps).sum::<u64>())).unwrap_or((0, 0));
         println!("{:<18} {:>5} {:>12.3e}  {}", e.name, jobs, steps as f64, e.paper);
     }
@@ -69,6 +84,21 @@ pub fn run(args: Args) -> Result<()> {
     if !(args.scale.is_finite() && args.scale > 0.0 && args.scale <= 1.0) {
         return Err(InputError::new(format!("--scale must be in (0, 1], got {}", args.scale)).into());
     }
+    let skills_scale = args.skills_scale.unwrap_or(args.scale);
+    if !(skills_scale.is_finite() && skills_scale > 0.0 && skills_scale <= 1.0) {
+        return Err(InputError::new(format!("--skills-scale must be in (0, 1], got {skills_scale}")).into());
+    }
+    let shipped = match (&args.pretrained, args.no_pretrained) {
+        (_, true) => None,
+        (Some(dir), false) => {
+            if !dir.is_dir() {
+                return Err(InputError::new(format!("--pretrained {}: no such directory", dir.display())).into());
+            }
+            Some(dir.clone())
+        }
+        (None, false) => Some(PathBuf::from(SHIPPED)).filter(|d| d.is_dir()),
+    };
+    let options = plan::Options { scale: args.scale, skills_scale, shipped };
     if args.jobs == 0 {
         return Err(InputError::new("--jobs must be ≥ 1").into());
     }
@@ -98,11 +128,15 @@ pub fn run(args: Args) -> Result<()> {
             .map_err(|e| InputError::new(format!("cannot create the output root {}: {e}", root.display())))?;
         Some(DirLock::take(&root, "experiment root")?)
     };
-    let plan = Plan::new(&experiment, &root, args.scale)?;
+    let plan = Plan::new(&experiment, &root, &options)?;
     let mut tp = Throughput::new();
     let (expected, per_job) = plan::estimate(&plan, args.jobs, threads, &mut tp)?;
     println!("experiment {} — {}", experiment.name, experiment.paper);
-    println!("scale {} → {}", args.scale, root.display());
+    println!("scale {} (skills {skills_scale}) → {}", args.scale, root.display());
+    if let Some(dir) = &options.shipped {
+        let used = plan.jobs.iter().filter(|p| p.shipped).count();
+        println!("shipped skill sets: {} ({used} used)", dir.display());
+    }
     println!("{:<44} {:<12} {:>12} {:>10} {:>10}", "job", "runs", "robot steps", "status", "expected");
     for (p, s) in plan.jobs.iter().zip(&per_job) {
         let what = match &p.job.kind {
@@ -113,6 +147,7 @@ pub fn run(args: Args) -> Result<()> {
             JobKind::Explore { .. } => "explore",
         };
         let status = match p.status {
+            _ if p.shipped => "shipped".to_string(),
             Status::Fresh => "to run".to_string(),
             Status::Partial(done) => format!("{:.0} % done", 100.0 * done as f64 / p.steps.max(1) as f64),
             Status::Finished => "finished".to_string(),
@@ -144,16 +179,24 @@ pub fn run(args: Args) -> Result<()> {
         return Ok(());
     }
     let start = Instant::now();
-    let resume = format!(
+    let mut resume = format!(
         "snn4hrl experiment {} --scale {} --jobs {} --threads {threads} --out {}",
         experiment.name,
         args.scale,
         args.jobs,
         root.display()
     );
+    if let Some(f) = args.skills_scale {
+        resume.push_str(&format!(" --skills-scale {f}"));
+    }
+    match (&args.pretrained, args.no_pretrained) {
+        (Some(dir), _) => resume.push_str(&format!(" --pretrained {}", dir.display())),
+        (None, true) => resume.push_str(" --no-pretrained"),
+        (None, false) => {}
+    }
     let failures = runner::run(&plan, args.jobs, threads, &resume)?;
     let wall = start.elapsed().as_secs_f64();
-    let plan = Plan::new(&experiment, &root, args.scale)?;
+    let plan = Plan::new(&experiment, &root, &options)?;
     eprintln!("drawing the figures");
     let summary = figures::render(&experiment, &plan, cores, Some(wall))?;
     println!("\n{summary}");

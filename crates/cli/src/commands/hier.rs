@@ -22,7 +22,7 @@ use snn4hrl_envs::{ObservationKind, TaskEnv};
 use snn4hrl_nn::{CategoricalPolicy, DiffPolicy};
 
 use crate::checkpoint::Shape;
-use crate::commands::run_loop::{RunArgs, configure, create_run, drive, ended_label, restore};
+use crate::commands::run_loop::{RunArgs, configure, create_run, drive, ended_label, restore, run_dir_of};
 use crate::config::{ExperimentConfig, Resolved, RunParams};
 use crate::error::InputError;
 use crate::plot::{self, ColouredPath};
@@ -138,10 +138,11 @@ pub fn run(args: Args) -> Result<()> {
             let lock = run_dir::lock_existing(dir)?;
             let params = RunParams::load(dir)?;
             check(&params.config)?;
-            let skills_dir =
-                PathBuf::from(params.skills.clone().ok_or_else(|| {
-                    InputError::new(format!("{}: not a hier run (no skills recorded)", dir.display()))
-                })?);
+            let recorded = params
+                .skills
+                .clone()
+                .ok_or_else(|| InputError::new(format!("{}: not a hier run (no skills recorded)", dir.display())))?;
+            let skills_dir = skills::resolve_recorded(dir, &recorded);
             let resolved = params.config.resolve()?;
             let (mut trainer, shape) = build(&resolved, &params.config, &skills_dir, threads)?;
             let header = progress::Columns::new(&params.config, 0).header();
@@ -158,12 +159,9 @@ pub fn run(args: Args) -> Result<()> {
             check(&config)?;
             let skills_dir = skills::absolute(args.skills.as_deref().expect("clap requires --skills"));
             let (trainer, shape) = build(&resolved, &config, &skills_dir, threads)?;
-            let params = RunParams {
-                preset,
-                snn4hrl_version: env!("CARGO_PKG_VERSION").into(),
-                config,
-                skills: Some(skills_dir.display().to_string()),
-            };
+            let recorded = skills::recorded(&run_dir_of(&args.run, &preset, config.seed), &skills_dir);
+            let params =
+                RunParams { preset, snn4hrl_version: env!("CARGO_PKG_VERSION").into(), config, skills: Some(recorded) };
             let (dir, log, lock) = create_run(&args.run, &params, &progress::Columns::new(&params.config, 0).header())?;
             (params, dir, trainer, shape, log, 0.0, lock)
         }
@@ -202,8 +200,9 @@ pub fn run(args: Args) -> Result<()> {
 /// skill changes, whether the task ended it — maze goal, Gather cleared, Ant fallen — return,
 /// objects caught) and prints a summary with how often each skill was chosen.
 fn draw(trainer: &mut HierTrainer, resolved: &Resolved, params: &RunParams, out: &Path, rollouts: usize) -> Result<()> {
-    let skills_dir = Path::new(params.skills.as_deref().unwrap_or(""));
-    let mut env = hier_envs(resolved, &params.config, skills_dir, 1)?.0.pop().expect("one env");
+    let run_dir = out.parent().unwrap_or(Path::new("."));
+    let skills_dir = skills::resolve_recorded(run_dir, params.skills.as_deref().unwrap_or(""));
+    let mut env = hier_envs(resolved, &params.config, &skills_dir, 1)?.0.pop().expect("one env");
     let k = trainer.policy.choices();
     let actor = trainer.policy.actor(&trainer.params, LatentChoice::Uniform);
     let mut scratch = Default::default();

@@ -55,11 +55,15 @@ pub fn configure(preset: &str, run: &RunArgs) -> Result<(String, ExperimentConfi
     Ok((preset.name, config, resolved))
 }
 
+/// The run directory of a fresh run: `--out`, or runs/PRESET-seedSEED.
+pub fn run_dir_of(run: &RunArgs, preset: &str, seed: u64) -> PathBuf {
+    run.out.clone().unwrap_or_else(|| PathBuf::from(format!("runs/{preset}-seed{seed}")))
+}
+
 /// Creates and locks the run directory (`--out`, or runs/PRESET-seedSEED), writes params.json
 /// and the header of progress.csv. The directory is this process's while the lock lives.
 pub fn create_run(run: &RunArgs, params: &RunParams, header: &[String]) -> Result<(PathBuf, CsvLog, DirLock)> {
-    let dir =
-        run.out.clone().unwrap_or_else(|| PathBuf::from(format!("runs/{}-seed{}", params.preset, params.config.seed)));
+    let dir = run_dir_of(run, &params.preset, params.config.seed);
     let lock = run_dir::create(&dir, run.force)?;
     write_atomic(&dir.join("params.json"), serde_json::to_string_pretty(params)?.as_bytes())?;
     let log = CsvLog::create(&dir.join("progress.csv"), header)?;

@@ -102,7 +102,7 @@ pub fn render(experiment: &Experiment, plan: &Plan, threads: usize, wall: Option
                     JobKind::Multipolicy { k } => 50 * k,
                     _ => 100,
                 };
-                let rollouts = visit_rollouts(plan.scale) * base / 100;
+                let rollouts = visit_rollouts(p.scale) * base / 100;
                 let r = visit::analyse(&p.dir, rollouts, steps, threads, &png)?;
                 let (fwd, bwd) = directions(&r);
                 let e = both.entry(group_of(name).to_string()).or_default();

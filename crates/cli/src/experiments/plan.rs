@@ -38,6 +38,10 @@ pub struct Planned {
     pub steps: u64,
     /// Where it stands.
     pub status: Status,
+    /// The budget factor it runs at (`--skills-scale` for skill pre-training, else `--scale`).
+    pub scale: f64,
+    /// Whether `dir` is a shipped skill set (`pretrained/`), used as it is.
+    pub shipped: bool,
 }
 
 impl Planned {
@@ -55,10 +59,31 @@ impl Planned {
 pub struct Plan {
     /// Output root.
     pub root: PathBuf,
-    /// Budget factor.
+    /// Budget factor of the downstream and other jobs.
     pub scale: f64,
     /// Jobs: every job after the jobs it depends on.
     pub jobs: Vec<Planned>,
+}
+
+/// How to plan: the budget factors and where shipped skill sets are.
+#[derive(Clone, Debug)]
+pub struct Options {
+    /// Budget factor (`--scale`).
+    pub scale: f64,
+    /// Budget factor of skill pre-training, Multi-policy sets included (`--skills-scale`;
+    /// default `scale`).
+    pub skills_scale: f64,
+    /// Shipped skill sets (`pretrained/`): a pre-training or Multi-policy job whose directory
+    /// `SHIPPED/NAME` (NAME: the job id without `pretrain/`) is finished with the job's exact
+    /// settings is used from there instead of being trained.
+    pub shipped: Option<PathBuf>,
+}
+
+impl Options {
+    /// Every job at `scale`, nothing shipped.
+    pub fn at(scale: f64) -> Self {
+        Options { scale, skills_scale: scale, shipped: None }
+    }
 }
 
 /// The overrides that shrink a configuration's budget by `scale`: iterations and batch each by
@@ -154,8 +179,8 @@ fn run_status(dir: &Path, want: &ExperimentConfig) -> Result<Status, InputError>
 }
 
 impl Plan {
-    /// Plans `experiment` under `root` at `scale`.
-    pub fn new(experiment: &Experiment, root: &Path, scale: f64) -> Result<Self, InputError> {
+    /// Plans `experiment` under `root`.
+    pub fn new(experiment: &Experiment, root: &Path, options: &Options) -> Result<Self, InputError> {
         let mut seen: BTreeMap<String, Job> = BTreeMap::new();
         let mut jobs = Vec::new();
         for job in &experiment.jobs {
@@ -164,7 +189,7 @@ impl Plan {
                 continue;
             }
             seen.insert(job.id.clone(), job.clone());
-            jobs.push(plan_job(job, root, scale)?);
+            jobs.push(plan_job(job, root, options)?);
         }
         // Dependency order (the catalog lists skills first, but do not rely on it).
         let mut ordered: Vec<Planned> = Vec::new();
@@ -183,7 +208,7 @@ impl Plan {
             assert!(rest.len() < before, "a job depends on a job outside its experiment");
             jobs = rest;
         }
-        Ok(Plan { root: root.to_path_buf(), scale, jobs: ordered })
+        Ok(Plan { root: root.to_path_buf(), scale: options.scale, jobs: ordered })
     }
 
     /// The planned job with this id.
@@ -192,9 +217,59 @@ impl Plan {
     }
 }
 
-fn plan_job(job: &Job, root: &Path, scale: f64) -> Result<Planned, InputError> {
+/// Where a Multi-policy set of `k` members like `member` (seed aside) stands in `dir`, and the
+/// robot steps its members have done.
+fn multipolicy_status(dir: &Path, member: &ExperimentConfig, k: usize) -> Result<Status, InputError> {
+    let mut member = member.clone();
+    let per = (member.batch_size * member.n_iterations) as u64;
+    let mut done = 0;
+    let mut all = dir.join("skillset.json").exists();
+    for i in 0..k {
+        member.seed = 10 * (i as u64 + 1);
+        match run_status(&dir.join(format!("policy{i}")), &member)? {
+            Status::Finished => done += per,
+            Status::Partial(s) => {
+                done += s;
+                all = false;
+            }
+            Status::Fresh => all = false,
+        }
+    }
+    Ok(if all {
+        Status::Finished
+    } else if done > 0 {
+        Status::Partial(done)
+    } else {
+        Status::Fresh
+    })
+}
+
+/// The shipped directory of a skill job, if one is finished with exactly these settings.
+fn shipped_dir(job: &Job, config: &ExperimentConfig, options: &Options) -> Option<PathBuf> {
+    let name = job.id.strip_prefix("pretrain/")?;
+    let dir = options.shipped.as_ref()?.join(name);
+    let status = match &job.kind {
+        JobKind::Multipolicy { k } => multipolicy_status(&dir, config, *k),
+        _ => run_status(&dir, config),
+    };
+    matches!(status, Ok(Status::Finished)).then_some(dir)
+}
+
+fn plan_job(job: &Job, root: &Path, options: &Options) -> Result<Planned, InputError> {
     let dir = root.join("runs").join(&job.id);
     let mut sets = job.sets.clone();
+    let skills = matches!(job.kind, JobKind::Pretrain | JobKind::Multipolicy { .. });
+    let scale = if skills { options.skills_scale } else { options.scale };
+    let planned = |dir, sets, config, steps, status, shipped| Planned {
+        job: job.clone(),
+        dir,
+        sets,
+        config,
+        steps,
+        status,
+        scale,
+        shipped,
+    };
     let (config, steps, status) = match &job.kind {
         JobKind::Explore { steps, switch_time, .. } => {
             let n = explore_steps(*steps, *switch_time, scale) as u64;
@@ -204,42 +279,27 @@ fn plan_job(job: &Job, root: &Path, scale: f64) -> Result<Planned, InputError> {
         JobKind::Multipolicy { k } => {
             let base = configure(&job.preset, 10, &sets)?;
             sets.extend(scale_sets(&base, scale));
-            let mut member = configure(&job.preset, 10, &sets)?;
-            let per = (member.batch_size * member.n_iterations) as u64;
-            let mut done = 0;
-            let mut all = dir.join("skillset.json").exists();
-            for i in 0..*k {
-                member.seed = 10 * (i as u64 + 1);
-                let m = dir.join(format!("policy{i}"));
-                match run_status(&m, &member)? {
-                    Status::Finished => done += per,
-                    Status::Partial(s) => {
-                        done += s;
-                        all = false;
-                    }
-                    Status::Fresh => all = false,
-                }
+            let member = configure(&job.preset, 10, &sets)?;
+            let steps = (member.batch_size * member.n_iterations * *k) as u64;
+            if let Some(shipped) = shipped_dir(job, &member, options) {
+                return Ok(planned(shipped, sets, Some(member), steps, Status::Finished, true));
             }
-            member.seed = 10;
-            let status = if all {
-                Status::Finished
-            } else if done > 0 {
-                Status::Partial(done)
-            } else {
-                Status::Fresh
-            };
-            (Some(member), per * *k as u64, status)
+            let status = multipolicy_status(&dir, &member, *k)?;
+            (Some(member), steps, status)
         }
         JobKind::Pretrain | JobKind::Train | JobKind::Hier { .. } => {
             let base = configure(&job.preset, job.seed, &sets)?;
             sets.extend(scale_sets(&base, scale));
             let config = configure(&job.preset, job.seed, &sets)?;
-            let status = run_status(&dir, &config)?;
             let steps = (config.batch_size * config.n_iterations) as u64;
+            if skills && let Some(shipped) = shipped_dir(job, &config, options) {
+                return Ok(planned(shipped, sets, Some(config), steps, Status::Finished, true));
+            }
+            let status = run_status(&dir, &config)?;
             (Some(config), steps, status)
         }
     };
-    Ok(Planned { job: job.clone(), dir, sets, config, steps, status })
+    Ok(planned(dir, sets, config, steps, status, false))
 }
 
 /// Measured robot steps per second of one thread stepping the physics of `config`'s task with
@@ -314,7 +374,7 @@ pub fn estimate(plan: &Plan, jobs: usize, threads: usize, tp: &mut Throughput) -
             }
             (kind, Some(config)) => {
                 let rate = tp.physics(config)?;
-                let plot = if p.status == Status::Finished { 0 } else { final_plot_steps(kind, config, plan.scale) };
+                let plot = if p.status == Status::Finished { 0 } else { final_plot_steps(kind, config, p.scale) };
                 let policy_steps = p.remaining() as f64 / config.switch_time.max(1) as f64;
                 p.remaining() as f64 / (rate * SAMPLING_EFFICIENCY * speed)
                     + policy_steps * UPDATE_SECONDS_PER_POLICY_STEP / speed

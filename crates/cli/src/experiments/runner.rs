@@ -43,8 +43,14 @@ pub fn log_path(root: &Path, id: &str) -> PathBuf {
     root.join("logs").join(format!("{id}.log"))
 }
 
+/// The directory of the skills job `id` (in the root, or shipped).
+fn skills_dir(plan: &Plan, id: &str) -> PathBuf {
+    plan.get(id).map(|s| s.dir.clone()).unwrap_or_else(|| plan.root.join("runs").join(id))
+}
+
 /// The command line of `p` (without the program).
-fn args(p: &Planned, root: &Path, scale: f64, threads: usize) -> Vec<OsString> {
+fn args(p: &Planned, plan: &Plan, threads: usize) -> Vec<OsString> {
+    let scale = p.scale;
     let mut a: Vec<OsString> = Vec::new();
     fn add<I: IntoIterator<Item = S>, S: Into<OsString>>(a: &mut Vec<OsString>, items: I) {
         a.extend(items.into_iter().map(Into::into));
@@ -71,7 +77,7 @@ fn args(p: &Planned, root: &Path, scale: f64, threads: usize) -> Vec<OsString> {
             } else {
                 add(&mut a, ["--preset", &p.job.preset]);
                 if let JobKind::Hier { skills } = &p.job.kind {
-                    add(&mut a, [OsString::from("--skills"), root.join("runs").join(skills).into()]);
+                    add(&mut a, [OsString::from("--skills"), skills_dir(plan, skills).into()]);
                 }
                 add(&mut a, ["--seed", &seed]);
                 sets(&mut a);
@@ -92,7 +98,7 @@ fn args(p: &Planned, root: &Path, scale: f64, threads: usize) -> Vec<OsString> {
         JobKind::Explore { skills, robot, switch_time, path_length, .. } => {
             add(&mut a, ["explore"]);
             match skills {
-                Some(s) => add(&mut a, [OsString::from("--skills"), root.join("runs").join(s).into()]),
+                Some(s) => add(&mut a, [OsString::from("--skills"), skills_dir(plan, s).into()]),
                 None => add(&mut a, ["--gaussian", "--robot", robot]),
             }
             add(&mut a, ["--steps", &p.steps.to_string(), "--switch-time", &switch_time.to_string(), "--seed", &seed]);
@@ -217,7 +223,7 @@ pub fn run(plan: &Plan, jobs: usize, threads: usize, resume: &str) -> Result<Vec
                     out.try_clone()?.into()
                 };
                 let child = Command::new(&exe)
-                    .args(args(p, &plan.root, plan.scale, threads))
+                    .args(args(p, plan, threads))
                     .stdin(Stdio::null())
                     .stdout(stdout)
                     .stderr(out)
