@@ -328,3 +328,41 @@ fn shipped_skill_sets_with_the_same_settings_are_used_instead_of_trained() {
         fs::remove_dir_all(d).unwrap();
     }
 }
+
+#[test]
+fn a_root_stopped_then_moved_elsewhere_resumes_to_the_same_runs() {
+    // What a root committed to a repository goes through: stopped on one machine, continued
+    // from another clone at another path.
+    let reference = scratch("moved-ref");
+    let o = experiment("gather-benchmark", TINY, &reference, &["--no-pretrained"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let here = scratch("moved-here");
+    let root = here.join("results/gather-benchmark");
+    let child = Command::new(BIN)
+        .args(["experiment", "gather-benchmark", "--scale", TINY, "--no-pretrained", "--out"])
+        .arg(&root)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Stop once a hierarchy over the root's own SNNs has checkpointed.
+    let hier = root.join("runs/swimmer-gather-benchmark");
+    let start = std::time::Instant::now();
+    while !fs::read_dir(&hier).map(|d| d.flatten().any(|e| e.path().join("checkpoint.json").exists())).unwrap_or(false)
+    {
+        assert!(start.elapsed().as_secs() < 120, "no hierarchy checkpoint after 2 minutes");
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    let _ = Command::new("kill").args(["-TERM", &child.id().to_string()]).status();
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(143), "{}", String::from_utf8_lossy(&o.stderr));
+    let there = scratch("moved-there");
+    fs::rename(&here, &there).unwrap();
+    let moved = there.join("results/gather-benchmark");
+    let o = experiment("gather-benchmark", TINY, &moved, &["--no-pretrained"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("resuming") || text(&o).contains("starting"), "{}", text(&o));
+    assert_eq!(comparable(&moved), comparable(&reference), "the moved root ends as the uninterrupted one");
+    fs::remove_dir_all(&there).unwrap();
+    fs::remove_dir_all(&reference).unwrap();
+}
