@@ -942,3 +942,36 @@ fn skill_search_runs_on_the_real_maze_and_says_when_no_sequence_gets_there() {
     }
     fs::remove_dir_all(&skills).unwrap();
 }
+
+#[test]
+fn every_shipped_skill_set_is_at_the_full_budget_and_drives_a_hierarchy() {
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../pretrained");
+    let entries = fs::read_dir(&shipped).expect("the repository ships pretrained/");
+    let mut sets: Vec<PathBuf> = entries.flatten().map(|e| e.path()).filter(|p| p.is_dir()).collect();
+    sets.sort();
+    assert!(!sets.is_empty(), "pretrained/ holds skill sets");
+    for set in &sets {
+        let runs: Vec<PathBuf> = if set.join("skillset.json").exists() {
+            (0..6).map(|i| set.join(format!("policy{i}"))).collect()
+        } else {
+            vec![set.clone()]
+        };
+        for run in &runs {
+            let params: serde_json::Value =
+                serde_json::from_str(&fs::read_to_string(run.join("params.json")).unwrap()).unwrap();
+            let ck: serde_json::Value =
+                serde_json::from_str(&fs::read_to_string(run.join("checkpoint.json")).unwrap()).unwrap();
+            assert_eq!(params["config"]["batch_size"], 50_000, "{}", run.display());
+            assert_eq!(params["config"]["n_iterations"], 500, "{}", run.display());
+            assert_eq!(ck["iterations_done"], 500, "{}", run.display());
+            assert!(run.join("visitation.png").exists() && !run.join("logs").exists(), "{}", run.display());
+        }
+        // As a user would: a manager over them, on a tiny budget.
+        let robot = fs::read_to_string(runs[0].join("params.json")).unwrap();
+        let robot = if robot.contains("\"snake\"") { "snake" } else { "swimmer" };
+        let out = scratch(&format!("shipped-{}", set.file_name().unwrap().to_string_lossy()));
+        let o = tiny_hier(&out, &format!("{robot}-maze0-hier"), set, 1);
+        assert!(o.status.success(), "{}: {}", set.display(), stderr(&o));
+        fs::remove_dir_all(&out).unwrap();
+    }
+}
