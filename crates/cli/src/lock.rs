@@ -10,7 +10,7 @@
 
 use std::fs::{File, OpenOptions, TryLockError};
 use std::io::{Read, Seek, SeekFrom, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use crate::error::InputError;
 
@@ -21,7 +21,6 @@ pub const LOCK_FILE: &str = ".lock";
 #[derive(Debug)]
 pub struct DirLock {
     file: File,
-    path: PathBuf,
 }
 
 impl DirLock {
@@ -59,12 +58,7 @@ impl DirLock {
         let _ = file.seek(SeekFrom::Start(0));
         let _ = write!(file, "{}", std::process::id());
         let _ = file.sync_data();
-        Ok(DirLock { file, path })
-    }
-
-    /// The lock file.
-    pub fn path(&self) -> &Path {
-        &self.path
+        Ok(DirLock { file })
     }
 }
 
@@ -75,11 +69,19 @@ impl Drop for DirLock {
     }
 }
 
+/// Whether some process holds the lock of `dir` now (false when it has no lock file).
+pub fn held(dir: &Path) -> bool {
+    match OpenOptions::new().read(true).write(true).open(dir.join(LOCK_FILE)) {
+        Ok(f) => matches!(f.try_lock(), Err(TryLockError::WouldBlock)),
+        Err(_) => false,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn scratch(name: &str) -> PathBuf {
+    fn scratch(name: &str) -> std::path::PathBuf {
         let d = std::env::temp_dir().join(format!("snn4hrl-lock-{name}-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&d);
         std::fs::create_dir_all(&d).unwrap();
@@ -91,13 +93,16 @@ mod tests {
         let d = scratch("second");
         let first = DirLock::take(&d, "run directory").unwrap();
         // flock locks belong to the open file, so a second open in the same process conflicts too.
+        assert!(held(&d));
         let err = DirLock::take(&d, "run directory").unwrap_err().to_string();
         assert!(err.contains(&format!("pid {}", std::process::id())), "{err}");
         assert!(err.contains("in use"), "{err}");
         drop(first);
+        assert!(!held(&d));
         assert_eq!(std::fs::read_to_string(d.join(LOCK_FILE)).unwrap(), "", "released: no pid left");
         let again = DirLock::take(&d, "run directory").unwrap();
-        assert_eq!(std::fs::read_to_string(again.path()).unwrap(), std::process::id().to_string());
+        assert_eq!(std::fs::read_to_string(d.join(LOCK_FILE)).unwrap(), std::process::id().to_string());
+        drop(again);
     }
 
     #[test]
@@ -106,6 +111,7 @@ mod tests {
         // What a killed writer leaves: the file with its pid, and no lock held on it.
         std::fs::write(d.join(LOCK_FILE), "999999999").unwrap();
         let lock = DirLock::take(&d, "run directory").unwrap();
-        assert_eq!(std::fs::read_to_string(lock.path()).unwrap(), std::process::id().to_string());
+        assert_eq!(std::fs::read_to_string(d.join(LOCK_FILE)).unwrap(), std::process::id().to_string());
+        drop(lock);
     }
 }

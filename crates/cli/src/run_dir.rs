@@ -42,22 +42,26 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 /// returned guard). An existing non-empty directory is refused unless `force`; one that another
 /// process is writing is refused even with `force`.
 pub fn create(dir: &Path, force: bool) -> Result<DirLock> {
-    let existed = dir.join(LOCK_FILE).exists();
-    fs::create_dir_all(dir)
-        .map_err(|e| InputError::new(format!("cannot create run directory {}: {e}", dir.display())))?;
-    let lock = DirLock::take(dir, "run directory")?;
-    // Checked under the lock, so a writer that finished a moment ago is not overwritten.
     let non_empty =
-        fs::read_dir(dir).map(|d| d.filter_map(|e| e.ok()).any(|e| e.file_name() != LOCK_FILE)).unwrap_or(true);
-    if non_empty && !force {
-        if !existed {
-            let _ = fs::remove_file(lock.path());
-        }
-        return Err(InputError::new(format!(
+        || fs::read_dir(dir).map(|d| d.filter_map(|e| e.ok()).any(|e| e.file_name() != LOCK_FILE)).unwrap_or(false);
+    let refuse = || -> anyhow::Error {
+        InputError::new(format!(
             "run directory {} already exists and is not empty; pass --force to overwrite it or choose another --out",
             dir.display()
         ))
-        .into());
+        .into()
+    };
+    // Refused before the lock file is made, so a refusal writes nothing.
+    if !force && non_empty() {
+        return Err(refuse());
+    }
+    fs::create_dir_all(dir)
+        .map_err(|e| InputError::new(format!("cannot create run directory {}: {e}", dir.display())))?;
+    let lock = DirLock::take(dir, "run directory")?;
+    // Again under the lock, so a writer that finished a moment ago is not overwritten (the lock
+    // file stays: removing it would let two later writers lock two different files).
+    if !force && non_empty() {
+        return Err(refuse());
     }
     // Probe writability now rather than after the first iteration.
     let probe = dir.join(".write-probe");

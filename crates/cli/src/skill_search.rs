@@ -35,8 +35,9 @@ pub trait Branching {
     type State: Clone + Send + Sync;
     /// The start state and its CoM.
     fn start(&mut self) -> (Self::State, [f64; 2]);
-    /// Runs skill `k` for one decision from `from`, with randomness from the stream `key`.
-    fn expand(&mut self, from: &Self::State, key: &[u64], k: usize) -> Outcome<Self::State>;
+    /// Runs skill `k` for one decision of at most `steps` robot steps from `from`, with
+    /// randomness from the stream `key`.
+    fn expand(&mut self, from: &Self::State, key: &[u64], k: usize, steps: usize) -> Outcome<Self::State>;
 }
 
 /// Distances to the goal along the free space, on a grid of side `h`.
@@ -124,8 +125,10 @@ impl Ord for Reverse {
 pub struct Settings {
     /// Skills to choose from at each decision.
     pub skills: usize,
-    /// Decisions within the task's path length.
-    pub max_decisions: usize,
+    /// Robot steps per decision (T).
+    pub switch_time: usize,
+    /// Robot steps in all (the task's path length); the last decision gets what is left.
+    pub path_length: usize,
     /// States kept per depth.
     pub beam: usize,
     /// Side of the grid on which kept states must differ.
@@ -183,7 +186,9 @@ pub fn search<B: Branching + Send>(
     let mut best = Candidate { skills: vec![], com: start_com, distance: start_distance, steps: 0, reached: false };
     let mut frontier: Vec<(Candidate, B::State)> = vec![(best.clone(), start)];
     let mut expansions = 0;
-    for _depth in 0..settings.max_decisions {
+    let max_decisions = settings.path_length.div_ceil(settings.switch_time.max(1));
+    for depth in 0..max_decisions {
+        let steps = settings.switch_time.min(settings.path_length - depth * settings.switch_time);
         // Every (kept state, skill) pair, expanded in parallel in a fixed order.
         let jobs: Vec<(usize, usize)> =
             (0..frontier.len()).flat_map(|f| (0..settings.skills).map(move |k| (f, k))).collect();
@@ -199,7 +204,7 @@ pub fn search<B: Branching + Send>(
                             .map(|&(f, k)| {
                                 let (cand, state) = &frontier_ref[f];
                                 let key = stream_key(settings.seed, &cand.skills, k);
-                                (f, k, w.expand(state, &key, k))
+                                (f, k, w.expand(state, &key, k, steps))
                             })
                             .collect::<Vec<_>>()
                     })
@@ -271,7 +276,7 @@ mod tests {
         fn start(&mut self) -> ([f64; 2], [f64; 2]) {
             ([0.0, 0.0], [0.0, 0.0])
         }
-        fn expand(&mut self, from: &[f64; 2], _key: &[u64], k: usize) -> Outcome<[f64; 2]> {
+        fn expand(&mut self, from: &[f64; 2], _key: &[u64], k: usize, _steps: usize) -> Outcome<[f64; 2]> {
             let s = self.layout.cell_size();
             let step = [[s, 0.0], [-s, 0.0], [0.0, s], [0.0, -s], [0.0, 0.0], [0.0, 0.0]][k];
             let to = [from[0] + step[0], from[1] + step[1]];
@@ -291,7 +296,7 @@ mod tests {
     }
 
     fn settings(max_decisions: usize) -> Settings {
-        Settings { skills: 6, max_decisions, beam: 4, diversity_cell: 0.5, seed: 1 }
+        Settings { skills: 6, switch_time: 1, path_length: max_decisions, beam: 4, diversity_cell: 0.5, seed: 1 }
     }
 
     #[test]

@@ -4,10 +4,11 @@
 //! said on stderr); the command polls [`requested`] at its safe points — a training loop between
 //! iterations, after the checkpoint of the last one is on disk — and stops there with
 //! [`Stopped`], which `main` turns into the exit status of a process killed by that signal
-//! (130 for SIGINT, 143 for SIGTERM) after printing how to continue. A second signal more than a
-//! second after the first ends the process at once with the same status: every file of a run is
-//! written atomically, so that too loses no more than the iteration under way. (One within the
-//! second is the first one delivered twice, e.g. to a whole process group and again by a parent.)
+//! (130 for SIGINT, 143 for SIGTERM) after printing how to continue. A second signal more than
+//! three seconds after the first ends the process at once with the same status: every file of a
+//! run is written atomically, so that too loses no more than the iteration under way. (One within
+//! three seconds is the first one delivered twice, e.g. to a whole process group and again by a
+//! parent such as the experiment runner.)
 //!
 //! [`catch_file_size_signal`] keeps SIGXFSZ (a write past `RLIMIT_FSIZE`) from killing the
 //! process without a word: the write fails with `EFBIG` instead and is reported like a full disk.
@@ -23,7 +24,7 @@ use signal_hook::iterator::Signals;
 static REQUESTED: AtomicI32 = AtomicI32::new(0);
 static INSTALL: Once = Once::new();
 /// Signals this soon after the first are the same request, delivered twice.
-const SAME_REQUEST: Duration = Duration::from_secs(1);
+const SAME_REQUEST: Duration = Duration::from_secs(3);
 
 /// A run that stopped at a safe point because of a signal.
 #[derive(Debug, thiserror::Error)]

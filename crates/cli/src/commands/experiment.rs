@@ -15,7 +15,7 @@ use crate::error::InputError;
 /// The repository's shipped skill sets, found from where this binary was built.
 const SHIPPED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../pretrained");
 use crate::experiments::plan::{self, Plan, Status, Throughput, human};
-use crate::experiments::{JobKind, catalog, figures, runner};
+use crate::experiments::{Experiment, JobKind, catalog, figures, runner, slurm};
 use crate::lock::DirLock;
 use crate::resources;
 
@@ -54,9 +54,24 @@ pub struct Args {
     /// shared between the experiments of one root.
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Print the plan and stop.
+    /// Print the plan and stop (with `--backend slurm`: also every batch script).
     #[arg(long)]
     pub dry_run: bool,
+    /// Where jobs run: `local` (subprocesses here) or `slurm` (one batch job each, with
+    /// `sbatch`; this command submits them and returns).
+    #[arg(long, default_value = "local")]
+    pub backend: String,
+    /// An extra `sbatch` option for every job, e.g. `--slurm-arg=--partition=cpu`,
+    /// `--slurm-arg=--time=24:00:00` (repeatable).
+    #[arg(long = "slurm-arg", value_name = "OPTION", allow_hyphen_values = true)]
+    pub slurm_args: Vec<String>,
+    /// Print where every job stands (finished, running, queued, failed, to run; with the
+    /// robot steps done and the Slurm job) and stop.
+    #[arg(long)]
+    pub status: bool,
+    /// Run the one job ID of the plan (what each Slurm job does; `figures` draws the figures).
+    #[arg(long, value_name = "ID", hide = true)]
+    pub run_job: Option<String>,
 }
 
 fn list() {
@@ -120,6 +135,17 @@ pub fn run(args: Args) -> Result<()> {
     let root = args.out.clone().unwrap_or_else(|| {
         PathBuf::from(if args.scale == 1.0 { "experiments".into() } else { format!("experiments-scale{}", args.scale) })
     });
+    if args.backend != "local" && args.backend != "slurm" {
+        return Err(InputError::new(format!("--backend must be `local` or `slurm`, not `{}`", args.backend)).into());
+    }
+    // A cluster job: one job of the plan (or the figures), on its node; no root lock, since
+    // the jobs of a root run side by side (each holds its run directory's lock).
+    if let Some(id) = &args.run_job {
+        return run_job(&experiment, &root, &options, id, threads, cores);
+    }
+    if args.status {
+        return status(&experiment, &root, &options);
+    }
     // One runner per root (a dry run only reads).
     let _lock = if args.dry_run {
         None
@@ -175,6 +201,35 @@ pub fn run(args: Args) -> Result<()> {
         plan::UPDATE_SECONDS_PER_POLICY_STEP * 1e6,
         plan::THREAD_EFFICIENCY
     );
+    if args.backend == "slurm" {
+        let root = std::fs::canonicalize(&root).unwrap_or(root.clone());
+        let mut experiment_args: Vec<std::ffi::OsString> =
+            vec!["experiment".into(), experiment.name.into(), "--scale".into(), args.scale.to_string().into()];
+        if let Some(f) = args.skills_scale {
+            experiment_args.extend(["--skills-scale".into(), f.to_string().into()]);
+        }
+        experiment_args.extend(["--out".into(), root.clone().into_os_string()]);
+        match (&args.pretrained, args.no_pretrained) {
+            (Some(dir), _) => experiment_args
+                .extend(["--pretrained".into(), std::fs::canonicalize(dir).unwrap_or(dir.clone()).into_os_string()]),
+            (None, true) => experiment_args.push("--no-pretrained".into()),
+            (None, false) => {}
+        }
+        let how = slurm::Submission {
+            exe: std::env::current_exe()?,
+            experiment_args,
+            threads,
+            sbatch_args: &args.slurm_args,
+            name: experiment.name,
+        };
+        let plan = Plan { root: root.clone(), ..plan };
+        let n = slurm::submit(&plan, &how, args.dry_run)?;
+        if !args.dry_run {
+            let same: Vec<String> = how.experiment_args.iter().map(|a| a.to_string_lossy().into_owned()).collect();
+            println!("{n} Slurm job(s) submitted; watch them with: snn4hrl {} --status", same.join(" "));
+        }
+        return Ok(());
+    }
     if args.dry_run {
         return Ok(());
     }
@@ -212,5 +267,64 @@ pub fn run(args: Args) -> Result<()> {
             plan.jobs.len()
         );
     }
+    Ok(())
+}
+
+/// `--run-job ID`: runs one job of the plan in the foreground (a Slurm job's work), or with
+/// `figures` draws the figures, `summary.md` and `report.html` from what is finished.
+fn run_job(
+    experiment: &Experiment,
+    root: &std::path::Path,
+    options: &plan::Options,
+    id: &str,
+    threads: usize,
+    cores: usize,
+) -> Result<()> {
+    let plan = Plan::new(experiment, root, options)?;
+    if id == slurm::FIGURES_JOB {
+        let summary = figures::render(experiment, &plan, cores, None)?;
+        println!("{summary}");
+        return Ok(());
+    }
+    let Some(p) = plan.get(id) else {
+        return Err(InputError::new(format!("experiment {} has no job `{id}`", experiment.name)).into());
+    };
+    let code = runner::run_one(p, &plan, threads)?;
+    if code != 0 {
+        std::process::exit(code);
+    }
+    Ok(())
+}
+
+/// `--status`: where every job of the plan stands, from the run directories, their locks and
+/// (for submitted jobs) `squeue` / `sacct`.
+fn status(experiment: &Experiment, root: &std::path::Path, options: &plan::Options) -> Result<()> {
+    let plan = Plan::new(experiment, root, options)?;
+    let queue = slurm::queue();
+    println!("experiment {} at scale {} in {}", experiment.name, options.scale, root.display());
+    println!("{:<44} {:<34} {:>25}  slurm job", "job", "state", "robot steps done");
+    let mut counts: std::collections::BTreeMap<String, usize> = Default::default();
+    for p in &plan.jobs {
+        let (state, jobid) = slurm::job_state(p, root, &queue);
+        let done = match p.status {
+            Status::Finished => p.steps,
+            Status::Partial(s) => s,
+            Status::Fresh => 0,
+        };
+        let state = if p.shipped { "finished (shipped)".to_string() } else { state };
+        *counts.entry(state.split(' ').next().unwrap_or("").to_string()).or_default() += 1;
+        println!(
+            "{:<44} {:<34} {:>25}  {}",
+            p.job.id,
+            state,
+            format!("{done} / {}", p.steps),
+            jobid.unwrap_or_else(|| "–".into())
+        );
+    }
+    if let Some((state, jobid)) = slurm::figures_state(root, &queue) {
+        println!("{:<44} {:<34} {:>25}  {jobid}", "figures, summary.md, report.html", state, "");
+    }
+    let summary: Vec<String> = counts.iter().map(|(k, v)| format!("{v} {k}")).collect();
+    println!("{} jobs: {}", plan.jobs.len(), summary.join(", "));
     Ok(())
 }

@@ -116,11 +116,12 @@ pub fn drive<E: Env, P: TrainablePolicy>(
         }
         let stats = trainer.iterate();
         let elapsed = time_offset + start.elapsed().as_secs_f64();
+        // Counted as the stop message counts: iterations done (`stats.iteration` is 0-based).
         let unsaved = || {
             format!(
-                "iteration {} was not saved (the run is whole as of iteration {}; continue with: {resume})",
-                stats.iteration,
-                stats.iteration - 1
+                "iteration {} was not saved (the run is whole after iteration {}; continue with: {resume})",
+                stats.iteration + 1,
+                stats.iteration
             )
         };
         log.append(&columns.row(&stats, elapsed)).with_context(unsaved)?;

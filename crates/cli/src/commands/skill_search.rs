@@ -53,7 +53,6 @@ struct MazeBranching {
     env: TaskEnv,
     skills: Arc<SkillSet>,
     robot_obs: usize,
-    switch_time: usize,
     seed: u64,
     scratch: GaussianScratch,
     action: Vec<f64>,
@@ -74,11 +73,12 @@ impl MazeBranching {
         Saved { qpos: sim.qpos().to_vec(), qvel: sim.qvel().to_vec(), obs }
     }
 
-    /// Runs skill `k` for one decision from the current state with observation `obs`.
-    fn decide(&mut self, obs: &mut Vec<f64>, key: &[u64], k: usize) -> (usize, bool) {
+    /// Runs skill `k` for one decision of at most `budget` steps from the current state with
+    /// observation `obs`.
+    fn decide(&mut self, obs: &mut Vec<f64>, key: &[u64], k: usize, budget: usize) -> (usize, bool) {
         let mut rng = Rng::stream(key);
         let mut steps = 0;
-        while steps < self.switch_time {
+        while steps < budget {
             self.skills.act(k, &obs[..self.robot_obs], &mut rng, &mut self.scratch, &mut self.action);
             let s = self.env.step(&self.action, &mut self.next);
             std::mem::swap(obs, &mut self.next);
@@ -106,10 +106,10 @@ impl Branching for MazeBranching {
         (self.save(obs), com)
     }
 
-    fn expand(&mut self, from: &Saved, key: &[u64], k: usize) -> Outcome<Saved> {
+    fn expand(&mut self, from: &Saved, key: &[u64], k: usize, budget: usize) -> Outcome<Saved> {
         self.env.sim_mut().set_state(&from.qpos, &from.qvel);
         let mut obs = from.obs.clone();
-        let (steps, reached) = self.decide(&mut obs, key, k);
+        let (steps, reached) = self.decide(&mut obs, key, k, budget);
         let com = self.env.com();
         Outcome { state: self.save(obs), com, steps, reached }
     }
@@ -157,7 +157,6 @@ pub fn run(args: Args) -> Result<()> {
             env,
             skills: set.clone(),
             robot_obs,
-            switch_time,
             seed: args.seed,
             scratch: GaussianScratch::default(),
         })
@@ -170,8 +169,14 @@ pub fn run(args: Args) -> Result<()> {
             Rect { x0: b.x0.min(w.x0), x1: b.x1.max(w.x1), y0: b.y0.min(w.y0), y1: b.y1.max(w.y1) }
         });
     let field = DistanceField::new(bounds, &walls, layout.goal(), s / 8.0);
-    let settings =
-        Settings { skills: set.num_skills(), max_decisions, beam: args.beam, diversity_cell: s / 4.0, seed: args.seed };
+    let settings = Settings {
+        skills: set.num_skills(),
+        switch_time,
+        path_length,
+        beam: args.beam,
+        diversity_cell: s / 4.0,
+        seed: args.seed,
+    };
     println!(
         "skill search: {} {} skills from {} on {} (s = {s}), {max_decisions} decisions of T = {switch_time} \
          (path ≤ {path_length} steps), beam {}, seed {}",
@@ -199,9 +204,9 @@ pub fn run(args: Args) -> Result<()> {
         let mut obs = w.restart();
         let mut prefix = Vec::new();
         let mut replayed = false;
-        for &k in &b.skills {
+        for (d, &k) in b.skills.iter().enumerate() {
             let key = stream_key(args.seed, &prefix, k);
-            let (_, reached) = w.decide(&mut obs, &key, k);
+            let (_, reached) = w.decide(&mut obs, &key, k, switch_time.min(path_length - d * switch_time));
             prefix.push(k);
             replayed = reached;
         }

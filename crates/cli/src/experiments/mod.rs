@@ -16,6 +16,7 @@ pub mod catalog;
 pub mod figures;
 pub mod plan;
 pub mod runner;
+pub mod slurm;
 
 /// What a job runs.
 #[derive(Clone, Debug, PartialEq)]

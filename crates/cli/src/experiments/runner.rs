@@ -126,6 +126,69 @@ fn steps_on_disk(dir: &Path) -> u64 {
     total
 }
 
+/// Opens (appends to) the log file `log`, creating its directory.
+fn open_log(log: &Path) -> Result<File> {
+    std::fs::create_dir_all(log.parent().expect("log dir"))
+        .with_context(|| format!("cannot create {}", log.display()))?;
+    OpenOptions::new().create(true).append(true).open(log).with_context(|| format!("cannot open {}", log.display()))
+}
+
+/// Starts job `p` as a subprocess of `exe` with `threads` workers, its stderr (and stdout, but
+/// for an exploration, whose stdout is its `explore.txt.tmp`) to the given streams.
+fn spawn_job(exe: &Path, p: &Planned, plan: &Plan, threads: usize, stdout: Stdio, stderr: Stdio) -> Result<Child> {
+    let stdout: Stdio = if matches!(p.job.kind, JobKind::Explore { .. }) {
+        std::fs::create_dir_all(&p.dir).with_context(|| format!("cannot create {}", p.dir.display()))?;
+        File::create(p.dir.join("explore.txt.tmp")).context("cannot create explore.txt.tmp")?.into()
+    } else {
+        stdout
+    };
+    Command::new(exe)
+        .args(args(p, plan, threads))
+        .stdin(Stdio::null())
+        .stdout(stdout)
+        .stderr(stderr)
+        .spawn()
+        .with_context(|| format!("cannot start {}", exe.display()))
+}
+
+/// What a job that exited successfully still needs: an exploration's `explore.txt` in place.
+fn finish_job(p: &Planned) -> Result<()> {
+    if matches!(p.job.kind, JobKind::Explore { .. }) {
+        std::fs::rename(p.dir.join("explore.txt.tmp"), p.dir.join("explore.txt"))
+            .context("cannot finish explore.txt")?;
+    }
+    Ok(())
+}
+
+/// Runs the one job `p` in the foreground, its output to this process's stdout and stderr (a
+/// cluster job's log): started, or resumed if it was cut. A signal is passed on to it; the
+/// job's exit status is returned.
+pub fn run_one(p: &Planned, plan: &Plan, threads: usize) -> Result<i32> {
+    let exe = std::env::current_exe().context("cannot find the snn4hrl binary to run jobs with")?;
+    if p.status == Status::Finished {
+        eprintln!("{} is finished", p.job.id);
+        return Ok(0);
+    }
+    stop::on_signal("once the job has stopped after its current iteration");
+    let what = if matches!(p.status, Status::Partial(_)) { "resuming" } else { "starting" };
+    eprintln!("{what} {}", p.job.id);
+    let mut child = spawn_job(&exe, p, plan, threads, Stdio::inherit(), Stdio::inherit())?;
+    let mut forwarded = false;
+    loop {
+        if let Some(status) = child.try_wait()? {
+            if status.success() {
+                finish_job(p)?;
+            }
+            return Ok(status.code().or(status.signal().map(|s| 128 + s)).unwrap_or(1));
+        }
+        if !forwarded && let Some(signal) = stop::requested() {
+            let _ = kill(Pid::from_raw(child.id() as i32), Signal::try_from(signal).unwrap_or(Signal::SIGTERM));
+            forwarded = true;
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
 /// Whether a job ended because of `signal`: stopped at a safe point (exit 128 + signal) or
 /// killed by it.
 fn stopped_by(status: ExitStatus, signal: i32) -> bool {
@@ -209,26 +272,8 @@ pub fn run(plan: &Plan, jobs: usize, threads: usize, resume: &str) -> Result<Vec
                 let index = pending.remove(i);
                 let p = &plan.jobs[index];
                 let log = log_path(&plan.root, &p.job.id);
-                std::fs::create_dir_all(log.parent().expect("log dir"))
-                    .with_context(|| format!("cannot create {}", log.display()))?;
-                let out = OpenOptions::new()
-                    .create(true)
-                    .append(true)
-                    .open(&log)
-                    .with_context(|| format!("cannot open {}", log.display()))?;
-                let stdout: Stdio = if matches!(p.job.kind, JobKind::Explore { .. }) {
-                    std::fs::create_dir_all(&p.dir).with_context(|| format!("cannot create {}", p.dir.display()))?;
-                    File::create(p.dir.join("explore.txt.tmp")).context("cannot create explore.txt.tmp")?.into()
-                } else {
-                    out.try_clone()?.into()
-                };
-                let child = Command::new(&exe)
-                    .args(args(p, plan, threads))
-                    .stdin(Stdio::null())
-                    .stdout(stdout)
-                    .stderr(out)
-                    .spawn()
-                    .with_context(|| format!("cannot start {}", exe.display()))?;
+                let log_file = open_log(&log)?;
+                let child = spawn_job(&exe, p, plan, threads, log_file.try_clone()?.into(), log_file.into())?;
                 n_started += 1;
                 let what = if matches!(p.status, Status::Partial(_)) { "resuming" } else { "starting" };
                 say(&bar, format!("[{n_started}/{n_todo}] {what} {} (log: {})", p.job.id, log.display()));
@@ -248,14 +293,11 @@ pub fn run(plan: &Plan, jobs: usize, threads: usize, resume: &str) -> Result<Vec
             let p = &plan.jobs[r.index];
             let log = log_path(&plan.root, &p.job.id);
             if status.success() {
-                if matches!(p.job.kind, JobKind::Explore { .. }) {
-                    std::fs::rename(p.dir.join("explore.txt.tmp"), p.dir.join("explore.txt"))
-                        .context("cannot finish explore.txt")?;
-                }
+                finish_job(p)?;
                 finished_steps += p.remaining();
                 done.insert(p.job.id.clone());
                 say(&bar, format!("finished {} in {}", p.job.id, human(r.started.elapsed().as_secs_f64())));
-            } else if stopping.is_some_and(|signal| stopped_by(status, signal)) {
+            } else if stopping.or(stop::requested()).is_some_and(|signal| stopped_by(status, signal)) {
                 say(&bar, format!("stopped {} ({})", p.job.id, last_line(&log)));
             } else {
                 let reason = format!("{status}: {}", last_line(&log));
