@@ -928,9 +928,13 @@ fn skill_search_runs_on_the_real_maze_and_says_when_no_sequence_gets_there() {
     assert!(out.contains("on maze0 (s = 2), 2 decisions of T = 100"), "{out}");
     assert!(out.contains("(the start is 7.91)"), "{out}");
     assert!(out.contains("no sequence reached the goal within the search (24 decisions expanded)"), "{out}");
-    // The same search on one thread prints the same verdict.
-    let one = run(&[&args[..], &["--threads", "1"]].concat());
-    assert_eq!(String::from_utf8_lossy(&one.stdout), out);
+    assert!(out.contains("CoM inside a wall square at 0 of the replay's steps"), "{out}");
+    // The same search on one thread prints the same verdict, and draws the path.
+    let png = skills.join("search.png");
+    let one = run(&[&args[..], &["--threads", "1", "--plot", png.to_str().unwrap()]].concat());
+    let one_out = String::from_utf8_lossy(&one.stdout).into_owned();
+    assert_eq!(one_out.replace(&format!("path plot: {}\n", png.display()), ""), out);
+    assert!(fs::read(&png).unwrap().starts_with(b"\x89PNG"));
     for (bad, message) in [
         (vec!["--maze", "maze9"], "unknown maze `maze9`"),
         (vec!["--beam", "0"], "--beam, --switch-time and --path-length must be ≥ 1"),

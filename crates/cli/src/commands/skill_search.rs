@@ -16,6 +16,7 @@ use snn4hrl_core::{Env, Rng};
 use snn4hrl_envs::{MazeConfig, MazeId, MazeLayout, ObservationKind, Rect, Robot, TaskConfig, TaskEnv};
 
 use crate::error::InputError;
+use crate::plot::{self, Arena, ColouredPath};
 use crate::skill_search::{Branching, DistanceField, Outcome, Settings, search, stream_key};
 use crate::{presets, resources, setup, skills};
 
@@ -46,6 +47,9 @@ pub struct Args {
     /// Worker threads (default: all cores). The result does not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Draw the sequence found (its replay from the start) over the maze into this PNG.
+    #[arg(long, value_name = "PNG")]
+    pub plot: Option<PathBuf>,
 }
 
 /// A maze task seen through frozen skills, branched from saved states (qpos, qvel, observation).
@@ -74,8 +78,15 @@ impl MazeBranching {
     }
 
     /// Runs skill `k` for one decision of at most `budget` steps from the current state with
-    /// observation `obs`.
-    fn decide(&mut self, obs: &mut Vec<f64>, key: &[u64], k: usize, budget: usize) -> (usize, bool) {
+    /// observation `obs`; the CoM after each step goes to `trace` if given.
+    fn decide(
+        &mut self,
+        obs: &mut Vec<f64>,
+        key: &[u64],
+        k: usize,
+        budget: usize,
+        mut trace: Option<&mut Vec<[f64; 2]>>,
+    ) -> (usize, bool) {
         let mut rng = Rng::stream(key);
         let mut steps = 0;
         while steps < budget {
@@ -83,6 +94,9 @@ impl MazeBranching {
             let s = self.env.step(&self.action, &mut self.next);
             std::mem::swap(obs, &mut self.next);
             steps += 1;
+            if let Some(t) = trace.as_deref_mut() {
+                t.push(s.com);
+            }
             if s.done {
                 return (steps, s.reward > 0.0);
             }
@@ -109,7 +123,7 @@ impl Branching for MazeBranching {
     fn expand(&mut self, from: &Saved, key: &[u64], k: usize, budget: usize) -> Outcome<Saved> {
         self.env.sim_mut().set_state(&from.qpos, &from.qvel);
         let mut obs = from.obs.clone();
-        let (steps, reached) = self.decide(&mut obs, key, k, budget);
+        let (steps, reached) = self.decide(&mut obs, key, k, budget, None);
         let com = self.env.com();
         Outcome { state: self.save(obs), com, steps, reached }
     }
@@ -198,18 +212,22 @@ pub fn run(args: Args) -> Result<()> {
     bar.finish_and_clear();
     let b = &found.best;
     let sequence = b.skills.iter().map(|k| k.to_string()).collect::<Vec<_>>().join(" ");
+    // Replay from the start without saved states: what a manager choosing these skills sees.
+    let w = &mut workers[0];
+    let mut obs = w.restart();
+    let mut segments = vec![ColouredPath { latent: 0, points: vec![w.env.com()] }];
+    let mut replayed = false;
+    for (d, &k) in b.skills.iter().enumerate() {
+        let key = stream_key(args.seed, &b.skills[..d], k);
+        let mut points = vec![*segments.last().and_then(|s| s.points.last()).expect("a point")];
+        let (_, reached) =
+            w.decide(&mut obs, &key, k, switch_time.min(path_length - d * switch_time), Some(&mut points));
+        segments.push(ColouredPath { latent: k, points });
+        replayed = reached;
+    }
+    // The CoM of a robot that went through a wall would be inside one.
+    let in_wall = segments.iter().flat_map(|s| &s.points).filter(|p| walls.iter().any(|w| w.contains(**p))).count();
     if b.reached {
-        // Replay from the start without saved states: the sequence must reach the goal again.
-        let w = &mut workers[0];
-        let mut obs = w.restart();
-        let mut prefix = Vec::new();
-        let mut replayed = false;
-        for (d, &k) in b.skills.iter().enumerate() {
-            let key = stream_key(args.seed, &prefix, k);
-            let (_, reached) = w.decide(&mut obs, &key, k, switch_time.min(path_length - d * switch_time));
-            prefix.push(k);
-            replayed = reached;
-        }
         println!(
             "reached the goal after {} decisions ({} robot steps): skills {sequence}; a replay from the start {}",
             b.skills.len(),
@@ -222,6 +240,19 @@ pub fn run(args: Args) -> Result<()> {
              goal along the free space (the start is {:.2}), at ({:.2}, {:.2}), after skills {sequence}",
             found.expansions, b.distance, found.start_distance, b.com[0], b.com[1]
         );
+    }
+    println!("CoM inside a wall square at {in_wall} of the replay's steps");
+    if let Some(png) = &args.plot {
+        let title = format!("{} — {} skills on {} (s = {s}): {sequence}", robot.name(), loaded.kind, args.maze);
+        plot::visitation_png(
+            png,
+            &title,
+            &segments[1..],
+            set.num_skills(),
+            &Arena { walls, goal: Some(layout.goal()) },
+            "skill",
+        )?;
+        println!("path plot: {}", png.display());
     }
     Ok(())
 }
