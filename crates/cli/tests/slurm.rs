@@ -1,7 +1,7 @@
 //! `snn4hrl experiment --backend slurm` on a real single-node Slurm cluster, started and stopped
 //! by `scripts/slurm-cluster.sh` (which installs Slurm and munge from Debian's packages when run
 //! as root). Three promises: the runs are bitwise those of the local backend; a job killed
-//! (`scontrol requeue`, as a preemption does, or by SIGKILL and a new submission) ends with the
+//! (`scontrol requeue`, as a preemption does, or `scancel` and a new submission) ends with the
 //! same result; a job that fails keeps its dependents from starting.
 
 use std::fs;
@@ -172,7 +172,7 @@ fn the_slurm_backend_makes_the_local_runs_survives_kills_and_blocks_after_a_fail
     assert!(o.status.success(), "{}", text(&o));
 
     // Submit everything; kill two jobs while they run: one requeued by Slurm (a preemption), one
-    // killed and submitted again by the same command.
+    // cancelled and submitted again by the same command.
     let root = scratch("root");
     let o = cluster.snn4hrl(&root, &["--backend", "slurm"]);
     assert!(o.status.success(), "{}", text(&o));
@@ -195,7 +195,8 @@ fn the_slurm_backend_makes_the_local_runs_survives_kills_and_blocks_after_a_fail
             // Slurm holds a requeued job for two minutes; let it start again at once.
             let _ = cluster.cmd("scontrol").args(["update", &format!("jobid={job}"), "StartTime=now"]).status();
         } else {
-            // Killed outright (SIGKILL, no time to finish its iteration), as a crash would.
+            // Cancelled mid-run: it stops after its iteration and Slurm ends it as cancelled, so
+            // its dependents can never start.
             assert!(cluster.cmd("scancel").args(["--full", "--signal=KILL", job]).status().unwrap().success());
         }
     }
@@ -217,8 +218,8 @@ fn the_slurm_backend_makes_the_local_runs_survives_kills_and_blocks_after_a_fail
     let log = fs::read_to_string(root.join("logs/pretrain/swimmer-snn-bilinear-a0.01-s30.log")).unwrap();
     assert!(log.matches("swimmer-snn-bilinear-a0.01-s30").count() >= 2, "ran twice: {log}");
 
-    // A job that fails (a member's checkpoint cannot be written) keeps its dependents from
-    // starting: the exploration over the Multi-policy set, both ways.
+    // A job that fails (a member's directory is in the way) keeps its dependents from starting:
+    // the exploration over the Multi-policy set, both ways.
     let failing = scratch("failing");
     fs::create_dir_all(failing.join("runs/pretrain/swimmer-multipolicy/policy0/checkpoint.json")).unwrap();
     let tiny = "0.000001";
@@ -234,6 +235,11 @@ fn the_slurm_backend_makes_the_local_runs_survives_kills_and_blocks_after_a_fail
         assert!(!failing.join("runs").join(dependent).exists(), "{dependent} never started");
     }
     assert!(s.contains("11 jobs: 2 blocked, 1 failed, 8 finished"), "the other jobs ran: {s}");
+    let log = failing.join("logs/pretrain/swimmer-multipolicy.log");
+    assert!(
+        s.contains("failed: pretrain/swimmer-multipolicy: error: ") && s.contains(&format!("(log: {})", log.display())),
+        "the failure is reported with its log: {s}"
+    );
     for d in [local, root, failing] {
         fs::remove_dir_all(d).unwrap();
     }

@@ -304,8 +304,12 @@ fn status(experiment: &Experiment, root: &std::path::Path, options: &plan::Optio
     println!("experiment {} at scale {} in {}", experiment.name, options.scale, root.display());
     println!("{:<44} {:<34} {:>25}  slurm job", "job", "state", "robot steps done");
     let mut counts: std::collections::BTreeMap<String, usize> = Default::default();
+    let mut failed = Vec::new();
     for p in &plan.jobs {
         let (state, jobid) = slurm::job_state(p, root, &queue);
+        if state.starts_with("failed") {
+            failed.push(p.job.id.clone());
+        }
         let done = match p.status {
             Status::Finished => p.steps,
             Status::Partial(s) => s,
@@ -326,5 +330,9 @@ fn status(experiment: &Experiment, root: &std::path::Path, options: &plan::Optio
     }
     let summary: Vec<String> = counts.iter().map(|(k, v)| format!("{v} {k}")).collect();
     println!("{} jobs: {}", plan.jobs.len(), summary.join(", "));
+    for id in failed {
+        let log = runner::log_path(root, &id);
+        println!("failed: {id}: {} (log: {})", runner::last_line(&log), log.display());
+    }
     Ok(())
 }

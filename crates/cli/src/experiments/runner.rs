@@ -209,7 +209,8 @@ fn say(bar: &Option<ProgressBar>, msg: String) {
     }
 }
 
-fn last_line(log: &Path) -> String {
+/// The last non-empty line of a log (what a failed job said last).
+pub fn last_line(log: &Path) -> String {
     std::fs::read_to_string(log)
         .ok()
         .and_then(|t| t.lines().rfind(|l| !l.trim().is_empty()).map(str::to_string))
