@@ -68,8 +68,17 @@ pub fn create(dir: &Path, force: bool) -> Result<DirLock> {
     File::create(&probe)
         .map_err(|e| InputError::new(format!("run directory {} is not writable: {e}", dir.display())))?;
     let _ = fs::remove_file(&probe);
+    // `--force`: the old run's state must not outlive it (a resume after a crash before the
+    // new run's first checkpoint would otherwise load the old checkpoint).
+    for stale in RUN_FILES {
+        let _ = fs::remove_file(dir.join(stale));
+    }
     Ok(lock)
 }
+
+/// The files a run writes into its directory, removed when `--force` overwrites it.
+const RUN_FILES: [&str; 6] =
+    ["params.json", "progress.csv", "checkpoint.json", "visitation.png", "rollouts.csv", "skillset.json"];
 
 /// Locks the existing run directory `dir` to continue writing it (`--resume`).
 pub fn lock_existing(dir: &Path) -> Result<DirLock, InputError> {
@@ -139,5 +148,28 @@ impl CsvLog {
         self.file.write_all(line.as_bytes()).context("cannot append to progress.csv")?;
         self.file.sync_data().context("cannot sync progress.csv")?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn force_removes_the_old_runs_state_and_nothing_else() {
+        let d = std::env::temp_dir().join(format!("snn4hrl-force-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&d);
+        fs::create_dir_all(&d).unwrap();
+        fs::write(d.join("checkpoint.json"), "old").unwrap();
+        fs::write(d.join("progress.csv"), "old").unwrap();
+        fs::write(d.join("notes.txt"), "mine").unwrap();
+        let refused = create(&d, false).unwrap_err().to_string();
+        assert!(refused.contains("already exists and is not empty"), "{refused}");
+        assert!(!d.join(LOCK_FILE).exists(), "a refusal writes nothing");
+        let lock = create(&d, true).unwrap();
+        assert!(!d.join("checkpoint.json").exists() && !d.join("progress.csv").exists());
+        assert_eq!(fs::read_to_string(d.join("notes.txt")).unwrap(), "mine");
+        drop(lock);
+        let _ = fs::remove_dir_all(&d);
     }
 }
