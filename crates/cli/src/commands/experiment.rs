@@ -316,7 +316,8 @@ fn status(experiment: &Experiment, root: &std::path::Path, options: &plan::Optio
             Status::Fresh => 0,
         };
         let state = if p.shipped { "finished (shipped)".to_string() } else { state };
-        *counts.entry(state.split(' ').next().unwrap_or("").to_string()).or_default() += 1;
+        // Counted by what the state is, without its details in parentheses.
+        *counts.entry(state.split(" (").next().unwrap_or("").to_string()).or_default() += 1;
         println!(
             "{:<44} {:<34} {:>25}  {}",
             p.job.id,

@@ -235,6 +235,7 @@ pub fn job_state(p: &Planned, root: &Path, queue: &BTreeMap<String, SlurmState>)
             None => "failed or cancelled".to_string(),
         },
         None if crate::lock::held(&p.dir) => "running".to_string(),
+        None if matches!(p.status, Status::Partial(_)) => "interrupted (to resume)".to_string(),
         None => "to run".to_string(),
     };
     (state, jobid)
