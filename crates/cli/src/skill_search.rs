@@ -92,13 +92,27 @@ impl DistanceField {
         DistanceField { x0: bounds.x0, y0: bounds.y0, h, nx, ny, dist }
     }
 
-    /// The distance of `p` to the goal (∞ outside the grid or in a wall or a closed-off part).
+    /// The distance of `p` to the goal (∞ outside the grid or in a closed-off part). A point in
+    /// a cell whose centre is inside a wall (a CoM hugging the wall) takes its nearest free
+    /// neighbour's distance plus one step, so it is not ranked as unreachable.
     pub fn at(&self, p: [f64; 2]) -> f64 {
-        let (i, j) = (((p[0] - self.x0) / self.h).floor(), ((p[1] - self.y0) / self.h).floor());
-        if i < 0.0 || j < 0.0 || i >= self.nx as f64 || j >= self.ny as f64 {
-            return f64::INFINITY;
+        let (i, j) = (((p[0] - self.x0) / self.h).floor() as i64, ((p[1] - self.y0) / self.h).floor() as i64);
+        let cell = |a: i64, b: i64| {
+            if a < 0 || b < 0 || a >= self.nx as i64 || b >= self.ny as i64 {
+                f64::INFINITY
+            } else {
+                self.dist[b as usize * self.nx + a as usize]
+            }
+        };
+        let d = cell(i, j);
+        if d.is_finite() {
+            return d;
         }
-        self.dist[j as usize * self.nx + i as usize]
+        let mut best = f64::INFINITY;
+        for (di, dj) in [(-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (-1, 1), (1, -1), (1, 1)] {
+            best = best.min(cell(i + di, j + dj) + self.h);
+        }
+        best
     }
 }
 
@@ -333,6 +347,9 @@ mod tests {
         // (0, 1): around it is about 2 + 2 + 1.5 cells, far more than the 1.5 straight up.
         assert_eq!(field.at([0.0, 2.0]), 0.0);
         assert!(field.at([0.0, 0.0]) > 4.0, "{}", field.at([0.0, 0.0]));
+        // Deep inside the wall: unreachable; just inside its edge: the free neighbour's distance.
         assert!(field.at([0.0, 1.0]).is_infinite(), "inside the wall");
+        let edge = field.at([0.0, 0.55]);
+        assert!(edge.is_finite() && edge <= field.at([0.0, 0.45]) + 0.25, "{edge}");
     }
 }
