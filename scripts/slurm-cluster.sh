@@ -30,8 +30,12 @@ case "$cmd" in
         echo "slurm-cluster: Slurm is not installed; as root: apt-get install slurmctld slurmd slurm-client munge" >&2
         exit 1
       fi
-      DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
-        slurmctld slurmd slurm-client munge >/dev/null
+      # A fresh machine may have no package lists yet: fetch them if the install cannot proceed.
+      packages=(slurmctld slurmd slurm-client munge)
+      if ! DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends "${packages[@]}" >/dev/null 2>&1; then
+        apt-get update -q >/dev/null
+        DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends "${packages[@]}" >/dev/null
+      fi
     fi
     stop
     mkdir -p "$dir/state" "$dir/spool" "$dir/munge"
