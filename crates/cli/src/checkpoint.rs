@@ -116,6 +116,31 @@ pub struct Checkpoint {
     pub baseline: Option<Vec<f64>>,
 }
 
+/// A checkpoint's counters, read without checking (or keeping) its parameters: how far a run
+/// got, for readers of a run directory (plans, `progress.csv` readers, `multipolicy`).
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+pub struct Counters {
+    /// Iterations completed.
+    pub iterations_done: u64,
+    /// Environment steps (0 if absent).
+    #[serde(default)]
+    pub env_steps: u64,
+}
+
+impl Counters {
+    /// The counters of the checkpoint at `path`; `None` if there is none yet.
+    pub fn read(path: &Path) -> Result<Option<Self>, InputError> {
+        let bytes = match std::fs::read(path) {
+            Ok(bytes) => bytes,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+            Err(e) => return Err(InputError::new(format!("cannot read {}: {e}", path.display()))),
+        };
+        serde_json::from_slice(&bytes)
+            .map(Some)
+            .map_err(|e| InputError::new(format!("checkpoint {} is corrupt or not a checkpoint: {e}", path.display())))
+    }
+}
+
 impl Checkpoint {
     /// A checkpoint of `params` for `spec`.
     pub fn new(

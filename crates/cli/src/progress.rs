@@ -5,6 +5,7 @@ use std::path::Path;
 
 use snn4hrl_algo::IterationStats;
 
+use crate::checkpoint::Counters;
 use crate::config::ExperimentConfig;
 use crate::error::InputError;
 
@@ -124,20 +125,8 @@ impl Table {
     /// row past them, never a torn last line. Without a checkpoint (a run killed before its
     /// first, or a bare CSV) every complete row counts.
     pub fn read(csv: &Path) -> Result<Self, InputError> {
-        let checkpoint = csv.with_file_name("checkpoint.json");
-        let committed = match std::fs::read(&checkpoint) {
-            Ok(bytes) => {
-                let value: serde_json::Value = serde_json::from_slice(&bytes).map_err(|e| {
-                    InputError::new(format!("checkpoint {} is corrupt or not a checkpoint: {e}", checkpoint.display()))
-                })?;
-                let done = value["iterations_done"].as_u64().ok_or_else(|| {
-                    InputError::new(format!("checkpoint {} has no iterations_done", checkpoint.display()))
-                })?;
-                Some(usize::try_from(done).unwrap_or(usize::MAX))
-            }
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
-            Err(e) => return Err(InputError::new(format!("cannot read {}: {e}", checkpoint.display()))),
-        };
+        let committed = Counters::read(&csv.with_file_name("checkpoint.json"))?
+            .map(|c| usize::try_from(c.iterations_done).unwrap_or(usize::MAX));
         let text =
             std::fs::read_to_string(csv).map_err(|e| InputError::new(format!("cannot read {}: {e}", csv.display())))?;
         let mut lines = text.split_inclusive('\n').filter(|l| l.ends_with('\n'));

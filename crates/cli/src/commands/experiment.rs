@@ -203,18 +203,8 @@ pub fn run(args: Args) -> Result<()> {
     );
     if args.backend == "slurm" {
         let root = std::fs::canonicalize(&root).unwrap_or(root.clone());
-        let mut experiment_args: Vec<std::ffi::OsString> =
-            vec!["experiment".into(), experiment.name.into(), "--scale".into(), args.scale.to_string().into()];
-        if let Some(f) = args.skills_scale {
-            experiment_args.extend(["--skills-scale".into(), f.to_string().into()]);
-        }
-        experiment_args.extend(["--out".into(), root.clone().into_os_string()]);
-        match (&args.pretrained, args.no_pretrained) {
-            (Some(dir), _) => experiment_args
-                .extend(["--pretrained".into(), std::fs::canonicalize(dir).unwrap_or(dir.clone()).into_os_string()]),
-            (None, true) => experiment_args.push("--no-pretrained".into()),
-            (None, false) => {}
-        }
+        let pretrained = args.pretrained.as_ref().map(|d| std::fs::canonicalize(d).unwrap_or(d.clone()));
+        let experiment_args = same_experiment(&args, experiment.name, &root, pretrained.as_deref());
         let how = slurm::Submission {
             exe: std::env::current_exe()?,
             experiment_args,
@@ -234,21 +224,9 @@ pub fn run(args: Args) -> Result<()> {
         return Ok(());
     }
     let start = Instant::now();
-    let mut resume = format!(
-        "snn4hrl experiment {} --scale {} --jobs {} --threads {threads} --out {}",
-        experiment.name,
-        args.scale,
-        args.jobs,
-        root.display()
-    );
-    if let Some(f) = args.skills_scale {
-        resume.push_str(&format!(" --skills-scale {f}"));
-    }
-    match (&args.pretrained, args.no_pretrained) {
-        (Some(dir), _) => resume.push_str(&format!(" --pretrained {}", dir.display())),
-        (None, true) => resume.push_str(" --no-pretrained"),
-        (None, false) => {}
-    }
+    let same = same_experiment(&args, experiment.name, &root, args.pretrained.as_deref());
+    let same: Vec<String> = same.iter().map(|a| a.to_string_lossy().into_owned()).collect();
+    let resume = format!("snn4hrl {} --jobs {} --threads {threads}", same.join(" "), args.jobs);
     let failures = runner::run(&plan, args.jobs, threads, &resume)?;
     let wall = start.elapsed().as_secs_f64();
     let plan = Plan::new(&experiment, &root, &options)?;
@@ -336,4 +314,27 @@ fn status(experiment: &Experiment, root: &std::path::Path, options: &plan::Optio
         println!("failed: {id}: {} (log: {})", runner::last_line(&log), log.display());
     }
     Ok(())
+}
+
+/// This experiment's command line without the program: its name, budgets, root and shipped
+/// skills (`pretrained` in the form to record). What continues it, and what every cluster job
+/// runs.
+fn same_experiment(
+    args: &Args,
+    name: &str,
+    root: &std::path::Path,
+    pretrained: Option<&std::path::Path>,
+) -> Vec<std::ffi::OsString> {
+    let mut a: Vec<std::ffi::OsString> =
+        vec!["experiment".into(), name.into(), "--scale".into(), args.scale.to_string().into()];
+    if let Some(f) = args.skills_scale {
+        a.extend(["--skills-scale".into(), f.to_string().into()]);
+    }
+    a.extend(["--out".into(), root.as_os_str().to_owned()]);
+    match (pretrained, args.no_pretrained) {
+        (Some(dir), _) => a.extend(["--pretrained".into(), dir.as_os_str().to_owned()]),
+        (None, true) => a.push("--no-pretrained".into()),
+        (None, false) => {}
+    }
+    a
 }

@@ -7,6 +7,7 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
+use crate::checkpoint::Counters;
 use crate::commands::pretrain::{self, Mode};
 use crate::config::RunParams;
 use crate::error::InputError;
@@ -77,9 +78,8 @@ pub fn run(args: Args) -> Result<()> {
         let dir = args.out.join(&name);
         let seed = 10 * (i as u64 + 1);
         let finished = RunParams::load(&dir).ok().and_then(|p| {
-            let ck = std::fs::read(dir.join("checkpoint.json")).ok()?;
-            let v: serde_json::Value = serde_json::from_slice(&ck).ok()?;
-            Some(v["iterations_done"].as_u64()? >= p.config.n_iterations as u64)
+            let c = Counters::read(&dir.join("checkpoint.json")).ok()??;
+            Some(c.iterations_done >= p.config.n_iterations as u64)
         });
         match finished {
             Some(true) => eprintln!("multipolicy: {name} (seed {seed}) already trained"),

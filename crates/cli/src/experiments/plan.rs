@@ -8,6 +8,7 @@ use std::time::Instant;
 use snn4hrl_core::{Env, Rng};
 
 use super::{Experiment, Job, JobKind};
+use crate::checkpoint::Counters;
 use crate::config::{ExperimentConfig, RunParams, default_physics};
 use crate::error::InputError;
 use crate::{presets, setup};
@@ -139,9 +140,8 @@ fn configure(preset: &str, seed: u64, sets: &[String]) -> Result<ExperimentConfi
 
 /// (iterations done, robot steps done) from a run's checkpoint.
 fn checkpoint_progress(dir: &Path) -> Option<(u64, u64)> {
-    let bytes = std::fs::read(dir.join("checkpoint.json")).ok()?;
-    let v: serde_json::Value = serde_json::from_slice(&bytes).ok()?;
-    Some((v["iterations_done"].as_u64()?, v["env_steps"].as_u64()?))
+    let c = Counters::read(&dir.join("checkpoint.json")).ok()??;
+    Some((c.iterations_done, c.env_steps))
 }
 
 /// Fails if the run in `dir` was made with settings other than `want`, naming what differs.
