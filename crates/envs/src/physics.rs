@@ -58,6 +58,9 @@ pub struct SubstepCounts {
     pub smooth: u64,
     /// Planar, a joint limit active.
     pub limit: u64,
+    /// Planar, a joint limit whose active set changes within the solve (MuJoCo's Newton
+    /// iterations replayed).
+    pub limit_iterated: u64,
     /// MuJoCo: a wall within reach.
     pub contact: u64,
     /// MuJoCo: a joint limit not solved natively.
@@ -71,13 +74,20 @@ pub struct SubstepCounts {
 impl SubstepCounts {
     /// All substeps.
     pub fn total(&self) -> u64 {
-        self.smooth + self.limit + self.contact + self.limit_handoff + self.out_of_range + self.mujoco
+        self.smooth
+            + self.limit
+            + self.limit_iterated
+            + self.contact
+            + self.limit_handoff
+            + self.out_of_range
+            + self.mujoco
     }
 
     /// `self + other`.
     pub fn add(&mut self, other: &SubstepCounts) {
         self.smooth += other.smooth;
         self.limit += other.limit;
+        self.limit_iterated += other.limit_iterated;
         self.contact += other.contact;
         self.limit_handoff += other.limit_handoff;
         self.out_of_range += other.out_of_range;
@@ -90,6 +100,7 @@ impl SubstepCounts {
         let parts = [
             (self.smooth, "smooth"),
             (self.limit, "joint limit (planar)"),
+            (self.limit_iterated, "joint limit, Newton iterations (planar)"),
             (self.contact, "wall contact (MuJoCo)"),
             (self.limit_handoff, "joint limit (MuJoCo)"),
             (self.out_of_range, "out of range (MuJoCo)"),
@@ -150,6 +161,7 @@ impl PlanarStepper {
             match self.solver.substep(&mut self.qpos, &mut self.qvel, &self.ctrl) {
                 Substep::Smooth => counts.smooth += 1,
                 Substep::Limit => counts.limit += 1,
+                Substep::LimitIterated => counts.limit_iterated += 1,
                 Substep::Handoff(why) => {
                     match why {
                         Handoff::Contact => counts.contact += 1,

@@ -101,8 +101,8 @@ fn one_substep_matches_mujoco_from_random_states_on_every_model() {
             assert_close(&ctx("qvel"), &v, data.qvel(), 1e-10);
             assert_close(&ctx("qpos"), &p, data.qpos(), 1e-10);
         }
-        // Decisive: both kinds of substep were compared, many times, and few limit substeps
-        // went to MuJoCo.
+        // Decisive: both kinds of substep were compared, many times, and no limit substep went
+        // to MuJoCo.
         let count = |k: Substep| seen.get(&k).copied().unwrap_or(0);
         let (smooth, limit, handed) =
             (count(Substep::Smooth), count(Substep::Limit), count(Substep::Handoff(Handoff::Limit)));
@@ -110,10 +110,9 @@ fn one_substep_matches_mujoco_from_random_states_on_every_model() {
             smooth >= 20 && limit >= 200,
             "{name}: only {smooth} smooth and {limit} limit substeps compared ({seen:?})"
         );
-        assert!(
-            handed * 10 <= limit,
-            "{name}: {handed} limit substeps went to MuJoCo against {limit} solved ({seen:?})"
-        );
+        let iterated = count(Substep::LimitIterated);
+        assert!(handed == 0, "{name}: {handed} limit substeps went to MuJoCo against {limit} solved ({seen:?})");
+        println!("{name}: {smooth} smooth, {limit} limit, {iterated} with MuJoCo's Newton iterations replayed");
     }
 }
 
@@ -146,7 +145,11 @@ fn paths_under_random_controls_follow_mujoco() {
         }
         let counts = planar.sim().substep_counts();
         assert!(counts.limit > 0 && counts.smooth > 0, "{counts:?}");
-        assert_eq!(counts.smooth + counts.limit, counts.total(), "nothing went to MuJoCo: {counts:?}");
+        assert_eq!(
+            counts.smooth + counts.limit + counts.limit_iterated,
+            counts.total(),
+            "nothing went to MuJoCo: {counts:?}"
+        );
     }
 }
 
@@ -223,18 +226,15 @@ fn mujoco_against_itself_parts_on_such_a_path_once_a_velocity_is_nudged_by_1e_15
     println!("MuJoCo and its nudged copy part by 1e-6 at step {t}");
 }
 
-#[test]
-fn a_snake_whose_limit_set_changes_within_the_solve_goes_to_mujoco() {
-    // Regression: the Snake held against its limits by bang-bang controls. At some substeps two
-    // rows are active at the unconstrained acceleration and one is not at the optimum; MuJoCo's
-    // Newton solver then stopped after one iteration, 1.4e-3 away from the exact optimum (which
-    // the planar solver used to return). Every substep the planar path keeps must be MuJoCo's.
-    let model = Robot::Snake.model().unwrap();
+/// The Snake held against its limits by bang-bang controls for `substeps`, stepped by MuJoCo
+/// (`model` may change its options); the planar `qacc` compared with MuJoCo's at every substep.
+/// Returns how many substeps replayed MuJoCo's Newton iterations and how many went to MuJoCo.
+fn snake_against_its_limits(model: Arc<MjModel>, substeps: usize) -> (usize, usize) {
     let mut solver = PlanarSolver::new(Arc::new(PlanarModel::from_mujoco(&model).unwrap()));
     let mut data = MjData::new(model.clone());
     let mut rng = Rng::new(3);
-    let (mut handed, mut kept) = (0, 0);
-    for t in 0..20_000 {
+    let (mut iterated, mut handed) = (0, 0);
+    for t in 0..substeps {
         let ctrl: Vec<f64> = (0..4)
             .map(|i| 50.0 * ((t / 3000) as f64 * 1.3 + 0.5 * i as f64).sin().signum() + 20.0 * rng.normal())
             .collect();
@@ -244,14 +244,34 @@ fn a_snake_whose_limit_set_changes_within_the_solve_goes_to_mujoco() {
         match solver.forward(&q, &v, &ctrl) {
             Substep::Handoff(Handoff::Limit) => handed += 1,
             Substep::Handoff(why) => panic!("substep {t}: {why:?}"),
-            _ => {
-                kept += 1;
-                assert_close(&format!("substep {t}: qacc"), solver.data().qacc(), data.qacc(), 1e-10);
+            kind => {
+                iterated += usize::from(kind == Substep::LimitIterated);
+                let what =
+                    format!("substep {t} ({kind:?}, {} Newton iterations in MuJoCo): qacc", data.solver_niter()[0]);
+                assert_close(&what, solver.data().qacc(), data.qacc(), 1e-10);
             }
         }
         data.step();
     }
-    assert!(handed > 0 && kept > 10 * handed, "{handed} handed to MuJoCo, {kept} kept");
+    (iterated, handed)
+}
+
+#[test]
+fn a_snake_whose_limit_set_changes_within_the_solve_follows_mujocos_newton_iterations() {
+    // The Snake held against its limits by bang-bang controls. At some substeps two rows are
+    // active at the unconstrained acceleration and one is not at the optimum; MuJoCo's Newton
+    // solver then stops where its tolerances say, e.g. after one iteration 1.4e-3 away from the
+    // exact optimum (which the planar solver once returned). The replay of its iterations must
+    // stop at the same place, with islands (the default: the tolerances scale with trace M) and
+    // without (they scale with the mean inertia).
+    let model = Robot::Snake.model().unwrap();
+    let (iterated, handed) = snake_against_its_limits(model.clone(), 20_000);
+    println!("islands: {iterated} of 20,000 substeps replayed MuJoCo's Newton iterations");
+    assert!(iterated >= 200 && handed == 0, "{iterated} replayed, {handed} handed to MuJoCo");
+    let mut no_islands = (*model).clone();
+    no_islands.opt_mut().disableflags |= mujoco_rs::mujoco_c::mjtDisableBit::mjDSBL_ISLAND as i32;
+    let (iterated, handed) = snake_against_its_limits(Arc::new(no_islands), 20_000);
+    assert!(iterated >= 200 && handed == 0, "without islands: {iterated} replayed, {handed} handed to MuJoCo");
 }
 
 #[test]

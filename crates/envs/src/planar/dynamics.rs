@@ -269,6 +269,7 @@ impl PlanarData {
     /// MuJoCo's inertia-box fluid force on body `b` (`mj_inertiaBoxFluidModel`) as a spatial
     /// force about the reference point: the body's velocity at its centre of mass in its inertial
     /// frame, viscous and quadratic terms per box axis, turned back to the world.
+    #[inline]
     pub(crate) fn fluid_force(&self, model: &PlanarModel, b: usize) -> Force {
         let Some(fluid) = &model.bodies[b].fluid else { return [0.0; 3] };
         let v = &self.velocity[b];

@@ -11,8 +11,8 @@
 //! MuJoCo's Newton solver minimises `½‖q̈ − q̈₀‖²_M + Σ_{jar<0} ½ D jar²` with
 //! `jar = J q̈ − aref`. That cost is piecewise quadratic and strictly convex, so its minimiser is
 //! the solution of `(M + Σ_A D JᵀJ) q̈ = M q̈₀ + Σ_A D Jᵀ aref` for the set `A` of rows with
-//! `jar < 0` at the solution. [`solve`] finds `A` by iterating from the rows active at `q̈₀`; it
-//! settles in one or two rounds, and a set that does not settle is handed to MuJoCo.
+//! `jar < 0` at the solution. [`solve`] takes the rows active at `q̈₀`; when they are not the rows
+//! active at that optimum, MuJoCo's own iterations decide where it stops (`newton.rs`).
 
 #[cfg(test)]
 use super::dynamics::{Matrix, ldl_solve};
@@ -129,7 +129,7 @@ impl Default for LimitScratch {
 ///
 /// In that case MuJoCo's Newton solver crosses a kink of its cost on the way and may stop
 /// short of the optimum (seen on the Snake: one iteration, a cost 6e-6 above the optimum and a
-/// `qacc` 1.4e-3 away from it), so the substep goes to MuJoCo. Otherwise MuJoCo's first Newton
+/// `qacc` 1.4e-3 away from it), so the caller replays its iterations instead. Otherwise MuJoCo's first Newton
 /// step, from `q̈₀` with that set's Hessian, lands on the optimum of this piece, which is the
 /// optimum — along the segment every row keeps its sign — and so does this solve.
 ///

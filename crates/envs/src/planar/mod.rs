@@ -7,9 +7,10 @@
 //! `MjModel` (and refuses, with [`Unsupported`], what it cannot represent), and
 //! [`PlanarSolver::substep`] computes MuJoCo's Euler step for it — kinematics, bias and fluid
 //! forces, springs, dampers and motors (`dynamics.rs`), the accelerations by the articulated-body
-//! algorithm (`aba.rs`), joint limits as MuJoCo's soft constraints (`limits.rs`) — or hands the
-//! substep to MuJoCo when a wall may be touched (`walls.rs`), when the joint-limit active set
-//! changes within MuJoCo's solve, or when the state is out of range. The stage names mirror
+//! algorithm (`aba.rs`), joint limits as MuJoCo's soft constraints (`limits.rs`, and MuJoCo's
+//! Newton iterations replayed in `newton.rs` when the active set changes within its solve) — or
+//! hands the substep to MuJoCo when a wall may be touched (`walls.rs`) or the state is out of
+//! range. The stage names mirror
 //! MuJoCo's, so the two can be read side by side; the tests in `tests/planar.rs` compare every
 //! stage with MuJoCo.
 
@@ -17,6 +18,7 @@ mod aba;
 mod dynamics;
 mod limits;
 mod model;
+mod newton;
 mod solver;
 pub mod spatial;
 mod trig;

@@ -10,6 +10,8 @@
 
 use std::ops::Range;
 
+use super::newton::NewtonSettings;
+
 use mujoco_rs::mujoco_c::{mjtBias, mjtDisableBit, mjtDyn, mjtGain, mjtIntegrator, mjtJoint, mjtSolver, mjtTrn};
 use mujoco_rs::prelude::{MjModel, MjtGeomBase, MjtObjBase};
 
@@ -171,6 +173,8 @@ pub struct PlanarModel {
     /// False unless MuJoCo's solver is Newton with at least one iteration, a tolerance of at
     /// most 1e-8 and warm start disabled: limit substeps then run on MuJoCo.
     pub(crate) limits_native: bool,
+    /// MuJoCo's Newton settings, for the substeps whose limit set changes within the solve.
+    pub(crate) newton: NewtonSettings,
     pub(crate) pairs: Vec<WallPair>,
     pub(crate) boxes: Vec<WallBox>,
     pub(crate) warmstart: bool,
@@ -439,6 +443,8 @@ impl PlanarModel {
                 a = bodies[p].parent;
             }
         }
+        let islands_off = opt.disableflags & mjtDisableBit::mjDSBL_ISLAND as i32 != 0;
+        let one_tree = dof_parent.iter().filter(|p| p.is_none()).count() <= 1;
         let armature = model.dof_armature().to_vec();
         let damping = model.dof_damping().to_vec();
         Ok(PlanarModel {
@@ -464,6 +470,16 @@ impl PlanarModel {
                 && opt.iterations >= 1
                 && opt.tolerance <= 1e-8
                 && opt.disableflags & mjtDisableBit::mjDSBL_WARMSTART as i32 != 0,
+            newton: NewtonSettings {
+                tolerance: opt.tolerance,
+                ls_tolerance: opt.ls_tolerance,
+                ls_iterations: opt.ls_iterations.max(0) as usize,
+                iterations: opt.iterations.max(0) as usize,
+                mean_inertia: islands_off.then_some(m.stat.meaninertia),
+                // With islands, MuJoCo solves each kinematic tree's constraints apart and scales
+                // its tolerances by that tree's inertia; one tree is one island.
+                replayable: islands_off || one_tree,
+            },
             pairs,
             boxes,
             warmstart: opt.disableflags & mjtDisableBit::mjDSBL_WARMSTART as i32 == 0,

@@ -6,6 +6,7 @@ use super::dynamics::{PlanarData, joint_forces, ldl_factor, ldl_solve};
 use super::limits::{self, LimitRow, LimitScratch};
 use super::model::MAX_DOF;
 use super::model::PlanarModel;
+use super::newton;
 use super::walls;
 
 /// MuJoCo's `mjMAXVAL`: a state or acceleration beyond it makes MuJoCo warn and reset, so such
@@ -20,6 +21,9 @@ pub enum Substep {
     /// Stepped by the planar solver with at least one joint-limit row (a joint within its
     /// margin of a limit), whether or not the row pushes at the optimum.
     Limit,
+    /// Stepped by the planar solver with joint-limit rows whose active set changes within
+    /// MuJoCo's solve: MuJoCo's Newton iterations replayed (`newton.rs`).
+    LimitIterated,
     /// Not stepped: MuJoCo must take it, for the reason given.
     Handoff(Handoff),
 }
@@ -31,8 +35,7 @@ pub enum Handoff {
     Contact,
     /// A joint-limit row exists and is not solved here: the model's solver settings are ones
     /// where MuJoCo may stop short of the optimum (see [`PlanarModel`]'s `limits_native`),
-    /// native limits are switched off, or the active set changes within MuJoCo's solve (where
-    /// its Newton iterations may stop short of the optimum).
+    /// or native limits are switched off.
     Limit,
     /// The state or the acceleration is not finite or beyond `mjMAXVAL` (MuJoCo resets).
     OutOfRange,
@@ -113,30 +116,51 @@ impl PlanarSolver {
             self.qfrc_constraint = [0.0; MAX_DOF];
             (Substep::Smooth, data.qacc_smooth)
         } else {
-            let data: &PlanarData = data;
+            let view: &PlanarData = data;
             let column = |k: usize, x: &mut [f64; MAX_DOF]| {
                 if model.any_damping {
                     *x = [0.0; MAX_DOF];
                     x[k] = 1.0;
-                    ldl_solve(&data.factor, model.nv, x);
+                    ldl_solve(&view.factor, model.nv, x);
                 } else {
-                    data.inverse_mass_column(model, k, x);
+                    view.inverse_mass_column(model, k, x);
                 }
             };
             let mut qacc = [0.0; MAX_DOF];
             let settled = limits::solve(
                 model.nv,
                 column,
-                &data.qacc_smooth,
+                &view.qacc_smooth,
                 &self.rows,
                 &mut self.scratch,
                 &mut qacc,
                 &mut self.qfrc_constraint,
             );
-            if !settled {
+            if settled {
+                (Substep::Limit, qacc)
+            } else if model.newton.replayable {
+                // The active set changes within MuJoCo's solve: replay its Newton iterations,
+                // with the mass matrix and smooth force MuJoCo starts from.
+                if !model.any_damping {
+                    data.crb(model);
+                    data.rne(model, qvel);
+                    data.smooth_force(model, qpos, qvel, ctrl);
+                    data.smooth_acceleration(model);
+                }
+                newton::solve(
+                    model.nv,
+                    &data.mass,
+                    &data.qfrc_smooth,
+                    &data.qacc_smooth,
+                    &self.rows,
+                    &model.newton,
+                    &mut qacc,
+                    &mut self.qfrc_constraint,
+                );
+                (Substep::LimitIterated, qacc)
+            } else {
                 return Substep::Handoff(Handoff::Limit);
             }
-            (Substep::Limit, qacc)
         };
         if !in_range(&qacc[..model.nv]) {
             return Substep::Handoff(Handoff::OutOfRange);

@@ -7,8 +7,8 @@
 //!
 //! **Gather bins**: `n` bins over `span` around `ori`; an object at distance `d < range` and
 //! bearing `β` (relative to `ori`, wrapped to `(−π, π]`) with `|β| ≤ span/2` falls in bin
-//! `⌊(β + span/2)/(span/n)⌋` (clamped to the last bin) with intensity `1 − d/range`; objects are
-//! processed farthest first, so a nearer object overwrites a farther one in the same bin.
+//! `⌊(β + span/2)/(span/n)⌋` (clamped to the last bin) with intensity `1 − d/range`; a bin shows
+//! its nearest object (rllab writes them farthest first, so a nearer one overwrites).
 
 use std::f64::consts::PI;
 
@@ -75,21 +75,23 @@ pub fn wrap_angle(a: f64) -> f64 {
 }
 
 /// Gather bin readings for `objects` (positions) seen from `p` with heading `ori`, into `out`.
+///
+/// Each bin keeps its nearest object, which is what writing them farthest first leaves (an
+/// intensity depends on the distance alone, so ties do not matter); `out` holds the nearest
+/// distance per bin until the end, so nothing is allocated.
 pub fn gather_readings(p: [f64; 2], ori: f64, objects: &[[f64; 2]], span: f64, range: f64, out: &mut [f64]) {
     let n = out.len();
-    out.fill(0.0);
-    let mut seen: Vec<(f64, f64)> = objects
-        .iter()
-        .map(|o| {
-            let (dx, dy) = (o[0] - p[0], o[1] - p[1]);
-            ((dx * dx + dy * dy).sqrt(), wrap_angle(dy.atan2(dx) - ori))
-        })
-        .filter(|&(d, b)| d < range && b.abs() <= span / 2.0)
-        .collect();
-    seen.sort_by(|a, b| b.0.total_cmp(&a.0));
-    for (d, b) in seen {
-        let bin = (((b + span / 2.0) / (span / n as f64)).floor() as usize).min(n - 1);
-        out[bin] = 1.0 - d / range;
+    out.fill(f64::INFINITY);
+    for o in objects {
+        let (dx, dy) = (o[0] - p[0], o[1] - p[1]);
+        let (d, b) = ((dx * dx + dy * dy).sqrt(), wrap_angle(dy.atan2(dx) - ori));
+        if d < range && b.abs() <= span / 2.0 {
+            let bin = (((b + span / 2.0) / (span / n as f64)).floor() as usize).min(n - 1);
+            out[bin] = out[bin].min(d);
+        }
+    }
+    for v in out.iter_mut() {
+        *v = if v.is_finite() { 1.0 - *v / range } else { 0.0 };
     }
 }
 
