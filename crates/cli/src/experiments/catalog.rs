@@ -5,6 +5,9 @@
 //! * every SNN or Multi-policy learning curve has 10 runs: 5 pre-trained SNNs × manager seeds 1, 2
 //!   (paper §7); the Multi-policy curve uses one skill set (seeds 10…60, the six-policies figure)
 //!   with manager seeds 1…10; the CoM baseline has seeds 1…5 (the seed-impact appendix);
+//! * each Figure 5 panel (Mazes 0–3, Gather) has two SNN curves, over the bilinear SNNs
+//!   pre-trained with α_H = 0.01 and with α_H = 0 (the skill-claim's ten), which the paper's text
+//!   compares; the Gather benchmark of Appendix B has the first only;
 //! * the switch-time appendix uses T ∈ {10, 50, 100} for Gather and {100, 500, 1000} for Maze 0,
 //!   one manager seed per pre-trained SNN;
 //! * Mazes 2 + 3 aggregate 5 SNNs × 1 seed on each maze (10 runs per curve).
@@ -81,16 +84,30 @@ impl Setting {
 
     /// The SNN hierarchy over `snns` with `seeds` each: jobs (the SNNs included) and its curve.
     fn snn_curve(&self, snns: &[Job], seeds: &[u64], jobs: &mut Vec<Job>) -> Variant {
+        self.labelled_snn_curve("SNN hierarchy", "", snns, seeds, jobs)
+    }
+
+    /// [`Self::snn_curve`] under `label`, its runs named `snnSEED{tag}-seedM`.
+    fn labelled_snn_curve(&self, label: &str, tag: &str, snns: &[Job], seeds: &[u64], jobs: &mut Vec<Job>) -> Variant {
         let mut runs = Vec::new();
         for s in snns {
             jobs.push(s.clone());
             for &seed in seeds {
-                let j = self.hier(s, &format!("snn{}", s.seed), seed);
+                let j = self.hier(s, &format!("snn{}{tag}", s.seed), seed);
                 runs.push(j.id.clone());
                 jobs.push(j);
             }
         }
-        Variant { label: "SNN hierarchy".into(), runs }
+        Variant { label: label.into(), runs }
+    }
+
+    /// The two SNN curves of a Figure 5 panel: bilinear SNNs pre-trained with the MI bonus
+    /// (α_H = 0.01, runs `snnSEED-seedM`) and without it (α_H = 0, runs `snnSEED-a0-seedM`).
+    fn snn_curves(&self, seeds: &[u64], jobs: &mut Vec<Job>) -> [Variant; 2] {
+        [
+            self.labelled_snn_curve("SNN hierarchy (α_H = 0.01)", "", &swimmer_snns(), seeds, jobs),
+            self.labelled_snn_curve("SNN hierarchy (α_H = 0)", "-a0", &swimmer_snns_without_bonus(), seeds, jobs),
+        ]
     }
 
     fn multi_curve(&self, seeds: &[u64], jobs: &mut Vec<Job>) -> Variant {
@@ -115,6 +132,11 @@ fn swimmer_snns() -> Vec<Job> {
     SNN_SEEDS.iter().map(|&s| snn("swimmer", "bilinear", 0.01, s)).collect()
 }
 
+/// The bilinear Swimmer SNNs pre-trained without the MI bonus (the skill-claim's α_H = 0).
+fn swimmer_snns_without_bonus() -> Vec<Job> {
+    SNN_SEEDS.iter().map(|&s| snn("swimmer", "bilinear", 0.0, s)).collect()
+}
+
 fn snake_snns() -> Vec<Job> {
     SNN_SEEDS.iter().map(|&s| snn("snake", "bilinear", 0.05, s)).collect()
 }
@@ -123,14 +145,27 @@ fn seeds(n: u64) -> Vec<u64> {
     (1..=n).collect()
 }
 
+/// Which curves a [`comparison`] draws besides the SNN (α_H = 0.01), Multi-policy and CoM ones.
+#[derive(Clone, Copy, PartialEq)]
+enum Panel {
+    /// A panel of the paper's Figure 5: also the SNN hierarchy over SNNs pre-trained without the
+    /// MI bonus, which the paper's text compares with it.
+    Figure5,
+    /// Appendix B's Gather benchmark: also flat TRPO.
+    Benchmark,
+}
+
 /// The paper's learning-curve comparison on one task: SNN and Multi-policy hierarchies against
-/// the CoM baseline (and flat TRPO with `with_trpo`).
-fn comparison(setting: &Setting, key: &str, with_trpo: bool, figures_name: &str) -> (Vec<Job>, Vec<Figure>) {
+/// the CoM baseline, with the extra curves of `panel`.
+fn comparison(setting: &Setting, key: &str, panel: Panel, figures_name: &str) -> (Vec<Job>, Vec<Figure>) {
     let mut jobs = Vec::new();
-    let mut variants =
-        vec![setting.snn_curve(&swimmer_snns(), &[1, 2], &mut jobs), setting.multi_curve(&seeds(10), &mut jobs)];
+    let mut variants = match panel {
+        Panel::Figure5 => setting.snn_curves(&[1, 2], &mut jobs).into(),
+        Panel::Benchmark => vec![setting.snn_curve(&swimmer_snns(), &[1, 2], &mut jobs)],
+    };
+    variants.push(setting.multi_curve(&seeds(10), &mut jobs));
     variants.push(setting.flat_curve("com", "CoM baseline (flat TRPO + CoM reward)", &seeds(5), &mut jobs));
-    if with_trpo {
+    if panel == Panel::Benchmark {
         variants.push(setting.flat_curve("trpo", "flat TRPO", &seeds(5), &mut jobs));
     }
     let mut figures = vec![Figure::Curves { name: figures_name.into(), key: key.into(), variants: variants.clone() }];
@@ -250,7 +285,7 @@ pub fn all() -> Vec<Experiment> {
             "Fig. “Faster learning of the hierarchical architectures” (b): Swimmer Maze 1 (success rate)",
         ),
     ] {
-        let (jobs, figures) = comparison(&swimmer(maze), "SuccessRate", false, &format!("{name}-success"));
+        let (jobs, figures) = comparison(&swimmer(maze), "SuccessRate", Panel::Figure5, &format!("{name}-success"));
         let claim = "the SNN and Multi-policy hierarchies learn to reach the goal; the CoM baseline does not";
         out.push(Experiment { name, paper, jobs, figures, claim });
     }
@@ -258,17 +293,16 @@ pub fn all() -> Vec<Experiment> {
     // Mazes 2 + 3: both mazes in every curve.
     let mut jobs = Vec::new();
     let mut variants = vec![
-        Variant { label: "SNN hierarchy".into(), runs: vec![] },
+        Variant { label: "SNN hierarchy (α_H = 0.01)".into(), runs: vec![] },
+        Variant { label: "SNN hierarchy (α_H = 0)".into(), runs: vec![] },
         Variant { label: "Multi-policy hierarchy".into(), runs: vec![] },
         Variant { label: "CoM baseline (flat TRPO + CoM reward)".into(), runs: vec![] },
     ];
     for maze in ["maze2", "maze3"] {
         let s = swimmer(maze);
-        let v = [
-            s.snn_curve(&swimmer_snns(), &[1], &mut jobs),
-            s.multi_curve(&seeds(5), &mut jobs),
-            s.flat_curve("com", "", &seeds(5), &mut jobs),
-        ];
+        let [with_bonus, without] = s.snn_curves(&[1], &mut jobs);
+        let v =
+            [with_bonus, without, s.multi_curve(&seeds(5), &mut jobs), s.flat_curve("com", "", &seeds(5), &mut jobs)];
         for (all, one) in variants.iter_mut().zip(v) {
             all.runs.extend(one.runs);
         }
@@ -281,7 +315,7 @@ pub fn all() -> Vec<Experiment> {
         claim: "the hierarchies solve both goals of the X-maze; the CoM baseline does not",
     });
 
-    let (jobs, figures) = comparison(&swimmer("gather"), "TrueAverageReturn", false, "gather-return");
+    let (jobs, figures) = comparison(&swimmer("gather"), "TrueAverageReturn", Panel::Figure5, "gather-return");
     out.push(Experiment {
         name: "gather",
         paper: "Fig. “Faster learning of the hierarchical architectures” (d): Swimmer Gather, T = 10 (return)",
@@ -291,7 +325,7 @@ pub fn all() -> Vec<Experiment> {
     });
 
     let (jobs, figures) =
-        comparison(&swimmer("gather-benchmark"), "TrueAverageReturn", true, "gather-benchmark-return");
+        comparison(&swimmer("gather-benchmark"), "TrueAverageReturn", Panel::Benchmark, "gather-benchmark-return");
     out.push(Experiment {
         name: "gather-benchmark",
         paper: "Appendix B: Gather in the benchmark setting (path 500, batch 50k, sensor span π)",
