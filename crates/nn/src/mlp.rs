@@ -236,6 +236,11 @@ impl Mlp {
             y.copy_from_slice(b);
             for i in 0..din {
                 let xi = cur[i];
+                // Most of an SNN's input is zeros (the bilinear block of the other latents);
+                // a zero adds nothing (at most the sign of an exact zero sum).
+                if xi == 0.0 {
+                    continue;
+                }
                 let wrow = &w[i * dout..(i + 1) * dout];
                 for (yj, wj) in y.iter_mut().zip(wrow) {
                     *yj += xi * wj;
