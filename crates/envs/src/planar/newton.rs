@@ -56,7 +56,6 @@ struct State<'a> {
     nv: usize,
     mass: &'a Matrix,
     qfrc_smooth: &'a [f64; MAX_DOF],
-    qacc_smooth: &'a [f64; MAX_DOF],
     rows: &'a [LimitRow],
     /// `D = 1/R` per row.
     d: [f64; MAX_ROWS],
@@ -75,6 +74,7 @@ struct State<'a> {
     jv: [f64; MAX_ROWS],
     /// Per row: `½ D jar²`, `D jar Jv`, `½ D Jv²`.
     quad: [[f64; 3]; MAX_ROWS],
+    /// The Gauss term's change along `search`: `[0, vᵀ(Ma − τ), ½ vᵀMv]`.
     quad_gauss: [f64; 3],
 }
 
@@ -89,8 +89,9 @@ fn mul_mass(mass: &Matrix, nv: usize, v: &[f64; MAX_DOF], out: &mut [f64; MAX_DO
 }
 
 impl State<'_> {
-    /// `mj_constraintUpdate` for limit rows, the constraint force in joint space and the Gauss
-    /// term (MuJoCo's `PrimalUpdateConstraint`).
+    /// `mj_constraintUpdate` for limit rows and the constraint force in joint space (MuJoCo's
+    /// `PrimalUpdateConstraint`; its total cost is not needed: the line search works with cost
+    /// changes and the termination with the line search's improvement).
     fn update_constraint(&mut self) {
         self.qfrc_constraint = [0.0; MAX_DOF];
         for (i, r) in self.rows.iter().enumerate() {
@@ -99,12 +100,6 @@ impl State<'_> {
                 self.qfrc_constraint[r.dof] += r.jac * (-self.d[i] * self.jaref[i]);
             }
         }
-        let nv = self.nv;
-        let mut gauss = 0.0;
-        for i in 0..nv {
-            gauss += 0.5 * (self.ma[i] - self.qfrc_smooth[i]) * (self.qacc[i] - self.qacc_smooth[i]);
-        }
-        self.quad_gauss[0] = gauss;
     }
 
     fn update_grad(&mut self) {
@@ -272,7 +267,6 @@ pub(crate) fn solve(
         nv,
         mass,
         qfrc_smooth,
-        qacc_smooth,
         rows,
         d,
         qacc: *qacc_smooth,
