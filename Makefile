@@ -1,8 +1,8 @@
 # snn4hrl — the two commands of the README:
 #   make demo   set everything up, build, and pre-train skills on the MuJoCo Swimmer
 #   make test   set everything up and run the whole test suite
-# Other targets: setup, build, check (rustfmt and clippy), install (snn4hrl on the PATH), bench, experiments-smoke (every
-# `snn4hrl experiment` at scale 1e-6), clean.
+# Other targets: setup, build, check (rustfmt and clippy), install (snn4hrl on the PATH), python (the Python
+# package into .venv), bench, experiments-smoke (every `snn4hrl experiment` at scale 1e-6), clean.
 
 SHELL := /bin/bash
 # Where MuJoCo goes: /usr/local as root (pkg-config finds it unaided), ./.mujoco otherwise.
@@ -21,7 +21,10 @@ BIN := target/release/snn4hrl
 DEMO_ITERATIONS ?= 100
 DEMO_OUT ?= runs/demo
 
-.PHONY: setup build install check demo test bench experiments-smoke clean
+# The virtual environment `make python` installs the Python package into (and the tests use).
+VENV ?= .venv
+
+.PHONY: setup build install check demo test python bench experiments-smoke clean
 
 setup:
 	scripts/setup.sh $(MUJOCO_PREFIX)
@@ -47,13 +50,20 @@ install: build
 demo: build
 	$(BIN) pretrain --preset swimmer-snn-bilinear-mi --set n_iterations=$(DEMO_ITERATIONS) --out $(DEMO_OUT) --force
 
-test: setup
+# The Rust tests (the Python extension, a module for the interpreter to load, has none of its
+# own), then the Python package's, against the release binary.
+test: setup build
 	@if cargo nextest --version >/dev/null 2>&1; then \
-		cargo nextest run --workspace --locked --no-fail-fast; \
+		cargo nextest run --workspace --exclude snn4hrl-py --locked --no-fail-fast; \
 	else \
-		cargo test --workspace --locked --lib --bins --tests; \
+		cargo test --workspace --exclude snn4hrl-py --locked --lib --bins --tests; \
 	fi
-	cargo test --workspace --locked --doc
+	cargo test --workspace --exclude snn4hrl-py --locked --doc
+	scripts/python-package.sh $(VENV) --test
+
+# The Python package `snn4hrl` (Gymnasium environments) built and installed into $(VENV).
+python: build
+	scripts/python-package.sh $(VENV)
 
 bench: build
 	$(BIN) bench

@@ -220,6 +220,16 @@ pub fn find(name: &str) -> Result<Preset, InputError> {
     presets.into_iter().find(|p| p.name == name).ok_or_else(|| InputError::new(message))
 }
 
+/// The configuration of preset `name` after `key=value` overrides, as `--set` applies them (not
+/// yet checked: [`ExperimentConfig::resolve`] does that).
+pub fn configured(name: &str, overrides: &[String]) -> Result<ExperimentConfig, InputError> {
+    let mut config = find(name)?.config;
+    for o in overrides {
+        config.set(o)?;
+    }
+    Ok(config)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub mod bench;
+pub mod env_trace;
 pub mod experiment;
 pub mod explore;
 pub mod hier;

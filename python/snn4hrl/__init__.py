@@ -1,0 +1,20 @@
+"""snn4hrl from Python: the tasks of *Stochastic Neural Networks for Hierarchical Reinforcement
+Learning* (Florensa, Duan, Abbeel, ICLR 2017) as Gymnasium environments, stepped by the Rust
+code of the ``snn4hrl`` command line.
+
+Importing the package registers ``snn4hrl/{Robot}{Task}-v0`` for the Swimmer and the Snake on
+``Pretrain``, ``Maze0`` ... ``Maze3``, ``Gather`` and ``GatherBenchmark``, and for the Ant on
+``Pretrain`` and ``Gather``::
+
+    import gymnasium, snn4hrl
+    env = gymnasium.make("snn4hrl/SwimmerGather-v0")
+    obs, info = env.reset(seed=1)
+"""
+
+from snn4hrl import _native
+from snn4hrl.envs import TaskEnv, env_ids, register_all
+
+__version__ = _native.__version__
+__all__ = ["TaskEnv", "env_ids", "register_all", "__version__"]
+
+register_all()

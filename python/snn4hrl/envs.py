@@ -1,0 +1,130 @@
+"""Gymnasium environments over the Rust tasks of snn4hrl.
+
+Every environment is the task a run of the command line trains on, built by the same code from
+the same preset: ``gymnasium.make("snn4hrl/SwimmerMaze0-v0", cell_size=3)`` steps exactly what
+``snn4hrl train --preset swimmer-maze0-trpo --set cell_size=3`` samples.
+
+=================  ==========================================================================
+Observation        ``Box(float64)``: the robot's own coordinates (``qpos[2:]``, ``qvel``;
+                   unbounded), then in the mazes the wall and goal readings of the rays and in
+                   Gather the apple and bomb bins (each in ``[0, 1]``).
+Action             ``Box(-1, 1, float64)``, one entry per actuator, scaled to the control range
+                   and clipped (rllab's convention).
+Reward             Pre-training: the speed of the centre of mass minus the control cost.
+                   Mazes: ``goal_reward`` (1) on reaching the goal, else 0. Gather: +1 per
+                   apple, -1 per bomb (and -10 when the Ant falls).
+Start state        The robot's initial pose plus small noise, drawn from the stream that
+                   ``reset(seed=...)`` starts (later resets go on with it).
+Termination        The task's own end: a maze goal reached, no objects left in Gather, the
+                   Ant fallen. Truncation: the run's ``max_path_length`` robot steps.
+``info``           ``com``: the robot's centre of mass ``(x, y)``; in Gather also ``apples``
+                   and ``bombs``, caught so far in the episode.
+=================  ==========================================================================
+
+Options are the run's configuration keys (``README.md``, "Settings"), checked as the command
+line checks them; a bad one raises ``ValueError`` with the command line's message.
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+
+from snn4hrl import _native
+
+
+def _override(key: str, value: Any) -> str:
+    """``key=value`` as ``--set`` reads it (JSON for numbers, lists and booleans)."""
+    if isinstance(value, str):
+        return f"{key}={value}"
+    return f"{key}={json.dumps(value)}"
+
+
+class TaskEnv(gymnasium.Env):
+    """One snn4hrl task as a Gymnasium environment (see the module's table)."""
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, preset: str, render_mode: str | None = None, **options: Any) -> None:
+        if render_mode is not None:
+            raise ValueError(f"render_mode {render_mode!r} is not available yet (supported: none)")
+        self.preset = preset
+        self._task = _native.Task(preset, [_override(k, v) for k, v in options.items()])
+        self.max_path_length = self._task.max_path_length
+        n_obs, n_sensors = self._task.obs_dim, self._task.sensor_dim
+        low = np.concatenate([np.full(n_obs - n_sensors, -np.inf), np.zeros(n_sensors)])
+        high = np.concatenate([np.full(n_obs - n_sensors, np.inf), np.ones(n_sensors)])
+        self.observation_space = spaces.Box(low, high, dtype=np.float64)
+        self.action_space = spaces.Box(-1.0, 1.0, (self._task.action_dim,), dtype=np.float64)
+        self._steps = 0
+        self._started = False
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        if seed is None and not self._started:
+            # Gymnasium's convention: an unseeded first reset draws its own seed.
+            seed = int(self.np_random.integers(2**63))
+        self._started = True
+        self._steps = 0
+        obs = self._task.reset(seed)
+        return obs, self._info(self._task.com, (0, 0))
+
+    def step(self, action):
+        action = np.ascontiguousarray(action, dtype=np.float64).reshape(-1)
+        obs, reward, done, com, caught = self._task.step(action)
+        self._steps += 1
+        truncated = not done and self._steps >= self.max_path_length
+        return obs, float(reward), bool(done), truncated, self._info(com, caught)
+
+    def _info(self, com: tuple[float, float], caught: tuple[int, int]) -> dict[str, Any]:
+        info: dict[str, Any] = {"com": np.array(com)}
+        if self._task.kind == "gather":
+            info["apples"], info["bombs"] = caught
+        return info
+
+
+#: Robot name in an id, its preset stem, and the tasks it has presets for.
+_ROBOTS = {
+    "Swimmer": ("swimmer", ["pretrain", "maze0", "maze1", "maze2", "maze3", "gather", "gather-benchmark"]),
+    "Snake": ("snake", ["pretrain", "maze0", "maze1", "maze2", "maze3", "gather", "gather-benchmark"]),
+    "Ant": ("ant", ["pretrain", "gather"]),
+}
+
+_TASK_IDS = {
+    "pretrain": "",
+    "maze0": "Maze0",
+    "maze1": "Maze1",
+    "maze2": "Maze2",
+    "maze3": "Maze3",
+    "gather": "Gather",
+    "gather-benchmark": "GatherBenchmark",
+}
+
+
+def _preset(robot: str, task: str) -> str:
+    """The preset whose task settings an id uses: the flat TRPO run of that task."""
+    if task == "pretrain":
+        return f"{robot}-trpo"
+    if robot == "ant" and task == "gather":
+        return "ant-gather-hier"
+    return f"{robot}-{task}-trpo"
+
+
+def env_ids() -> dict[str, str]:
+    """Every registered id (``snn4hrl/SwimmerGather-v0``, ...) and the preset behind it."""
+    ids = {}
+    for name, (robot, tasks) in _ROBOTS.items():
+        for task in tasks:
+            ids[f"snn4hrl/{name}{_TASK_IDS[task] or 'Pretrain'}-v0"] = _preset(robot, task)
+    return ids
+
+
+def register_all() -> None:
+    """Registers every id with Gymnasium (done on ``import snn4hrl``)."""
+    for env_id, preset in env_ids().items():
+        if env_id not in gymnasium.registry:
+            gymnasium.register(env_id, entry_point="snn4hrl.envs:TaskEnv", kwargs={"preset": preset})
