@@ -25,3 +25,26 @@ class Task:
     def step(
         self, action: npt.NDArray[np.float64]
     ) -> tuple[npt.NDArray[np.float64], float, bool, tuple[float, float], tuple[int, int]]: ...
+
+class TaskBatch:
+    """`n` environments of one task stepped on native threads, with next-step autoreset."""
+
+    def __init__(self, preset: str, overrides: list[str], n: int, threads: int) -> None: ...
+    def __len__(self) -> int: ...
+    @property
+    def dims(self) -> tuple[int, int, int, int]: ...
+    @property
+    def kind(self) -> str: ...
+    def reset(
+        self, seeds: list[int] | None = None
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
+    def step(
+        self, actions: npt.NDArray[np.float64]
+    ) -> tuple[
+        npt.NDArray[np.float64],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.uintp],
+    ]: ...

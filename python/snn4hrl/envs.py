@@ -44,6 +44,13 @@ def _override(key: str, value: Any) -> str:
     return f"{key}={json.dumps(value)}"
 
 
+def observation_box(obs_dim: int, sensor_dim: int) -> spaces.Box:
+    """The robot's own coordinates unbounded, then ``sensor_dim`` readings in ``[0, 1]``."""
+    low = np.concatenate([np.full(obs_dim - sensor_dim, -np.inf), np.zeros(sensor_dim)])
+    high = np.concatenate([np.full(obs_dim - sensor_dim, np.inf), np.ones(sensor_dim)])
+    return spaces.Box(low, high, dtype=np.float64)
+
+
 class TaskEnv(gymnasium.Env):
     """One snn4hrl task as a Gymnasium environment (see the module's table)."""
 
@@ -55,10 +62,7 @@ class TaskEnv(gymnasium.Env):
         self.preset = preset
         self._task = _native.Task(preset, [_override(k, v) for k, v in options.items()])
         self.max_path_length = self._task.max_path_length
-        n_obs, n_sensors = self._task.obs_dim, self._task.sensor_dim
-        low = np.concatenate([np.full(n_obs - n_sensors, -np.inf), np.zeros(n_sensors)])
-        high = np.concatenate([np.full(n_obs - n_sensors, np.inf), np.ones(n_sensors)])
-        self.observation_space = spaces.Box(low, high, dtype=np.float64)
+        self.observation_space = observation_box(self._task.obs_dim, self._task.sensor_dim)
         self.action_space = spaces.Box(-1.0, 1.0, (self._task.action_dim,), dtype=np.float64)
         self._steps = 0
         self._started = False
@@ -127,4 +131,9 @@ def register_all() -> None:
     """Registers every id with Gymnasium (done on ``import snn4hrl``)."""
     for env_id, preset in env_ids().items():
         if env_id not in gymnasium.registry:
-            gymnasium.register(env_id, entry_point="snn4hrl.envs:TaskEnv", kwargs={"preset": preset})
+            gymnasium.register(
+                env_id,
+                entry_point="snn4hrl.envs:TaskEnv",
+                vector_entry_point="snn4hrl.vector:TaskVectorEnv",
+                kwargs={"preset": preset},
+            )

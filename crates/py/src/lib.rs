@@ -3,10 +3,10 @@
 //! Python package beside it (`python/snn4hrl/`). Errors are `ValueError`s carrying the command
 //! line's one-line messages; observations are handed to numpy without a copy.
 
-use numpy::{PyArray1, PyReadonlyArray1};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use snn4hrl_cli::api::Task;
+use snn4hrl_cli::api::{BatchStep, Task, TaskBatch};
 
 /// One environment of a task: `Task(preset, overrides)`, e.g.
 /// `Task("swimmer-maze0-trpo", ["cell_size=3"])`.
@@ -96,10 +96,105 @@ impl PyTask {
     }
 }
 
+/// `n` environments of one task stepped together on native threads, without the GIL:
+/// `TaskBatch(preset, overrides, n, threads)`, with next-step autoreset.
+#[pyclass(name = "TaskBatch", module = "snn4hrl._native", unsendable)]
+struct PyTaskBatch {
+    batch: TaskBatch,
+    out: BatchStep,
+}
+
+/// The outputs of one step: observations, rewards, terminated, truncated, CoMs, caught.
+type StepArrays<'py> = (
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<bool>>,
+    Bound<'py, PyArray1<bool>>,
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray2<usize>>,
+);
+
+#[pymethods]
+impl PyTaskBatch {
+    #[new]
+    #[pyo3(signature = (preset, overrides, n, threads))]
+    fn new(preset: &str, overrides: Vec<String>, n: usize, threads: usize) -> PyResult<Self> {
+        let batch = TaskBatch::new(preset, &overrides, n, threads).map_err(PyValueError::new_err)?;
+        Ok(PyTaskBatch { batch, out: BatchStep::default() })
+    }
+
+    /// Number of environments.
+    fn __len__(&self) -> usize {
+        self.batch.len()
+    }
+
+    /// The single environment's observation length, sensor count, action length and path
+    /// length.
+    #[getter]
+    fn dims(&self) -> (usize, usize, usize, usize) {
+        let t = self.batch.first();
+        (t.obs_dim(), t.sensor_dim(), t.action_dim(), t.max_path_length())
+    }
+
+    /// `pretrain`, `maze` or `gather`.
+    #[getter]
+    fn kind(&self) -> &'static str {
+        self.batch.first().kind()
+    }
+
+    /// Resets every environment: the `(n, obs_dim)` observations and `(n, 2)` centres of mass.
+    /// `seeds` (one per environment) start fresh streams.
+    #[pyo3(signature = (seeds = None))]
+    #[allow(clippy::type_complexity)]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seeds: Option<Vec<u64>>,
+    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+        let (n, d) = (self.batch.len(), self.batch.first().obs_dim());
+        if let Some(s) = &seeds
+            && s.len() != n
+        {
+            return Err(PyValueError::new_err(format!("{} seeds for {n} environments", s.len())));
+        }
+        let (mut obs, mut com) = (vec![0.0; n * d], vec![0.0; n * 2]);
+        self.batch.reset(seeds.as_deref(), &mut obs, &mut com);
+        Ok((PyArray1::from_vec(py, obs).reshape([n, d])?, PyArray1::from_vec(py, com).reshape([n, 2])?))
+    }
+
+    /// Steps every environment with its row of `actions` (`(n, action_dim)` float64), the GIL
+    /// released; an environment whose episode ended at the last step is reset instead.
+    fn step<'py>(&mut self, py: Python<'py>, actions: PyReadonlyArray2<'py, f64>) -> PyResult<StepArrays<'py>> {
+        let (n, d, a) = (self.batch.len(), self.batch.first().obs_dim(), self.batch.first().action_dim());
+        if actions.shape() != [n, a] {
+            return Err(PyValueError::new_err(format!(
+                "actions have shape {:?}, the vector environment takes ({n}, {a})",
+                actions.shape()
+            )));
+        }
+        let actions = actions.as_slice().map_err(|e| PyValueError::new_err(format!("actions: {e}")))?;
+        if let Some(bad) = actions.iter().find(|x| !x.is_finite()) {
+            return Err(PyValueError::new_err(format!("action entries must be finite, got {bad}")));
+        }
+        let (batch, out) = (&mut self.batch, &mut self.out);
+        py.detach(|| batch.step(actions, out));
+        let out = std::mem::take(&mut self.out);
+        Ok((
+            PyArray1::from_vec(py, out.obs).reshape([n, d])?,
+            PyArray1::from_vec(py, out.reward),
+            PyArray1::from_vec(py, out.terminated),
+            PyArray1::from_vec(py, out.truncated),
+            PyArray1::from_vec(py, out.com).reshape([n, 2])?,
+            PyArray1::from_vec(py, out.caught).reshape([n, 2])?,
+        ))
+    }
+}
+
 /// The native module.
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyTask>()?;
+    m.add_class::<PyTaskBatch>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

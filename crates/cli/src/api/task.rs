@@ -1,6 +1,4 @@
-//! What the Python bindings (`crates/py`) call: the tasks exactly as the command line configures
-//! them, so `snn4hrl train --preset P --set K=V` and `gymnasium.make(..., K=V)` step the same
-//! environment.
+//! One environment of a task, configured as a run configures it.
 
 use snn4hrl_core::{Env, Rng};
 use snn4hrl_envs::{TaskConfig, TaskEnv};
@@ -34,11 +32,21 @@ impl Task {
     /// configuration is accepted and checked as the command line checks it; a bad one is an
     /// error with the command line's one-line message.
     pub fn new(preset: &str, overrides: &[String]) -> Result<Task, String> {
+        Ok(Task::several(preset, overrides, 1)?.pop().expect("one task"))
+    }
+
+    /// `n` environments of the task, sharing one compiled model.
+    pub(super) fn several(preset: &str, overrides: &[String], n: usize) -> Result<Vec<Task>, String> {
         let config = presets::configured(preset, overrides).map_err(|e| e.to_string())?;
         let resolved = config.resolve().map_err(|e| e.to_string())?;
         let model = resolved.task.model().map_err(|e| format!("building the MuJoCo model: {e}"))?;
-        let env = resolved.task.make(model).map_err(|e| format!("building the environment: {e}"))?;
-        Ok(Task { env, config: resolved.task, max_path_length: resolved.trainer.max_path_length, rng: Rng::new(0) })
+        (0..n)
+            .map(|_| {
+                let env = resolved.task.make(model.clone()).map_err(|e| format!("building the environment: {e}"))?;
+                let max_path_length = resolved.trainer.max_path_length;
+                Ok(Task { env, config: resolved.task, max_path_length, rng: Rng::new(0) })
+            })
+            .collect()
     }
 
     /// Length of the observation.
