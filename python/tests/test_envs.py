@@ -21,10 +21,12 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 BIN = os.environ.get("SNN4HRL_BIN", str(ROOT / "target" / "release" / "snn4hrl"))
 
 
-def rust_trace(preset: str, seed: int, steps: int, options: dict) -> list[dict]:
+def rust_trace(preset: str, seed: int, steps: int, options: dict, skills: pathlib.Path | None = None) -> list[dict]:
+    """The path `snn4hrl env-trace` prints: the environment a run builds (over `skills`: hier's)."""
     sets = [f"--set={k}={json.dumps(v) if not isinstance(v, str) else v}" for k, v in options.items()]
+    over = ["--skills", str(skills)] if skills else []
     out = subprocess.run(
-        [BIN, "env-trace", "--preset", preset, "--seed", str(seed), "--steps", str(steps), *sets],
+        [BIN, "env-trace", "--preset", preset, "--seed", str(seed), "--steps", str(steps), *sets, *over],
         check=True,
         capture_output=True,
         text=True,
@@ -110,7 +112,7 @@ def test_bad_options_are_one_line_value_errors(options, message):
 def test_bad_actions_are_value_errors():
     env = gymnasium.make("snn4hrl/SwimmerPretrain-v0")
     env.reset(seed=0)
-    with pytest.raises(ValueError, match="action has 3 entries, the robot has 2 actuators"):
+    with pytest.raises(ValueError, match="action has 3 entries, the task takes 2"):
         env.step(np.zeros(3))
     with pytest.raises(ValueError, match="finite"):
         env.step(np.array([np.nan, 0.0]))

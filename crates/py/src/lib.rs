@@ -9,7 +9,8 @@ use pyo3::prelude::*;
 use snn4hrl_cli::api::{BatchStep, Task, TaskBatch};
 
 /// One environment of a task: `Task(preset, overrides)`, e.g.
-/// `Task("swimmer-maze0-trpo", ["cell_size=3"])`.
+/// `Task("swimmer-maze0-trpo", ["cell_size=3"])`; with `skills` (a run directory of skills), the
+/// manager's view of it, where an action picks a skill for the switch time.
 #[pyclass(name = "Task", module = "snn4hrl._native", unsendable)]
 struct PyTask {
     task: Task,
@@ -18,9 +19,19 @@ struct PyTask {
 #[pymethods]
 impl PyTask {
     #[new]
-    #[pyo3(signature = (preset, overrides = Vec::new()))]
-    fn new(preset: &str, overrides: Vec<String>) -> PyResult<Self> {
-        Task::new(preset, &overrides).map(|task| PyTask { task }).map_err(PyValueError::new_err)
+    #[pyo3(signature = (preset, overrides = Vec::new(), skills = None))]
+    fn new(preset: &str, overrides: Vec<String>, skills: Option<std::path::PathBuf>) -> PyResult<Self> {
+        let task = match skills {
+            None => Task::new(preset, &overrides),
+            Some(dir) => Task::with_skills(preset, &overrides, &dir),
+        };
+        task.map(|task| PyTask { task }).map_err(PyValueError::new_err)
+    }
+
+    /// `(number of skills, switch time)` over skills, else `None`.
+    #[getter]
+    fn skills(&self) -> Option<(usize, usize)> {
+        self.task.skills()
     }
 
     /// Length of the observation.
@@ -69,19 +80,20 @@ impl PyTask {
         PyArray1::from_vec(py, obs)
     }
 
-    /// Applies `action` (float64, length `action_dim`): `(obs, reward, done, com, caught)`, with
-    /// `done` the task's own end (not the path-length cut), `com` the robot's centre of mass
-    /// `(x, y)` and `caught` Gather's `(apples, bombs)` of the episode so far.
+    /// Applies `action` (float64, length `action_dim`; over skills the largest entry picks the
+    /// skill): `(obs, reward, done, com, caught, robot_steps)`, with `done` the task's own end
+    /// (not the path-length cut), `com` the robot's centre of mass `(x, y)`, `caught` Gather's
+    /// `(apples, bombs)` of the episode so far and `robot_steps` the robot steps taken.
     #[allow(clippy::type_complexity)]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
         action: PyReadonlyArray1<'py, f64>,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, f64, bool, (f64, f64), (usize, usize))> {
+    ) -> PyResult<(Bound<'py, PyArray1<f64>>, f64, bool, (f64, f64), (usize, usize), usize)> {
         let action = action.as_slice().map_err(|e| PyValueError::new_err(format!("action: {e}")))?;
         if action.len() != self.task.action_dim() {
             return Err(PyValueError::new_err(format!(
-                "action has {} entries, the robot has {} actuators",
+                "action has {} entries, the task takes {}",
                 action.len(),
                 self.task.action_dim()
             )));
@@ -92,7 +104,7 @@ impl PyTask {
         let mut obs = vec![0.0; self.task.obs_dim()];
         let s = self.task.step(action, &mut obs);
         let obs = PyArray1::from_vec(py, obs);
-        Ok((obs, s.reward, s.done, (s.com[0], s.com[1]), (s.caught[0], s.caught[1])))
+        Ok((obs, s.reward, s.done, (s.com[0], s.com[1]), (s.caught[0], s.caught[1]), s.robot_steps))
     }
 }
 

@@ -1,15 +1,21 @@
-//! One environment of a task, configured as a run configures it.
+//! One environment of a task, configured as a run configures it: the task itself, or the
+//! manager's view of it over a frozen skill set (`hier`'s environment).
+
+use std::path::Path;
 
 use snn4hrl_core::{Env, Rng};
-use snn4hrl_envs::{TaskConfig, TaskEnv};
+use snn4hrl_envs::TaskConfig;
 
-use crate::presets;
+use crate::commands::hier::hier_envs;
+use crate::{presets, setup};
 
 /// One environment of a task, with the settings a run would give it.
 pub struct Task {
-    env: TaskEnv,
+    env: Box<dyn Env>,
     config: TaskConfig,
     max_path_length: usize,
+    /// Skills and switch time when the actions choose skills.
+    skills: Option<(usize, usize)>,
     rng: Rng,
 }
 
@@ -25,6 +31,8 @@ pub struct TaskStep {
     pub com: [f64; 2],
     /// Gather's apples and bombs caught so far in the episode (`[0, 0]` elsewhere).
     pub caught: [usize; 2],
+    /// Robot steps the step took: 1, or up to the switch time over skills.
+    pub robot_steps: usize,
 }
 
 impl Task {
@@ -32,21 +40,52 @@ impl Task {
     /// configuration is accepted and checked as the command line checks it; a bad one is an
     /// error with the command line's one-line message.
     pub fn new(preset: &str, overrides: &[String]) -> Result<Task, String> {
-        Ok(Task::several(preset, overrides, 1)?.pop().expect("one task"))
+        Ok(Task::several(preset, overrides, None, 1)?.pop().expect("one task"))
     }
 
-    /// `n` environments of the task, sharing one compiled model.
-    pub(super) fn several(preset: &str, overrides: &[String], n: usize) -> Result<Vec<Task>, String> {
+    /// The manager's view of the task over the frozen skills in `skills` (an SNN run or a
+    /// Multi-policy set, as `--skills`): an action chooses a skill (the largest entry), which runs
+    /// for the switch time (`switch_time`; the `*-hier` presets set it), as `snn4hrl hier`
+    /// trains on it.
+    pub fn with_skills(preset: &str, overrides: &[String], skills: &Path) -> Result<Task, String> {
+        Ok(Task::several(preset, overrides, Some(skills), 1)?.pop().expect("one task"))
+    }
+
+    /// `n` environments of the task (over `skills` if given), sharing one compiled model.
+    pub(super) fn several(
+        preset: &str,
+        overrides: &[String],
+        skills: Option<&Path>,
+        n: usize,
+    ) -> Result<Vec<Task>, String> {
         let config = presets::configured(preset, overrides).map_err(|e| e.to_string())?;
         let resolved = config.resolve().map_err(|e| e.to_string())?;
-        let model = resolved.task.model().map_err(|e| format!("building the MuJoCo model: {e}"))?;
-        (0..n)
-            .map(|_| {
-                let env = resolved.task.make(model.clone()).map_err(|e| format!("building the environment: {e}"))?;
-                let max_path_length = resolved.trainer.max_path_length;
-                Ok(Task { env, config: resolved.task, max_path_length, rng: Rng::new(0) })
-            })
-            .collect()
+        let message = |e: anyhow::Error| format!("{e:#}");
+        let envs: Vec<Box<dyn Env>> = match skills {
+            None => setup::envs(resolved.task, n).map_err(message)?.into_iter().map(|e| Box::new(e) as _).collect(),
+            Some(dir) => {
+                if config.switch_time == 0 || config.task == "pretrain" {
+                    return Err("skills need a downstream task (maze0…maze3, gather) and switch_time ≥ 1".into());
+                }
+                let (envs, _) = hier_envs(&resolved, &config, dir, n).map_err(message)?;
+                envs.into_iter().map(|e| Box::new(e) as _).collect()
+            }
+        };
+        let skills = skills.map(|_| (envs[0].action_dim(), config.switch_time));
+        // Over skills a path is ⌈L / T⌉ manager decisions, as `hier` samples it.
+        let max_path_length = match skills {
+            None => resolved.trainer.max_path_length,
+            Some((_, t)) => resolved.trainer.max_path_length.div_ceil(t),
+        };
+        Ok(envs
+            .into_iter()
+            .map(|env| Task { env, config: resolved.task, max_path_length, skills, rng: Rng::new(0) })
+            .collect())
+    }
+
+    /// Number of skills and the switch time, when the actions choose skills.
+    pub fn skills(&self) -> Option<(usize, usize)> {
+        self.skills
     }
 
     /// Length of the observation.
@@ -59,7 +98,8 @@ impl Task {
         self.env.action_dim()
     }
 
-    /// The run's maximum path length (robot steps), where a path is cut.
+    /// The run's maximum path length in this task's steps, where a path is cut: robot steps,
+    /// or over skills `⌈max_path_length / switch_time⌉` manager decisions (as `hier`).
     pub fn max_path_length(&self) -> usize {
         self.max_path_length
     }
@@ -97,6 +137,7 @@ impl Task {
     /// Applies `action` and writes the next observation into `obs`.
     pub fn step(&mut self, action: &[f64], obs: &mut [f64]) -> TaskStep {
         let s = self.env.step(action, obs);
-        TaskStep { reward: s.reward, done: s.done, com: s.com, caught: self.env.caught() }
+        let robot_steps = self.env.last_step_cost();
+        TaskStep { reward: s.reward, done: s.done, com: s.com, caught: self.env.caught(), robot_steps }
     }
 }

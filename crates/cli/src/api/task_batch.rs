@@ -60,7 +60,7 @@ impl TaskBatch {
         if threads == 0 {
             return Err("threads must be at least 1".into());
         }
-        let tasks = Task::several(preset, overrides, n)?;
+        let tasks = Task::several(preset, overrides, None, n)?;
         let slots = tasks.into_iter().map(|task| Slot { task, steps: 0, ended: false }).collect();
         Ok(TaskBatch { slots, threads: threads.min(n) })
     }

@@ -2,12 +2,16 @@
 //! lines, built the way a training run builds its environments. The Python package's tests hold
 //! its Gymnasium environments to it (`python/tests/test_envs.py`).
 //!
-//! Action `t` has entries `a_i = sin(0.37 t + 1.3 i)`. The first line is the reset's
+//! Action `t` has entries `a_i = sin(0.37 t + 1.3 i)`; over skills (`--skills`, as `hier`
+//! builds its environments) it chooses skill `t mod K`. The first line is the reset's
 //! observation; each further line is one step's observation, reward, end flag and CoM.
+
+use std::path::PathBuf;
 
 use anyhow::Result;
 use snn4hrl_core::{Env, Rng};
 
+use crate::commands::hier::hier_envs;
 use crate::{presets, setup};
 
 /// Arguments of `snn4hrl env-trace`.
@@ -25,6 +29,9 @@ pub struct Args {
     /// Steps after the reset (fewer if the task ends).
     #[arg(long, default_value_t = 100)]
     steps: usize,
+    /// Trace the manager's view over these frozen skills.
+    #[arg(long)]
+    skills: Option<PathBuf>,
 }
 
 /// The action of step `t` for `n` actuators.
@@ -34,14 +41,21 @@ fn action(t: usize, n: usize) -> Vec<f64> {
 
 /// Runs the command.
 pub fn run(args: Args) -> Result<()> {
-    let resolved = presets::configured(&args.preset, &args.set)?.resolve()?;
-    let mut env = setup::envs(resolved.task, 1)?.pop().expect("one environment");
+    let config = presets::configured(&args.preset, &args.set)?;
+    let resolved = config.resolve()?;
+    let mut env: Box<dyn Env> = match &args.skills {
+        None => Box::new(setup::envs(resolved.task, 1)?.pop().expect("one environment")),
+        Some(dir) => Box::new(hier_envs(&resolved, &config, dir, 1)?.0.pop().expect("one environment")),
+    };
+    let over_skills = args.skills.is_some();
     let mut rng = Rng::new(args.seed);
     let mut obs = vec![0.0; env.obs_dim()];
     env.reset(&mut rng, &mut obs);
     println!("{}", serde_json::json!({ "obs": obs }));
     for t in 0..args.steps {
-        let s = env.step(&action(t, env.action_dim()), &mut obs);
+        let n = env.action_dim();
+        let a = if over_skills { (0..n).map(|k| f64::from(u8::from(k == t % n))).collect() } else { action(t, n) };
+        let s = env.step(&a, &mut obs);
         println!("{}", serde_json::json!({ "obs": obs, "reward": s.reward, "done": s.done, "com": s.com }));
         if s.done {
             break;

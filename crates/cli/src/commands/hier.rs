@@ -64,7 +64,7 @@ fn check(config: &ExperimentConfig) -> Result<(), InputError> {
 }
 
 /// `threads` task environments seen through the skills in `skills_dir`; also the skill kind.
-fn hier_envs(
+pub(crate) fn hier_envs(
     resolved: &Resolved,
     config: &ExperimentConfig,
     skills_dir: &Path,

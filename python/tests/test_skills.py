@@ -1,0 +1,55 @@
+"""SkillEnv: the manager's MDP over a shipped skill set, against Gymnasium's checker and against
+the environment `snn4hrl hier` trains on (`env-trace --skills`)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from test_envs import ROOT, rust_trace
+
+import snn4hrl
+
+SNN = ROOT / "pretrained" / "swimmer-snn-bilinear-a0-s10"
+MULTI = ROOT / "pretrained" / "swimmer-multipolicy"
+
+
+@pytest.mark.parametrize("skills", [SNN, MULTI])
+def test_skill_env_passes_gymnasiums_checker(skills):
+    env = snn4hrl.SkillEnv("snn4hrl/SwimmerGather-v0", skills=skills)
+    assert (env.action_space.n, env.switch_time) == (6, 10)
+    check_env(env, skip_render_check=True)
+
+
+@pytest.mark.parametrize("env_id, options", [("snn4hrl/SwimmerGather-v0", {}), ("snn4hrl/SwimmerMaze0-v0", {"switch_time": 50})])
+def test_skill_choices_give_the_hierarchys_trajectory(env_id, options):
+    env = snn4hrl.SkillEnv(env_id, skills=SNN, **options)
+    trace = rust_trace(env.preset, 9, 30, options, skills=SNN)
+    obs, _ = env.reset(seed=9)
+    assert obs.tolist() == trace[0]["obs"]
+    for t, rust in enumerate(trace[1:]):
+        obs, reward, terminated, _, info = env.step(t % env.action_space.n)
+        assert obs.tolist() == rust["obs"], f"decision {t}"
+        assert (reward, terminated, info["com"].tolist()) == (rust["reward"], rust["done"], rust["com"])
+        assert info["robot_steps"] == env.switch_time or terminated
+
+
+def test_a_path_is_the_hierarchys_number_of_decisions():
+    # max_path_length 25 robot steps at T = 10: ⌈25 / 10⌉ = 3 decisions, as `hier` samples.
+    env = snn4hrl.SkillEnv("snn4hrl/SwimmerGather-v0", skills=SNN, max_path_length=25)
+    env.reset(seed=0)
+    assert [env.step(0)[3] for _ in range(3)] == [False, False, True]
+
+
+def test_bad_skill_input_is_a_value_error():
+    with pytest.raises(ValueError, match="holds no skills"):
+        snn4hrl.SkillEnv("snn4hrl/SwimmerGather-v0", skills=ROOT / "python")
+    with pytest.raises(ValueError, match="not a downstream task"):
+        snn4hrl.SkillEnv("snn4hrl/SwimmerPretrain-v0", skills=SNN)
+    with pytest.raises(ValueError, match="trained for robot `swimmer`"):
+        snn4hrl.SkillEnv("snn4hrl/SnakeGather-v0", skills=SNN)
+    env = snn4hrl.SkillEnv("snn4hrl/SwimmerGather-v0", skills=SNN)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="skill 6 is out of range"):
+        env.step(6)
+    assert isinstance(env.step(np.int64(2))[1], float)
