@@ -11,14 +11,26 @@ Importing the package registers ``snn4hrl/{Robot}{Task}-v0`` for the Swimmer and
     obs, info = env.reset(seed=1)
     envs = snn4hrl.make_vec("snn4hrl/SwimmerGather-v0", num_envs=16, threads=2)  # native threads
     manager = snn4hrl.SkillEnv("snn4hrl/SwimmerMaze0-v0", skills="pretrained/swimmer-snn-bilinear-a0-s10")
+    skill = snn4hrl.load("pretrained/swimmer-snn-bilinear-a0-s10").act(obs[:8], latent=3)
 """
 
 from snn4hrl import _native
 from snn4hrl.envs import TaskEnv, env_ids, register_all
+from snn4hrl.policy import Policy, load
 from snn4hrl.skills import SkillEnv
 from snn4hrl.vector import TaskVectorEnv, make_vec
 
 __version__ = _native.__version__
-__all__ = ["SkillEnv", "TaskEnv", "TaskVectorEnv", "env_ids", "make_vec", "register_all", "__version__"]
+__all__ = [
+    "Policy",
+    "SkillEnv",
+    "TaskEnv",
+    "TaskVectorEnv",
+    "env_ids",
+    "load",
+    "make_vec",
+    "register_all",
+    "__version__",
+]
 
 register_all()

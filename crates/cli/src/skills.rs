@@ -46,7 +46,7 @@ pub struct LoadedSkills {
 
 /// One trained Gaussian policy from a run directory.
 fn load_policy(dir: &Path) -> Result<(String, GaussianPolicy, Vec<f64>), InputError> {
-    let params = RunParams::load(dir)?;
+    let (params, policy, weights) = load_gaussian(dir)?;
     if params.config.task != "pretrain" || params.config.observation != "ego" {
         return Err(InputError::new(format!(
             "{}: skills must be pre-trained on the pre-training task with the ego observation (task `{}`, observation `{}`)",
@@ -55,6 +55,13 @@ fn load_policy(dir: &Path) -> Result<(String, GaussianPolicy, Vec<f64>), InputEr
             params.config.observation
         )));
     }
+    Ok((params.config.robot, policy, weights))
+}
+
+/// The Gaussian policy of any `pretrain` or `train` run directory: its settings, the policy and
+/// the checkpoint's parameters.
+pub fn load_gaussian(dir: &Path) -> Result<(RunParams, GaussianPolicy, Vec<f64>), InputError> {
+    let params = RunParams::load(dir)?;
     let resolved = params.config.resolve()?;
     let policy = GaussianPolicy::new(resolved.policy);
     let ck = Checkpoint::load(
@@ -63,7 +70,7 @@ fn load_policy(dir: &Path) -> Result<(String, GaussianPolicy, Vec<f64>), InputEr
         &Shape::from(policy.spec()),
         policy.param_count(),
     )?;
-    Ok((params.config.robot, policy, ck.params))
+    Ok((params, policy, ck.params))
 }
 
 /// The `skillset.json` of `dir`, if it has one.

@@ -6,7 +6,8 @@
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use snn4hrl_cli::api::{BatchStep, Task, TaskBatch};
+use snn4hrl_cli::api::{BatchStep, Policy, Task, TaskBatch};
+use snn4hrl_core::Rng;
 
 /// One environment of a task: `Task(preset, overrides)`, e.g.
 /// `Task("swimmer-maze0-trpo", ["cell_size=3"])`; with `skills` (a run directory of skills), the
@@ -202,11 +203,86 @@ impl PyTaskBatch {
     }
 }
 
+/// A trained Gaussian policy from a `pretrain` or `train` run directory: `Policy(run_dir)`.
+#[pyclass(name = "Policy", module = "snn4hrl._native", unsendable)]
+struct PyPolicy {
+    policy: Policy,
+    rng: Rng,
+}
+
+#[pymethods]
+impl PyPolicy {
+    #[new]
+    fn new(run_dir: std::path::PathBuf) -> PyResult<Self> {
+        let policy = Policy::load(&run_dir).map_err(PyValueError::new_err)?;
+        Ok(PyPolicy { policy, rng: Rng::new(0) })
+    }
+
+    /// `(obs_dim, action_dim, num_skills)`; `num_skills` is 0 for a flat policy.
+    #[getter]
+    fn dims(&self) -> (usize, usize, usize) {
+        (self.policy.obs_dim(), self.policy.action_dim(), self.policy.num_skills())
+    }
+
+    /// The robot it was trained for.
+    #[getter]
+    fn robot(&self) -> String {
+        self.policy.robot().to_string()
+    }
+
+    /// The standard deviation of each action entry.
+    #[getter]
+    fn std<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.policy.std())
+    }
+
+    /// The mean action at `obs` under skill `latent`.
+    fn mean<'py>(
+        &mut self,
+        py: Python<'py>,
+        obs: PyReadonlyArray1<'py, f64>,
+        latent: usize,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        self.action(py, obs, |p, _, obs, out| p.mean(obs, latent, out))
+    }
+
+    /// An action drawn as the sampler draws it, from the policy's stream (`seed` restarts it).
+    fn sample<'py>(
+        &mut self,
+        py: Python<'py>,
+        obs: PyReadonlyArray1<'py, f64>,
+        latent: usize,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        self.action(py, obs, |p, rng, obs, out| p.sample(obs, latent, rng, out))
+    }
+
+    /// Restarts the stream `sample` draws from.
+    fn seed(&mut self, seed: u64) {
+        self.rng = Rng::new(seed);
+    }
+}
+
+impl PyPolicy {
+    /// `act` applied to `obs` into a new action array.
+    fn action<'py>(
+        &mut self,
+        py: Python<'py>,
+        obs: PyReadonlyArray1<'py, f64>,
+        act: impl FnOnce(&mut Policy, &mut Rng, &[f64], &mut [f64]) -> Result<(), String>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let obs = obs.as_slice().map_err(|e| PyValueError::new_err(format!("observation: {e}")))?;
+        let mut out = vec![0.0; self.policy.action_dim()];
+        act(&mut self.policy, &mut self.rng, obs, &mut out).map_err(PyValueError::new_err)?;
+        Ok(PyArray1::from_vec(py, out))
+    }
+}
+
 /// The native module.
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyTask>()?;
     m.add_class::<PyTaskBatch>()?;
+    m.add_class::<PyPolicy>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -1,9 +1,12 @@
 //! What the Python bindings (`crates/py`) call: the tasks exactly as the command line configures
 //! them, so `snn4hrl train --preset P --set K=V` and `gymnasium.make(..., K=V)` step the same
-//! environment, one at a time ([`Task`]) or many on native threads ([`TaskBatch`]).
+//! environment, one at a time ([`Task`]) or many on native threads ([`TaskBatch`]); and the
+//! trained policies of run directories ([`Policy`]).
 
+mod policy;
 mod task;
 mod task_batch;
 
+pub use policy::Policy;
 pub use task::{Task, TaskStep};
 pub use task_batch::{BatchStep, TaskBatch};

@@ -3,15 +3,19 @@
 //! its Gymnasium environments to it (`python/tests/test_envs.py`).
 //!
 //! Action `t` has entries `a_i = sin(0.37 t + 1.3 i)`; over skills (`--skills`, as `hier`
-//! builds its environments) it chooses skill `t mod K`. The first line is the reset's
-//! observation; each further line is one step's observation, reward, end flag and CoM.
+//! builds its environments) it chooses skill `t mod K`; with `--policy DIR` it is that run's
+//! policy's mean action under `--latent` (or, with `--sample-seed S`, its sample from the stream
+//! `Rng::new(S)`). The first line is the reset's observation; each further line is one step's
+//! action, observation, reward, end flag and CoM.
 
 use std::path::PathBuf;
 
 use anyhow::Result;
 use snn4hrl_core::{Env, Rng};
 
+use crate::api::Policy;
 use crate::commands::hier::hier_envs;
+use crate::error::InputError;
 use crate::{presets, setup};
 
 /// Arguments of `snn4hrl env-trace`.
@@ -32,6 +36,15 @@ pub struct Args {
     /// Trace the manager's view over these frozen skills.
     #[arg(long)]
     skills: Option<PathBuf>,
+    /// Act with this run's policy instead.
+    #[arg(long, conflicts_with = "skills")]
+    policy: Option<PathBuf>,
+    /// The policy's skill (its latent).
+    #[arg(long, default_value_t = 0)]
+    latent: usize,
+    /// Sample the policy's actions from this stream instead of taking its mean.
+    #[arg(long)]
+    sample_seed: Option<u64>,
 }
 
 /// The action of step `t` for `n` actuators.
@@ -48,15 +61,31 @@ pub fn run(args: Args) -> Result<()> {
         Some(dir) => Box::new(hier_envs(&resolved, &config, dir, 1)?.0.pop().expect("one environment")),
     };
     let over_skills = args.skills.is_some();
+    let mut policy = args.policy.as_deref().map(Policy::load).transpose().map_err(InputError::new)?;
+    let mut draws = args.sample_seed.map(Rng::new);
     let mut rng = Rng::new(args.seed);
     let mut obs = vec![0.0; env.obs_dim()];
     env.reset(&mut rng, &mut obs);
     println!("{}", serde_json::json!({ "obs": obs }));
     for t in 0..args.steps {
         let n = env.action_dim();
-        let a = if over_skills { (0..n).map(|k| f64::from(u8::from(k == t % n))).collect() } else { action(t, n) };
+        let a = match (&mut policy, &mut draws) {
+            (Some(p), None) => {
+                let mut a = vec![0.0; n];
+                p.mean(&obs, args.latent, &mut a).map_err(InputError::new)?;
+                a
+            }
+            (Some(p), Some(r)) => {
+                let mut a = vec![0.0; n];
+                p.sample(&obs, args.latent, r, &mut a).map_err(InputError::new)?;
+                a
+            }
+            _ if over_skills => (0..n).map(|k| f64::from(u8::from(k == t % n))).collect(),
+            _ => action(t, n),
+        };
         let s = env.step(&a, &mut obs);
-        println!("{}", serde_json::json!({ "obs": obs, "reward": s.reward, "done": s.done, "com": s.com }));
+        let line = serde_json::json!({ "action": a, "obs": obs, "reward": s.reward, "done": s.done, "com": s.com });
+        println!("{line}");
         if s.done {
             break;
         }
