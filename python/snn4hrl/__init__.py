@@ -18,6 +18,7 @@ from snn4hrl import _native
 from snn4hrl.envs import TaskEnv, env_ids, register_all
 from snn4hrl.policy import Policy, load
 from snn4hrl.skills import SkillEnv
+from snn4hrl.train import hier, multipolicy, pretrain, train
 from snn4hrl.vector import TaskVectorEnv, make_vec
 
 __version__ = _native.__version__
@@ -27,9 +28,13 @@ __all__ = [
     "TaskEnv",
     "TaskVectorEnv",
     "env_ids",
+    "hier",
     "load",
     "make_vec",
+    "multipolicy",
+    "pretrain",
     "register_all",
+    "train",
     "__version__",
 ]
 

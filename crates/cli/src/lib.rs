@@ -69,7 +69,20 @@ pub fn main() {
     quiet_on_a_closed_pipe();
     let cli = Cli::parse();
     stop::catch_file_size_signal();
-    let result = match cli.command {
+    if let Err(e) = dispatch(cli.command) {
+        if let Some(stopped) = e.downcast_ref::<stop::Stopped>() {
+            eprintln!("{stopped}");
+            std::process::exit(stopped.exit_code());
+        }
+        let input = e.downcast_ref::<error::InputError>().is_some();
+        eprintln!("error: {e:#}");
+        std::process::exit(if input { 2 } else { 1 });
+    }
+}
+
+/// Runs one command.
+fn dispatch(command: Command) -> anyhow::Result<()> {
+    match command {
         Command::Presets => commands::presets::run(),
         Command::Pretrain(a) => commands::pretrain::run(a, commands::pretrain::Mode::Pretrain),
         Command::Train(a) => commands::pretrain::run(a, commands::pretrain::Mode::Train),
@@ -83,15 +96,6 @@ pub fn main() {
         Command::Bench(a) => commands::bench::run(a),
         Command::Experiment(a) => commands::experiment::run(a),
         Command::EnvTrace(a) => commands::env_trace::run(a),
-    };
-    if let Err(e) = result {
-        if let Some(stopped) = e.downcast_ref::<stop::Stopped>() {
-            eprintln!("{stopped}");
-            std::process::exit(stopped.exit_code());
-        }
-        let input = e.downcast_ref::<error::InputError>().is_some();
-        eprintln!("error: {e:#}");
-        std::process::exit(if input { 2 } else { 1 });
     }
 }
 

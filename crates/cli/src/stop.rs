@@ -22,6 +22,9 @@ use signal_hook::iterator::Signals;
 
 /// The signal that asked for a stop (0: none yet).
 static REQUESTED: AtomicI32 = AtomicI32::new(0);
+/// The commands run inside a host process (the Python package), which owns the signals and asks
+/// for stops with [`request`]: no handler is installed.
+static HOSTED: AtomicBool = AtomicBool::new(false);
 static INSTALL: Once = Once::new();
 /// Signals this soon after the first are the same request, delivered twice.
 const SAME_REQUEST: Duration = Duration::from_secs(3);
@@ -48,6 +51,9 @@ impl Stopped {
 /// Starts listening for SIGINT and SIGTERM (once per process); `safe_point` says where the
 /// command will stop, e.g. "after the current iteration".
 pub fn on_signal(safe_point: &str) {
+    if HOSTED.load(Ordering::SeqCst) {
+        return;
+    }
     let safe_point = safe_point.to_string();
     INSTALL.call_once(move || {
         let mut signals = match Signals::new([SIGINT, SIGTERM]) {
@@ -80,6 +86,17 @@ pub fn on_signal(safe_point: &str) {
             }
         });
     });
+}
+
+/// Marks the process as a host of the commands (see [`HOSTED`]) and forgets any earlier request.
+pub fn host() {
+    HOSTED.store(true, Ordering::SeqCst);
+    REQUESTED.store(0, Ordering::SeqCst);
+}
+
+/// A host's request to stop at the next safe point, as if `signal` had arrived.
+pub fn request(signal: i32) {
+    REQUESTED.store(signal, Ordering::SeqCst);
 }
 
 /// The signal that asked for a stop, if one did.

@@ -3,10 +3,13 @@
 //! Python package beside it (`python/snn4hrl/`). Errors are `ValueError`s carrying the command
 //! line's one-line messages; observations are handed to numpy without a copy.
 
+use std::sync::mpsc;
+use std::time::Duration;
+
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use snn4hrl_cli::api::{BatchStep, Policy, Task, TaskBatch};
+use snn4hrl_cli::api::{self, BatchStep, Policy, RunFailure, Task, TaskBatch};
 use snn4hrl_core::Rng;
 
 /// One environment of a task: `Task(preset, overrides)`, e.g.
@@ -277,12 +280,50 @@ impl PyPolicy {
     }
 }
 
+/// Runs one `snn4hrl` command line (`["pretrain", "--preset", …]`) in this process, the GIL
+/// released. Ctrl-C (or any signal Python turns into `KeyboardInterrupt`) stops the run after its
+/// current iteration, as on the command line, and raises `KeyboardInterrupt` with where it stopped
+/// and how to continue. Bad input raises `ValueError`, other failures `RuntimeError`.
+#[pyfunction]
+fn run_command(py: Python<'_>, args: Vec<String>) -> PyResult<()> {
+    let (done, mut outcome) = mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = done.send(api::run(&args));
+    });
+    let mut interrupted: Option<PyErr> = None;
+    let result = loop {
+        let (received, back) = py.detach(move || (outcome.recv_timeout(Duration::from_millis(100)), outcome));
+        outcome = back;
+        match received {
+            Ok(result) => break result,
+            Err(mpsc::RecvTimeoutError::Timeout) => {
+                if interrupted.is_none()
+                    && let Err(e) = py.check_signals()
+                {
+                    api::request_stop();
+                    interrupted = Some(e);
+                }
+            }
+            Err(mpsc::RecvTimeoutError::Disconnected) => {
+                break Err(RunFailure::Failed("the run's thread ended without a result".into()));
+            }
+        }
+    };
+    match result {
+        Ok(()) => interrupted.map_or(Ok(()), Err),
+        Err(RunFailure::Input(m)) => Err(PyValueError::new_err(m)),
+        Err(RunFailure::Stopped(m)) => Err(PyKeyboardInterrupt::new_err(m)),
+        Err(RunFailure::Failed(m)) => Err(PyRuntimeError::new_err(m)),
+    }
+}
+
 /// The native module.
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyTask>()?;
     m.add_class::<PyTaskBatch>()?;
     m.add_class::<PyPolicy>()?;
+    m.add_function(wrap_pyfunction!(run_command, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -1,0 +1,81 @@
+"""The trainers from Python against the command line: the same run directories, bitwise, and a
+Ctrl-C that stops a run after its iteration so that resume= continues it to the same end."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import threading
+
+import pytest
+from test_envs import BIN, ROOT
+
+import snn4hrl
+
+TINY = {"n_iterations": 3, "batch_size": 3000, "max_path_length": 100}
+
+
+def cli(*args: str) -> None:
+    subprocess.run([BIN, *args], check=True, capture_output=True)
+
+
+def run_files(d) -> dict:
+    """Every file of a run but its wall times (progress.csv's time columns) and its lock."""
+    out = {}
+    for p in sorted(d.rglob("*")):
+        if p.is_file() and p.name != ".lock":
+            text = p.read_bytes()
+            if p.name == "progress.csv":
+                rows = [r.split(",") for r in text.decode().splitlines()]
+                keep = [i for i, k in enumerate(rows[0]) if not k.endswith("Time")]
+                text = "\n".join(",".join(r[i] for i in keep) for r in rows).encode()
+            out[str(p.relative_to(d))] = text
+    return out
+
+
+def sets(options: dict) -> list[str]:
+    return [f"--set={k}={v}" for k, v in options.items()]
+
+
+def test_pretrain_from_python_writes_the_clis_run(tmp_path):
+    cli("pretrain", "--preset", "swimmer-snn-bilinear-mi", "--seed", "3", "--threads", "1", "--visit-rollouts", "6",
+        "--out", str(tmp_path / "cli"), *sets(TINY))
+    d = snn4hrl.pretrain("swimmer-snn-bilinear-mi", tmp_path / "py", seed=3, threads=2, visit_rollouts=6, **TINY)
+    assert d == tmp_path / "py"
+    assert run_files(d) == run_files(tmp_path / "cli")
+
+
+def test_hier_and_multipolicy_from_python_write_the_clis_runs(tmp_path):
+    skills = ROOT / "pretrained" / "swimmer-snn-bilinear-a0-s10"
+    opts = {"n_iterations": 2, "batch_size": 4000, "max_path_length": 1000}
+    cli("hier", "--preset", "swimmer-gather-hier", "--skills", str(skills), "--visit-rollouts", "1",
+        "--out", str(tmp_path / "cli"), *sets(opts))
+    snn4hrl.hier("swimmer-gather-hier", tmp_path / "py", skills=skills, visit_rollouts=1, **opts)
+    assert run_files(tmp_path / "py") == run_files(tmp_path / "cli")
+    small = {"n_iterations": 1, "batch_size": 1000, "max_path_length": 100}
+    cli("multipolicy", "--k", "2", "--visit-rollouts", "2", "--out", str(tmp_path / "cli-set"), *sets(small))
+    snn4hrl.multipolicy(out=tmp_path / "py-set", k=2, visit_rollouts=2, **small)
+    assert run_files(tmp_path / "py-set") == run_files(tmp_path / "cli-set")
+
+
+def test_ctrl_c_stops_after_the_iteration_and_resume_continues_bitwise(tmp_path):
+    long = {**TINY, "n_iterations": 40}
+    snn4hrl.pretrain("swimmer-trpo", tmp_path / "whole", visit_rollouts=2, **long)
+    threading.Timer(1.0, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
+    with pytest.raises(KeyboardInterrupt, match=r"stopped after iteration \d+; continue with: snn4hrl pretrain --resume"):
+        snn4hrl.pretrain("swimmer-trpo", tmp_path / "cut", visit_rollouts=2, **long)
+    snn4hrl.pretrain(resume=tmp_path / "cut", visit_rollouts=2)
+    assert run_files(tmp_path / "cut") == run_files(tmp_path / "whole")
+
+
+def test_bad_trainer_input_is_a_value_error(tmp_path):
+    with pytest.raises(ValueError, match="unknown preset `swimmer-nope`"):
+        snn4hrl.pretrain("swimmer-nope", tmp_path / "x")
+    with pytest.raises(ValueError, match="max_kl must be in"):
+        snn4hrl.pretrain("swimmer-trpo", tmp_path / "x", max_kl=5)
+    with pytest.raises(ValueError, match="drop preset"):
+        snn4hrl.pretrain("swimmer-trpo", resume=tmp_path / "x")
+    with pytest.raises(ValueError, match="skills="):
+        snn4hrl.hier("swimmer-gather-hier", tmp_path / "x")
+    assert not (tmp_path / "x").exists(), "nothing written"
