@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Prepares a fresh Debian machine for snn4hrl: the system packages it needs (pkg-config, the
-# DejaVu font for plot labels, python3 + pip to fetch MuJoCo), then MuJoCo 3.17.0 itself.
+# DejaVu font for plot labels, python3 + pip to fetch MuJoCo, EGL and Mesa for headless frames),
+# then MuJoCo 3.17.0 itself.
 #
 # Usage: scripts/setup.sh [MUJOCO_PREFIX]
 #   As root the default prefix is /usr/local (found by pkg-config with no environment).
@@ -15,6 +16,10 @@ command -v pkg-config >/dev/null 2>&1 || missing+=(pkg-config)
 command -v python3 >/dev/null 2>&1 || missing+=(python3)
 python3 -m pip --version >/dev/null 2>&1 || missing+=(python3-pip)
 [ -f /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf ] || missing+=(fonts-dejavu-core)
+# Headless frames (the Python package's render_mode="rgb_array"): EGL and Mesa's software GL.
+for pkg in libegl1 libegl-mesa0 libgl1-mesa-dri; do
+    dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
+done
 if [ ${#missing[@]} -gt 0 ]; then
     if [ "$(id -u)" = 0 ]; then
         echo "setup: installing ${missing[*]}"

@@ -19,6 +19,9 @@ Termination        The task's own end: a maze goal reached, no objects left in G
                    Ant fallen. Truncation: the run's ``max_path_length`` robot steps.
 ``info``           ``com``: the robot's centre of mass ``(x, y)``; in Gather also ``apples``
                    and ``bombs``, caught so far in the episode.
+Rendering          ``render_mode="rgb_array"``: ``render()`` is a ``(height, width, 3)`` frame
+                   (480 × 480 by default, at most 640 × 480) by MuJoCo's offscreen renderer
+                   (EGL, headless), the camera following the robot.
 =================  ==========================================================================
 
 Options are the run's configuration keys (``README.md``, "Settings"), checked as the command
@@ -27,6 +30,8 @@ line checks them; a bad one raises ``ValueError`` with the command line's messag
 
 from __future__ import annotations
 
+import importlib
+import importlib.util
 import json
 from typing import Any
 
@@ -44,6 +49,30 @@ def _override(key: str, value: Any) -> str:
     return f"{key}={json.dumps(value)}"
 
 
+_RENDERER_READY = False
+
+
+def before_first_frame() -> None:
+    """Loads triton (when installed) before MuJoCo's renderer first opens a GL context.
+
+    With Mesa's software renderer (llvmpipe, the headless default), the process holds Mesa's
+    LLVM; triton, which PyTorch's CUDA wheels install and ``torch`` imports lazily (e.g. when an
+    optimizer is made), brings its own LLVM and crashes if it is loaded after Mesa's. Loaded
+    before, both work, so a frame does not break a PyTorch learner in the same process.
+    """
+    global _RENDERER_READY
+    if not _RENDERER_READY:
+        if importlib.util.find_spec("triton") is not None:
+            importlib.import_module("triton")
+        _RENDERER_READY = True
+
+
+def check_render_mode(render_mode: str | None) -> None:
+    """``None`` or ``"rgb_array"`` (frames by MuJoCo's offscreen renderer)."""
+    if render_mode not in (None, "rgb_array"):
+        raise ValueError(f"render_mode {render_mode!r} is not supported (supported: 'rgb_array')")
+
+
 def observation_box(obs_dim: int, sensor_dim: int) -> spaces.Box:
     """The robot's own coordinates unbounded, then ``sensor_dim`` readings in ``[0, 1]``."""
     low = np.concatenate([np.full(obs_dim - sensor_dim, -np.inf), np.zeros(sensor_dim)])
@@ -54,14 +83,17 @@ def observation_box(obs_dim: int, sensor_dim: int) -> spaces.Box:
 class TaskEnv(gymnasium.Env):
     """One snn4hrl task as a Gymnasium environment (see the module's table)."""
 
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
 
-    def __init__(self, preset: str, render_mode: str | None = None, **options: Any) -> None:
-        if render_mode is not None:
-            raise ValueError(f"render_mode {render_mode!r} is not available yet (supported: none)")
+    def __init__(
+        self, preset: str, render_mode: str | None = None, width: int = 480, height: int = 480, **options: Any
+    ) -> None:
+        check_render_mode(render_mode)
+        self.render_mode, self.width, self.height = render_mode, int(width), int(height)
         self.preset = preset
         self._task = _native.Task(preset, [_override(k, v) for k, v in options.items()])
         self.max_path_length = self._task.max_path_length
+        self.metadata = {**self.metadata, "render_fps": round(1.0 / self._task.dt)}
         self.observation_space = observation_box(self._task.obs_dim, self._task.sensor_dim)
         self.action_space = spaces.Box(-1.0, 1.0, (self._task.action_dim,), dtype=np.float64)
         self._steps = 0
@@ -83,6 +115,14 @@ class TaskEnv(gymnasium.Env):
         self._steps += 1
         truncated = not done and self._steps >= self.max_path_length
         return obs, float(reward), bool(done), truncated, self._info(com, caught)
+
+    def render(self):
+        """The current state as an RGB frame, ``(height, width, 3)`` uint8 (``render_mode="rgb_array"``)."""
+        if self.render_mode is None:
+            gymnasium.logger.warn("render() without render_mode: make the env with render_mode='rgb_array'")
+            return None
+        before_first_frame()
+        return self._task.render(self.width, self.height)
 
     def _info(self, com: tuple[float, float], caught: tuple[int, int]) -> dict[str, Any]:
         info: dict[str, Any] = {"com": np.array(com)}

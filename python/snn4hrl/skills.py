@@ -30,7 +30,7 @@ import numpy as np
 from gymnasium import spaces
 
 from snn4hrl import _native
-from snn4hrl.envs import _override, env_ids, observation_box
+from snn4hrl.envs import _override, before_first_frame, check_render_mode, env_ids, observation_box
 
 
 def hier_preset(env_id: str) -> str:
@@ -46,16 +46,26 @@ def hier_preset(env_id: str) -> str:
 class SkillEnv(gymnasium.Env):
     """A downstream task seen through frozen skills (see the module's table)."""
 
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
 
-    def __init__(self, env_id: str, skills: str | os.PathLike, render_mode: str | None = None, **options: Any) -> None:
-        if render_mode is not None:
-            raise ValueError(f"render_mode {render_mode!r} is not available yet (supported: none)")
+    def __init__(
+        self,
+        env_id: str,
+        skills: str | os.PathLike,
+        render_mode: str | None = None,
+        width: int = 480,
+        height: int = 480,
+        **options: Any,
+    ) -> None:
+        check_render_mode(render_mode)
+        self.render_mode, self.width, self.height = render_mode, int(width), int(height)
         self.preset = hier_preset(env_id)
         overrides = [_override(k, v) for k, v in options.items()]
         self._task = _native.Task(self.preset, overrides, os.fspath(skills))
         self.num_skills, self.switch_time = self._task.skills
         self.max_path_length = self._task.max_path_length
+        # One frame per decision: the state at the end of its T robot steps.
+        self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / (self._task.dt * self.switch_time)))}
         self.observation_space = observation_box(self._task.obs_dim, self._task.sensor_dim)
         self.action_space = spaces.Discrete(self.num_skills)
         self._steps, self._started = 0, False
@@ -78,6 +88,14 @@ class SkillEnv(gymnasium.Env):
         self._steps += 1
         truncated = not done and self._steps >= self.max_path_length
         return obs, float(reward), bool(done), truncated, self._info(com, caught, robot_steps)
+
+    def render(self):
+        """The state after the last decision as an RGB frame (``render_mode="rgb_array"``)."""
+        if self.render_mode is None:
+            gymnasium.logger.warn("render() without render_mode: make the env with render_mode='rgb_array'")
+            return None
+        before_first_frame()
+        return self._task.render(self.width, self.height)
 
     def _info(self, com, caught, robot_steps: int) -> dict[str, Any]:
         info: dict[str, Any] = {"com": np.array(com), "robot_steps": robot_steps}

@@ -31,4 +31,7 @@ pub enum EnvError {
         /// Body name.
         body: String,
     },
+    /// The offscreen renderer failed (no EGL display, a frame larger than the model's buffer).
+    #[error("rendering: {0}")]
+    Render(String),
 }

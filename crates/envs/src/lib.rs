@@ -10,11 +10,15 @@
 //!   reward and LIDAR-like wall/goal [`sensors`].
 //! * [`GatherEnv`]: food collection (SPEC §6.2): apples +1, bombs −1, bin sensors.
 //!
+//! * [`Renderer`] (feature `render`): frames of a simulation, offscreen.
+//!
 //! Environments never see a policy; hierarchies wrap environments in `snn4hrl-algo`.
 
 mod error;
 mod physics;
 pub mod planar;
+#[cfg(feature = "render")]
+mod render;
 mod robots;
 mod sim;
 mod task_env;
@@ -22,6 +26,8 @@ mod tasks;
 
 pub use error::EnvError;
 pub use physics::{Physics, SubstepCounts};
+#[cfg(feature = "render")]
+pub use render::Renderer;
 pub use robots::{ObservationKind, Robot};
 pub use sim::Sim;
 pub use task_env::{TaskConfig, TaskEnv};

@@ -107,6 +107,17 @@ impl Sim {
         &self.data
     }
 
+    /// The MuJoCo state, mutable for the renderer (which updates its visual stages).
+    #[cfg(feature = "render")]
+    pub(crate) fn data_mut(&mut self) -> &mut MjData<Arc<MjModel>> {
+        &mut self.data
+    }
+
+    /// The robot's root body (the one cameras follow).
+    pub fn root_body(&self) -> usize {
+        self.root_body
+    }
+
     /// Physics steps per control step.
     pub fn frame_skip(&self) -> usize {
         self.frame_skip

@@ -6,7 +6,7 @@
 use std::sync::mpsc;
 use std::time::Duration;
 
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use snn4hrl_cli::api::{self, BatchStep, Policy, RunFailure, Task, TaskBatch};
@@ -18,6 +18,7 @@ use snn4hrl_core::Rng;
 #[pyclass(name = "Task", module = "snn4hrl._native", unsendable)]
 struct PyTask {
     task: Task,
+    renderer: Option<snn4hrl_envs::Renderer>,
 }
 
 #[pymethods]
@@ -29,7 +30,25 @@ impl PyTask {
             None => Task::new(preset, &overrides),
             Some(dir) => Task::with_skills(preset, &overrides, &dir),
         };
-        task.map(|task| PyTask { task }).map_err(PyValueError::new_err)
+        task.map(|task| PyTask { task, renderer: None }).map_err(PyValueError::new_err)
+    }
+
+    /// Seconds of simulated time per robot step.
+    #[getter]
+    fn dt(&mut self) -> f64 {
+        self.task.dt()
+    }
+
+    /// The current state as an RGB frame, `(height, width, 3)` uint8, by MuJoCo's offscreen
+    /// renderer (EGL, headless).
+    #[pyo3(signature = (width = 480, height = 480))]
+    fn render<'py>(&mut self, py: Python<'py>, width: usize, height: usize) -> PyResult<Bound<'py, PyArray3<u8>>> {
+        if self.renderer.as_ref().is_none_or(|r| r.size() != (width, height)) {
+            self.renderer = Some(self.task.renderer(width, height).map_err(PyRuntimeError::new_err)?);
+        }
+        let renderer = self.renderer.as_mut().expect("made above");
+        let frame = self.task.frame(renderer).map_err(PyRuntimeError::new_err)?;
+        PyArray1::from_vec(py, frame).reshape([height, width, 3])
     }
 
     /// `(number of skills, switch time)` over skills, else `None`.

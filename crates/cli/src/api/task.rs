@@ -3,15 +3,48 @@
 
 use std::path::Path;
 
+use snn4hrl_algo::hierarchy::HierarchicalEnv;
 use snn4hrl_core::{Env, Rng};
-use snn4hrl_envs::TaskConfig;
+use snn4hrl_envs::{TaskConfig, TaskEnv};
 
 use crate::commands::hier::hier_envs;
 use crate::{presets, setup};
 
+/// The environment: the task itself, or the manager's view of it over skills. (One per task, so
+/// the size of the larger variant costs nothing worth a box.)
+#[allow(clippy::large_enum_variant)]
+enum Inner {
+    Plain(TaskEnv),
+    Skills(HierarchicalEnv<TaskEnv>),
+}
+
+impl Inner {
+    fn env(&self) -> &dyn Env {
+        match self {
+            Inner::Plain(e) => e,
+            Inner::Skills(e) => e,
+        }
+    }
+
+    fn env_mut(&mut self) -> &mut dyn Env {
+        match self {
+            Inner::Plain(e) => e,
+            Inner::Skills(e) => e,
+        }
+    }
+
+    #[cfg(feature = "render")]
+    fn sim_mut(&mut self) -> &mut snn4hrl_envs::Sim {
+        match self {
+            Inner::Plain(e) => e.sim_mut(),
+            Inner::Skills(e) => e.inner_mut().sim_mut(),
+        }
+    }
+}
+
 /// One environment of a task, with the settings a run would give it.
 pub struct Task {
-    env: Box<dyn Env>,
+    env: Inner,
     config: TaskConfig,
     max_path_length: usize,
     /// Skills and switch time when the actions choose skills.
@@ -61,17 +94,17 @@ impl Task {
         let config = presets::configured(preset, overrides).map_err(|e| e.to_string())?;
         let resolved = config.resolve().map_err(|e| e.to_string())?;
         let message = |e: anyhow::Error| format!("{e:#}");
-        let envs: Vec<Box<dyn Env>> = match skills {
-            None => setup::envs(resolved.task, n).map_err(message)?.into_iter().map(|e| Box::new(e) as _).collect(),
+        let envs: Vec<Inner> = match skills {
+            None => setup::envs(resolved.task, n).map_err(message)?.into_iter().map(Inner::Plain).collect(),
             Some(dir) => {
                 if config.switch_time == 0 || config.task == "pretrain" {
                     return Err("skills need a downstream task (maze0…maze3, gather) and switch_time ≥ 1".into());
                 }
                 let (envs, _) = hier_envs(&resolved, &config, dir, n).map_err(message)?;
-                envs.into_iter().map(|e| Box::new(e) as _).collect()
+                envs.into_iter().map(Inner::Skills).collect()
             }
         };
-        let skills = skills.map(|_| (envs[0].action_dim(), config.switch_time));
+        let skills = skills.map(|_| (envs[0].env().action_dim(), config.switch_time));
         // Over skills a path is ⌈L / T⌉ manager decisions, as `hier` samples it.
         let max_path_length = match skills {
             None => resolved.trainer.max_path_length,
@@ -90,12 +123,12 @@ impl Task {
 
     /// Length of the observation.
     pub fn obs_dim(&self) -> usize {
-        self.env.obs_dim()
+        self.env.env().obs_dim()
     }
 
     /// Length of the action (policy space, `[-1, 1]` per entry; scaled to the control range).
     pub fn action_dim(&self) -> usize {
-        self.env.action_dim()
+        self.env.env().action_dim()
     }
 
     /// The run's maximum path length in this task's steps, where a path is cut: robot steps,
@@ -122,7 +155,7 @@ impl Task {
 
     /// Centre of mass (x, y) of the robot in the current state.
     pub fn com(&self) -> [f64; 2] {
-        self.env.com()
+        self.env.env().com()
     }
 
     /// Starts an episode into `obs`; with `seed`, the start state and every later reset's are
@@ -131,13 +164,33 @@ impl Task {
         if let Some(s) = seed {
             self.rng = Rng::new(s);
         }
-        self.env.reset(&mut self.rng, obs);
+        self.env.env_mut().reset(&mut self.rng, obs);
     }
 
     /// Applies `action` and writes the next observation into `obs`.
     pub fn step(&mut self, action: &[f64], obs: &mut [f64]) -> TaskStep {
-        let s = self.env.step(action, obs);
-        let robot_steps = self.env.last_step_cost();
-        TaskStep { reward: s.reward, done: s.done, com: s.com, caught: self.env.caught(), robot_steps }
+        let env = self.env.env_mut();
+        let s = env.step(action, obs);
+        TaskStep { reward: s.reward, done: s.done, com: s.com, caught: env.caught(), robot_steps: env.last_step_cost() }
+    }
+
+    /// Seconds of simulated time per robot step (timestep × frame skip).
+    #[cfg(feature = "render")]
+    pub fn dt(&mut self) -> f64 {
+        let sim = self.env.sim_mut();
+        sim.model().opt().timestep * sim.frame_skip() as f64
+    }
+
+    /// An offscreen renderer of `width × height` frames for this task (see [`Task::frame`]).
+    #[cfg(feature = "render")]
+    pub fn renderer(&mut self, width: usize, height: usize) -> Result<snn4hrl_envs::Renderer, String> {
+        snn4hrl_envs::Renderer::new(self.env.sim_mut(), width, height).map_err(|e| e.to_string())
+    }
+
+    /// The current state as an RGB frame of `renderer`'s size, `height × width × 3` bytes from
+    /// the top row. (The renderer holds a GL context, which stays on its thread; a task does not.)
+    #[cfg(feature = "render")]
+    pub fn frame(&mut self, renderer: &mut snn4hrl_envs::Renderer) -> Result<Vec<u8>, String> {
+        renderer.frame(self.env.sim_mut()).map_err(|e| e.to_string())
     }
 }
