@@ -67,6 +67,15 @@ def before_first_frame() -> None:
         _RENDERER_READY = True
 
 
+def frame(env) -> np.ndarray | None:
+    """``env.render()`` for an environment over a native task (``TaskEnv``, ``SkillEnv``)."""
+    if env.render_mode is None:
+        gymnasium.logger.warn("render() without render_mode: make the env with render_mode='rgb_array'")
+        return None
+    before_first_frame()
+    return env._task.render(env.width, env.height)
+
+
 def check_render_mode(render_mode: str | None) -> None:
     """``None`` or ``"rgb_array"`` (frames by MuJoCo's offscreen renderer)."""
     if render_mode not in (None, "rgb_array"):
@@ -118,11 +127,7 @@ class TaskEnv(gymnasium.Env):
 
     def render(self):
         """The current state as an RGB frame, ``(height, width, 3)`` uint8 (``render_mode="rgb_array"``)."""
-        if self.render_mode is None:
-            gymnasium.logger.warn("render() without render_mode: make the env with render_mode='rgb_array'")
-            return None
-        before_first_frame()
-        return self._task.render(self.width, self.height)
+        return frame(self)
 
     def _info(self, com: tuple[float, float], caught: tuple[int, int]) -> dict[str, Any]:
         info: dict[str, Any] = {"com": np.array(com)}

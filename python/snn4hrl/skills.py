@@ -30,7 +30,7 @@ import numpy as np
 from gymnasium import spaces
 
 from snn4hrl import _native
-from snn4hrl.envs import _override, before_first_frame, check_render_mode, env_ids, observation_box
+from snn4hrl.envs import _override, check_render_mode, env_ids, frame, observation_box
 
 
 def hier_preset(env_id: str) -> str:
@@ -91,11 +91,7 @@ class SkillEnv(gymnasium.Env):
 
     def render(self):
         """The state after the last decision as an RGB frame (``render_mode="rgb_array"``)."""
-        if self.render_mode is None:
-            gymnasium.logger.warn("render() without render_mode: make the env with render_mode='rgb_array'")
-            return None
-        before_first_frame()
-        return self._task.render(self.width, self.height)
+        return frame(self)
 
     def _info(self, com, caught, robot_steps: int) -> dict[str, Any]:
         info: dict[str, Any] = {"com": np.array(com), "robot_steps": robot_steps}
