@@ -3,10 +3,12 @@ Ctrl-C that stops a run after its iteration so that resume= continues it to the 
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
 import threading
+import time
 
 import pytest
 from test_envs import BIN, ROOT
@@ -59,12 +61,34 @@ def test_hier_and_multipolicy_from_python_write_the_clis_runs(tmp_path):
     assert run_files(tmp_path / "py-set") == run_files(tmp_path / "cli-set")
 
 
+def interrupt_after(run_dir, iterations: int) -> threading.Thread:
+    """A thread that sends this process SIGINT (Ctrl-C) once `run_dir` has saved `iterations`."""
+
+    def watch() -> None:
+        checkpoint = run_dir / "checkpoint.json"
+        while True:
+            try:
+                if json.loads(checkpoint.read_text())["iterations_done"] >= iterations:
+                    break
+            except (OSError, ValueError, KeyError):
+                pass
+            time.sleep(0.002)
+        os.kill(os.getpid(), signal.SIGINT)
+
+    t = threading.Thread(target=watch, daemon=True)
+    t.start()
+    return t
+
+
 def test_ctrl_c_stops_after_the_iteration_and_resume_continues_bitwise(tmp_path):
-    long = {**TINY, "n_iterations": 40}
+    # 300 short iterations: the signal, sent once two are saved, lands long before the end.
+    long = {"n_iterations": 300, "batch_size": 1000, "max_path_length": 100}
     snn4hrl.pretrain("swimmer-trpo", tmp_path / "whole", visit_rollouts=2, **long)
-    threading.Timer(1.0, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
+    interrupt_after(tmp_path / "cut", 2)
     with pytest.raises(KeyboardInterrupt, match=r"stopped after iteration \d+; continue with: snn4hrl pretrain --resume"):
         snn4hrl.pretrain("swimmer-trpo", tmp_path / "cut", visit_rollouts=2, **long)
+    done = json.loads((tmp_path / "cut" / "checkpoint.json").read_text())["iterations_done"]
+    assert 2 <= done < 300, done
     snn4hrl.pretrain(resume=tmp_path / "cut", visit_rollouts=2)
     assert run_files(tmp_path / "cut") == run_files(tmp_path / "whole")
 
