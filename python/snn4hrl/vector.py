@@ -5,7 +5,9 @@ Copy ``i`` is the single environment (:class:`snn4hrl.TaskEnv`) of the same id a
 ``reset(seed=s)`` seeds copy ``i`` with ``s + i`` (Gymnasium's convention), and an episode that
 ends is reset at the next ``step`` (``AutoresetMode.NEXT_STEP``, as ``SyncVectorEnv``): that
 step ignores the copy's action and returns the reset's observation, reward 0 and neither flag.
-The results are the same for any thread count. ``infos`` holds ``com`` (``(num_envs, 2)``) and
+The results are the same for any thread count. The worker threads keep their copies and spin
+for up to 0.3 ms after a step before they sleep (waking a sleeping thread costs more than a
+Swimmer's step), so they take CPU while the caller thinks between steps. ``infos`` holds ``com`` (``(num_envs, 2)``) and
 in Gather ``apples`` and ``bombs``, each with its ``_key`` mask.
 """
 

@@ -1,7 +1,8 @@
 //! `snn4hrl._native`: the Python face of the tasks. It only converts types and calls
 //! `snn4hrl_cli::api`, the code the command line runs; the Gymnasium classes are the pure
-//! Python package beside it (`python/snn4hrl/`). Errors are `ValueError`s carrying the command
-//! line's one-line messages; observations are handed to numpy without a copy.
+//! Python package beside it (`python/snn4hrl/`). Bad input raises `ValueError` with the command
+//! line's one-line message, other failures `RuntimeError`; arrays are handed to numpy without a
+//! copy.
 
 use std::sync::mpsc;
 use std::time::Duration;
