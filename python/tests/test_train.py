@@ -4,7 +4,6 @@ Ctrl-C that stops a run after its iteration so that resume= continues it to the 
 from __future__ import annotations
 
 import json
-import os
 import signal
 import subprocess
 import threading
@@ -62,7 +61,10 @@ def test_hier_and_multipolicy_from_python_write_the_clis_runs(tmp_path):
 
 
 def interrupt_after(run_dir, iterations: int) -> threading.Thread:
-    """A thread that sends this process SIGINT (Ctrl-C) once `run_dir` has saved `iterations`."""
+    """A thread that sends the main thread SIGINT (Ctrl-C) once `run_dir` has saved `iterations`
+    (to the main thread itself, where Python runs its handler: a signal sent to the process
+    may land on any thread, native ones included)."""
+    main = threading.main_thread().ident
 
     def watch() -> None:
         checkpoint = run_dir / "checkpoint.json"
@@ -73,7 +75,7 @@ def interrupt_after(run_dir, iterations: int) -> threading.Thread:
             except (OSError, ValueError, KeyError):
                 pass
             time.sleep(0.002)
-        os.kill(os.getpid(), signal.SIGINT)
+        signal.pthread_kill(main, signal.SIGINT)
 
     t = threading.Thread(target=watch, daemon=True)
     t.start()
