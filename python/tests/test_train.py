@@ -3,7 +3,9 @@ Ctrl-C that stops a run after its iteration so that resume= continues it to the 
 
 from __future__ import annotations
 
+import _thread
 import json
+import re
 import signal
 import subprocess
 import threading
@@ -60,35 +62,40 @@ def test_hier_and_multipolicy_from_python_write_the_clis_runs(tmp_path):
     assert run_files(tmp_path / "py-set") == run_files(tmp_path / "cli-set")
 
 
-def interrupt_after(run_dir, iterations: int) -> threading.Thread:
-    """A thread that sends the main thread SIGINT (Ctrl-C) once `run_dir` has saved `iterations`
-    (to the main thread itself, where Python runs its handler: a signal sent to the process
-    may land on any thread, native ones included)."""
-    main = threading.main_thread().ident
+class InterruptAfter(threading.Thread):
+    """Presses Ctrl-C once `run_dir` has saved `iterations`: `_thread.interrupt_main` trips
+    Python's SIGINT flag for the main thread, as a delivered SIGINT does, which is what the
+    trainer's wait loop checks (`sent_at`: the iterations saved when it fired)."""
 
-    def watch() -> None:
-        checkpoint = run_dir / "checkpoint.json"
+    def __init__(self, run_dir, iterations: int):
+        super().__init__(daemon=True)
+        self.checkpoint, self.iterations, self.sent_at = run_dir / "checkpoint.json", iterations, None
+        self.start()
+
+    def run(self) -> None:
         while True:
             try:
-                if json.loads(checkpoint.read_text())["iterations_done"] >= iterations:
+                done = json.loads(self.checkpoint.read_text())["iterations_done"]
+                if done >= self.iterations:
                     break
             except (OSError, ValueError, KeyError):
                 pass
             time.sleep(0.002)
-        signal.pthread_kill(main, signal.SIGINT)
-
-    t = threading.Thread(target=watch, daemon=True)
-    t.start()
-    return t
+        _thread.interrupt_main(signal.SIGINT)
+        self.sent_at = done
 
 
 def test_ctrl_c_stops_after_the_iteration_and_resume_continues_bitwise(tmp_path):
     # 300 short iterations: the signal, sent once two are saved, lands long before the end.
     long = {"n_iterations": 300, "batch_size": 1000, "max_path_length": 100}
     snn4hrl.pretrain("swimmer-trpo", tmp_path / "whole", visit_rollouts=2, **long)
-    interrupt_after(tmp_path / "cut", 2)
-    with pytest.raises(KeyboardInterrupt, match=r"stopped after iteration \d+; continue with: snn4hrl pretrain --resume"):
+    ctrl_c = InterruptAfter(tmp_path / "cut", 2)
+    try:
         snn4hrl.pretrain("swimmer-trpo", tmp_path / "cut", visit_rollouts=2, **long)
+    except KeyboardInterrupt as stopped:
+        assert re.search(r"stopped after iteration \d+; continue with: snn4hrl pretrain --resume", str(stopped)), stopped
+    else:
+        pytest.fail(f"the run went to its end; Ctrl-C was pressed after iteration {ctrl_c.sent_at}")
     done = json.loads((tmp_path / "cut" / "checkpoint.json").read_text())["iterations_done"]
     assert 2 <= done < 300, done
     snn4hrl.pretrain(resume=tmp_path / "cut", visit_rollouts=2)

@@ -261,8 +261,8 @@ impl ExperimentConfig {
                 self.cg_iters, self.max_backtracks
             ));
         }
-        if self.n_iterations > MAX_ITERATIONS {
-            return bad(format!("n_iterations must be in 0..={MAX_ITERATIONS}, got {}", self.n_iterations));
+        if !(1..=MAX_ITERATIONS).contains(&self.n_iterations) {
+            return bad(format!("n_iterations must be in 1..={MAX_ITERATIONS}, got {}", self.n_iterations));
         }
         if self.switch_time > self.max_path_length {
             return bad(format!(

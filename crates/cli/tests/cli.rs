@@ -264,6 +264,7 @@ fn bad_input_is_a_clear_error_with_exit_code_2_and_changes_nothing() {
             "goal_reward must be in [-1e9, 1e9], got 1e300",
         ),
         (vec!["pretrain", "--preset", "swimmer-trpo", "--set", "cg_iters=100000"], "must be in 1..=1000"),
+        (vec!["pretrain", "--preset", "swimmer-trpo", "--set", "n_iterations=0"], "n_iterations must be in 1..="),
         (vec!["pretrain", "--preset", "swimmer-trpo", "--threads", "100000"], "--threads 100000 is more than"),
         (vec!["visit", dir.to_str().unwrap(), "--threads", "100000"], "--threads 100000 is more than"),
         // Refused before any work: 10⁸ steps of batch would need hundreds of GiB.

@@ -312,6 +312,53 @@ fn armature_damping_and_stiffness_follow_mujoco() {
 }
 
 #[test]
+fn the_avx2_compilation_steps_bitwise_as_the_portable_one() {
+    // Every model, and the Swimmer with armature, damping and stiffness: 60 random starts per
+    // model, 300 substeps each under random controls, through smooth, limit, Newton and
+    // handoff substeps alike.
+    let xml = Robot::Swimmer
+        .mjcf()
+        .replace(
+            r#"<joint armature="0" damping="0" stiffness="0"/>"#,
+            r#"<joint armature="0.3" damping="2" stiffness="40"/>"#,
+        )
+        .replace("<!--TASK_WORLDBODY-->", "")
+        .replace("<!--TASK_CONTACT-->", "");
+    let mut all = models();
+    all.push(("swimmer, damped".into(), Arc::new(MjModel::from_xml_string(&xml).unwrap())));
+    let mut kinds = std::collections::HashSet::new();
+    for (name, model) in all {
+        let planar = Arc::new(PlanarModel::from_mujoco(&model).unwrap());
+        let (mut wide, mut portable) = (PlanarSolver::new(planar.clone()), PlanarSolver::new(planar));
+        portable.set_avx2(false);
+        assert!(!portable.avx2());
+        if !wide.avx2() {
+            eprintln!("this CPU has no AVX2: only the portable compilation runs here");
+            return;
+        }
+        let mut rng = Rng::new(13);
+        for start in 0..60 {
+            let (qpos, qvel, _) = random_state(&mut rng, &model, 8.0);
+            let ((mut p1, mut v1), (mut p2, mut v2)) = ((qpos.clone(), qvel.clone()), (qpos, qvel));
+            for t in 0..300 {
+                let ctrl: Vec<f64> = (0..model.ffi().nu as usize).map(|_| rng.uniform_range(-2.0, 2.0)).collect();
+                let (k1, k2) = (wide.substep(&mut p1, &mut v1, &ctrl), portable.substep(&mut p2, &mut v2, &ctrl));
+                assert_eq!(k1, k2, "{name}, start {start}, substep {t}");
+                assert!(p1 == p2 && v1 == v2, "{name}, start {start}, substep {t}: {p1:?} {v1:?} vs {p2:?} {v2:?}");
+                assert_eq!(wide.data().qacc(), portable.data().qacc());
+                kinds.insert(k1);
+                if matches!(k1, Substep::Handoff(_)) {
+                    break;
+                }
+            }
+        }
+    }
+    for kind in [Substep::Smooth, Substep::Limit, Substep::LimitIterated, Substep::Handoff(Handoff::Contact)] {
+        assert!(kinds.contains(&kind), "no {kind:?} substep was compared: {kinds:?}");
+    }
+}
+
+#[test]
 fn models_it_cannot_reproduce_are_refused_with_what_they_lack() {
     let swimmer = Robot::Swimmer.mjcf().replace("<!--TASK_WORLDBODY-->", "").replace("<!--TASK_CONTACT-->", "");
     let refusal = |xml: &str| {

@@ -9,6 +9,11 @@
 //! parent link; the forward pass gives `q̈ = D⁻¹ (u − Uᵀ a′)` with `a′ = a_parent + c`, where
 //! `c = v_parent × S q̇` and the base accelerates at `−g`. The same factors then apply `M⁻¹` to
 //! any other force ([`PlanarData::inverse_mass_column`]), as the joint-limit solve needs.
+//!
+//! When the first body carries the first three dofs (the robots' root slides and hinge: a
+//! planar free joint), those three are one link with a 3×3 `S`, `U`, `D` (Featherstone's
+//! multi-dof joint): `D⁻¹` by cofactors takes one division, where the three single-dof links
+//! took three in a row, and `c` is the sum of the three links' terms.
 
 use super::dynamics::PlanarData;
 use super::model::{MAX_BODIES, MAX_DOF, PlanarModel};
@@ -16,6 +21,9 @@ use super::spatial::{Force, Inertia, Motion, add_scaled, cross_force, cross_moti
 
 /// A symmetric 3×3 matrix `[a00, a01, a02, a11, a12, a22]` (an articulated inertia).
 pub(crate) type Sym3 = [f64; 6];
+
+/// Dofs of a root block ([`PlanarModel`]'s `root_block`).
+const ROOT_DOFS: usize = 3;
 
 #[inline]
 fn sym_of(i: &Inertia) -> Sym3 {
@@ -42,6 +50,7 @@ fn sym_add(a: &mut Sym3, b: &Sym3) {
 impl PlanarData {
     /// `qacc_smooth = M⁻¹ (τ + fluid − bias)` for the joint forces `tau` (after
     /// [`PlanarData::kinematics`]); keeps the factors for [`Self::inverse_mass_column`].
+    #[inline(always)]
     pub fn aba(&mut self, model: &PlanarModel, qvel: &[f64], tau: &[f64; MAX_DOF]) {
         let (nv, nb) = (model.nv.min(MAX_DOF), model.bodies.len().min(MAX_BODIES));
         // Velocities and the velocity-product accelerations c of each link, then each body's
@@ -53,7 +62,8 @@ impl PlanarData {
                 None => [0.0; 3],
             };
             for j in body.joints.clone() {
-                self.link_c[j] = cross_motion(&v, &self.cdof[j]).map(|x| x * qvel[j]);
+                let c = cross_motion(&v, &self.cdof[j]);
+                self.link_c[j] = [c[0] * qvel[j], c[1] * qvel[j], c[2] * qvel[j]];
                 v = add_scaled(&v, qvel[j], &self.cdof[j]);
                 self.link_ia[j] = [0.0; 6];
                 self.link_p[j] = [0.0; 3];
@@ -72,7 +82,9 @@ impl PlanarData {
             lp[1] += p[1];
             lp[2] += p[2];
         }
-        for j in (0..nv).rev() {
+        // With a root block, the backward pass stops at the root body's three dofs.
+        let first = if model.root_block { ROOT_DOFS } else { 0 };
+        for j in (first..nv).rev() {
             let s = self.cdof[j];
             let ia = self.link_ia[j];
             let u_vec = sym_apply(&ia, &s);
@@ -101,7 +113,22 @@ impl PlanarData {
             }
         }
         let base: Motion = [0.0, -model.gravity[0], -model.gravity[1]];
-        for j in 0..nv {
+        if model.root_block {
+            self.root_factor(model, tau);
+            // a′ = base + c₀ + c₁ + c₂, then D q̈ = u − Uᵀ a′ and a = a′ + S q̈ for the root.
+            let c = [self.link_c[0], self.link_c[1], self.link_c[2]];
+            let a = [
+                base[0] + c[0][0] + c[1][0] + c[2][0],
+                base[1] + c[0][1] + c[1][1] + c[2][1],
+                base[2] + c[0][2] + c[1][2] + c[2][2],
+            ];
+            let (t, u) = (self.root_tau, self.root_u);
+            let r = [t[0] - dot(&u[0], &a), t[1] - dot(&u[1], &a), t[2] - dot(&u[2], &a)];
+            let qacc = sym_apply(&self.root_dinv, &r);
+            self.qacc_smooth[..ROOT_DOFS].copy_from_slice(&qacc);
+            self.link_a[ROOT_DOFS - 1] = self.root_motion(&a, &qacc);
+        }
+        for j in first..nv {
             let before = match model.dof_parent[j] {
                 Some(p) => self.link_a[p],
                 None => base,
@@ -117,13 +144,21 @@ impl PlanarData {
     /// Column `k` of `M⁻¹` (the acceleration a unit force on dof `k` gives, with no velocity
     /// terms and no gravity) from the factors of the last [`Self::aba`]: the backward pass runs
     /// only up `k`'s chain of ancestors, where the force is felt.
+    #[inline(always)]
     pub fn inverse_mass_column(&self, model: &PlanarModel, k: usize, x: &mut [f64; MAX_DOF]) {
         let nv = model.nv.min(MAX_DOF);
+        let first = if model.root_block { ROOT_DOFS } else { 0 };
         let mut u = [0.0f64; MAX_DOF];
         // p of the link being visited, handed down the chain.
         let mut p = [0.0f64; 3];
         let mut j = Some(k);
+        // Whether the force reaches the root block (`k`'s chain runs through it).
+        let mut at_root = false;
         while let Some(i) = j {
+            if i < first {
+                at_root = true;
+                break;
+            }
             let ui = if i == k { 1.0 } else { -dot(&self.cdof[i], &p) };
             u[i] = ui;
             let (uv, c) = (self.link_u[i], ui * self.link_dinv[i]);
@@ -131,13 +166,110 @@ impl PlanarData {
             j = model.dof_parent[i];
         }
         let mut a = [[0.0f64; 3]; MAX_DOF];
-        for i in 0..nv {
+        if model.root_block {
+            let mut r = [0.0; ROOT_DOFS];
+            if k < ROOT_DOFS {
+                r[k] = 1.0;
+            } else if at_root {
+                r = [-dot(&self.cdof[0], &p), -dot(&self.cdof[1], &p), -dot(&self.cdof[2], &p)];
+            }
+            let root = sym_apply(&self.root_dinv, &r);
+            x[..ROOT_DOFS].copy_from_slice(&root);
+            a[ROOT_DOFS - 1] = self.root_motion(&[0.0; 3], &root);
+        }
+        for i in first..nv {
             let before = match model.dof_parent[i] {
                 Some(q) => a[q],
                 None => [0.0; 3],
             };
             x[i] = self.link_dinv[i] * (u[i] - dot(&self.link_u[i], &before));
             a[i] = add_scaled(&before, x[i], &self.cdof[i]);
+        }
+    }
+
+    /// The root block's factors from the root body's articulated inertia and bias force:
+    /// `U_l = I^A S_l`, `D⁻¹` of `D = Sᵀ I^A S + diag(armature)` (by cofactors: one division
+    /// where the chain of single dofs waits on three), and `u = τ − Sᵀ p^A`.
+    #[inline(always)]
+    fn root_factor(&mut self, model: &PlanarModel, tau: &[f64; MAX_DOF]) {
+        let (ia, pa) = (self.link_ia[ROOT_DOFS - 1], self.link_p[ROOT_DOFS - 1]);
+        let s = [self.cdof[0], self.cdof[1], self.cdof[2]];
+        let u = [sym_apply(&ia, &s[0]), sym_apply(&ia, &s[1]), sym_apply(&ia, &s[2])];
+        let d = |l: usize, m: usize| dot(&s[l], &u[m]);
+        let [a, b, c] = [d(0, 0) + model.armature[0], d(0, 1), d(0, 2)];
+        let [e, f, g] = [d(1, 1) + model.armature[1], d(1, 2), d(2, 2) + model.armature[2]];
+        let cof = [e * g - f * f, c * f - b * g, b * f - c * e, a * g - c * c, b * c - a * f, a * e - b * b];
+        let inv_det = 1.0 / (a * cof[0] + b * cof[1] + c * cof[2]);
+        self.root_dinv = [
+            cof[0] * inv_det,
+            cof[1] * inv_det,
+            cof[2] * inv_det,
+            cof[3] * inv_det,
+            cof[4] * inv_det,
+            cof[5] * inv_det,
+        ];
+        self.root_u = u;
+        self.root_tau = [tau[0] - dot(&s[0], &pa), tau[1] - dot(&s[1], &pa), tau[2] - dot(&s[2], &pa)];
+    }
+
+    /// `a + Σ_l S_l x_l` over the root block's dofs.
+    #[inline(always)]
+    fn root_motion(&self, a: &Motion, x: &[f64; 3]) -> Motion {
+        let a = add_scaled(a, x[0], &self.cdof[0]);
+        let a = add_scaled(&a, x[1], &self.cdof[1]);
+        add_scaled(&a, x[2], &self.cdof[2])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Robot;
+    use mujoco_rs::prelude::MjModel;
+    use snn4hrl_core::Rng;
+
+    /// Two Swimmers side by side: two kinematic trees, the first with a root block.
+    fn two_swimmers() -> MjModel {
+        let xml = Robot::Swimmer.mjcf().replace("<!--TASK_CONTACT-->", "");
+        let (start, end) = (xml.find("<body name=\"torso\"").unwrap(), xml.find("<!--TASK_WORLDBODY-->").unwrap());
+        let second = xml[start..end]
+            .replace("name=\"", "name=\"b_")
+            .replace("<body name=\"b_torso\" pos=\"0 0 0\"", "<body name=\"b_torso\" pos=\"0 3 0\"");
+        MjModel::from_xml_string(&xml.replace("<!--TASK_WORLDBODY-->", &second)).unwrap()
+    }
+
+    #[test]
+    fn columns_of_the_inverse_mass_are_those_of_the_mass_matrix() {
+        let models = [
+            Robot::Swimmer.model().unwrap().as_ref().clone(),
+            Robot::Snake.model().unwrap().as_ref().clone(),
+            two_swimmers(),
+        ];
+        let mut rng = Rng::new(3);
+        for (m, mj) in models.iter().enumerate() {
+            let model = PlanarModel::from_mujoco(mj).unwrap();
+            assert!(model.root_block, "model {m}");
+            let nv = model.nv;
+            let mut data = PlanarData::new(&model);
+            for _ in 0..50 {
+                let qpos: Vec<f64> = (0..nv).map(|_| rng.uniform_range(-3.0, 3.0)).collect();
+                let qvel: Vec<f64> = (0..nv).map(|_| rng.normal()).collect();
+                data.kinematics(&model, &qpos);
+                data.crb(&model);
+                data.aba(&model, &qvel, &[0.0; MAX_DOF]);
+                let mut factor = data.mass;
+                crate::planar::dynamics::ldl_factor(&mut factor, nv);
+                for k in 0..nv {
+                    let (mut x, mut want) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
+                    want[k] = 1.0;
+                    crate::planar::dynamics::ldl_solve(&factor, nv, &mut want);
+                    data.inverse_mass_column(&model, k, &mut x);
+                    let scale = want.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                    for i in 0..nv {
+                        assert!((x[i] - want[i]).abs() <= 1e-11 * scale, "model {m}, column {k}: {x:?} vs {want:?}");
+                    }
+                }
+            }
         }
     }
 }

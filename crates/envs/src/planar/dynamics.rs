@@ -49,6 +49,10 @@ pub struct PlanarData {
     pub(crate) link_dinv: [f64; MAX_DOF],
     pub(crate) link_tau: [f64; MAX_DOF],
     pub(crate) link_a: [Motion; MAX_DOF],
+    /// The root block's `U` (one force per dof), `D⁻¹` and `u` (see `aba.rs`).
+    pub(crate) root_u: [Force; 3],
+    pub(crate) root_dinv: crate::planar::aba::Sym3,
+    pub(crate) root_tau: [f64; 3],
     /// Mass matrix (dense, stride `MAX_DOF`) and its `L D Lᵀ` factor (unit `L` below the
     /// diagonal, `1/D` on it).
     pub(crate) mass: Matrix,
@@ -88,6 +92,9 @@ impl PlanarData {
             link_dinv: [0.0; MAX_DOF],
             link_tau: [0.0; MAX_DOF],
             link_a: [[0.0; 3]; MAX_DOF],
+            root_u: [[0.0; 3]; 3],
+            root_dinv: [0.0; 6],
+            root_tau: [0.0; 3],
             mass: [0.0; MAX_DOF * MAX_DOF],
             factor: [0.0; MAX_DOF * MAX_DOF],
             qfrc_fluid: [0.0; MAX_DOF],
@@ -104,6 +111,7 @@ impl PlanarData {
     /// Along each body's joints, in order: a hinge turns the frame by `sign·(q − q0)` about its
     /// anchor `a` (which stays put) and has `S = sign·(1, a_y, −a_x)`; a slide moves it by
     /// `(q − q0)·u` along its axis `u` turned into the world, with `S = (0, u_x, u_y)`.
+    #[inline(always)]
     pub fn kinematics(&mut self, model: &PlanarModel, qpos: &[f64]) {
         for (b, body) in model.bodies.iter().enumerate().take(MAX_BODIES) {
             let (mut o, mut theta, mut r) = match body.parent {
@@ -162,6 +170,7 @@ impl PlanarData {
     }
 
     /// The joint-space mass matrix by the composite-rigid-body algorithm, plus armature.
+    #[inline(always)]
     pub fn crb(&mut self, model: &PlanarModel) {
         let (nv, nb) = (model.nv, model.bodies.len());
         const N: usize = MAX_DOF;
@@ -193,11 +202,13 @@ impl PlanarData {
 
     /// Body velocities, the bias force `c(q, q̇)` (gravity included, as MuJoCo's `qfrc_bias`)
     /// and the fluid force, by one recursive Newton–Euler pass with `q̈ = 0`.
+    #[inline(always)]
     pub fn rne(&mut self, model: &PlanarModel, qvel: &[f64]) {
         self.rne_with(model, qvel, model.any_fluid);
     }
 
     /// [`Self::rne`], with the fluid force subtracted only when `with_fluid`.
+    #[inline(always)]
     fn rne_with(&mut self, model: &PlanarModel, qvel: &[f64], with_fluid: bool) {
         let gravity_acc: Motion = [0.0, -model.gravity[0], -model.gravity[1]];
         for (b, body) in model.bodies.iter().enumerate() {
@@ -251,6 +262,7 @@ impl PlanarData {
     }
 
     /// `Σ_subtree f` projected on each dof: `τ_j = S_j · f_{b(j)}` after accumulating children.
+    #[inline(always)]
     fn project_forces(&mut self, model: &PlanarModel) {
         for b in (0..model.bodies.len()).rev() {
             if let Some(p) = model.bodies[b].parent {
@@ -269,7 +281,7 @@ impl PlanarData {
     /// MuJoCo's inertia-box fluid force on body `b` (`mj_inertiaBoxFluidModel`) as a spatial
     /// force about the reference point: the body's velocity at its centre of mass in its inertial
     /// frame, viscous and quadratic terms per box axis, turned back to the world.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn fluid_force(&self, model: &PlanarModel, b: usize) -> Force {
         let Some(fluid) = &model.bodies[b].fluid else { return [0.0; 3] };
         let v = &self.velocity[b];
@@ -301,6 +313,7 @@ impl PlanarData {
     }
 
     /// All smooth forces, `qfrc_actuator + qfrc_passive − qfrc_bias` (after [`Self::rne`]).
+    #[inline(always)]
     pub fn smooth_force(&mut self, model: &PlanarModel, qpos: &[f64], qvel: &[f64], ctrl: &[f64]) {
         let mut tau = [0.0; MAX_DOF];
         joint_forces(model, qpos, qvel, ctrl, &mut tau);
@@ -310,6 +323,7 @@ impl PlanarData {
     }
 
     /// `qacc_smooth = M⁻¹ qfrc_smooth` (after [`Self::crb`] and [`Self::smooth_force`]).
+    #[inline(always)]
     pub fn smooth_acceleration(&mut self, model: &PlanarModel) {
         let nv = model.nv;
         for i in 0..nv {
@@ -343,6 +357,7 @@ impl PlanarData {
 
 /// Springs, dampers and motors in joint space (`qfrc_spring + qfrc_damper + qfrc_actuator`):
 /// `−k (q − q_spring) − b q̇ + gear · clamp(gain · clamp(ctrl))`.
+#[inline(always)]
 pub(crate) fn joint_forces(model: &PlanarModel, qpos: &[f64], qvel: &[f64], ctrl: &[f64], tau: &mut [f64; MAX_DOF]) {
     for j in 0..model.nv {
         let mut passive = 0.0;
@@ -370,6 +385,7 @@ pub(crate) fn joint_forces(model: &PlanarModel, qpos: &[f64], qvel: &[f64], ctrl
 
 /// In-place `A = L D Lᵀ` of a symmetric positive definite `n × n` matrix (stride
 /// `MAX_DOF`): unit `L` strictly below the diagonal, `1/D` on it.
+#[inline(always)]
 pub(crate) fn ldl_factor(a: &mut Matrix, n: usize) {
     const N: usize = MAX_DOF;
     let n = n.min(N);
@@ -395,6 +411,7 @@ pub(crate) fn ldl_factor(a: &mut Matrix, n: usize) {
 }
 
 /// Solves `L D Lᵀ x = b` in place with the factor of [`ldl_factor`].
+#[inline(always)]
 pub(crate) fn ldl_solve(f: &Matrix, n: usize, x: &mut [f64; MAX_DOF]) {
     const N: usize = MAX_DOF;
     let n = n.min(N);

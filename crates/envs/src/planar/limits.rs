@@ -31,6 +31,7 @@ pub(crate) struct LimitRow {
 
 /// MuJoCo's `getimpedance`: `imp(dist)` between `solimp[0]` and `solimp[1]` over the width
 /// `solimp[2]`, with midpoint `solimp[3]` and power `solimp[4]`.
+#[inline(always)]
 pub(crate) fn impedance(solimp: &[f64; 5], pos: f64, margin: f64) -> f64 {
     if solimp[0] == solimp[1] || solimp[2] <= MJ_MINVAL {
         return 0.5 * (solimp[0] + solimp[1]);
@@ -53,6 +54,7 @@ pub(crate) fn impedance(solimp: &[f64; 5], pos: f64, margin: f64) -> f64 {
 }
 
 /// `aᵇ` as MuJoCo's `power`: exact for `b = 1` and `b = 2` (the default solimp power).
+#[inline(always)]
 fn power(a: f64, b: f64) -> f64 {
     if b == 1.0 {
         a
@@ -64,6 +66,7 @@ fn power(a: f64, b: f64) -> f64 {
 }
 
 /// The row of `limit` on `side` (−1 lower, +1 upper) if it is active at `qpos`.
+#[inline(always)]
 fn row(limit: &LimitModel, side: f64, qpos: &[f64], qvel: &[f64]) -> Option<LimitRow> {
     let value = qpos[limit.joint];
     let bound = if side < 0.0 { limit.range[0] } else { limit.range[1] };
@@ -87,6 +90,7 @@ fn row(limit: &LimitModel, side: f64, qpos: &[f64], qvel: &[f64]) -> Option<Limi
 }
 
 /// The active limit rows at `qpos` (MuJoCo's order: joints in order, lower side first).
+#[inline(always)]
 pub(crate) fn rows(model: &PlanarModel, qpos: &[f64], qvel: &[f64], out: &mut Vec<LimitRow>) {
     out.clear();
     for limit in &model.limits {
@@ -96,6 +100,11 @@ pub(crate) fn rows(model: &PlanarModel, qpos: &[f64], qvel: &[f64], out: &mut Ve
             }
         }
     }
+}
+
+/// Columns of the inverse mass matrix: `column(k, x)` sets `x = M⁻¹ e_k`.
+pub(crate) trait InverseMass {
+    fn column(&self, k: usize, x: &mut [f64; MAX_DOF]);
 }
 
 /// Most limit rows a substep can have (both sides of every dof).
@@ -136,10 +145,11 @@ impl Default for LimitScratch {
 /// With the set `A` fixed, the optimum is `q̈ = q̈₀ + M⁻¹ Jᵀ f` where the row forces `f` solve
 /// the small system `(J_A M⁻¹ J_Aᵀ + R_A) f = aref_A − J_A q̈₀` (from `J q̈ − aref = −R f`): the
 /// same minimiser as `(M + J_AᵀD_A J_A) q̈ = M q̈₀ + J_AᵀD_A aref_A`, found with one column of
-/// `M⁻¹` per row (`column(dof, out)`) instead of a new factor per round.
+/// `M⁻¹` per row (`inverse`) instead of a new factor per round.
+#[inline(always)]
 pub(crate) fn solve(
     nv: usize,
-    column: impl Fn(usize, &mut [f64; MAX_DOF]),
+    inverse: &impl InverseMass,
     qacc_smooth: &[f64; MAX_DOF],
     rows: &[LimitRow],
     scratch: &mut LimitScratch,
@@ -150,7 +160,7 @@ pub(crate) fn solve(
     let rows = &rows[..nrows];
     let jar = |r: &LimitRow, a: &[f64; MAX_DOF]| r.jac * a[r.dof] - r.aref;
     for (i, r) in rows.iter().enumerate() {
-        column(r.dof, &mut scratch.columns[i]);
+        inverse.column(r.dof, &mut scratch.columns[i]);
         scratch.active[i] = jar(r, qacc_smooth) < 0.0;
     }
     let mut n = 0;
@@ -220,12 +230,15 @@ mod tests {
         let (mut factor, mut a0): (Matrix, _) = ([0.0; MAX_DOF * MAX_DOF], [0.0; MAX_DOF]);
         // The L D Lᵀ factor of M = 2 keeps 1/D = 0.5 on its diagonal.
         (factor[0], a0[0]) = (0.5, -5.0);
-        let column = |k: usize, x: &mut [f64; MAX_DOF]| {
-            *x = [0.0; MAX_DOF];
-            x[k] = 1.0;
-            ldl_solve(&factor, 1, x);
-        };
-        assert!(solve(1, column, &a0, &rows, &mut LimitScratch::default(), &mut qacc, &mut qfrc));
+        struct Factor(Matrix);
+        impl InverseMass for Factor {
+            fn column(&self, k: usize, x: &mut [f64; MAX_DOF]) {
+                *x = [0.0; MAX_DOF];
+                x[k] = 1.0;
+                ldl_solve(&self.0, 1, x);
+            }
+        }
+        assert!(solve(1, &Factor(factor), &a0, &rows, &mut LimitScratch::default(), &mut qacc, &mut qfrc));
         assert!((qacc[0] + 1.0).abs() < 1e-15 && (qfrc[0] - 8.0).abs() < 1e-14, "{} {}", qacc[0], qfrc[0]);
     }
 }

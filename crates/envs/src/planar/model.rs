@@ -123,9 +123,9 @@ pub(crate) struct ActuatorModel {
     pub force_range: Option<[f64; 2]>,
 }
 
-/// A declared contact pair between a robot capsule and a box of the world body.
+/// A robot capsule that has declared contact pairs with boxes of the world body.
 #[derive(Clone, Debug, PartialEq)]
-pub(crate) struct WallPair {
+pub(crate) struct WallCapsule {
     /// Moving body of the capsule, its centre and unit axis in the body frame (3-d), its
     /// half-length and radius.
     pub body: usize,
@@ -133,6 +133,13 @@ pub(crate) struct WallPair {
     pub axis: [f64; 3],
     pub half_length: f64,
     pub radius: f64,
+    /// Its pairs, in MuJoCo's order.
+    pub pairs: Vec<WallPair>,
+}
+
+/// A declared contact pair of a [`WallCapsule`] with a box.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct WallPair {
     /// Index into [`PlanarModel::boxes`].
     pub wall: usize,
     /// The distance below which MuJoCo may create the contact (`pair_margin`).
@@ -163,6 +170,10 @@ pub struct PlanarModel {
     pub(crate) dof_parent: Vec<Option<usize>>,
     /// The dof whose link carries each body's inertia: its last, or its nearest ancestor's.
     pub(crate) body_link: Vec<usize>,
+    /// The first body carries the first three dofs (a planar free joint: the Swimmer's and the
+    /// Snake's root slides and hinge), so the articulated-body algorithm solves them as one
+    /// 3×3 block.
+    pub(crate) root_block: bool,
     pub(crate) armature: Vec<f64>,
     pub(crate) damping: Vec<f64>,
     pub(crate) any_damping: bool,
@@ -175,7 +186,8 @@ pub struct PlanarModel {
     pub(crate) limits_native: bool,
     /// MuJoCo's Newton settings, for the substeps whose limit set changes within the solve.
     pub(crate) newton: NewtonSettings,
-    pub(crate) pairs: Vec<WallPair>,
+    /// The robot capsules with wall pairs (the mazes), each with its pairs.
+    pub(crate) capsules: Vec<WallCapsule>,
     pub(crate) boxes: Vec<WallBox>,
     pub(crate) warmstart: bool,
 }
@@ -413,7 +425,7 @@ impl PlanarModel {
             return refuse("actuators with several controls");
         }
 
-        let (pairs, boxes) = wall_pairs(model)?;
+        let (capsules, boxes) = wall_pairs(model)?;
         // Off-diagonal entries of the mass matrix exist only along these chains, so they must
         // be the ancestry the kinematics implies: the previous joint of the body, or the last
         // joint of the nearest ancestor body that has one.
@@ -447,6 +459,7 @@ impl PlanarModel {
         let one_tree = dof_parent.iter().filter(|p| p.is_none()).count() <= 1;
         let armature = model.dof_armature().to_vec();
         let damping = model.dof_damping().to_vec();
+        let root_block = bodies.first().is_some_and(|b| b.parent.is_none() && b.joints == (0..3));
         Ok(PlanarModel {
             nv,
             timestep: opt.timestep,
@@ -459,6 +472,7 @@ impl PlanarModel {
             joint_body,
             dof_parent,
             body_link,
+            root_block,
             armature,
             damping,
             actuators,
@@ -480,7 +494,7 @@ impl PlanarModel {
                 // its tolerances by that tree's inertia; one tree is one island.
                 replayable: islands_off || one_tree,
             },
-            pairs,
+            capsules,
             boxes,
             warmstart: opt.disableflags & mjtDisableBit::mjDSBL_WARMSTART as i32 == 0,
         })
@@ -562,7 +576,7 @@ fn limit_model(j: usize, model: &MjModel) -> LimitModel {
 
 /// The declared contact pairs (each a robot capsule against a box of the world body), and a
 /// check that robot geoms touch nothing else.
-fn wall_pairs(model: &MjModel) -> Result<(Vec<WallPair>, Vec<WallBox>), Unsupported> {
+fn wall_pairs(model: &MjModel) -> Result<(Vec<WallCapsule>, Vec<WallBox>), Unsupported> {
     let ngeom = model.ffi().ngeom as usize;
     let body_of = model.geom_bodyid();
     let (contype, conaffinity) = (model.geom_contype(), model.geom_conaffinity());
@@ -580,7 +594,8 @@ fn wall_pairs(model: &MjModel) -> Result<(Vec<WallPair>, Vec<WallBox>), Unsuppor
             }
         }
     }
-    let mut pairs = Vec::new();
+    let mut capsules: Vec<WallCapsule> = Vec::new();
+    let mut capsule_index = vec![usize::MAX; ngeom];
     let mut boxes: Vec<WallBox> = Vec::new();
     let mut box_index = vec![usize::MAX; ngeom];
     for p in 0..model.ffi().npair as usize {
@@ -615,17 +630,20 @@ fn wall_pairs(model: &MjModel) -> Result<(Vec<WallPair>, Vec<WallBox>), Unsuppor
                 aabb: [center[0] - ex, center[1] - ey, center[0] + ex, center[1] + ey],
             });
         }
-        let r = quat_to_mat(model.geom_quat()[robot]);
-        let size = model.geom_size()[robot];
-        pairs.push(WallPair {
-            body: body_of[robot] as usize - 1,
-            center: model.geom_pos()[robot],
-            axis: [r[2], r[5], r[8]],
-            half_length: size[1],
-            radius: size[0],
-            wall: box_index[wall],
-            margin: model.pair_margin()[p],
-        });
+        if capsule_index[robot] == usize::MAX {
+            capsule_index[robot] = capsules.len();
+            let r = quat_to_mat(model.geom_quat()[robot]);
+            let size = model.geom_size()[robot];
+            capsules.push(WallCapsule {
+                body: body_of[robot] as usize - 1,
+                center: model.geom_pos()[robot],
+                axis: [r[2], r[5], r[8]],
+                half_length: size[1],
+                radius: size[0],
+                pairs: Vec::new(),
+            });
+        }
+        capsules[capsule_index[robot]].pairs.push(WallPair { wall: box_index[wall], margin: model.pair_margin()[p] });
     }
-    Ok((pairs, boxes))
+    Ok((capsules, boxes))
 }

@@ -50,6 +50,8 @@ pub struct PlanarSolver {
     scratch: LimitScratch,
     qfrc_constraint: [f64; MAX_DOF],
     native_limits: bool,
+    /// Substeps run as code compiled for AVX2 (the CPU has it and it was not switched off).
+    avx2: bool,
 }
 
 impl PlanarSolver {
@@ -64,7 +66,20 @@ impl PlanarSolver {
             scratch: LimitScratch::default(),
             qfrc_constraint: [0.0; MAX_DOF],
             native_limits,
+            avx2: avx2_available(),
         }
+    }
+
+    /// Runs substeps as code compiled for AVX2 where the CPU has it (`true`, the default) or
+    /// as the portable code (`false`). Both round every operation alike (no fused
+    /// multiply-adds), so the two give bitwise the same states; the tests hold them to it.
+    pub fn set_avx2(&mut self, enabled: bool) {
+        self.avx2 = enabled && avx2_available();
+    }
+
+    /// Whether substeps run as the AVX2 compilation.
+    pub fn avx2(&self) -> bool {
+        self.avx2
     }
 
     /// Sends every substep with an active joint limit to MuJoCo instead (`false`), to measure
@@ -85,13 +100,14 @@ impl PlanarSolver {
 
     /// MuJoCo's `mj_forward` for this model: the acceleration at `(qpos, qvel)` under `ctrl`
     /// (in [`PlanarData::qacc`]), or why MuJoCo must compute it.
+    #[inline(always)]
     pub fn forward(&mut self, qpos: &[f64], qvel: &[f64], ctrl: &[f64]) -> Substep {
         let (model, data) = (&*self.model, &mut self.data);
         if !in_range(qpos) || !in_range(qvel) {
             return Substep::Handoff(Handoff::OutOfRange);
         }
         data.kinematics(model, qpos);
-        if !model.pairs.is_empty() && walls::may_touch(model, data) {
+        if !model.capsules.is_empty() && walls::may_touch(model, data) {
             return Substep::Handoff(Handoff::Contact);
         }
         limits::rows(model, qpos, qvel, &mut self.rows);
@@ -117,19 +133,11 @@ impl PlanarSolver {
             (Substep::Smooth, data.qacc_smooth)
         } else {
             let view: &PlanarData = data;
-            let column = |k: usize, x: &mut [f64; MAX_DOF]| {
-                if model.any_damping {
-                    *x = [0.0; MAX_DOF];
-                    x[k] = 1.0;
-                    ldl_solve(&view.factor, model.nv, x);
-                } else {
-                    view.inverse_mass_column(model, k, x);
-                }
-            };
+            let column = MassInverse { model, data: view };
             let mut qacc = [0.0; MAX_DOF];
             let settled = limits::solve(
                 model.nv,
-                column,
+                &column,
                 &view.qacc_smooth,
                 &self.rows,
                 &mut self.scratch,
@@ -182,7 +190,27 @@ impl PlanarSolver {
     /// One substep of MuJoCo's semi-implicit Euler (`mj_Euler`): `q̇ += h q̈`, then `q += h q̇`,
     /// with damping taken implicitly, `(M + h·diag(b)) q̈ = τ`, where the model has it. On a
     /// [`Substep::Handoff`] the state is left as it was.
+    #[allow(unsafe_code)]
     pub fn substep(&mut self, qpos: &mut [f64], qvel: &mut [f64], ctrl: &[f64]) -> Substep {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 {
+            // SAFETY: `avx2` is only true when the CPU reports AVX2.
+            return unsafe { self.substep_avx2(qpos, qvel, ctrl) };
+        }
+        self.substep_portable(qpos, qvel, ctrl)
+    }
+
+    /// [`Self::substep`] compiled with AVX2: the same operations in the same order, with
+    /// three-operand instructions.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn substep_avx2(&mut self, qpos: &mut [f64], qvel: &mut [f64], ctrl: &[f64]) -> Substep {
+        self.substep_portable(qpos, qvel, ctrl)
+    }
+
+    /// The body of [`Self::substep`], inlined into each of its compilations.
+    #[inline(always)]
+    fn substep_portable(&mut self, qpos: &mut [f64], qvel: &mut [f64], ctrl: &[f64]) -> Substep {
         let kind = self.forward(qpos, qvel, ctrl);
         if let Substep::Handoff(_) = kind {
             return kind;
@@ -216,6 +244,39 @@ impl PlanarSolver {
     }
 }
 
+/// Columns of `M⁻¹` from the factors the last forward pass left: the articulated-body
+/// algorithm's, or with damping the `L D Lᵀ` factor of `M`.
+struct MassInverse<'a> {
+    model: &'a PlanarModel,
+    data: &'a PlanarData,
+}
+
+impl limits::InverseMass for MassInverse<'_> {
+    #[inline(always)]
+    fn column(&self, k: usize, x: &mut [f64; MAX_DOF]) {
+        if self.model.any_damping {
+            *x = [0.0; MAX_DOF];
+            x[k] = 1.0;
+            ldl_solve(&self.data.factor, self.model.nv, x);
+        } else {
+            self.data.inverse_mass_column(self.model, k, x);
+        }
+    }
+}
+
+#[inline(always)]
 fn in_range(v: &[f64]) -> bool {
     v.iter().all(|x| x.abs() <= MJ_MAXVAL)
+}
+
+/// Whether this CPU runs AVX2 code.
+fn avx2_available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
 }

@@ -1,7 +1,7 @@
 //! `sin` and `cos` of one angle together, for the planar kinematics (a few times cheaper than
 //! the C library's, which took a tenth of a substep): Cody–Waite reduction by `π/2` in three
 //! parts, then the Taylor series of `sin` and `cos` on `[−π/4, π/4]`, cut where the next term is
-//! below 1e-19. Within 3e-16 of the library's (the tests check it); angles beyond 1.6e6 rad, and
+//! below 1e-19, evaluated by Estrin's scheme. Within 3e-16 of the library's (the tests check it); angles beyond 1.6e6 rad, and
 //! non-finite ones, go to the library.
 
 /// `π/2` as `PIO2_1 + PIO2_2 + PIO2_3`, the first two with 33 significant bits so that
@@ -42,9 +42,12 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     const ROUND: f64 = 6755399441055744.0;
     let k = (x * std::f64::consts::FRAC_2_PI + ROUND) - ROUND;
     let r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
+    // Both tails by Estrin's scheme (pairs, then pairs of pairs): a third of Horner's chain of
+    // dependent operations, which is what a substep waits on.
     let r2 = r * r;
-    let sin_tail = S3 + r2 * (S5 + r2 * (S7 + r2 * (S9 + r2 * (S11 + r2 * (S13 + r2 * (S15 + r2 * S17))))));
-    let cos_tail = C4 + r2 * (C6 + r2 * (C8 + r2 * (C10 + r2 * (C12 + r2 * (C14 + r2 * (C16 + r2 * C18))))));
+    let (r4, r8) = (r2 * r2, (r2 * r2) * (r2 * r2));
+    let sin_tail = ((S3 + r2 * S5) + r4 * (S7 + r2 * S9)) + r8 * ((S11 + r2 * S13) + r4 * (S15 + r2 * S17));
+    let cos_tail = ((C4 + r2 * C6) + r4 * (C8 + r2 * C10)) + r8 * ((C12 + r2 * C14) + r4 * (C16 + r2 * C18));
     let s = r + r * r2 * sin_tail;
     let c = (1.0 - 0.5 * r2) + r2 * r2 * cos_tail;
     match (k as i64) & 3 {

@@ -13,43 +13,53 @@ use super::model::PlanarModel;
 const SAFETY: f64 = 1e-6;
 
 /// True when some declared pair may be in contact at the state of `data` (after kinematics).
+///
+/// Each capsule's axis segment is placed once, then held against each of its boxes: the
+/// boxes' world-aligned bounds first, the slab test for those it may reach.
+#[inline(always)]
 pub(crate) fn may_touch(model: &PlanarModel, data: &PlanarData) -> bool {
-    model.pairs.iter().any(|pair| {
-        let b = pair.body;
+    for capsule in &model.capsules {
+        let b = capsule.body;
         let (o, [c, s]) = (data.origin[b], data.rot[b]);
         let z = model.bodies[b].z;
         let turn = |v: [f64; 3]| [c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]];
-        let center = turn(pair.center);
+        let center = turn(capsule.center);
         let center = [o[0] + center[0], o[1] + center[1], z + center[2]];
-        let axis = turn(pair.axis);
-        let hl = pair.half_length;
+        let axis = turn(capsule.axis);
+        let hl = capsule.half_length;
         let p0 = [center[0] - hl * axis[0], center[1] - hl * axis[1], center[2] - hl * axis[2]];
         let p1 = [center[0] + hl * axis[0], center[1] + hl * axis[1], center[2] + hl * axis[2]];
-        let grow = pair.radius + pair.margin + SAFETY;
-        let wall = &model.boxes[pair.wall];
-        // World-aligned reject first.
-        if p0[0].max(p1[0]) + grow < wall.aabb[0]
-            || p0[0].min(p1[0]) - grow > wall.aabb[2]
-            || p0[1].max(p1[1]) + grow < wall.aabb[1]
-            || p0[1].min(p1[1]) - grow > wall.aabb[3]
-        {
-            return false;
+        let (low, high) = ([p0[0].min(p1[0]), p0[1].min(p1[1])], [p0[0].max(p1[0]), p0[1].max(p1[1])]);
+        for pair in &capsule.pairs {
+            let grow = capsule.radius + pair.margin + SAFETY;
+            let wall = &model.boxes[pair.wall];
+            if high[0] + grow < wall.aabb[0]
+                || low[0] - grow > wall.aabb[2]
+                || high[1] + grow < wall.aabb[1]
+                || low[1] - grow > wall.aabb[3]
+            {
+                continue;
+            }
+            let local = |p: [f64; 3]| {
+                let d = [p[0] - wall.center[0], p[1] - wall.center[1], p[2] - wall.center[2]];
+                let r = &wall.rot;
+                [
+                    r[0] * d[0] + r[3] * d[1] + r[6] * d[2],
+                    r[1] * d[0] + r[4] * d[1] + r[7] * d[2],
+                    r[2] * d[0] + r[5] * d[1] + r[8] * d[2],
+                ]
+            };
+            let (a, e) = (local(p0), local(p1));
+            if segment_hits_box(a, e, [wall.half[0] + grow, wall.half[1] + grow, wall.half[2] + grow]) {
+                return true;
+            }
         }
-        let local = |p: [f64; 3]| {
-            let d = [p[0] - wall.center[0], p[1] - wall.center[1], p[2] - wall.center[2]];
-            let r = &wall.rot;
-            [
-                r[0] * d[0] + r[3] * d[1] + r[6] * d[2],
-                r[1] * d[0] + r[4] * d[1] + r[7] * d[2],
-                r[2] * d[0] + r[5] * d[1] + r[8] * d[2],
-            ]
-        };
-        let (a, e) = (local(p0), local(p1));
-        segment_hits_box(a, e, [wall.half[0] + grow, wall.half[1] + grow, wall.half[2] + grow])
-    })
+    }
+    false
 }
 
 /// Slab test: does the segment `a → e` meet the box `|x_k| ≤ half_k`?
+#[inline(always)]
 fn segment_hits_box(a: [f64; 3], e: [f64; 3], half: [f64; 3]) -> bool {
     let (mut t0, mut t1) = (0.0f64, 1.0f64);
     for k in 0..3 {
