@@ -7,8 +7,8 @@ ends is reset at the next ``step`` (``AutoresetMode.NEXT_STEP``, as ``SyncVector
 step ignores the copy's action and returns the reset's observation, reward 0 and neither flag.
 The results are the same for any thread count. The worker threads keep their copies and spin
 for up to 0.3 ms after a step before they sleep (waking a sleeping thread costs more than a
-Swimmer's step), so they take CPU while the caller thinks between steps. ``infos`` holds ``com`` (``(num_envs, 2)``) and
-in Gather ``apples`` and ``bombs``, each with its ``_key`` mask.
+Swimmer's step), so they take CPU while the caller thinks between steps. ``infos`` holds
+``com`` (``(num_envs, 2)``) and in Gather ``apples`` and ``bombs``, each with its ``_key`` mask.
 """
 
 from __future__ import annotations

@@ -225,6 +225,7 @@ impl PlanarData {
 mod tests {
     use super::*;
     use crate::Robot;
+    use crate::planar::dynamics::{ldl_column, ldl_factor};
     use mujoco_rs::prelude::MjModel;
     use snn4hrl_core::Rng;
 
@@ -258,11 +259,10 @@ mod tests {
                 data.crb(&model);
                 data.aba(&model, &qvel, &[0.0; MAX_DOF]);
                 let mut factor = data.mass;
-                crate::planar::dynamics::ldl_factor(&mut factor, nv);
+                ldl_factor(&mut factor, nv);
                 for k in 0..nv {
                     let (mut x, mut want) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
-                    want[k] = 1.0;
-                    crate::planar::dynamics::ldl_solve(&factor, nv, &mut want);
+                    ldl_column(&factor, nv, k, &mut want);
                     data.inverse_mass_column(&model, k, &mut x);
                     let scale = want.iter().fold(0.0f64, |a, v| a.max(v.abs()));
                     for i in 0..nv {

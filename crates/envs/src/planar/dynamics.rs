@@ -410,6 +410,14 @@ pub(crate) fn ldl_factor(a: &mut Matrix, n: usize) {
     }
 }
 
+/// Column `k` of the inverse, `x = A⁻¹ e_k`, from the factor of [`ldl_factor`].
+#[inline(always)]
+pub(crate) fn ldl_column(f: &Matrix, n: usize, k: usize, x: &mut [f64; MAX_DOF]) {
+    *x = [0.0; MAX_DOF];
+    x[k] = 1.0;
+    ldl_solve(f, n, x);
+}
+
 /// Solves `L D Lᵀ x = b` in place with the factor of [`ldl_factor`].
 #[inline(always)]
 pub(crate) fn ldl_solve(f: &Matrix, n: usize, x: &mut [f64; MAX_DOF]) {

@@ -15,7 +15,7 @@
 //! active at that optimum, MuJoCo's own iterations decide where it stops (`newton.rs`).
 
 #[cfg(test)]
-use super::dynamics::{Matrix, ldl_solve};
+use super::dynamics::{Matrix, ldl_column};
 use super::model::{LimitModel, MAX_DOF, MJ_MINVAL, PlanarModel};
 
 /// One active limit row.
@@ -233,9 +233,7 @@ mod tests {
         struct Factor(Matrix);
         impl InverseMass for Factor {
             fn column(&self, k: usize, x: &mut [f64; MAX_DOF]) {
-                *x = [0.0; MAX_DOF];
-                x[k] = 1.0;
-                ldl_solve(&self.0, 1, x);
+                ldl_column(&self.0, 1, k, x);
             }
         }
         assert!(solve(1, &Factor(factor), &a0, &rows, &mut LimitScratch::default(), &mut qacc, &mut qfrc));

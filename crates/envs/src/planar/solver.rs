@@ -2,7 +2,7 @@
 
 use std::sync::Arc;
 
-use super::dynamics::{PlanarData, joint_forces, ldl_factor, ldl_solve};
+use super::dynamics::{PlanarData, joint_forces, ldl_column, ldl_factor, ldl_solve};
 use super::limits::{self, LimitRow, LimitScratch};
 use super::model::MAX_DOF;
 use super::model::PlanarModel;
@@ -255,9 +255,7 @@ impl limits::InverseMass for MassInverse<'_> {
     #[inline(always)]
     fn column(&self, k: usize, x: &mut [f64; MAX_DOF]) {
         if self.model.any_damping {
-            *x = [0.0; MAX_DOF];
-            x[k] = 1.0;
-            ldl_solve(&self.data.factor, self.model.nv, x);
+            ldl_column(&self.data.factor, self.model.nv, k, x);
         } else {
             self.data.inverse_mass_column(self.model, k, x);
         }
