@@ -7,8 +7,10 @@ visitation plot), bitwise the CLI's for the same settings and any thread count.
     snn4hrl.pretrain(resume="runs/snn")              # continues an interrupted run, bitwise
 
 Keyword options are the run's configuration keys (``--set``). Ctrl-C stops a run after its
-current iteration and raises ``KeyboardInterrupt`` saying how to continue; bad input raises
-``ValueError`` with the command line's message. Each call returns the run directory.
+current iteration and raises ``KeyboardInterrupt`` saying how to continue (through Python's own
+SIGINT handler: a Python started with ``&`` from a script inherits SIGINT ignored, and then so do
+its runs); bad input raises ``ValueError`` with the command line's message. Each call returns the
+run directory.
 """
 
 from __future__ import annotations

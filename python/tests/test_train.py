@@ -65,7 +65,11 @@ def test_hier_and_multipolicy_from_python_write_the_clis_runs(tmp_path):
 class InterruptAfter(threading.Thread):
     """Presses Ctrl-C once `run_dir` has saved `iterations`: `_thread.interrupt_main` trips
     Python's SIGINT flag for the main thread, as a delivered SIGINT does, which is what the
-    trainer's wait loop checks (`sent_at`: the iterations saved when it fired)."""
+    trainer's wait loop checks (`sent_at`: the iterations saved when it fired).
+
+    `_thread.interrupt_main` does nothing while SIGINT is ignored, and a Python started in the
+    background of a non-interactive shell (`cmd &` in a script, as CI may run the suite) starts
+    with SIGINT ignored; use it under `ctrl_c_handled`."""
 
     def __init__(self, run_dir, iterations: int):
         super().__init__(daemon=True)
@@ -85,6 +89,16 @@ class InterruptAfter(threading.Thread):
         self.sent_at = done
 
 
+@pytest.fixture
+def ctrl_c_handled():
+    """Python's own Ctrl-C handler for the test, as an interactive Python has it (the process may
+    have inherited SIGINT ignored)."""
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, before)
+
+
+@pytest.mark.usefixtures("ctrl_c_handled")
 def test_ctrl_c_stops_after_the_iteration_and_resume_continues_bitwise(tmp_path):
     # 300 short iterations: the signal, sent once two are saved, lands long before the end.
     long = {"n_iterations": 300, "batch_size": 1000, "max_path_length": 100}
