@@ -196,7 +196,7 @@ pub fn run(args: Args) -> Result<()> {
         args.jobs
     );
     println!(
-        "(expected times: physics speed measured now on one thread × {:.2} for sampling, plus {:.1} µs of update per policy step, × {:.2} per extra thread)",
+        "(expected times: speed measured now on one thread — a hierarchy's over one path of its trained skills, else the physics under random actions × {:.2} for sampling — plus {:.1} µs of update per policy step, × {:.2} per extra thread)",
         plan::SAMPLING_EFFICIENCY,
         plan::UPDATE_SECONDS_PER_POLICY_STEP * 1e6,
         plan::THREAD_EFFICIENCY

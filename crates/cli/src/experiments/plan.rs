@@ -9,6 +9,7 @@ use snn4hrl_core::{Env, Rng};
 
 use super::{Experiment, Job, JobKind};
 use crate::checkpoint::Counters;
+use crate::commands::hier::hier_envs;
 use crate::config::{ExperimentConfig, RunParams, default_physics};
 use crate::error::InputError;
 use crate::{presets, setup};
@@ -326,12 +327,17 @@ impl Throughput {
         Throughput { cache: BTreeMap::new() }
     }
 
-    /// Robot steps per second of one thread on `config`'s task.
-    pub fn physics(&mut self, config: &ExperimentConfig) -> anyhow::Result<f64> {
-        let key = format!(
+    /// The cache key of `config`'s task setting.
+    fn key(config: &ExperimentConfig) -> String {
+        format!(
             "{} {} {} {:?} {:?}",
             config.robot, config.physics, config.task, config.cell_size, config.activity_range
-        );
+        )
+    }
+
+    /// Robot steps per second of one thread on `config`'s task.
+    pub fn physics(&mut self, config: &ExperimentConfig) -> anyhow::Result<f64> {
+        let key = Self::key(config);
         if let Some(r) = self.cache.get(&key) {
             return Ok(*r);
         }
@@ -354,11 +360,46 @@ impl Throughput {
         self.cache.insert(key, rate);
         Ok(rate)
     }
+
+    /// Robot steps per second of one thread sampling `config`'s hierarchy over the trained
+    /// skills in `skills`, skill networks included: one path's worth of robot steps from the
+    /// start, a uniformly random skill every switch. Random actions barely move a robot, while
+    /// trained skills swim into walls, and a substep with a wall contact runs on MuJoCo, many
+    /// times slower than a free one (cached per task setting, whichever skills come first).
+    pub fn hierarchy(&mut self, config: &ExperimentConfig, skills: &Path) -> anyhow::Result<f64> {
+        let key = format!("hierarchy {}", Self::key(config));
+        if let Some(r) = self.cache.get(&key) {
+            return Ok(*r);
+        }
+        let resolved = config.resolve()?;
+        let mut env = hier_envs(&resolved, config, skills, 1)?.0.pop().expect("one env");
+        let mut rng = Rng::new(7);
+        let k = env.action_dim();
+        let (mut obs, mut choice) = (vec![0.0; env.obs_dim()], vec![0.0; k]);
+        let mut next = obs.clone();
+        env.reset(&mut rng, &mut obs);
+        let start = Instant::now();
+        let mut steps = 0;
+        while steps < config.max_path_length.max(1) {
+            choice.fill(0.0);
+            choice[rng.below(k)] = 1.0;
+            let done = env.step(&choice, &mut next).done;
+            std::mem::swap(&mut obs, &mut next);
+            steps += env.last_step_cost();
+            if done {
+                env.reset(&mut rng, &mut obs);
+            }
+        }
+        let rate = steps as f64 / start.elapsed().as_secs_f64();
+        self.cache.insert(key, rate);
+        Ok(rate)
+    }
 }
 
 /// Expected wall seconds of the unfinished jobs with `jobs` running at a time on `threads`
-/// threads each: per-job times from measured physics speed, then the schedule the runner
-/// follows (dependency order, first free slot).
+/// threads each: per-job times from speeds measured now (a hierarchy's over its skills when
+/// they are trained, [`Throughput::hierarchy`]; otherwise the task's physics under random
+/// actions), then the schedule the runner follows (dependency order, first free slot).
 pub fn estimate(plan: &Plan, jobs: usize, threads: usize, tp: &mut Throughput) -> anyhow::Result<(f64, Vec<f64>)> {
     let speed = threads as f64 * THREAD_EFFICIENCY.powi(threads as i32 - 1);
     let mut seconds = Vec::new();
@@ -373,12 +414,19 @@ pub fn estimate(plan: &Plan, jobs: usize, threads: usize, tp: &mut Throughput) -
                 p.remaining() as f64 / tp.physics(&config)?
             }
             (kind, Some(config)) => {
-                let rate = tp.physics(config)?;
+                // Sampling speed: a hierarchy's over its skills once they are trained.
+                let trained = match kind {
+                    JobKind::Hier { skills } => plan.get(skills).filter(|s| s.status == Status::Finished),
+                    _ => None,
+                };
+                let sampling = match trained {
+                    Some(skills) => tp.hierarchy(config, &skills.dir)?,
+                    None => tp.physics(config)? * SAMPLING_EFFICIENCY,
+                };
                 let plot = if p.status == Status::Finished { 0 } else { final_plot_steps(kind, config, p.scale) };
                 let policy_steps = p.remaining() as f64 / config.switch_time.max(1) as f64;
-                p.remaining() as f64 / (rate * SAMPLING_EFFICIENCY * speed)
+                (p.remaining() + plot) as f64 / (sampling * speed)
                     + policy_steps * UPDATE_SECONDS_PER_POLICY_STEP / speed
-                    + plot as f64 / (rate * speed)
             }
             (_, None) => 0.0,
         };
