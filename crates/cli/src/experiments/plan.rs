@@ -476,6 +476,24 @@ mod tests {
     }
 
     #[test]
+    fn a_hierarchy_over_trained_skills_is_timed_over_them() {
+        let experiment = super::super::catalog::find("maze0").unwrap();
+        let root = std::env::temp_dir().join(format!("snn4hrl-estimate-{}", std::process::id()));
+        let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../pretrained");
+        let timed = |options: &Options| {
+            let plan = Plan::new(&experiment, &root, options).unwrap();
+            let mut tp = Throughput::new();
+            let (total, _) = estimate(&plan, 2, 1, &mut tp).unwrap();
+            assert!(total.is_finite() && total > 0.0);
+            tp.cache.keys().filter(|k| k.starts_with("hierarchy ")).count()
+        };
+        // The shipped skill sets match at skills scale 1: the hierarchies are timed over them.
+        assert_eq!(timed(&Options { scale: 1e-8, skills_scale: 1.0, shipped: Some(shipped) }), 1);
+        // Without them the skills are still to train: the bare physics stands in.
+        assert_eq!(timed(&Options::at(1e-8)), 0);
+    }
+
+    #[test]
     fn human_durations() {
         assert_eq!(human(12.4), "12s");
         assert_eq!(human(185.0), "3m 05s");
