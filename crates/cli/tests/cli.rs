@@ -649,7 +649,14 @@ fn hier_trains_a_manager_over_snn_and_multi_policy_skills() {
             serde_json::from_str(&fs::read_to_string(dir.join("params.json")).unwrap()).unwrap();
         assert!(params["skills"].as_str().unwrap().ends_with("hier-snn"));
         assert!(fs::read(dir.join("visitation.png")).unwrap().starts_with(b"\x89PNG"));
-        assert!(String::from_utf8_lossy(&o.stdout).contains("skill choices:"));
+        let stdout = String::from_utf8_lossy(&o.stdout);
+        assert!(stdout.contains("skill choices:"));
+        // Where the final rollouts' substeps ran: the Swimmer's 50 substeps per robot step.
+        let substeps: u64 = stdout
+            .lines()
+            .find_map(|l| l.strip_prefix("physics planar: ")?.split(' ').next()?.parse().ok())
+            .unwrap_or_else(|| panic!("{preset}: no physics line in {stdout}"));
+        assert!(substeps > 0 && substeps.is_multiple_of(50), "{preset}: {substeps} substeps");
         // Gather logs the objects caught; the final rollouts' table adds up (no CoM reward in
         // the hierarchy's task: return = apples − bombs).
         let header = fs::read_to_string(dir.join("progress.csv")).unwrap().lines().next().unwrap().to_string();

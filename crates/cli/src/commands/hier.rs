@@ -198,7 +198,8 @@ pub fn run(args: Args) -> Result<()> {
 /// Rolls out the trained manager `rollouts` times with the robot's CoM recorded and draws it,
 /// coloured by skill; writes `rollouts.csv` next to the plot (per rollout: manager decisions,
 /// skill changes, whether the task ended it — maze goal, Gather cleared, Ant fallen — return,
-/// objects caught) and prints a summary with how often each skill was chosen.
+/// objects caught) and prints a summary with how often each skill was chosen and where the
+/// rollouts' substeps ran (planar or MuJoCo).
 fn draw(trainer: &mut HierTrainer, resolved: &Resolved, params: &RunParams, out: &Path, rollouts: usize) -> Result<()> {
     let run_dir = out.parent().unwrap_or(Path::new("."));
     let skills_dir = skills::resolve_recorded(run_dir, params.skills.as_deref().unwrap_or(""));
@@ -266,6 +267,9 @@ fn draw(trainer: &mut HierTrainer, resolved: &Resolved, params: &RunParams, out:
     let share: Vec<String> =
         uses.iter().enumerate().map(|(i, u)| format!("{i}: {:.0}%", 100.0 * *u as f64 / total as f64)).collect();
     println!("skill choices: {}", share.join(", "));
+    // Where these rollouts' substeps ran: on a maze, wall contacts (MuJoCo) set the pace.
+    let sim = env.inner_mut().sim_mut();
+    println!("physics {}: {}", sim.physics().name(), sim.substep_counts().summary());
     println!("rollout table: {}", csv.display());
     Ok(())
 }
