@@ -61,6 +61,8 @@ pub struct SubstepCounts {
     /// Planar, a joint limit whose active set changes within the solve (MuJoCo's Newton
     /// iterations replayed).
     pub limit_iterated: u64,
+    /// Planar, with wall contacts (MuJoCo's narrowphase).
+    pub contact_planar: u64,
     /// MuJoCo: a wall within reach.
     pub contact: u64,
     /// MuJoCo: a joint limit not solved natively.
@@ -77,6 +79,7 @@ impl SubstepCounts {
         self.smooth
             + self.limit
             + self.limit_iterated
+            + self.contact_planar
             + self.contact
             + self.limit_handoff
             + self.out_of_range
@@ -88,6 +91,7 @@ impl SubstepCounts {
         self.smooth += other.smooth;
         self.limit += other.limit;
         self.limit_iterated += other.limit_iterated;
+        self.contact_planar += other.contact_planar;
         self.contact += other.contact;
         self.limit_handoff += other.limit_handoff;
         self.out_of_range += other.out_of_range;
@@ -101,6 +105,7 @@ impl SubstepCounts {
             (self.smooth, "smooth"),
             (self.limit, "joint limit (planar)"),
             (self.limit_iterated, "joint limit, Newton iterations (planar)"),
+            (self.contact_planar, "wall contact (planar)"),
             (self.contact, "wall contact (MuJoCo)"),
             (self.limit_handoff, "joint limit (MuJoCo)"),
             (self.out_of_range, "out of range (MuJoCo)"),
@@ -158,10 +163,12 @@ impl PlanarStepper {
         let h = data.model().opt().timestep;
         let mut planar_time = 0.0;
         for _ in 0..substeps {
-            match self.solver.substep(&mut self.qpos, &mut self.qvel, &self.ctrl) {
+            let mut narrow = MujocoNarrowphase { data: &mut *data };
+            match self.solver.substep_with(&mut self.qpos, &mut self.qvel, &self.ctrl, Some(&mut narrow)) {
                 Substep::Smooth => counts.smooth += 1,
                 Substep::Limit => counts.limit += 1,
                 Substep::LimitIterated => counts.limit_iterated += 1,
+                Substep::Contact => counts.contact_planar += 1,
                 Substep::Handoff(why) => {
                     match why {
                         Handoff::Contact => counts.contact += 1,
@@ -191,5 +198,141 @@ impl PlanarStepper {
             data.qacc_warmstart_mut().copy_from_slice(self.solver.data().qacc());
         }
         data.set_time(data.time() + planar_time);
+    }
+}
+
+/// MuJoCo's capsule–box narrowphase on an `MjData`: the capsule's pose written into its
+/// `geom_xpos` and `geom_xmat` (the next MuJoCo stage rewrites them), the box's as MuJoCo left
+/// it (world geoms never move).
+pub(crate) struct MujocoNarrowphase<'a> {
+    pub(crate) data: &'a mut MjData<Arc<MjModel>>,
+}
+
+#[allow(unsafe_code)]
+unsafe extern "C" {
+    /// `mjc_CapsuleBox` (exported by libmujoco; MuJoCo's `mjfCollision` signature).
+    fn mjc_CapsuleBox(
+        m: *const mujoco_rs::mujoco_c::mjModel,
+        d: *mut mujoco_rs::mujoco_c::mjData,
+        con: *mut mujoco_rs::mujoco_c::mjPreContact,
+        g1: std::os::raw::c_int,
+        g2: std::os::raw::c_int,
+        margin: f64,
+    ) -> std::os::raw::c_int;
+}
+
+impl crate::planar::Narrowphase for MujocoNarrowphase<'_> {
+    fn place(&mut self, qpos: &[f64]) {
+        self.data.qpos_mut().copy_from_slice(qpos);
+        let model: *const mujoco_rs::mujoco_c::mjModel = self.data.model().ffi();
+        // SAFETY: the model is the data's own, alive as long as the data.
+        #[allow(unsafe_code)]
+        unsafe {
+            mujoco_rs::mujoco_c::mj_kinematics(model, self.data.ffi_mut());
+        }
+    }
+
+    #[allow(unsafe_code)]
+    fn capsule_box(
+        &mut self,
+        capsule: &crate::planar::WallCapsule,
+        pair: &crate::planar::WallPair,
+        out: &mut Vec<crate::planar::Contact>,
+    ) {
+        let model: *const mujoco_rs::mujoco_c::mjModel = self.data.model().ffi();
+        let mut buf: [mujoco_rs::mujoco_c::mjPreContact; 8] = std::array::from_fn(|_| {
+            mujoco_rs::mujoco_c::mjPreContact { dist: 0.0, pos: [0.0; 3], normal: [0.0; 3], tangent: [0.0; 3] }
+        });
+        // SAFETY: the capsule's and the box's geoms are geoms of this model (read from it),
+        // placed by `place`, and MuJoCo's capsule–box collision writes at most two contacts
+        // (the buffer holds eight).
+        let n = unsafe {
+            mjc_CapsuleBox(
+                model,
+                self.data.ffi_mut(),
+                buf.as_mut_ptr(),
+                capsule.geom as i32,
+                pair.box_geom as i32,
+                pair.margin,
+            )
+        };
+        for c in &buf[..n.clamp(0, 8) as usize] {
+            out.push(crate::planar::Contact { dist: c.dist, pos: c.pos, normal: c.normal, capsule: 0, pair: 0 });
+        }
+    }
+}
+
+#[cfg(test)]
+mod contact_tests {
+    use super::*;
+    use crate::planar::{PlanarModel, PlanarSolver, Substep};
+    use crate::{MazeConfig, MazeId, Robot, TaskConfig};
+    use snn4hrl_core::Rng;
+
+    #[test]
+    fn substeps_with_wall_contacts_match_mujocos_acceleration() {
+        // Random poses in and around the start cell of each maze, joints anywhere in their
+        // range, velocities up to violent: MuJoCo's contacts (often several per capsule,
+        // edges and faces, normals sideways and vertical) and its Newton solve, against the
+        // planar path with MuJoCo's narrowphase.
+        let (mut compared, mut many, mut iterated) = (0, 0, 0);
+        for robot in [Robot::Swimmer, Robot::Snake] {
+            for maze in [MazeId::Maze0, MazeId::Maze1, MazeId::Maze2] {
+                let model = TaskConfig::Maze(MazeConfig::paper(robot, maze)).model().unwrap();
+                let planar = Arc::new(PlanarModel::from_mujoco(&model).unwrap());
+                let mut solver = PlanarSolver::new(planar.clone());
+                let mut portable = PlanarSolver::new(planar);
+                portable.set_avx2(false);
+                let (mut data, mut scratch) = (MjData::new(model.clone()), MjData::new(model.clone()));
+                let (nv, nu) = (model.ffi().nv as usize, model.ffi().nu as usize);
+                let reach = if robot == Robot::Swimmer { 1.5 } else { 5.0 };
+                let mut rng = Rng::new(5);
+                for _ in 0..600 {
+                    let mut qpos = vec![0.0; nv];
+                    qpos[0] = rng.uniform_range(-reach, reach);
+                    qpos[1] = rng.uniform_range(-reach, reach);
+                    qpos[2] = rng.uniform_range(-4.0, 4.0);
+                    for j in 3..nv {
+                        let [lo, hi] = model.jnt_range()[j];
+                        qpos[j] = rng.uniform_range(lo, hi);
+                    }
+                    let scale = [0.1, 1.0, 10.0][rng.below(3)];
+                    let qvel: Vec<f64> = (0..nv).map(|_| scale * rng.normal()).collect();
+                    let ctrl: Vec<f64> = (0..nu).map(|_| rng.uniform_range(-50.0, 50.0)).collect();
+                    data.qpos_mut().copy_from_slice(&qpos);
+                    data.qvel_mut().copy_from_slice(&qvel);
+                    data.ctrl_mut().copy_from_slice(&ctrl);
+                    data.forward();
+                    let ncon = data.ffi().ncon;
+                    // A whole substep, in the AVX2 build where the CPU has it and in the portable one.
+                    let (mut q, mut v) = (qpos.clone(), qvel.clone());
+                    let kind =
+                        solver.substep_with(&mut q, &mut v, &ctrl, Some(&mut MujocoNarrowphase { data: &mut scratch }));
+                    if ncon == 0 {
+                        assert_ne!(kind, Substep::Contact, "{robot:?} {maze:?}: no contact in MuJoCo");
+                        continue;
+                    }
+                    assert_eq!(kind, Substep::Contact, "{robot:?} {maze:?}: {ncon} contacts in MuJoCo");
+                    let (mut qp, mut vp) = (qpos.clone(), qvel.clone());
+                    portable.substep_with(&mut qp, &mut vp, &ctrl, Some(&mut MujocoNarrowphase { data: &mut scratch }));
+                    let bits = |x: &[f64]| x.iter().map(|a| a.to_bits()).collect::<Vec<_>>();
+                    assert!(
+                        bits(&q) == bits(&qp) && bits(&v) == bits(&vp),
+                        "{robot:?} {maze:?}: the compilations differ"
+                    );
+                    let (ours, theirs) = (&solver.data().qacc()[..nv], data.qacc());
+                    let size = theirs.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+                    let err = ours.iter().zip(theirs).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+                    assert!(err <= 1e-10 * size, "{robot:?} {maze:?}, {ncon} contacts: qacc {ours:?} vs {theirs:?}");
+                    compared += 1;
+                    many += (ncon >= 3) as usize;
+                    iterated += (data.ffi().solver_niter[0] >= 3) as usize;
+                }
+            }
+        }
+        assert!(
+            compared > 500 && many > 100 && iterated > 30,
+            "{compared} compared, {many} with 3+ contacts, {iterated} with 3+ iterations"
+        );
     }
 }

@@ -195,8 +195,8 @@ fn a_maze_path_that_keeps_pushing_into_walls_stays_with_mujoco() {
         }
     }
     let counts = planar.sim().substep_counts();
-    // It did push: part of the substeps were within reach of a wall, and went to MuJoCo.
-    assert!(counts.contact as f64 > 0.02 * counts.total() as f64, "{counts:?}");
+    // It did push: part of the substeps had wall contacts, and the planar path solved them.
+    assert!(counts.contact_planar as f64 > 0.002 * counts.total() as f64 && counts.contact == 0, "{counts:?}");
     assert!(counts.smooth > counts.total() / 2 && counts.limit > 0, "{counts:?}");
     println!("free-running over 500 steps: {free_running:e}; {}", counts.summary());
 }

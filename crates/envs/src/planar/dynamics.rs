@@ -38,7 +38,7 @@ pub struct PlanarData {
     bias_acc: [Motion; MAX_BODIES],
     force: [Force; MAX_BODIES],
     /// Hinge anchors (absolute) and the motion subspace of each dof (MuJoCo's `cdof`).
-    anchor: [[f64; 2]; MAX_DOF],
+    pub(crate) anchor: [[f64; 2]; MAX_DOF],
     pub(crate) cdof: [Motion; MAX_DOF],
     /// Per link (dof) of the articulated-body algorithm: `c`, `I^A`, `p^A`, `U`, `1/D`, `u`
     /// and the link's acceleration.

@@ -53,6 +53,20 @@ pub(crate) fn impedance(solimp: &[f64; 5], pos: f64, margin: f64) -> f64 {
     solimp[0] + y * (solimp[1] - solimp[0])
 }
 
+/// A constraint's reference stiffness and damping `[K, B]` from `solref = (τ, ζ)`:
+/// `K = 1/(d_max² τ² ζ²)`, `B = 2/(d_max τ)`, or the direct form for negative values.
+#[inline(always)]
+pub(crate) fn stiffness_damping(solref: &[f64; 2], solimp: &[f64; 5]) -> [f64; 2] {
+    let dmax = solimp[1];
+    let k = if solref[0] > 0.0 {
+        1.0 / MJ_MINVAL.max(dmax * dmax * solref[0] * solref[0] * solref[1] * solref[1])
+    } else {
+        -solref[0] / MJ_MINVAL.max(dmax * dmax)
+    };
+    let b = if solref[1] > 0.0 { 2.0 / MJ_MINVAL.max(dmax * solref[0]) } else { -solref[1] / MJ_MINVAL.max(dmax) };
+    [k, b]
+}
+
 /// `aᵇ` as MuJoCo's `power`: exact for `b = 1` and `b = 2` (the default solimp power).
 #[inline(always)]
 fn power(a: f64, b: f64) -> f64 {
@@ -78,13 +92,7 @@ fn row(limit: &LimitModel, side: f64, qpos: &[f64], qvel: &[f64]) -> Option<Limi
     let vel = jac * qvel[limit.joint];
     let imp = impedance(&limit.solimp, dist, limit.margin);
     let r = MJ_MINVAL.max((1.0 - imp) * limit.invweight / imp);
-    let (solref, dmax) = (limit.solref, limit.solimp[1]);
-    let k = if solref[0] > 0.0 {
-        1.0 / MJ_MINVAL.max(dmax * dmax * solref[0] * solref[0] * solref[1] * solref[1])
-    } else {
-        -solref[0] / MJ_MINVAL.max(dmax * dmax)
-    };
-    let b = if solref[1] > 0.0 { 2.0 / MJ_MINVAL.max(dmax * solref[0]) } else { -solref[1] / MJ_MINVAL.max(dmax) };
+    let [k, b] = stiffness_damping(&limit.solref, &limit.solimp);
     let aref = -b * vel - k * imp * (dist - limit.margin);
     Some(LimitRow { dof: limit.joint, jac, r, aref })
 }

@@ -8,13 +8,15 @@
 //! [`PlanarSolver::substep`] computes MuJoCo's Euler step for it — kinematics, bias and fluid
 //! forces, springs, dampers and motors (`dynamics.rs`), the accelerations by the articulated-body
 //! algorithm (`aba.rs`), joint limits as MuJoCo's soft constraints (`limits.rs`, and MuJoCo's
-//! Newton iterations replayed in `newton.rs` when the active set changes within its solve) — or
-//! hands the substep to MuJoCo when a wall may be touched (`walls.rs`) or the state is out of
-//! range. The stage names mirror
+//! Newton iterations replayed in `newton.rs` when the active set changes within its solve), and
+//! wall contacts as MuJoCo's pyramidal cones (`contacts.rs`: MuJoCo's own narrowphase on the
+//! pairs that may touch, `walls.rs`, then the cone rows and the Newton replay) — or hands the
+//! substep to MuJoCo when the state is out of range. The stage names mirror
 //! MuJoCo's, so the two can be read side by side; the tests in `tests/planar.rs` compare every
 //! stage with MuJoCo.
 
 mod aba;
+mod contacts;
 mod dynamics;
 mod limits;
 mod model;
@@ -24,6 +26,8 @@ pub mod spatial;
 mod trig;
 mod walls;
 
+pub(crate) use contacts::{Contact, Narrowphase};
 pub use dynamics::PlanarData;
 pub use model::{PlanarModel, Unsupported};
+pub(crate) use model::{WallCapsule, WallPair};
 pub use solver::{Handoff, PlanarSolver, Substep};

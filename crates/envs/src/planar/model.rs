@@ -12,7 +12,9 @@ use std::ops::Range;
 
 use super::newton::NewtonSettings;
 
-use mujoco_rs::mujoco_c::{mjtBias, mjtDisableBit, mjtDyn, mjtGain, mjtIntegrator, mjtJoint, mjtSolver, mjtTrn};
+use mujoco_rs::mujoco_c::{
+    mjtBias, mjtCone, mjtDisableBit, mjtDyn, mjtGain, mjtIntegrator, mjtJoint, mjtSolver, mjtTrn,
+};
 use mujoco_rs::prelude::{MjModel, MjtGeomBase, MjtObjBase};
 
 /// Largest number of moving bodies and of degrees of freedom the solver takes (its scratch is
@@ -133,6 +135,12 @@ pub(crate) struct WallCapsule {
     pub axis: [f64; 3],
     pub half_length: f64,
     pub radius: f64,
+    /// Its MuJoCo geom and the geom's rotation in the body frame (row-major).
+    pub geom: usize,
+    pub rot: [f64; 9],
+    /// `body_invweight0`'s translational part of its body: MuJoCo's `diagApprox` per unit of a
+    /// contact row (the world's part is 0).
+    pub invweight: f64,
     /// Its pairs, in MuJoCo's order.
     pub pairs: Vec<WallPair>,
 }
@@ -144,6 +152,15 @@ pub(crate) struct WallPair {
     pub wall: usize,
     /// The distance below which MuJoCo may create the contact (`pair_margin`).
     pub margin: f64,
+    /// MuJoCo's pair index and the box's geom.
+    pub pair: usize,
+    pub box_geom: usize,
+    /// `margin − gap` (the contact's `includemargin`), the two tangential friction
+    /// coefficients, and the solver parameters with `getsolparam`'s clamps.
+    pub include_margin: f64,
+    pub friction: [f64; 2],
+    pub solref: [f64; 2],
+    pub solimp: [f64; 5],
 }
 
 /// A box of the world body: centre, rotation (row-major, box to world), half-sizes, and its
@@ -188,6 +205,11 @@ pub struct PlanarModel {
     pub(crate) newton: NewtonSettings,
     /// The robot capsules with wall pairs (the mazes), each with its pairs.
     pub(crate) capsules: Vec<WallCapsule>,
+    /// `(capsule, pair within it)` in MuJoCo's pair order, the order of its contacts.
+    pub(crate) pair_order: Vec<(usize, usize)>,
+    /// Whether wall contacts can be solved here: every pair a pyramidal cone of dimension 3
+    /// with `impratio` 1 (the rows `contacts.rs` builds).
+    pub(crate) contacts_native: bool,
     pub(crate) boxes: Vec<WallBox>,
     pub(crate) warmstart: bool,
 }
@@ -425,7 +447,7 @@ impl PlanarModel {
             return refuse("actuators with several controls");
         }
 
-        let (capsules, boxes) = wall_pairs(model)?;
+        let (capsules, pair_order, boxes) = wall_pairs(model)?;
         // Off-diagonal entries of the mass matrix exist only along these chains, so they must
         // be the ancestry the kinematics implies: the previous joint of the body, or the last
         // joint of the nearest ancestor body that has one.
@@ -494,7 +516,11 @@ impl PlanarModel {
                 // its tolerances by that tree's inertia; one tree is one island.
                 replayable: islands_off || one_tree,
             },
+            contacts_native: opt.cone == mjtCone::mjCONE_PYRAMIDAL as i32
+                && opt.impratio == 1.0
+                && model.pair_dim().iter().all(|&d| d == 3),
             capsules,
+            pair_order,
             boxes,
             warmstart: opt.disableflags & mjtDisableBit::mjDSBL_WARMSTART as i32 == 0,
         })
@@ -549,21 +575,7 @@ fn fluid_box(inertia: [f64; 3], mass: f64, viscosity: f64, density: f64, frame: 
 
 /// The limit constraint of joint `j` with `getsolparam`'s clamps.
 fn limit_model(j: usize, model: &MjModel) -> LimitModel {
-    let opt = model.opt();
-    let mut solref = model.jnt_solref()[j];
-    let mut solimp = model.jnt_solimp()[j];
-    if (solref[0] > 0.0) ^ (solref[1] > 0.0) {
-        // MuJoCo replaces a mixed reference by the default (0.02, 1).
-        solref = [0.02, 1.0];
-    }
-    if solref[0] > 0.0 {
-        solref[0] = solref[0].max(2.0 * opt.timestep);
-    }
-    solimp[0] = MJ_MAXIMP.min(MJ_MINIMP.max(solimp[0]));
-    solimp[1] = MJ_MAXIMP.min(MJ_MINIMP.max(solimp[1]));
-    solimp[2] = solimp[2].max(0.0);
-    solimp[3] = MJ_MAXIMP.min(MJ_MINIMP.max(solimp[3]));
-    solimp[4] = solimp[4].max(1.0);
+    let (solref, solimp) = sol_params(model.jnt_solref()[j], model.jnt_solimp()[j], model.opt().timestep);
     LimitModel {
         joint: j,
         range: model.jnt_range()[j],
@@ -574,9 +586,27 @@ fn limit_model(j: usize, model: &MjModel) -> LimitModel {
     }
 }
 
+/// `getsolparam`'s clamps of a constraint's `solref` and `solimp`.
+fn sol_params(mut solref: [f64; 2], mut solimp: [f64; 5], timestep: f64) -> ([f64; 2], [f64; 5]) {
+    if (solref[0] > 0.0) ^ (solref[1] > 0.0) {
+        // MuJoCo replaces a mixed reference by the default (0.02, 1).
+        solref = [0.02, 1.0];
+    }
+    if solref[0] > 0.0 {
+        solref[0] = solref[0].max(2.0 * timestep);
+    }
+    solimp[0] = MJ_MAXIMP.min(MJ_MINIMP.max(solimp[0]));
+    solimp[1] = MJ_MAXIMP.min(MJ_MINIMP.max(solimp[1]));
+    solimp[2] = solimp[2].max(0.0);
+    solimp[3] = MJ_MAXIMP.min(MJ_MINIMP.max(solimp[3]));
+    solimp[4] = solimp[4].max(1.0);
+    (solref, solimp)
+}
+
 /// The declared contact pairs (each a robot capsule against a box of the world body), and a
 /// check that robot geoms touch nothing else.
-fn wall_pairs(model: &MjModel) -> Result<(Vec<WallCapsule>, Vec<WallBox>), Unsupported> {
+#[allow(clippy::type_complexity)]
+fn wall_pairs(model: &MjModel) -> Result<(Vec<WallCapsule>, Vec<(usize, usize)>, Vec<WallBox>), Unsupported> {
     let ngeom = model.ffi().ngeom as usize;
     let body_of = model.geom_bodyid();
     let (contype, conaffinity) = (model.geom_contype(), model.geom_conaffinity());
@@ -598,6 +628,7 @@ fn wall_pairs(model: &MjModel) -> Result<(Vec<WallCapsule>, Vec<WallBox>), Unsup
     let mut capsule_index = vec![usize::MAX; ngeom];
     let mut boxes: Vec<WallBox> = Vec::new();
     let mut box_index = vec![usize::MAX; ngeom];
+    let mut order = Vec::new();
     for p in 0..model.ffi().npair as usize {
         let (g1, g2) = (model.pair_geom1()[p] as usize, model.pair_geom2()[p] as usize);
         let (wall, robot) = match (body_of[g1], body_of[g2]) {
@@ -634,16 +665,33 @@ fn wall_pairs(model: &MjModel) -> Result<(Vec<WallCapsule>, Vec<WallBox>), Unsup
             capsule_index[robot] = capsules.len();
             let r = quat_to_mat(model.geom_quat()[robot]);
             let size = model.geom_size()[robot];
+            let body = body_of[robot] as usize;
             capsules.push(WallCapsule {
-                body: body_of[robot] as usize - 1,
+                body: body - 1,
                 center: model.geom_pos()[robot],
                 axis: [r[2], r[5], r[8]],
                 half_length: size[1],
                 radius: size[0],
+                geom: robot,
+                rot: r,
+                invweight: model.body_invweight0()[body][0],
                 pairs: Vec::new(),
             });
         }
-        capsules[capsule_index[robot]].pairs.push(WallPair { wall: box_index[wall], margin: model.pair_margin()[p] });
+        let (solref, solimp) = sol_params(model.pair_solref()[p], model.pair_solimp()[p], model.opt().timestep);
+        let friction = model.pair_friction()[p];
+        let c = capsule_index[robot];
+        order.push((c, capsules[c].pairs.len()));
+        capsules[c].pairs.push(WallPair {
+            wall: box_index[wall],
+            margin: model.pair_margin()[p],
+            pair: p,
+            box_geom: wall,
+            include_margin: model.pair_margin()[p] - model.pair_gap()[p],
+            friction: [friction[0], friction[1]],
+            solref,
+            solimp,
+        });
     }
-    Ok((capsules, boxes))
+    Ok((capsules, order, boxes))
 }

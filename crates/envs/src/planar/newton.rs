@@ -1,5 +1,6 @@
 //! MuJoCo's primal Newton solver (`mj_solPrimal` with Newton steps, and its line search
-//! `PrimalSearch`) replayed step for step, for joint-limit rows only.
+//! `PrimalSearch`) replayed step for step, for one-sided rows: joint limits and the edges of
+//! pyramidal contact cones.
 //!
 //! [`super::limits::solve`] gives MuJoCo's answer when the rows active at the unconstrained
 //! acceleration are the rows active at the optimum: MuJoCo's first Newton step then lands on
@@ -24,8 +25,35 @@
 //! threshold could go the other way; the tests compare every such substep with MuJoCo.
 
 use super::dynamics::{Matrix, ldl_factor, ldl_solve};
-use super::limits::{LimitRow, MAX_ROWS};
+use super::limits::LimitRow;
 use super::model::{MAX_DOF, MJ_MINVAL};
+
+/// Most rows a replay takes (limits and contact-cone edges); a substep with more goes to MuJoCo.
+pub(crate) const MAX_ROWS: usize = 64;
+
+/// One one-sided row: `J q̈ − aref ≥ 0` is free, below it costs `½ D (J q̈ − aref)²`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Row {
+    pub j: [f64; MAX_DOF],
+    /// MuJoCo's regulariser `R` (`D = 1/R`).
+    pub r: f64,
+    pub aref: f64,
+}
+
+impl From<&LimitRow> for Row {
+    fn from(l: &LimitRow) -> Self {
+        let mut j = [0.0; MAX_DOF];
+        j[l.dof] = l.jac;
+        Row { j, r: l.r, aref: l.aref }
+    }
+}
+
+impl Row {
+    #[inline(always)]
+    fn dot(&self, v: &[f64; MAX_DOF], nv: usize) -> f64 {
+        dot(&self.j[..nv], &v[..nv])
+    }
+}
 
 /// The solver options of `mjOption` that the iterations read.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -56,7 +84,7 @@ struct State<'a> {
     nv: usize,
     mass: &'a Matrix,
     qfrc_smooth: &'a [f64; MAX_DOF],
-    rows: &'a [LimitRow],
+    rows: &'a [Row],
     /// `D = 1/R` per row.
     d: [f64; MAX_ROWS],
     qacc: [f64; MAX_DOF],
@@ -97,7 +125,10 @@ impl State<'_> {
         for (i, r) in self.rows.iter().enumerate() {
             self.active[i] = self.jaref[i] < 0.0;
             if self.active[i] {
-                self.qfrc_constraint[r.dof] += r.jac * (-self.d[i] * self.jaref[i]);
+                let f = -self.d[i] * self.jaref[i];
+                for k in 0..self.nv {
+                    self.qfrc_constraint[k] += r.j[k] * f;
+                }
             }
         }
     }
@@ -113,7 +144,14 @@ impl State<'_> {
         self.hessian = *self.mass;
         for (i, r) in self.rows.iter().enumerate() {
             if self.active[i] {
-                self.hessian[r.dof * MAX_DOF + r.dof] += self.d[i] * r.jac * r.jac;
+                for a in 0..self.nv {
+                    let dja = self.d[i] * r.j[a];
+                    if dja != 0.0 {
+                        for b in 0..self.nv {
+                            self.hessian[a * MAX_DOF + b] += dja * r.j[b];
+                        }
+                    }
+                }
             }
         }
         ldl_factor(&mut self.hessian, self.nv);
@@ -173,7 +211,7 @@ impl State<'_> {
         let search = self.search;
         mul_mass(self.mass, nv, &search, &mut self.mv);
         for (i, r) in self.rows.iter().enumerate() {
-            self.jv[i] = r.jac * self.search[r.dof];
+            self.jv[i] = r.dot(&search, nv);
         }
         self.prepare();
         let mut n = 0;
@@ -244,7 +282,7 @@ impl State<'_> {
     }
 }
 
-/// MuJoCo's Newton iterations for the limit `rows` from `qacc_smooth`, with the dense mass
+/// MuJoCo's Newton iterations for the one-sided `rows` from `qacc_smooth`, with the dense mass
 /// matrix `mass` (both halves) and `qfrc_smooth`: the acceleration into `qacc` and the
 /// constraint force into `qfrc_constraint`.
 #[allow(clippy::too_many_arguments)]
@@ -253,7 +291,7 @@ pub(crate) fn solve(
     mass: &Matrix,
     qfrc_smooth: &[f64; MAX_DOF],
     qacc_smooth: &[f64; MAX_DOF],
-    rows: &[LimitRow],
+    rows: &[Row],
     settings: &NewtonSettings,
     qacc: &mut [f64; MAX_DOF],
     qfrc_constraint: &mut [f64; MAX_DOF],
@@ -286,7 +324,7 @@ pub(crate) fn solve(
     let start = s.qacc;
     mul_mass(mass, nv, &start, &mut s.ma);
     for (i, r) in rows.iter().enumerate() {
-        s.jaref[i] = r.jac * s.qacc[r.dof] - r.aref;
+        s.jaref[i] = r.dot(&s.qacc, nv) - r.aref;
     }
     s.update_constraint();
     s.update_grad();
@@ -370,7 +408,7 @@ mod tests {
         mass[0] = 2.0;
         let (mut tau, mut a0) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
         (tau[0], a0[0]) = (-10.0, -5.0);
-        let rows = [LimitRow { dof: 0, jac: 1.0, r: 0.25, aref: 1.0 }];
+        let rows = [Row::from(&LimitRow { dof: 0, jac: 1.0, r: 0.25, aref: 1.0 })];
         let (mut qacc, mut qfrc) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
         solve(1, &mass, &tau, &a0, &rows, &SETTINGS, &mut qacc, &mut qfrc);
         assert!((qacc[0] + 1.0).abs() < 1e-14 && (qfrc[0] - 8.0).abs() < 1e-13, "{} {}", qacc[0], qfrc[0]);
@@ -389,7 +427,8 @@ mod tests {
         (tau[0], tau[1], a0[0], a0[1]) = (-4.0, -4.0, -4.0, -4.0);
         let (mut qacc, mut qfrc) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
         let mut rows =
-            [LimitRow { dof: 0, jac: 1.0, r: 1.0, aref: 0.0 }, LimitRow { dof: 1, jac: 1.0, r: 1.0, aref: -3.5 }];
+            [LimitRow { dof: 0, jac: 1.0, r: 1.0, aref: 0.0 }, LimitRow { dof: 1, jac: 1.0, r: 1.0, aref: -3.5 }]
+                .map(|l| Row::from(&l));
         solve(2, &mass, &tau, &a0, &rows, &SETTINGS, &mut qacc, &mut qfrc);
         assert!((qacc[0] + 2.0).abs() < 1e-14 && (qacc[1] + 3.75).abs() < 1e-14, "{qacc:?}");
         rows[1].aref = -5.0;

@@ -2,6 +2,7 @@
 
 use std::sync::Arc;
 
+use super::contacts::{self, Contact, Narrowphase};
 use super::dynamics::{PlanarData, joint_forces, ldl_column, ldl_factor, ldl_solve};
 use super::limits::{self, LimitRow, LimitScratch};
 use super::model::MAX_DOF;
@@ -24,6 +25,9 @@ pub enum Substep {
     /// Stepped by the planar solver with joint-limit rows whose active set changes within
     /// MuJoCo's solve: MuJoCo's Newton iterations replayed (`newton.rs`).
     LimitIterated,
+    /// Stepped by the planar solver with wall contacts (MuJoCo's narrowphase, the cone rows
+    /// built in `contacts.rs`, MuJoCo's Newton iterations replayed).
+    Contact,
     /// Not stepped: MuJoCo must take it, for the reason given.
     Handoff(Handoff),
 }
@@ -47,6 +51,9 @@ pub struct PlanarSolver {
     model: Arc<PlanarModel>,
     data: PlanarData,
     rows: Vec<LimitRow>,
+    /// The rows of a Newton replay (limits, then contact-cone edges).
+    replay: Vec<newton::Row>,
+    contacts: Vec<Contact>,
     scratch: LimitScratch,
     qfrc_constraint: [f64; MAX_DOF],
     native_limits: bool,
@@ -63,6 +70,8 @@ impl PlanarSolver {
             model,
             data,
             rows: Vec::new(),
+            replay: Vec::new(),
+            contacts: Vec::new(),
             scratch: LimitScratch::default(),
             qfrc_constraint: [0.0; MAX_DOF],
             native_limits,
@@ -102,15 +111,45 @@ impl PlanarSolver {
     /// (in [`PlanarData::qacc`]), or why MuJoCo must compute it.
     #[inline(always)]
     pub fn forward(&mut self, qpos: &[f64], qvel: &[f64], ctrl: &[f64]) -> Substep {
+        self.forward_with(qpos, qvel, ctrl, None)
+    }
+
+    /// [`Self::forward`], with wall contacts found by `narrow` and solved here (without it, a
+    /// substep that may touch a wall goes to MuJoCo).
+    #[inline(always)]
+    pub(crate) fn forward_with(
+        &mut self,
+        qpos: &[f64],
+        qvel: &[f64],
+        ctrl: &[f64],
+        narrow: Option<&mut dyn Narrowphase>,
+    ) -> Substep {
         let (model, data) = (&*self.model, &mut self.data);
         if !in_range(qpos) || !in_range(qvel) {
             return Substep::Handoff(Handoff::OutOfRange);
         }
         data.kinematics(model, qpos);
+        self.contacts.clear();
         if !model.capsules.is_empty() && walls::may_touch(model, data) {
-            return Substep::Handoff(Handoff::Contact);
+            let Some(narrow) = narrow.filter(|_| model.contacts_native && self.native_limits) else {
+                return Substep::Handoff(Handoff::Contact);
+            };
+            narrow.place(qpos);
+            for &(c, p) in &model.pair_order {
+                if walls::pair_may_touch(model, data, c, p) {
+                    let capsule = &model.capsules[c];
+                    let start = self.contacts.len();
+                    narrow.capsule_box(capsule, &capsule.pairs[p], &mut self.contacts);
+                    for contact in &mut self.contacts[start..] {
+                        (contact.capsule, contact.pair) = (c, p);
+                    }
+                }
+            }
         }
         limits::rows(model, qpos, qvel, &mut self.rows);
+        if !self.contacts.is_empty() {
+            return self.contact_substep(qpos, qvel, ctrl);
+        }
         if !self.rows.is_empty() && !self.native_limits {
             return Substep::Handoff(Handoff::Limit);
         }
@@ -155,16 +194,9 @@ impl PlanarSolver {
                     data.smooth_force(model, qpos, qvel, ctrl);
                     data.smooth_acceleration(model);
                 }
-                newton::solve(
-                    model.nv,
-                    &data.mass,
-                    &data.qfrc_smooth,
-                    &data.qacc_smooth,
-                    &self.rows,
-                    &model.newton,
-                    &mut qacc,
-                    &mut self.qfrc_constraint,
-                );
+                self.replay.clear();
+                self.replay.extend(self.rows.iter().map(newton::Row::from));
+                replay(model, data, &self.replay, &mut qacc, &mut self.qfrc_constraint);
                 (Substep::LimitIterated, qacc)
             } else {
                 return Substep::Handoff(Handoff::Limit);
@@ -175,6 +207,33 @@ impl PlanarSolver {
         }
         self.data.qacc = qacc;
         kind
+    }
+
+    /// The acceleration with wall contacts (and any limits): MuJoCo's Newton iterations on the
+    /// limit rows and the contact cones' edges, from the smooth acceleration.
+    #[inline(always)]
+    fn contact_substep(&mut self, qpos: &[f64], qvel: &[f64], ctrl: &[f64]) -> Substep {
+        let (model, data) = (&*self.model, &mut self.data);
+        if !model.newton.replayable {
+            return Substep::Handoff(Handoff::Contact);
+        }
+        data.crb(model);
+        data.rne(model, qvel);
+        data.smooth_force(model, qpos, qvel, ctrl);
+        data.smooth_acceleration(model);
+        self.replay.clear();
+        self.replay.extend(self.rows.iter().map(newton::Row::from));
+        contacts::rows(model, data, qvel, &self.contacts, &mut self.replay);
+        if self.replay.len() > newton::MAX_ROWS {
+            return Substep::Handoff(Handoff::Contact);
+        }
+        let mut qacc = [0.0; MAX_DOF];
+        replay(model, data, &self.replay, &mut qacc, &mut self.qfrc_constraint);
+        if !in_range(&qacc[..model.nv]) {
+            return Substep::Handoff(Handoff::OutOfRange);
+        }
+        self.data.qacc = qacc;
+        Substep::Contact
     }
 
     /// The position and velocity stages with the bias and the fluid force kept apart
@@ -190,28 +249,51 @@ impl PlanarSolver {
     /// One substep of MuJoCo's semi-implicit Euler (`mj_Euler`): `q̇ += h q̈`, then `q += h q̇`,
     /// with damping taken implicitly, `(M + h·diag(b)) q̈ = τ`, where the model has it. On a
     /// [`Substep::Handoff`] the state is left as it was.
-    #[allow(unsafe_code)]
     pub fn substep(&mut self, qpos: &mut [f64], qvel: &mut [f64], ctrl: &[f64]) -> Substep {
+        self.substep_with(qpos, qvel, ctrl, None)
+    }
+
+    /// [`Self::substep`], with wall contacts found by `narrow` and solved here.
+    #[allow(unsafe_code)]
+    pub(crate) fn substep_with(
+        &mut self,
+        qpos: &mut [f64],
+        qvel: &mut [f64],
+        ctrl: &[f64],
+        narrow: Option<&mut dyn Narrowphase>,
+    ) -> Substep {
         #[cfg(target_arch = "x86_64")]
         if self.avx2 {
             // SAFETY: `avx2` is only true when the CPU reports AVX2.
-            return unsafe { self.substep_avx2(qpos, qvel, ctrl) };
+            return unsafe { self.substep_avx2(qpos, qvel, ctrl, narrow) };
         }
-        self.substep_portable(qpos, qvel, ctrl)
+        self.substep_portable(qpos, qvel, ctrl, narrow)
     }
 
     /// [`Self::substep`] compiled with AVX2: the same operations in the same order, with
     /// three-operand instructions.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn substep_avx2(&mut self, qpos: &mut [f64], qvel: &mut [f64], ctrl: &[f64]) -> Substep {
-        self.substep_portable(qpos, qvel, ctrl)
+    fn substep_avx2(
+        &mut self,
+        qpos: &mut [f64],
+        qvel: &mut [f64],
+        ctrl: &[f64],
+        narrow: Option<&mut dyn Narrowphase>,
+    ) -> Substep {
+        self.substep_portable(qpos, qvel, ctrl, narrow)
     }
 
     /// The body of [`Self::substep`], inlined into each of its compilations.
     #[inline(always)]
-    fn substep_portable(&mut self, qpos: &mut [f64], qvel: &mut [f64], ctrl: &[f64]) -> Substep {
-        let kind = self.forward(qpos, qvel, ctrl);
+    fn substep_portable(
+        &mut self,
+        qpos: &mut [f64],
+        qvel: &mut [f64],
+        ctrl: &[f64],
+        narrow: Option<&mut dyn Narrowphase>,
+    ) -> Substep {
+        let kind = self.forward_with(qpos, qvel, ctrl, narrow);
         if let Substep::Handoff(_) = kind {
             return kind;
         }
@@ -242,6 +324,28 @@ impl PlanarSolver {
         }
         kind
     }
+}
+
+/// MuJoCo's Newton iterations on `rows` from the smooth acceleration, with the mass matrix and
+/// smooth force of `data` (after `crb` and `smooth_acceleration`).
+#[inline(always)]
+fn replay(
+    model: &PlanarModel,
+    data: &PlanarData,
+    rows: &[newton::Row],
+    qacc: &mut [f64; MAX_DOF],
+    qfrc_constraint: &mut [f64; MAX_DOF],
+) {
+    newton::solve(
+        model.nv,
+        &data.mass,
+        &data.qfrc_smooth,
+        &data.qacc_smooth,
+        rows,
+        &model.newton,
+        qacc,
+        qfrc_constraint,
+    );
 }
 
 /// Columns of `M⁻¹` from the factors the last forward pass left: the articulated-body

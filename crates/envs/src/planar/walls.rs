@@ -3,11 +3,12 @@
 //! MuJoCo creates a contact for a pair only when the two geoms are closer than the pair's
 //! margin. A capsule is its axis segment swollen by its radius, so if the segment misses the box
 //! grown by `radius + margin + SAFETY` along each of its axes (a superset of the box's
-//! neighbourhood of that radius), no contact can exist and the substep is smooth. Otherwise the
-//! substep goes to MuJoCo, which finds the contacts and solves them.
+//! neighbourhood of that radius), no contact can exist and the substep is smooth. Otherwise
+//! MuJoCo's narrowphase looks at the pairs that pass ([`pair_may_touch`]) and the contacts it
+//! finds are solved here (`contacts.rs`); without a narrowphase the substep goes to MuJoCo.
 
 use super::dynamics::PlanarData;
-use super::model::PlanarModel;
+use super::model::{PlanarModel, WallCapsule, WallPair};
 
 /// Extra clearance (length units) on top of the margin, far above rounding.
 const SAFETY: f64 = 1e-6;
@@ -18,7 +19,30 @@ const SAFETY: f64 = 1e-6;
 /// boxes' world-aligned bounds first, the slab test for those it may reach.
 #[inline(always)]
 pub(crate) fn may_touch(model: &PlanarModel, data: &PlanarData) -> bool {
-    for capsule in &model.capsules {
+    model.capsules.iter().any(|capsule| {
+        let axis = Placed::new(capsule, model, data);
+        capsule.pairs.iter().any(|pair| axis.may_touch(capsule, pair, model))
+    })
+}
+
+/// True when the capsule `c` may touch the box of its pair `p` at the state of `data`: the
+/// test of [`may_touch`] for one pair.
+#[inline(always)]
+pub(crate) fn pair_may_touch(model: &PlanarModel, data: &PlanarData, c: usize, p: usize) -> bool {
+    let capsule = &model.capsules[c];
+    Placed::new(capsule, model, data).may_touch(capsule, &capsule.pairs[p], model)
+}
+
+/// A capsule's axis segment in the world, with its world-aligned bounds.
+struct Placed {
+    ends: [[f64; 3]; 2],
+    low: [f64; 2],
+    high: [f64; 2],
+}
+
+impl Placed {
+    #[inline(always)]
+    fn new(capsule: &WallCapsule, model: &PlanarModel, data: &PlanarData) -> Self {
         let b = capsule.body;
         let (o, [c, s]) = (data.origin[b], data.rot[b]);
         let z = model.bodies[b].z;
@@ -29,33 +53,33 @@ pub(crate) fn may_touch(model: &PlanarModel, data: &PlanarData) -> bool {
         let hl = capsule.half_length;
         let p0 = [center[0] - hl * axis[0], center[1] - hl * axis[1], center[2] - hl * axis[2]];
         let p1 = [center[0] + hl * axis[0], center[1] + hl * axis[1], center[2] + hl * axis[2]];
-        let (low, high) = ([p0[0].min(p1[0]), p0[1].min(p1[1])], [p0[0].max(p1[0]), p0[1].max(p1[1])]);
-        for pair in &capsule.pairs {
-            let grow = capsule.radius + pair.margin + SAFETY;
-            let wall = &model.boxes[pair.wall];
-            if high[0] + grow < wall.aabb[0]
-                || low[0] - grow > wall.aabb[2]
-                || high[1] + grow < wall.aabb[1]
-                || low[1] - grow > wall.aabb[3]
-            {
-                continue;
-            }
-            let local = |p: [f64; 3]| {
-                let d = [p[0] - wall.center[0], p[1] - wall.center[1], p[2] - wall.center[2]];
-                let r = &wall.rot;
-                [
-                    r[0] * d[0] + r[3] * d[1] + r[6] * d[2],
-                    r[1] * d[0] + r[4] * d[1] + r[7] * d[2],
-                    r[2] * d[0] + r[5] * d[1] + r[8] * d[2],
-                ]
-            };
-            let (a, e) = (local(p0), local(p1));
-            if segment_hits_box(a, e, [wall.half[0] + grow, wall.half[1] + grow, wall.half[2] + grow]) {
-                return true;
-            }
-        }
+        Placed { ends: [p0, p1], low: [p0[0].min(p1[0]), p0[1].min(p1[1])], high: [p0[0].max(p1[0]), p0[1].max(p1[1])] }
     }
-    false
+
+    /// The bounds first, then the slab test against the box grown by radius and margin.
+    #[inline(always)]
+    fn may_touch(&self, capsule: &WallCapsule, pair: &WallPair, model: &PlanarModel) -> bool {
+        let grow = capsule.radius + pair.margin + SAFETY;
+        let wall = &model.boxes[pair.wall];
+        if self.high[0] + grow < wall.aabb[0]
+            || self.low[0] - grow > wall.aabb[2]
+            || self.high[1] + grow < wall.aabb[1]
+            || self.low[1] - grow > wall.aabb[3]
+        {
+            return false;
+        }
+        let local = |p: [f64; 3]| {
+            let d = [p[0] - wall.center[0], p[1] - wall.center[1], p[2] - wall.center[2]];
+            let r = &wall.rot;
+            [
+                r[0] * d[0] + r[3] * d[1] + r[6] * d[2],
+                r[1] * d[0] + r[4] * d[1] + r[7] * d[2],
+                r[2] * d[0] + r[5] * d[1] + r[8] * d[2],
+            ]
+        };
+        let [p0, p1] = self.ends;
+        segment_hits_box(local(p0), local(p1), [wall.half[0] + grow, wall.half[1] + grow, wall.half[2] + grow])
+    }
 }
 
 /// Slab test: does the segment `a → e` meet the box `|x_k| ≤ half_k`?
