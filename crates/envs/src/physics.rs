@@ -63,7 +63,7 @@ pub struct SubstepCounts {
     pub limit_iterated: u64,
     /// Planar, with wall contacts (MuJoCo's narrowphase).
     pub contact_planar: u64,
-    /// MuJoCo: a wall within reach.
+    /// MuJoCo: a wall within reach, its contacts not solved natively (see `Handoff::Contact`).
     pub contact: u64,
     /// MuJoCo: a joint limit not solved natively.
     pub limit_handoff: u64,

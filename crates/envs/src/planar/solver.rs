@@ -35,7 +35,9 @@ pub enum Substep {
 /// Why a substep goes to MuJoCo.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Handoff {
-    /// A robot geom is within reach of a wall (a contact may exist).
+    /// A robot geom is within reach of a wall and its contacts are not solved here: no
+    /// narrowphase was given, the model's cones or solver are ones `contacts.rs` does not
+    /// build, native limits are off, or there are more rows than the replay takes.
     Contact,
     /// A joint-limit row exists and is not solved here: the model's solver settings are ones
     /// where MuJoCo may stop short of the optimum (see [`PlanarModel`]'s `limits_native`),
