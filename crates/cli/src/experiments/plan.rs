@@ -364,8 +364,8 @@ impl Throughput {
     /// Robot steps per second of one thread sampling `config`'s hierarchy over the trained
     /// skills in `skills`, skill networks included: one path's worth of robot steps from the
     /// start, a uniformly random skill every switch. Random actions barely move a robot, while
-    /// trained skills swim into walls, and a substep with a wall contact runs on MuJoCo, many
-    /// times slower than a free one (cached per task setting, whichever skills come first).
+    /// trained skills swim into walls, and a substep with a wall contact costs several free ones
+    /// (cached per task setting, whichever skills come first).
     pub fn hierarchy(&mut self, config: &ExperimentConfig, skills: &Path) -> anyhow::Result<f64> {
         let key = format!("hierarchy {}", Self::key(config));
         if let Some(r) = self.cache.get(&key) {

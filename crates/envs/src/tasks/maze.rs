@@ -29,8 +29,8 @@ pub const WALL_HEIGHT: f64 = 0.5;
 pub struct MazeConfig {
     /// Which robot.
     pub robot: Robot,
-    /// Which engine steps it (default: planar for the Swimmer and Snake, MuJoCo for the Ant;
-    /// wall contacts always run on MuJoCo).
+    /// Which engine steps it (default: planar for the Swimmer and Snake, with MuJoCo's
+    /// narrowphase for the wall contacts; MuJoCo for the Ant).
     pub physics: Physics,
     /// Which maze.
     pub maze: MazeId,
