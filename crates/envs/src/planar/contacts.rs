@@ -11,7 +11,8 @@
 //!   Jacobian of the contact point on the capsule's body (the box is the world's);
 //! * the cone's four edges, in MuJoCo's order: `n·Jc + μ₁ t₁·Jc`, `n·Jc − μ₁ t₁·Jc`,
 //!   `n·Jc + μ₂ t₂·Jc`, `n·Jc − μ₂ t₂·Jc`, each one-sided like a joint limit, with the contact's
-//!   distance as `pos` and `includemargin` as margin;
+//!   distance as `pos` and `includemargin` (the pair's margin) as margin; a contact at or beyond
+//!   it makes no rows;
 //! * for every edge `R = 2 μ₁² R₀` with `R₀ = max(mjMINVAL, (1 − imp)/imp · (1 + μ₁²) w)`, `w`
 //!   the body's translational `body_invweight0` (the world adds 0) and `imp` from `solimp`
 //!   (with `impratio` 1, the only value accepted), and `aref = −B·(J q̇) − K·imp·(pos − margin)`
@@ -91,6 +92,10 @@ pub(crate) fn rows(model: &PlanarModel, data: &PlanarData, qvel: &[f64], contact
     for c in contacts {
         let capsule = &model.capsules[c.capsule];
         let pair = &capsule.pairs[c.pair];
+        if c.dist >= pair.include_margin {
+            // MuJoCo keeps it in its list, excluded: no rows.
+            continue;
+        }
         let jp = point_jacobian(model, data, capsule.body, c.pos);
         let [n, t1, t2] = frame(c.normal);
         // `v·Jc` for a frame row `v`: `Jc = −J_p`, whose z row is 0.

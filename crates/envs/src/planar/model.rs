@@ -27,6 +27,8 @@ pub(crate) const MJ_MINVAL: f64 = 1e-15;
 /// `mjMINIMP` / `mjMAXIMP`: the clamp of solver impedances.
 const MJ_MINIMP: f64 = 0.0001;
 const MJ_MAXIMP: f64 = 0.9999;
+/// MuJoCo's `mjMINMU`: the least friction coefficient a contact gets.
+const MJ_MINMU: f64 = 1e-5;
 
 /// Why a model cannot be stepped by the planar solver (the part of MuJoCo it lacks).
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
@@ -150,13 +152,15 @@ pub(crate) struct WallCapsule {
 pub(crate) struct WallPair {
     /// Index into [`PlanarModel::boxes`].
     pub wall: usize,
-    /// The distance below which MuJoCo may create the contact (`pair_margin`).
+    /// The distance below which MuJoCo's narrowphase reports a contact (`pair_margin +
+    /// pair_gap`; MuJoCo's margin argument).
     pub margin: f64,
     /// MuJoCo's pair index and the box's geom.
     pub pair: usize,
     pub box_geom: usize,
-    /// `margin − gap` (the contact's `includemargin`), the two tangential friction
-    /// coefficients, and the solver parameters with `getsolparam`'s clamps.
+    /// `pair_margin` (the contact's `includemargin`: a contact at or beyond it makes no rows),
+    /// the two tangential friction coefficients (at least `mjMINMU`), and the solver parameters
+    /// with `getsolparam`'s clamps.
     pub include_margin: f64,
     pub friction: [f64; 2],
     pub solref: [f64; 2],
@@ -684,11 +688,11 @@ fn wall_pairs(model: &MjModel) -> Result<(Vec<WallCapsule>, Vec<(usize, usize)>,
         order.push((c, capsules[c].pairs.len()));
         capsules[c].pairs.push(WallPair {
             wall: box_index[wall],
-            margin: model.pair_margin()[p],
+            margin: model.pair_margin()[p] + model.pair_gap()[p],
             pair: p,
             box_geom: wall,
-            include_margin: model.pair_margin()[p] - model.pair_gap()[p],
-            friction: [friction[0], friction[1]],
+            include_margin: model.pair_margin()[p],
+            friction: [MJ_MINMU.max(friction[0]), MJ_MINMU.max(friction[1])],
             solref,
             solimp,
         });
