@@ -56,6 +56,8 @@ pub struct PlanarSolver {
     /// The rows of a Newton replay (limits, then contact-cone edges).
     replay: Vec<newton::Row>,
     contacts: Vec<Contact>,
+    /// Which declared pairs may touch (by MuJoCo's pair index), on a substep near a wall.
+    reach: Vec<bool>,
     scratch: LimitScratch,
     qfrc_constraint: [f64; MAX_DOF],
     native_limits: bool,
@@ -74,6 +76,7 @@ impl PlanarSolver {
             rows: Vec::new(),
             replay: Vec::new(),
             contacts: Vec::new(),
+            reach: Vec::new(),
             scratch: LimitScratch::default(),
             qfrc_constraint: [0.0; MAX_DOF],
             native_limits,
@@ -137,9 +140,10 @@ impl PlanarSolver {
                 return Substep::Handoff(Handoff::Contact);
             };
             narrow.place(qpos);
+            walls::pairs_in_reach(model, data, &mut self.reach);
             for &(c, p) in &model.pair_order {
-                if walls::pair_may_touch(model, data, c, p) {
-                    let capsule = &model.capsules[c];
+                let capsule = &model.capsules[c];
+                if self.reach[capsule.pairs[p].pair] {
                     let start = self.contacts.len();
                     narrow.capsule_box(capsule, &capsule.pairs[p], &mut self.contacts);
                     for contact in &mut self.contacts[start..] {

@@ -4,7 +4,7 @@
 //! margin. A capsule is its axis segment swollen by its radius, so if the segment misses the box
 //! grown by `radius + margin + SAFETY` along each of its axes (a superset of the box's
 //! neighbourhood of that radius), no contact can exist and the substep is smooth. Otherwise
-//! MuJoCo's narrowphase looks at the pairs that pass ([`pair_may_touch`]) and the contacts it
+//! MuJoCo's narrowphase looks at the pairs that pass ([`pairs_in_reach`]) and the contacts it
 //! finds are solved here (`contacts.rs`); without a narrowphase the substep goes to MuJoCo.
 
 use super::dynamics::PlanarData;
@@ -25,12 +25,18 @@ pub(crate) fn may_touch(model: &PlanarModel, data: &PlanarData) -> bool {
     })
 }
 
-/// True when the capsule `c` may touch the box of its pair `p` at the state of `data`: the
-/// test of [`may_touch`] for one pair.
+/// The test of [`may_touch`] for every declared pair, each capsule placed once: `reach[k]`
+/// for MuJoCo's pair `k`.
 #[inline(always)]
-pub(crate) fn pair_may_touch(model: &PlanarModel, data: &PlanarData, c: usize, p: usize) -> bool {
-    let capsule = &model.capsules[c];
-    Placed::new(capsule, model, data).may_touch(capsule, &capsule.pairs[p], model)
+pub(crate) fn pairs_in_reach(model: &PlanarModel, data: &PlanarData, reach: &mut Vec<bool>) {
+    reach.clear();
+    reach.resize(model.pair_order.len(), false);
+    for capsule in &model.capsules {
+        let axis = Placed::new(capsule, model, data);
+        for pair in &capsule.pairs {
+            reach[pair.pair] = axis.may_touch(capsule, pair, model);
+        }
+    }
 }
 
 /// A capsule's axis segment in the world, with its world-aligned bounds.
