@@ -241,7 +241,7 @@ impl<E: Env> Env for HierarchicalEnv<E> {
         let (mut reward, mut done, mut com, mut cost) = (0.0, false, self.inner.com(), 0);
         while cost < self.switch_time && !done {
             self.skills.act(k, &self.obs[..d], &mut self.rng, &mut self.scratch, &mut self.action);
-            let s = self.inner.step(&self.action, &mut self.next);
+            let s = self.inner.step_unsensed(&self.action, &mut self.next);
             std::mem::swap(&mut self.obs, &mut self.next);
             reward += s.reward;
             done = s.done;
@@ -254,6 +254,7 @@ impl<E: Env> Env for HierarchicalEnv<E> {
                 a.extend_from_slice(&self.action);
             }
         }
+        self.inner.sense(&mut self.obs);
         obs.copy_from_slice(&self.obs);
         self.last_cost = cost;
         Step { reward, done, com }

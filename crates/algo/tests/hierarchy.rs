@@ -1,5 +1,5 @@
 //! The hierarchy wrapper on a tiny counting environment: chunking, reward sums, early
-//! termination inside a chunk, which skill runs, the checks on skill sets, and a manager
+//! termination inside a chunk, sensing once per chunk, which skill runs, the checks on skill sets, and a manager
 //! trained by TRPO over it.
 
 use std::sync::Arc;
@@ -95,6 +95,54 @@ fn an_episode_ending_inside_a_chunk_ends_the_manager_episode() {
     // Robot steps 6 and 7, then done: reward 13, cost 2.
     let s = h.step(&[1.0, 0.0], &mut obs);
     assert_eq!((s.reward, s.done, h.last_step_cost()), (13.0, true, 2));
+}
+
+/// [`Counter`] with a sensor (`obs[2] = 10·t`) that [`Env::step_unsensed`] leaves out (it
+/// writes NaN there) and [`Env::sense`] writes.
+struct Sensing(Counter);
+
+impl Env for Sensing {
+    fn obs_dim(&self) -> usize {
+        3
+    }
+    fn action_dim(&self) -> usize {
+        1
+    }
+    fn reset(&mut self, rng: &mut Rng, obs: &mut [f64]) {
+        self.0.reset(rng, obs);
+        self.sense(obs);
+    }
+    fn step(&mut self, a: &[f64], obs: &mut [f64]) -> Step {
+        let s = self.step_unsensed(a, obs);
+        self.sense(obs);
+        s
+    }
+    fn step_unsensed(&mut self, a: &[f64], obs: &mut [f64]) -> Step {
+        let s = self.0.step(a, obs);
+        obs[2] = f64::NAN;
+        s
+    }
+    fn sense(&self, obs: &mut [f64]) {
+        obs[2] = 10.0 * self.0.t as f64;
+    }
+    fn com(&self) -> [f64; 2] {
+        self.0.com()
+    }
+}
+
+#[test]
+fn the_manager_observes_the_sensors_after_each_chunk() {
+    let mut h =
+        HierarchicalEnv::new(Sensing(Counter { t: 0, done_at: 8, x: 0.0, last_action: 0.0 }), 2, two_skills(), 5)
+            .unwrap();
+    let mut obs = [0.0; 3];
+    h.reset(&mut Rng::new(1), &mut obs);
+    assert_eq!(obs[2], 0.0);
+    h.step(&[0.0, 1.0], &mut obs);
+    assert_eq!((obs[0], obs[2]), (5.0, 50.0), "sensed after a whole chunk: {obs:?}");
+    // The episode ends inside the next chunk, after robot step 8: sensed there.
+    assert!(h.step(&[1.0, 0.0], &mut obs).done);
+    assert_eq!((obs[0], obs[2]), (8.0, 80.0), "sensed after an early end: {obs:?}");
 }
 
 #[test]

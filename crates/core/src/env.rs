@@ -28,6 +28,19 @@ pub trait Env: Send {
     fn reset(&mut self, rng: &mut Rng, obs: &mut [f64]);
     /// Applies `action` (policy space, not yet scaled or clipped) and writes the next observation.
     fn step(&mut self, action: &[f64], obs: &mut [f64]) -> Step;
+    /// Like [`Env::step`], but the task's sensor readings (whatever the observation holds after
+    /// the robot's own part) may be left as they were; [`Env::sense`] writes them. A hierarchy's
+    /// skills read only the robot's part, so it steps this way and senses once per decision.
+    /// `step_unsensed` then `sense` writes what `step` writes. Default: `step`.
+    fn step_unsensed(&mut self, action: &[f64], obs: &mut [f64]) -> Step {
+        self.step(action, obs)
+    }
+    /// Writes the sensor readings of the current state into `obs` (the rest is left alone):
+    /// what [`Env::step_unsensed`] left out. Default: nothing, as the default
+    /// `step_unsensed` leaves nothing out.
+    fn sense(&self, obs: &mut [f64]) {
+        let _ = obs;
+    }
     /// Centre of mass (x, y) of the robot in the current state.
     fn com(&self) -> [f64; 2];
     /// Robot (low-level) steps the last [`Env::step`] took: 1 for plain tasks, up to the switch

@@ -108,6 +108,12 @@ impl Env for TaskEnv {
     fn step(&mut self, action: &[f64], obs: &mut [f64]) -> Step {
         dispatch!(self, e => e.step(action, obs))
     }
+    fn step_unsensed(&mut self, action: &[f64], obs: &mut [f64]) -> Step {
+        dispatch!(self, e => e.step_unsensed(action, obs))
+    }
+    fn sense(&self, obs: &mut [f64]) {
+        dispatch!(self, e => e.sense(obs))
+    }
     fn com(&self) -> [f64; 2] {
         dispatch!(self, e => e.com())
     }

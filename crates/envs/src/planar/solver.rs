@@ -58,6 +58,8 @@ pub struct PlanarSolver {
     contacts: Vec<Contact>,
     /// Which declared pairs may touch (by MuJoCo's pair index), on a substep near a wall.
     reach: Vec<bool>,
+    /// [`walls::reach`] of the model's capsules.
+    wall_reach: f64,
     scratch: LimitScratch,
     qfrc_constraint: [f64; MAX_DOF],
     native_limits: bool,
@@ -70,6 +72,7 @@ impl PlanarSolver {
     pub fn new(model: Arc<PlanarModel>) -> Self {
         let data = PlanarData::new(&model);
         let native_limits = model.limits_native;
+        let wall_reach = walls::reach(&model.capsules);
         PlanarSolver {
             model,
             data,
@@ -77,6 +80,7 @@ impl PlanarSolver {
             replay: Vec::new(),
             contacts: Vec::new(),
             reach: Vec::new(),
+            wall_reach,
             scratch: LimitScratch::default(),
             qfrc_constraint: [0.0; MAX_DOF],
             native_limits,
@@ -135,7 +139,7 @@ impl PlanarSolver {
         }
         data.kinematics(model, qpos);
         self.contacts.clear();
-        if !model.capsules.is_empty() && walls::may_touch(model, data) {
+        if !model.capsules.is_empty() && walls::may_touch(model, data, self.wall_reach) {
             let Some(narrow) = narrow.filter(|_| model.contacts_native && self.native_limits) else {
                 return Substep::Handoff(Handoff::Contact);
             };

@@ -13,16 +13,42 @@ use super::model::{PlanarModel, WallCapsule, WallPair};
 /// Extra clearance (length units) on top of the margin, far above rounding.
 const SAFETY: f64 = 1e-6;
 
+/// The largest growth any pair's test gives a capsule: `radius + margin + SAFETY`, the same sum
+/// [`Placed::may_touch`] takes (so no pair's is above it).
+pub(crate) fn reach(capsules: &[WallCapsule]) -> f64 {
+    let grows = capsules.iter().flat_map(|c| c.pairs.iter().map(move |p| c.radius + p.margin + SAFETY));
+    grows.fold(0.0, f64::max)
+}
+
 /// True when some declared pair may be in contact at the state of `data` (after kinematics).
 ///
-/// Each capsule's axis segment is placed once, then held against each of its boxes: the
-/// boxes' world-aligned bounds first, the slab test for those it may reach.
+/// First the bounds of all the capsules' axis segments together, grown by `reach` (from
+/// [`reach`]),
+/// against every box's bounds: away from the walls (most substeps) that settles it. Each pair's
+/// bounds test is implied by this one (a capsule's bounds lie inside the union and its growth is
+/// at most the reach, and rounding is monotone), so the answer is the per-pair one: near a wall,
+/// each capsule's segment is held against each of its boxes, the bounds first, the slab test for
+/// those it may reach.
 #[inline(always)]
-pub(crate) fn may_touch(model: &PlanarModel, data: &PlanarData) -> bool {
-    model.capsules.iter().any(|capsule| {
+pub(crate) fn may_touch(model: &PlanarModel, data: &PlanarData, reach: f64) -> bool {
+    let (mut low, mut high) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for capsule in &model.capsules {
         let axis = Placed::new(capsule, model, data);
-        capsule.pairs.iter().any(|pair| axis.may_touch(capsule, pair, model))
-    })
+        low = [low[0].min(axis.low[0]), low[1].min(axis.low[1])];
+        high = [high[0].max(axis.high[0]), high[1].max(axis.high[1])];
+    }
+    let g = reach;
+    let near_some_box = model.boxes.iter().fold(false, |near, wall| {
+        near | !((high[0] + g < wall.aabb[0])
+            | (low[0] - g > wall.aabb[2])
+            | (high[1] + g < wall.aabb[1])
+            | (low[1] - g > wall.aabb[3]))
+    });
+    near_some_box
+        && model.capsules.iter().any(|capsule| {
+            let axis = Placed::new(capsule, model, data);
+            capsule.pairs.iter().any(|pair| axis.may_touch(capsule, pair, model))
+        })
 }
 
 /// The test of [`may_touch`] for every declared pair, each capsule placed once: `reach[k]`
@@ -115,7 +141,36 @@ fn segment_hits_box(a: [f64; 3], e: [f64; 3], half: [f64; 3]) -> bool {
 
 #[cfg(test)]
 mod tests {
-    use super::segment_hits_box;
+    use super::{may_touch, pairs_in_reach, reach, segment_hits_box};
+    use crate::planar::{PlanarData, PlanarModel};
+    use crate::{MazeConfig, MazeId, Robot, TaskConfig};
+    use snn4hrl_core::Rng;
+
+    #[test]
+    fn the_robot_wide_bounds_decide_as_the_pairs_do() {
+        // Poses all over each maze: near walls, grazing them, inside them and in the open. The
+        // answer with the robot-wide bounds first must be the pair-by-pair one.
+        for robot in [Robot::Swimmer, Robot::Snake] {
+            for maze in [MazeId::Maze0, MazeId::Maze3] {
+                let config = MazeConfig::paper(robot, maze);
+                let planar = PlanarModel::from_mujoco(&TaskConfig::Maze(config).model().unwrap()).unwrap();
+                let (mut data, mut pairs, g) = (PlanarData::new(&planar), Vec::new(), reach(&planar.capsules));
+                let (mut near, mut far) = (0, 0);
+                let mut rng = Rng::new(9);
+                let spread = 3.0 * config.cell_size;
+                for _ in 0..4000 {
+                    let mut qpos = vec![rng.uniform_range(-spread, spread), rng.uniform_range(-spread, spread)];
+                    qpos.extend((2..planar.nv()).map(|_| rng.uniform_range(-3.2, 3.2)));
+                    data.kinematics(&planar, &qpos);
+                    pairs_in_reach(&planar, &data, &mut pairs);
+                    let by_pairs = pairs.iter().any(|&p| p);
+                    assert_eq!(may_touch(&planar, &data, g), by_pairs, "{robot:?} {maze:?} at {qpos:?}");
+                    (near, far) = if by_pairs { (near + 1, far) } else { (near, far + 1) };
+                }
+                assert!(near > 400 && far > 400, "{robot:?} {maze:?}: {near} near a wall, {far} not");
+            }
+        }
+    }
 
     #[test]
     fn the_slab_test_knows_near_misses() {

@@ -167,9 +167,20 @@ impl GatherEnv {
 
     /// Writes the observation of the current state.
     pub fn observe(&self, obs: &mut [f64]) {
+        self.observe_robot(obs);
+        self.write_readings(obs);
+    }
+
+    /// Writes the robot's part of the observation.
+    fn observe_robot(&self, obs: &mut [f64]) {
+        let d = self.config.robot.obs_dim(ObservationKind::Ego);
+        self.config.robot.observe(&self.sim, ObservationKind::Ego, &mut obs[..d]);
+    }
+
+    /// Writes the apple and bomb readings (the observation after the robot's part).
+    fn write_readings(&self, obs: &mut [f64]) {
         let d = self.config.robot.obs_dim(ObservationKind::Ego);
         let n = self.config.n_bins;
-        self.config.robot.observe(&self.sim, ObservationKind::Ego, &mut obs[..d]);
         let c = self.sim.com();
         let ori = self.config.robot.heading(&self.sim);
         let (a, b) = obs[d..d + 2 * n].split_at_mut(n);
@@ -197,6 +208,12 @@ impl Env for GatherEnv {
     }
 
     fn step(&mut self, action: &[f64], obs: &mut [f64]) -> Step {
+        let step = self.step_unsensed(action, obs);
+        self.write_readings(obs);
+        step
+    }
+
+    fn step_unsensed(&mut self, action: &[f64], obs: &mut [f64]) -> Step {
         self.sim.act(action);
         let com = self.com();
         let r2 = self.config.catch_range * self.config.catch_range;
@@ -212,7 +229,7 @@ impl Env for GatherEnv {
             reward += self.config.coef_inner_rew
                 * self.config.robot.pretrain_reward(&self.sim, action, self.config.ctrl_cost_coef);
         }
-        self.observe(obs);
+        self.observe_robot(obs);
         if self.config.robot.has_fallen(&self.sim) {
             // SPEC §6.2: a fall costs 10 and ends the episode.
             return Step { reward: reward - 10.0, done: true, com };
@@ -223,6 +240,10 @@ impl Env for GatherEnv {
     fn com(&self) -> [f64; 2] {
         let c = self.sim.com();
         [c[0], c[1]]
+    }
+
+    fn sense(&self, obs: &mut [f64]) {
+        self.write_readings(obs);
     }
 
     fn caught(&self) -> [usize; 2] {

@@ -143,9 +143,20 @@ impl MazeEnv {
 
     /// Writes the observation of the current state.
     pub fn observe(&self, obs: &mut [f64]) {
+        self.observe_robot(obs);
+        self.write_readings(obs);
+    }
+
+    /// Writes the robot's part of the observation (its first [`MazeEnv::robot_obs_dim`]).
+    fn observe_robot(&self, obs: &mut [f64]) {
+        let d = self.robot_obs_dim();
+        self.config.robot.observe(&self.sim, ObservationKind::Ego, &mut obs[..d]);
+    }
+
+    /// Writes the wall and goal readings (the observation after the robot's part).
+    fn write_readings(&self, obs: &mut [f64]) {
         let d = self.robot_obs_dim();
         let n = self.config.n_rays;
-        self.config.robot.observe(&self.sim, ObservationKind::Ego, &mut obs[..d]);
         let c = self.sim.com();
         let (walls, goals) = obs[d..d + 2 * n].split_at_mut(n);
         let ori = self.config.robot.heading(&self.sim);
@@ -177,8 +188,14 @@ impl Env for MazeEnv {
     }
 
     fn step(&mut self, action: &[f64], obs: &mut [f64]) -> Step {
+        let step = self.step_unsensed(action, obs);
+        self.write_readings(obs);
+        step
+    }
+
+    fn step_unsensed(&mut self, action: &[f64], obs: &mut [f64]) -> Step {
         self.sim.act(action);
-        self.observe(obs);
+        self.observe_robot(obs);
         let com = self.com();
         if self.layout.at_goal(com) {
             return Step { reward: self.config.goal_reward, done: true, com };
@@ -190,6 +207,10 @@ impl Env for MazeEnv {
             0.0
         };
         Step { reward: inner, done: self.config.robot.has_fallen(&self.sim), com }
+    }
+
+    fn sense(&self, obs: &mut [f64]) {
+        self.write_readings(obs);
     }
 
     fn com(&self) -> [f64; 2] {

@@ -17,7 +17,11 @@ use crate::tasks::maze_layout::Rect;
 /// Distance along the ray from `p` in direction `(cos θ, sin θ)` to `rect`, if it is hit.
 /// A ray starting inside the rectangle hits it at distance 0.
 pub fn ray_rect_distance(p: [f64; 2], theta: f64, rect: &Rect) -> Option<f64> {
-    let dir = [theta.cos(), theta.sin()];
+    ray_rect_distance_along(p, [theta.cos(), theta.sin()], rect)
+}
+
+/// [`ray_rect_distance`] with the ray's direction `(cos θ, sin θ)` already taken.
+fn ray_rect_distance_along(p: [f64; 2], dir: [f64; 2], rect: &Rect) -> Option<f64> {
     let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
     for (axis, (lo, hi)) in [(rect.x0, rect.x1), (rect.y0, rect.y1)].into_iter().enumerate() {
         if dir[axis].abs() < 1e-12 {
@@ -48,13 +52,14 @@ pub fn maze_readings(
     goals: &mut [f64],
 ) {
     let n = walls.len();
-    let intensity = |rects: &[Rect], theta: f64| -> f64 {
-        let d = rects.iter().filter_map(|r| ray_rect_distance(p, theta, r)).fold(f64::INFINITY, f64::min);
+    let intensity = |rects: &[Rect], dir: [f64; 2]| -> f64 {
+        let d = rects.iter().filter_map(|r| ray_rect_distance_along(p, dir, r)).fold(f64::INFINITY, f64::min);
         if d < range { (range - d) / range } else { 0.0 }
     };
     for k in 0..n {
         let theta = if n > 1 { ori - span / 2.0 + k as f64 * span / (n - 1) as f64 } else { ori };
-        let (w, g) = (intensity(wall_rects, theta), intensity(goal_rects, theta));
+        let dir = [theta.cos(), theta.sin()];
+        let (w, g) = (intensity(wall_rects, dir), intensity(goal_rects, dir));
         if w >= g {
             walls[k] = w;
             goals[k] = 0.0;
