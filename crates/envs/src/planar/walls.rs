@@ -23,12 +23,11 @@ pub(crate) fn reach(capsules: &[WallCapsule]) -> f64 {
 /// True when some declared pair may be in contact at the state of `data` (after kinematics).
 ///
 /// First the bounds of all the capsules' axis segments together, grown by `reach` (from
-/// [`reach`]),
-/// against every box's bounds: away from the walls (most substeps) that settles it. Each pair's
-/// bounds test is implied by this one (a capsule's bounds lie inside the union and its growth is
-/// at most the reach, and rounding is monotone), so the answer is the per-pair one: near a wall,
-/// each capsule's segment is held against each of its boxes, the bounds first, the slab test for
-/// those it may reach.
+/// [`reach`]), against every box's bounds: away from the walls (most substeps) that settles it.
+/// Each pair's bounds test is implied by this one (a capsule's bounds lie inside the union, its
+/// growth is at most the reach, and rounding is monotone), so the answer is the per-pair one:
+/// near a wall, each capsule's segment is held against each of its boxes, the bounds first, the
+/// slab test for those it may reach.
 #[inline(always)]
 pub(crate) fn may_touch(model: &PlanarModel, data: &PlanarData, reach: f64) -> bool {
     let (mut low, mut high) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
@@ -37,12 +36,11 @@ pub(crate) fn may_touch(model: &PlanarModel, data: &PlanarData, reach: f64) -> b
         low = [low[0].min(axis.low[0]), low[1].min(axis.low[1])];
         high = [high[0].max(axis.high[0]), high[1].max(axis.high[1])];
     }
-    let g = reach;
     let near_some_box = model.boxes.iter().fold(false, |near, wall| {
-        near | !((high[0] + g < wall.aabb[0])
-            | (low[0] - g > wall.aabb[2])
-            | (high[1] + g < wall.aabb[1])
-            | (low[1] - g > wall.aabb[3]))
+        near | !((high[0] + reach < wall.aabb[0])
+            | (low[0] - reach > wall.aabb[2])
+            | (high[1] + reach < wall.aabb[1])
+            | (low[1] - reach > wall.aabb[3]))
     });
     near_some_box
         && model.capsules.iter().any(|capsule| {
