@@ -195,8 +195,21 @@ pub fn run(args: Args) -> Result<()> {
         human(expected),
         args.jobs
     );
+    let measured = plan::measured_speeds(&plan);
+    let from_runs: Vec<String> = measured
+        .iter()
+        .map(|(kind, (rate, n))| format!("{kind}: {rate:.0} robot steps/s, median of {n} run(s)"))
+        .collect();
     println!(
-        "(expected times: speed measured now on one thread — a hierarchy's over one path of its trained skills, else the physics under random actions × {:.2} for sampling — plus {:.1} µs of update per policy step, × {:.2} per extra thread)",
+        "(expected times: {}speed measured now on one thread — a hierarchy's over one path of its trained skills, else the physics under random actions × {:.2} for sampling — plus {:.1} µs of update per policy step, × {:.2} per extra thread)",
+        if from_runs.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "where this root has runs of the same kind, the speed they measured ({}); else ",
+                from_runs.join("; ")
+            )
+        },
         plan::SAMPLING_EFFICIENCY,
         plan::UPDATE_SECONDS_PER_POLICY_STEP * 1e6,
         plan::THREAD_EFFICIENCY

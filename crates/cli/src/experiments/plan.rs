@@ -12,6 +12,7 @@ use crate::checkpoint::Counters;
 use crate::commands::hier::hier_envs;
 use crate::config::{ExperimentConfig, RunParams, default_physics};
 use crate::error::InputError;
+use crate::progress::Table;
 use crate::{presets, setup};
 
 /// Where a job stands.
@@ -396,12 +397,56 @@ impl Throughput {
     }
 }
 
+/// What a job's speed is taken to be like: its preset and, for a hierarchy, the preset of its
+/// skills (a Multi-policy set and an SNN swim differently). `None` for jobs that are not one run.
+fn speed_kind(plan: &Plan, p: &Planned) -> Option<String> {
+    match &p.job.kind {
+        JobKind::Pretrain | JobKind::Train => Some(p.job.preset.clone()),
+        JobKind::Hier { skills } => Some(format!("{} over {}", p.job.preset, plan.get(skills)?.job.preset)),
+        JobKind::Multipolicy { .. } | JobKind::Explore { .. } => None,
+    }
+}
+
+/// Robot steps per second a run measured over its whole life (`EnvSteps / Time` of the last
+/// committed row of its `progress.csv`), if it has run an iteration.
+fn measured_rate(dir: &Path) -> Option<f64> {
+    let csv = dir.join("progress.csv");
+    let last = Table::read(&csv).ok()?.last()?;
+    let (steps, seconds) = (*last.get("EnvSteps")?, *last.get("Time")?);
+    (steps > 0.0 && seconds > 0.0).then_some(steps / seconds)
+}
+
+/// Speeds this root's own runs measured, by [`speed_kind`]: the median over its runs (finished
+/// or interrupted, not shipped) and how many there were. Trained policies can move a robot into
+/// walls far more than anything measured before a run, so where a kind has run here, its
+/// runs know best.
+pub fn measured_speeds(plan: &Plan) -> BTreeMap<String, (f64, usize)> {
+    let mut rates: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+    for p in plan.jobs.iter().filter(|p| !p.shipped && p.status != Status::Fresh) {
+        if let (Some(kind), Some(rate)) = (speed_kind(plan, p), measured_rate(&p.dir)) {
+            rates.entry(kind).or_default().push(rate);
+        }
+    }
+    rates
+        .into_iter()
+        .map(|(kind, mut r)| {
+            r.sort_by(f64::total_cmp);
+            let n = r.len();
+            let median = if n % 2 == 1 { r[n / 2] } else { 0.5 * (r[n / 2 - 1] + r[n / 2]) };
+            (kind, (median, n))
+        })
+        .collect()
+}
+
 /// Expected wall seconds of the unfinished jobs with `jobs` running at a time on `threads`
-/// threads each: per-job times from speeds measured now (a hierarchy's over its skills when
-/// they are trained, [`Throughput::hierarchy`]; otherwise the task's physics under random
-/// actions), then the schedule the runner follows (dependency order, first free slot).
+/// threads each, then the schedule the runner follows (dependency order, first free slot).
+/// Per-job times come from the speed this root's runs of the same kind measured
+/// ([`measured_speeds`], at the threads they ran with), else from speeds measured now: a
+/// hierarchy's over its skills when they are trained ([`Throughput::hierarchy`]), otherwise the
+/// task's physics under random actions.
 pub fn estimate(plan: &Plan, jobs: usize, threads: usize, tp: &mut Throughput) -> anyhow::Result<(f64, Vec<f64>)> {
     let speed = threads as f64 * THREAD_EFFICIENCY.powi(threads as i32 - 1);
+    let measured = measured_speeds(plan);
     let mut seconds = Vec::new();
     for p in &plan.jobs {
         let s = match (&p.job.kind, &p.config) {
@@ -412,6 +457,10 @@ pub fn estimate(plan: &Plan, jobs: usize, threads: usize, tp: &mut Throughput) -
                     ..ExperimentConfig::default()
                 };
                 p.remaining() as f64 / tp.physics(&config)?
+            }
+            (kind, Some(config)) if let Some((rate, _)) = speed_kind(plan, p).and_then(|k| measured.get(&k)) => {
+                let plot = if p.status == Status::Finished { 0 } else { final_plot_steps(kind, config, p.scale) };
+                (p.remaining() + plot) as f64 / rate
             }
             (kind, Some(config)) => {
                 // Sampling speed: a hierarchy's over its skills once they are trained.
@@ -491,6 +540,45 @@ mod tests {
         assert_eq!(timed(&Options { scale: 1e-8, skills_scale: 1.0, shipped: Some(shipped) }), 1);
         // Without them the skills are still to train: the bare physics stands in.
         assert_eq!(timed(&Options::at(1e-8)), 0);
+    }
+
+    #[test]
+    fn a_kind_that_has_run_in_the_root_is_timed_by_its_runs() {
+        let experiment = super::super::catalog::find("maze0").unwrap();
+        let root = std::env::temp_dir().join(format!("snn4hrl-measured-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        let options = Options::at(1e-8);
+        let plan = Plan::new(&experiment, &root, &options).unwrap();
+        // One CoM run interrupted after its first iteration: 2,000 robot steps in 20 s.
+        let first = plan.get("swimmer-maze0/com-seed1").unwrap();
+        std::fs::create_dir_all(&first.dir).unwrap();
+        let params = RunParams {
+            preset: first.job.preset.clone(),
+            snn4hrl_version: env!("CARGO_PKG_VERSION").into(),
+            config: first.config.clone().unwrap(),
+            skills: None,
+        };
+        std::fs::write(first.dir.join("params.json"), serde_json::to_vec(&params).unwrap()).unwrap();
+        std::fs::write(first.dir.join("progress.csv"), "Iteration,EnvSteps,Time\n0,2000,20.0\n").unwrap();
+        let plan = Plan::new(&experiment, &root, &options).unwrap();
+        let speeds = measured_speeds(&plan);
+        assert_eq!(speeds.get("swimmer-maze0-com"), Some(&(100.0, 1)), "{speeds:?}");
+        assert_eq!(speeds.len(), 1, "no other kind has run: {speeds:?}");
+        let (_, seconds) = estimate(&plan, 2, 1, &mut Throughput::new()).unwrap();
+        let at = |id: &str| plan.jobs.iter().position(|p| p.job.id == id).unwrap();
+        // Its sibling, still to run, at those 100 steps/s: its steps and its final plot's.
+        let sibling = &plan.jobs[at("swimmer-maze0/com-seed2")];
+        let plot = final_plot_steps(&sibling.job.kind, sibling.config.as_ref().unwrap(), sibling.scale);
+        let want = (sibling.steps + plot) as f64 / 100.0 + JOB_STARTUP_SECONDS;
+        assert!(
+            (seconds[at("swimmer-maze0/com-seed2")] - want).abs() < 1e-9,
+            "{} vs {want}",
+            seconds[at("swimmer-maze0/com-seed2")]
+        );
+        // The interrupted run itself: what it has left, at its own speed.
+        let left = (first.steps + plot) as f64 / 100.0 + JOB_STARTUP_SECONDS;
+        assert!((seconds[at("swimmer-maze0/com-seed1")] - left).abs() < 1e-9);
+        std::fs::remove_dir_all(&root).unwrap();
     }
 
     #[test]
