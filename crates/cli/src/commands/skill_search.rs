@@ -91,7 +91,8 @@ impl MazeBranching {
         let mut steps = 0;
         while steps < budget {
             self.skills.act(k, &obs[..self.robot_obs], &mut rng, &mut self.scratch, &mut self.action);
-            let s = self.env.step(&self.action, &mut self.next);
+            // The skills read only the robot's part of the observation: no sensors needed.
+            let s = self.env.step_unsensed(&self.action, &mut self.next);
             std::mem::swap(obs, &mut self.next);
             steps += 1;
             if let Some(t) = trace.as_deref_mut() {
