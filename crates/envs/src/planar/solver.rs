@@ -8,7 +8,7 @@ use super::limits::{self, LimitRow, LimitScratch};
 use super::model::MAX_DOF;
 use super::model::PlanarModel;
 use super::newton;
-use super::walls;
+use super::walls::WallReach;
 
 /// MuJoCo's `mjMAXVAL`: a state or acceleration beyond it makes MuJoCo warn and reset, so such
 /// substeps are left to MuJoCo.
@@ -56,10 +56,8 @@ pub struct PlanarSolver {
     /// The rows of a Newton replay (limits, then contact-cone edges).
     replay: Vec<newton::Row>,
     contacts: Vec<Contact>,
-    /// Which declared pairs may touch (by MuJoCo's pair index), on a substep near a wall.
-    reach: Vec<bool>,
-    /// [`walls::reach`] of the model's capsules.
-    wall_reach: f64,
+    /// Which declared pairs may touch, on a substep near a wall.
+    walls: WallReach,
     scratch: LimitScratch,
     qfrc_constraint: [f64; MAX_DOF],
     native_limits: bool,
@@ -72,15 +70,14 @@ impl PlanarSolver {
     pub fn new(model: Arc<PlanarModel>) -> Self {
         let data = PlanarData::new(&model);
         let native_limits = model.limits_native;
-        let wall_reach = walls::reach(&model.capsules);
+        let walls = WallReach::new(&model);
         PlanarSolver {
             model,
             data,
             rows: Vec::new(),
             replay: Vec::new(),
             contacts: Vec::new(),
-            reach: Vec::new(),
-            wall_reach,
+            walls,
             scratch: LimitScratch::default(),
             qfrc_constraint: [0.0; MAX_DOF],
             native_limits,
@@ -139,15 +136,14 @@ impl PlanarSolver {
         }
         data.kinematics(model, qpos);
         self.contacts.clear();
-        if !model.capsules.is_empty() && walls::may_touch(model, data, self.wall_reach) {
+        if !model.capsules.is_empty() && self.walls.test(model, data) {
             let Some(narrow) = narrow.filter(|_| model.contacts_native && self.native_limits) else {
                 return Substep::Handoff(Handoff::Contact);
             };
             narrow.place(qpos);
-            walls::pairs_in_reach(model, data, &mut self.reach);
             for &(c, p) in &model.pair_order {
                 let capsule = &model.capsules[c];
-                if self.reach[capsule.pairs[p].pair] {
+                if self.walls.pair(capsule.pairs[p].pair) {
                     let start = self.contacts.len();
                     narrow.capsule_box(capsule, &capsule.pairs[p], &mut self.contacts);
                     for contact in &mut self.contacts[start..] {

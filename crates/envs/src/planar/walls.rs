@@ -4,7 +4,7 @@
 //! margin. A capsule is its axis segment swollen by its radius, so if the segment misses the box
 //! grown by `radius + margin + SAFETY` along each of its axes (a superset of the box's
 //! neighbourhood of that radius), no contact can exist and the substep is smooth. Otherwise
-//! MuJoCo's narrowphase looks at the pairs that pass ([`pairs_in_reach`]) and the contacts it
+//! MuJoCo's narrowphase looks at the pairs that pass ([`WallReach::pair`]) and the contacts it
 //! finds are solved here (`contacts.rs`); without a narrowphase the substep goes to MuJoCo.
 
 use super::dynamics::PlanarData;
@@ -13,57 +13,76 @@ use super::model::{PlanarModel, WallCapsule, WallPair};
 /// Extra clearance (length units) on top of the margin, far above rounding.
 const SAFETY: f64 = 1e-6;
 
-/// The largest growth any pair's test gives a capsule: `radius + margin + SAFETY`, the same sum
-/// [`Placed::may_touch`] takes (so no pair's is above it).
-pub(crate) fn reach(capsules: &[WallCapsule]) -> f64 {
-    let grows = capsules.iter().flat_map(|c| c.pairs.iter().map(move |p| c.radius + p.margin + SAFETY));
-    grows.fold(0.0, f64::max)
+/// The wall test of one solver, with its scratch: the capsules placed at the last state tested
+/// and, when that state was near a wall, which declared pairs may touch.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct WallReach {
+    /// The largest growth any pair's test gives a capsule: `radius + margin + SAFETY`, the same
+    /// sum [`Placed::may_touch`] takes (so no pair's is above it).
+    reach: f64,
+    placed: Vec<Placed>,
+    /// By MuJoCo's pair index; valid after a [`Self::test`] that returned true.
+    pairs: Vec<bool>,
 }
 
-/// True when some declared pair may be in contact at the state of `data` (after kinematics).
-///
-/// First the bounds of all the capsules' axis segments together, grown by `reach` (from
-/// [`reach`]), against every box's bounds: away from the walls (most substeps) that settles it.
-/// Each pair's bounds test is implied by this one (a capsule's bounds lie inside the union, its
-/// growth is at most the reach, and rounding is monotone), so the answer is the per-pair one:
-/// near a wall, each capsule's segment is held against each of its boxes, the bounds first, the
-/// slab test for those it may reach.
-#[inline(always)]
-pub(crate) fn may_touch(model: &PlanarModel, data: &PlanarData, reach: f64) -> bool {
-    let (mut low, mut high) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-    for capsule in &model.capsules {
-        let axis = Placed::new(capsule, model, data);
-        low = [low[0].min(axis.low[0]), low[1].min(axis.low[1])];
-        high = [high[0].max(axis.high[0]), high[1].max(axis.high[1])];
+impl WallReach {
+    pub(crate) fn new(model: &PlanarModel) -> Self {
+        let grows = model.capsules.iter().flat_map(|c| c.pairs.iter().map(move |p| c.radius + p.margin + SAFETY));
+        WallReach { reach: grows.fold(0.0, f64::max), placed: Vec::new(), pairs: Vec::new() }
     }
-    let near_some_box = model.boxes.iter().fold(false, |near, wall| {
-        near | !((high[0] + reach < wall.aabb[0])
-            | (low[0] - reach > wall.aabb[2])
-            | (high[1] + reach < wall.aabb[1])
-            | (low[1] - reach > wall.aabb[3]))
-    });
-    near_some_box
-        && model.capsules.iter().any(|capsule| {
-            let axis = Placed::new(capsule, model, data);
-            capsule.pairs.iter().any(|pair| axis.may_touch(capsule, pair, model))
-        })
-}
 
-/// The test of [`may_touch`] for every declared pair, each capsule placed once: `reach[k]`
-/// for MuJoCo's pair `k`.
-#[inline(always)]
-pub(crate) fn pairs_in_reach(model: &PlanarModel, data: &PlanarData, reach: &mut Vec<bool>) {
-    reach.clear();
-    reach.resize(model.pair_order.len(), false);
-    for capsule in &model.capsules {
-        let axis = Placed::new(capsule, model, data);
-        for pair in &capsule.pairs {
-            reach[pair.pair] = axis.may_touch(capsule, pair, model);
+    /// True when some declared pair may be in contact at the state of `data` (after kinematics);
+    /// then [`Self::pair`] tells which.
+    ///
+    /// Each capsule's axis segment is placed once. First the bounds of all of them together,
+    /// grown by the largest reach, are held against every box's bounds: away from the walls
+    /// (most substeps) that settles it. Each pair's bounds test is implied by this one (a
+    /// capsule's bounds lie inside the union, its growth is at most the reach, and rounding is
+    /// monotone), so the answer is the per-pair one: near a wall, each capsule's segment is held
+    /// against each of its boxes, the bounds first, the slab test for those it may reach.
+    #[inline(always)]
+    pub(crate) fn test(&mut self, model: &PlanarModel, data: &PlanarData) -> bool {
+        self.placed.clear();
+        let (mut low, mut high) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for capsule in &model.capsules {
+            let axis = Placed::new(capsule, model, data);
+            low = [low[0].min(axis.low[0]), low[1].min(axis.low[1])];
+            high = [high[0].max(axis.high[0]), high[1].max(axis.high[1])];
+            self.placed.push(axis);
         }
+        let reach = self.reach;
+        let near_some_box = model.boxes.iter().fold(false, |near, wall| {
+            near | !((high[0] + reach < wall.aabb[0])
+                | (low[0] - reach > wall.aabb[2])
+                | (high[1] + reach < wall.aabb[1])
+                | (low[1] - reach > wall.aabb[3]))
+        });
+        if !near_some_box {
+            return false;
+        }
+        self.pairs.clear();
+        self.pairs.resize(model.pair_order.len(), false);
+        let mut any = false;
+        for (capsule, axis) in model.capsules.iter().zip(&self.placed) {
+            for pair in &capsule.pairs {
+                let touch = axis.may_touch(capsule, pair, model);
+                self.pairs[pair.pair] = touch;
+                any |= touch;
+            }
+        }
+        any
+    }
+
+    /// Whether MuJoCo's pair `k` may touch, at the state of the last [`Self::test`] that returned
+    /// true.
+    #[inline(always)]
+    pub(crate) fn pair(&self, k: usize) -> bool {
+        self.pairs[k]
     }
 }
 
 /// A capsule's axis segment in the world, with its world-aligned bounds.
+#[derive(Clone, Copy, Debug)]
 struct Placed {
     ends: [[f64; 3]; 2],
     low: [f64; 2],
@@ -139,7 +158,7 @@ fn segment_hits_box(a: [f64; 3], e: [f64; 3], half: [f64; 3]) -> bool {
 
 #[cfg(test)]
 mod tests {
-    use super::{may_touch, pairs_in_reach, reach, segment_hits_box};
+    use super::{Placed, WallReach, segment_hits_box};
     use crate::planar::{PlanarData, PlanarModel};
     use crate::{MazeConfig, MazeId, Robot, TaskConfig};
     use snn4hrl_core::Rng;
@@ -147,12 +166,12 @@ mod tests {
     #[test]
     fn the_robot_wide_bounds_decide_as_the_pairs_do() {
         // Poses all over each maze: near walls, grazing them, inside them and in the open. The
-        // answer with the robot-wide bounds first must be the pair-by-pair one.
+        // answer with the robot-wide bounds first must be the pair-by-pair one, pair for pair.
         for robot in [Robot::Swimmer, Robot::Snake] {
             for maze in [MazeId::Maze0, MazeId::Maze3] {
                 let config = MazeConfig::paper(robot, maze);
                 let planar = PlanarModel::from_mujoco(&TaskConfig::Maze(config).model().unwrap()).unwrap();
-                let (mut data, mut pairs, g) = (PlanarData::new(&planar), Vec::new(), reach(&planar.capsules));
+                let (mut data, mut walls) = (PlanarData::new(&planar), WallReach::new(&planar));
                 let (mut near, mut far) = (0, 0);
                 let mut rng = Rng::new(9);
                 let spread = 3.0 * config.cell_size;
@@ -160,10 +179,20 @@ mod tests {
                     let mut qpos = vec![rng.uniform_range(-spread, spread), rng.uniform_range(-spread, spread)];
                     qpos.extend((2..planar.nv()).map(|_| rng.uniform_range(-3.2, 3.2)));
                     data.kinematics(&planar, &qpos);
-                    pairs_in_reach(&planar, &data, &mut pairs);
-                    let by_pairs = pairs.iter().any(|&p| p);
-                    assert_eq!(may_touch(&planar, &data, g), by_pairs, "{robot:?} {maze:?} at {qpos:?}");
-                    (near, far) = if by_pairs { (near + 1, far) } else { (near, far + 1) };
+                    let mut by_pairs = vec![false; planar.pair_order.len()];
+                    for capsule in &planar.capsules {
+                        let axis = Placed::new(capsule, &planar, &data);
+                        for pair in &capsule.pairs {
+                            by_pairs[pair.pair] = axis.may_touch(capsule, pair, &planar);
+                        }
+                    }
+                    let any = by_pairs.iter().any(|&p| p);
+                    assert_eq!(walls.test(&planar, &data), any, "{robot:?} {maze:?} at {qpos:?}");
+                    if any {
+                        let pairs: Vec<bool> = (0..by_pairs.len()).map(|k| walls.pair(k)).collect();
+                        assert_eq!(pairs, by_pairs, "{robot:?} {maze:?} at {qpos:?}");
+                    }
+                    (near, far) = if any { (near + 1, far) } else { (near, far + 1) };
                 }
                 assert!(near > 400 && far > 400, "{robot:?} {maze:?}: {near} near a wall, {far} not");
             }
