@@ -15,7 +15,7 @@ const SAFETY: f64 = 1e-6;
 
 /// The wall test of one solver, with its scratch: the capsules placed at the last state tested
 /// and, when that state was near a wall, which declared pairs may touch.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub(crate) struct WallReach {
     /// The largest growth any pair's test gives a capsule: `radius + margin + SAFETY`, the same
     /// sum [`Placed::may_touch`] takes (so no pair's is above it).
