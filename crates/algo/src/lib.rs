@@ -5,7 +5,8 @@
 //! * [`cg`], [`objective`], [`trpo`]: Trust Region Policy Optimization (SPEC §5).
 //! * [`mi_bonus`]: the mutual-information bonus on a grid over the CoM (paper §4.3).
 //! * [`hierarchy`]: the manager's view of a task through frozen skills (paper §4.4).
-//! * [`trainer`]: the TRPO loop (paper Algorithm 1), for any [`trainable`] policy.
+//! * [`trainer`]: the TRPO loop (paper Algorithm 1), for any [`trainable`] policy;
+//!   [`update_split`]: where the seconds of its update go.
 
 pub mod baseline;
 pub mod cg;
@@ -17,6 +18,8 @@ pub mod sampler;
 pub mod trainable;
 pub mod trainer;
 pub mod trpo;
+pub mod update_split;
 
 pub use trainer::{IterationStats, Trainer, TrainerConfig};
 pub use trpo::{TrpoConfig, TrpoStats};
+pub use update_split::UpdateSplit;

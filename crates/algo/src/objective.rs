@@ -109,6 +109,23 @@ impl<'a, P: DiffPolicy> Objective<'a, P> {
         self.policy.mean_entropy(&outputs, self.rows(), &self.old_extra)
     }
 
+    /// `L(θ₀)` from the forward pass of [`Objective::new`]: bitwise `loss_and_kl(θ₀).0`, whose
+    /// forward pass at `θ₀` would repeat that one exactly (the ratio is `exp(0) = 1` wherever
+    /// the log-likelihood is finite), without running the network again.
+    pub fn old_loss(&self) -> f64 {
+        let (adv, old_logp) = (self.advantages, &self.old_logp);
+        let parts = self.chunks.iter().map(|c| {
+            let mut loss = 0.0;
+            for t in c.start..c.end {
+                // exp(logp − logp) is exactly 1 for a finite log-likelihood, NaN otherwise.
+                let ratio = if old_logp[t].is_finite() { 1.0 } else { f64::NAN };
+                loss -= ratio * adv[t];
+            }
+            loss
+        });
+        parts.fold(0.0, |a, l| a + l) / self.rows() as f64
+    }
+
     /// `(L(θ), KL̄(θ))`.
     pub fn loss_and_kl(&mut self, params: &[f64]) -> (f64, f64) {
         let (policy, inputs, actions, adv) = (self.policy, self.inputs, self.actions, self.advantages);

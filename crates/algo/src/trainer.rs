@@ -19,6 +19,7 @@ use crate::objective::Objective;
 use crate::sampler::{LatentChoice, SampleRequest, Sampler};
 use crate::trainable::TrainablePolicy;
 use crate::trpo::{TrpoConfig, TrpoStats, trpo_step};
+use crate::update_split::{UpdateSplit, lap};
 
 /// Settings of a training run.
 #[derive(Clone, Debug, PartialEq)]
@@ -89,6 +90,8 @@ pub struct IterationStats {
     pub sample_seconds: f64,
     /// Seconds spent in bonus, advantages, baseline and update.
     pub update_seconds: f64,
+    /// Those seconds stage by stage.
+    pub update_split: UpdateSplit,
 }
 
 /// State of a TRPO run of policy `P` (Gaussian skills by default, or the categorical manager)
@@ -156,6 +159,8 @@ impl<E: Env, P: TrainablePolicy> Trainer<E, P> {
         let batch = self.sample(self.iteration);
         let sample_seconds = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
+        let mut clock = t1;
+        let mut split = UpdateSplit::default();
         let cfg = &self.config;
         let k = self.policy.latent_dim();
         let n = batch.len();
@@ -170,6 +175,7 @@ impl<E: Env, P: TrainablePolicy> Trainer<E, P> {
             cfg.mesh_density,
             if k > 0 { cfg.mi_bonus_coef } else { 0.0 },
         );
+        split.bonus = lap(&mut clock);
 
         // 3. Advantages with last iteration's baseline.
         let mut values = Vec::with_capacity(n);
@@ -182,15 +188,18 @@ impl<E: Env, P: TrainablePolicy> Trainer<E, P> {
         gae::normalize(&mut adv);
         let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
         let data_finite = finite(&batch.obs) && finite(&batch.actions) && finite(&rewards) && finite(&adv);
+        split.advantages = lap(&mut clock);
 
         let inputs = self.policy.batch_inputs(&batch);
         let old = self.params.clone();
         let mut obj = Objective::new(&self.policy, &old, inputs.view(), &batch.actions, &adv, self.sampler.threads());
         let entropy = obj.old_entropy();
+        split.objective = lap(&mut clock);
         let trpo = if data_finite {
             // 4. Baseline fit for the next iteration; 5. TRPO.
             self.baseline.fit(&batch.obs, &batch.time, &returns);
-            trpo_step(&mut obj, &mut self.params, &cfg.trpo)
+            split.baseline_fit = lap(&mut clock);
+            trpo_step(&mut obj, &mut self.params, &cfg.trpo, &mut split)
         } else {
             TrpoStats {
                 loss_before: f64::NAN,
@@ -257,6 +266,7 @@ impl<E: Env, P: TrainablePolicy> Trainer<E, P> {
             nonfinite_updates: self.nonfinite_updates,
             sample_seconds,
             update_seconds,
+            update_split: split,
         };
         self.iteration += 1;
         stats

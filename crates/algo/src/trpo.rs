@@ -11,8 +11,11 @@
 //! A non-finite loss, gradient or direction keeps `θ₀` without trying a step (reported as
 //! [`TrpoStats::nonfinite`]).
 
+use std::time::Instant;
+
 use crate::cg::conjugate_gradient;
 use crate::objective::Objective;
+use crate::update_split::{UpdateSplit, lap};
 use snn4hrl_nn::DiffPolicy;
 
 /// TRPO settings (defaults from rllab, SPEC §5).
@@ -64,14 +67,24 @@ pub struct TrpoStats {
     pub nonfinite: bool,
 }
 
-/// Performs one TRPO update of `params` (which must be the objective's `θ₀`).
-pub fn trpo_step<P: DiffPolicy>(obj: &mut Objective<'_, P>, params: &mut [f64], cfg: &TrpoConfig) -> TrpoStats {
+/// Performs one TRPO update of `params` (which must be the objective's `θ₀`); the seconds of
+/// its gradient, direction and line search go into `split`.
+pub fn trpo_step<P: DiffPolicy>(
+    obj: &mut Objective<'_, P>,
+    params: &mut [f64],
+    cfg: &TrpoConfig,
+    split: &mut UpdateSplit,
+) -> TrpoStats {
+    let mut clock = Instant::now();
     let old = params.to_vec();
     let (loss_before, _) = obj.loss_and_kl(&old);
     let g = obj.gradient();
+    split.gradient += lap(&mut clock);
     let damping = cfg.cg_damping;
     let cg =
         conjugate_gradient(|v, out| obj.fisher_vector_product(v, damping, out), &g, cfg.cg_iters, cfg.cg_residual_tol);
+    split.direction += lap(&mut clock);
+    split.fisher_products += cg.iterations;
     let d = cg.x;
     let shs: f64 = d.iter().zip(&cg.ax).map(|(a, b)| a * b).sum();
     let step = (2.0 * cfg.max_kl / (shs + 1e-8)).sqrt();
@@ -93,7 +106,9 @@ pub fn trpo_step<P: DiffPolicy>(obj: &mut Objective<'_, P>, params: &mut [f64], 
             candidate[i] = old[i] - ratio * step * d[i];
         }
         let (loss, kl) = obj.loss_and_kl(&candidate);
+        split.line_search_evaluations += 1;
         if loss.is_finite() && kl.is_finite() && loss < loss_before && kl <= cfg.max_kl {
+            split.line_search += lap(&mut clock);
             params.copy_from_slice(&candidate);
             return TrpoStats {
                 loss_before,
@@ -107,6 +122,7 @@ pub fn trpo_step<P: DiffPolicy>(obj: &mut Objective<'_, P>, params: &mut [f64], 
         }
         ratio *= cfg.backtrack_ratio;
     }
+    split.line_search += lap(&mut clock);
     params.copy_from_slice(&old);
     TrpoStats {
         loss_before,
@@ -145,7 +161,7 @@ mod tests {
         let old = params.clone();
         let cfg = TrpoConfig::default();
         let mut obj = Objective::new(&policy, &old, snn4hrl_nn::Input::Dense(&inputs), &actions, &adv, 2);
-        let stats = trpo_step(&mut obj, &mut params, &cfg);
+        let stats = trpo_step(&mut obj, &mut params, &cfg, &mut UpdateSplit::default());
         assert!(stats.accepted);
         assert!(stats.loss_after < stats.loss_before);
         assert!(stats.mean_kl <= cfg.max_kl && stats.mean_kl > 0.1 * cfg.max_kl, "{stats:?}");
@@ -169,7 +185,7 @@ mod tests {
         let adv = vec![0.0; 10];
         let old = params.clone();
         let mut obj = Objective::new(&policy, &old, snn4hrl_nn::Input::Dense(&inputs), &actions, &adv, 1);
-        let stats = trpo_step(&mut obj, &mut params, &TrpoConfig::default());
+        let stats = trpo_step(&mut obj, &mut params, &TrpoConfig::default(), &mut UpdateSplit::default());
         assert!(!stats.accepted);
         assert_eq!(params, old);
         assert_eq!(stats.backtracks, 15);

@@ -790,12 +790,44 @@ fn hier_resumes_bitwise() {
 fn bench_runs_every_case_on_a_tiny_budget() {
     // Only that it runs and reports every case (its replays must reproduce the sampled
     // trajectories or it fails); the numbers are measured in benchmarks, not tests.
-    let o = run(&["bench", "--steps", "1000", "--repeats", "1", "--threads", "2"]);
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let (shipped, results) = (repo.join("pretrained/swimmer-snn-bilinear-a0.01-s10"), repo.join("results"));
+    let tiny = ["bench", "--steps", "1000", "--repeats", "1", "--threads", "2"];
+    // The real workload: the shipped SNN continued, its skills downstream, and every part-4 job.
+    let mut args = tiny.to_vec();
+    args.extend(["--run", shipped.to_str().unwrap(), "--results", results.to_str().unwrap()]);
+    args.extend(["--job-steps", "1000"]);
+    let o = run(&args);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);
-    for want in ["(b)/(a)", "swimmer-maze0-hier", "swimmer-gather-hier", "scaling 2 threads / 1 thread"] {
+    for want in [
+        "(b)/(a)",
+        "continued from its checkpoint at iteration 500",
+        "swimmer-maze0-hier",
+        "swimmer-gather-hier",
+        "scaling 2 threads / 1 thread",
+        "Fisher-vector products",
+        "Maze 0, SNN hierarchy",
+        "Maze 1, SNN hierarchy",
+        "Maze 2, SNN hierarchy",
+        "Gather, SNN hierarchy",
+        "Maze 0, CoM baseline",
+    ] {
         assert!(out.contains(want), "missing `{want}` in:\n{out}");
     }
+    // The untrained case is still there.
+    let mut args = tiny.to_vec();
+    args.extend(["--untrained", "--parts", "2,3"]);
+    let o = run(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("a fresh run (untrained policy)") && out.contains("an untrained SNN"), "{out}");
+    assert!(!out.contains("1. raw physics") && !out.contains("4. real jobs"), "{out}");
+    // A directory that is not a run fails at once, with one line naming the option.
+    let o = run(&["bench", "--parts", "2", "--run", "/nonexistent"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("/nonexistent is not a run directory") && stderr(&o).contains("--run DIR"));
+    assert!(o.stdout.is_empty());
 }
 
 #[test]

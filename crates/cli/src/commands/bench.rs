@@ -1,5 +1,5 @@
-//! `snn4hrl bench`: environment steps per second, MuJoCo against the planar solver on the same
-//! controls in the same run.
+//! `snn4hrl bench`: environment steps per second on the real workload, MuJoCo against the
+//! planar solver on the same controls in the same run, with the time split into its parts.
 //!
 //! 1. Raw physics of the Swimmer and the Snake pre-training tasks: one batch sampled with the
 //!    robot's bilinear SNN (2×32, K 6) at its initial parameters, its controls (scaled and
@@ -8,16 +8,25 @@
 //!    joint-limit substep sent to MuJoCo (what solving limits natively is worth). Every replay
 //!    must end where the sampled paths ended (bitwise on the physics that sampled them; the
 //!    distance on the other is printed).
-//! 2. For `--preset`, on each physics: (a) raw physics, (b) sampling one batch, (c) full TRPO
-//!    iterations (sampling, MI bonus, advantages, baseline, update) of a fresh run whose first
-//!    batch is (b)'s, with the time split into sampling and update.
+//! 2. Pre-training on each physics, by default the shipped SNN of `--run` continued from its
+//!    checkpoint (a trained policy meets the constraints that real runs meet; `--untrained`: a
+//!    fresh run of `--preset`): (a) raw physics, (b) sampling its next batch, (c) full TRPO
+//!    iterations (sampling, MI bonus, advantages, baseline, update) whose first batch is (b)'s,
+//!    with the time split into sampling (physics = (b)/(a) of it, the policy and the rest) and
+//!    the update, stage by stage.
 //! 3. Downstream: hierarchical sampling on Maze 0 (T = 500) and Gather (T = 10), an untrained
-//!    manager over an untrained bilinear SNN's 6 skills, paths of 2,500 robot steps, on each
-//!    physics, against (a′) the same robot controls replayed on the bare physics.
+//!    manager over the skills of `--skills` (default: the SNN of `--run`; `--untrained`: an
+//!    untrained bilinear SNN), paths of 2,500 robot steps, on each physics, against (a′) the
+//!    same robot controls replayed on the bare physics.
+//! 4. Real jobs: one committed run of each Figure 5 panel kind in `--results` (Maze 0, Maze 1,
+//!    Mazes 2–3 and Gather hierarchies over the shipped skills, the Maze 0 CoM baseline)
+//!    continued from its checkpoint for `--job-iterations` iterations at its own batch: robot
+//!    steps/s, seconds per iteration of sampling and update, and the update's stages.
 //!
 //! Each at 1 thread and at all threads; each line of substeps says how often a joint limit or a
-//! wall was met.
+//! wall was met. Nothing is written anywhere.
 
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Result;
@@ -26,38 +35,70 @@ use std::sync::Arc;
 use snn4hrl_algo::hierarchy::{HierarchicalEnv, SkillSet};
 use snn4hrl_algo::sampler::{LatentChoice, PathPolicy, path_rng};
 use snn4hrl_algo::trainable::TrainablePolicy;
+use snn4hrl_algo::{IterationStats, Trainer, UpdateSplit};
 use snn4hrl_core::{Batch, Env, Rng};
-use snn4hrl_envs::{SubstepCounts, TaskConfig, scale_action};
+use snn4hrl_envs::{SubstepCounts, TaskConfig, TaskEnv, scale_action};
 use snn4hrl_nn::{CategoricalPolicy, GaussianPolicy, LatentIntegration, PolicySpec};
 
+use crate::commands::{hier, pretrain};
 use crate::config::{ExperimentConfig, Resolved};
 use crate::error::InputError;
 use crate::resources;
 use crate::{presets, setup, skills};
 
+/// The shipped SNN whose pre-training part 2 continues, and whose skills part 3 runs.
+const SHIPPED_SNN: &str = "pretrained/swimmer-snn-bilinear-a0.01-s10";
+
+/// Part 4's jobs: (panel, run directory under `--results`).
+const JOBS: [(&str, &str); 5] = [
+    ("Maze 0, SNN hierarchy", "maze0/runs/swimmer-maze0/snn10-seed1"),
+    ("Maze 1, SNN hierarchy", "maze1/runs/swimmer-maze1/snn10-seed1"),
+    ("Maze 2, SNN hierarchy", "maze2-3/runs/swimmer-maze2/snn10-seed1"),
+    ("Gather, SNN hierarchy", "gather/runs/swimmer-gather/snn10-seed1"),
+    ("Maze 0, CoM baseline", "maze0/runs/swimmer-maze0/com-seed1"),
+];
+
 /// Arguments of `snn4hrl bench`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Preset whose task and policy are measured in part 2.
+    /// Preset whose task and policy part 2 measures with `--untrained`.
     #[arg(long, default_value = "swimmer-snn-bilinear-mi")]
     pub preset: String,
-    /// Environment steps per measurement (the paper's batch by default).
+    /// The trained pre-training run that part 2 continues (and whose skills part 3 runs).
+    #[arg(long, value_name = "DIR", default_value = SHIPPED_SNN)]
+    pub run: PathBuf,
+    /// Parts 2 and 3 over untrained policies (a fresh run of `--preset`, an untrained SNN's
+    /// skills) instead of the trained ones.
+    #[arg(long)]
+    pub untrained: bool,
+    /// Environment steps per measurement of parts 1–3 (the paper's batch by default).
     #[arg(long, default_value_t = 50_000)]
     pub steps: usize,
     /// TRPO iterations measured for (c) (with 1, (c) samples exactly (b)'s batch).
     #[arg(long, default_value_t = 1)]
     pub iterations: usize,
-    /// Repeats of each measurement; the best (fastest) is reported, which filters out
-    /// interference from other work on the machine.
+    /// Repeats of each measurement of parts 1–3; the best (fastest) is reported, which filters
+    /// out interference from other work on the machine.
     #[arg(long, default_value_t = 3)]
     pub repeats: usize,
     /// The "all threads" count (default: every core).
     #[arg(long)]
     pub threads: Option<usize>,
-    /// Trained skills (an SNN run or a Multi-policy set) for the downstream case, instead of
-    /// an untrained SNN: how often trained skills meet walls and limits.
+    /// Skills (an SNN run or a Multi-policy set) for part 3 (default: those of `--run`).
     #[arg(long, value_name = "DIR")]
-    pub skills: Option<std::path::PathBuf>,
+    pub skills: Option<PathBuf>,
+    /// The experiment roots whose committed runs part 4 continues.
+    #[arg(long, value_name = "DIR", default_value = "results")]
+    pub results: PathBuf,
+    /// Iterations of each part-4 job.
+    #[arg(long, default_value_t = 1)]
+    pub job_iterations: usize,
+    /// Robot steps per batch of the part-4 jobs (default: each job's own).
+    #[arg(long)]
+    pub job_steps: Option<usize>,
+    /// The parts to run, e.g. `--parts 2,4` (default: all).
+    #[arg(long, value_delimiter = ',', default_value = "1,2,3,4")]
+    pub parts: Vec<u8>,
 }
 
 /// The fastest of several measurements (rate first).
@@ -87,10 +128,35 @@ fn on(config: &ExperimentConfig, physics: &str) -> Result<Resolved> {
     Ok(c.resolve()?)
 }
 
+/// A directory the bench reads, or a clear error naming the option that chooses it.
+fn existing<'a>(dir: &'a Path, option: &str) -> Result<&'a Path> {
+    if dir.join("params.json").is_file() {
+        Ok(dir)
+    } else {
+        Err(InputError::new(format!(
+            "bench: {} is not a run directory (no params.json); run from the repository root or pass {option}",
+            dir.display()
+        ))
+        .into())
+    }
+}
+
 /// Runs `snn4hrl bench`.
 pub fn run(args: Args) -> Result<()> {
-    if args.steps == 0 || args.iterations == 0 {
-        return Err(InputError::new("--steps and --iterations must be ≥ 1").into());
+    if args.steps == 0 || args.iterations == 0 || args.job_iterations == 0 || args.job_steps == Some(0) {
+        return Err(InputError::new("--steps, --iterations, --job-iterations and --job-steps must be ≥ 1").into());
+    }
+    if let Some(p) = args.parts.iter().find(|p| !(1..=4).contains(*p)) {
+        return Err(InputError::new(format!("--parts: no part {p} (the parts are 1, 2, 3, 4)")).into());
+    }
+    // Check every input before the first measurement, so a typo fails at once.
+    if !args.untrained && args.parts.iter().any(|p| [2, 3].contains(p)) {
+        existing(&args.run, "--run DIR (or --untrained)")?;
+    }
+    if args.parts.contains(&4) {
+        for (_, job) in JOBS {
+            existing(&args.results.join(job), "--results DIR (or --parts 1,2,3)")?;
+        }
     }
     let all = resources::threads(args.threads)?;
     let mut counts = vec![1];
@@ -102,7 +168,23 @@ pub fn run(args: Args) -> Result<()> {
         "bench: {} env steps per measurement, {} TRPO iteration(s), best of {repeats} (each repeat measures every column of a row back to back)",
         args.steps, args.iterations
     );
+    if args.parts.contains(&1) {
+        raw_physics(&args, &counts, repeats)?;
+    }
+    if args.parts.contains(&2) {
+        pretraining(&args, &counts, repeats)?;
+    }
+    if args.parts.contains(&3) {
+        hierarchy(&args, &counts, repeats)?;
+    }
+    if args.parts.contains(&4) {
+        jobs(&args, &counts)?;
+    }
+    Ok(())
+}
 
+/// Part 1: raw physics of both robots on the controls of an untrained SNN's batch.
+fn raw_physics(args: &Args, counts: &[usize], repeats: usize) -> Result<()> {
     println!("\n1. raw physics, pre-training task, the controls of one SNN batch   [env steps/s]");
     println!("robot     threads     MuJoCo     planar  planar, limits in MuJoCo  planar/MuJoCo  limits native/MuJoCo");
     let mut notes = Vec::new();
@@ -110,17 +192,18 @@ pub fn run(args: Args) -> Result<()> {
         let mut config = presets::find(&format!("{robot}-snn-bilinear-mi"))?.config;
         config.batch_size = args.steps;
         let (mujoco, planar) = (on(&config, "mujoco")?, on(&config, "planar")?);
-        let (_, batch) = sampling(&planar, 1)?;
+        let mut fresh = setup::trainer(&planar, 1)?;
+        let (_, batch) = sampling(&mut fresh)?;
         let mut substeps = SubstepCounts::default();
         let mut worst = 0.0f64;
-        for &t in &counts {
+        for &t in counts {
             // Each repeat measures the three back to back, so a change of the machine's speed
             // hits all of them.
             let (mut m, mut p, mut h) = (Best::new(), Best::new(), Best::new());
             for _ in 0..repeats {
-                m.offer(replay(&mujoco, t, &batch, true, 0.0)?);
-                p.offer(replay(&planar, t, &batch, true, 0.0)?);
-                h.offer(replay(&planar, t, &batch, false, 0.0)?);
+                m.offer(replay(&mujoco, 0, t, &batch, true, 0.0)?);
+                p.offer(replay(&planar, 0, t, &batch, true, 0.0)?);
+                h.offer(replay(&planar, 0, t, &batch, false, 0.0)?);
             }
             let ((m, (mujoco_ends, _)), (p, (planar_ends, c)), (h, _)) = (m.get(), p.get(), h.get());
             let ends = path_ends(&batch);
@@ -138,7 +221,7 @@ pub fn run(args: Args) -> Result<()> {
         // The yardstick: how far MuJoCo's own replay lands once each start velocity is nudged
         // by 1e-15 (what the dynamics make of a rounding-sized difference over these paths).
         let ((_, (own, _)), (_, (nudged, _))) =
-            (replay(&mujoco, 1, &batch, true, 0.0)?, replay(&mujoco, 1, &batch, true, 1e-15)?);
+            (replay(&mujoco, 0, 1, &batch, true, 0.0)?, replay(&mujoco, 0, 1, &batch, true, 1e-15)?);
         notes.push(format!(
             "{robot}: {} (untrained SNN); final CoMs of the MuJoCo replay within {worst:.1e} of the planar paths; of MuJoCo with each start velocity nudged by 1e-15, within {:.1e} of MuJoCo",
             substeps.summary(),
@@ -148,24 +231,55 @@ pub fn run(args: Args) -> Result<()> {
     for n in notes {
         println!("  {n}");
     }
+    Ok(())
+}
 
-    let preset = presets::find(&args.preset)?.config;
-    let mut config = preset.clone();
-    config.batch_size = args.steps;
-    println!("\n2. {} on each physics   [env steps/s; seconds per iteration]", args.preset);
+/// Part 2's trainer on `physics` with `threads` workers and its resolved configuration: the
+/// trained run of `--run` in its checkpoint's state, or with `--untrained` a fresh run of
+/// `--preset`; either with batches of `--steps`.
+fn part2_trainer(args: &Args, physics: &str, threads: usize) -> Result<(Resolved, Trainer<TaskEnv>)> {
+    let adjust = |c: &mut ExperimentConfig| {
+        c.physics = physics.into();
+        c.batch_size = args.steps;
+    };
+    if args.untrained {
+        let mut config = presets::find(&args.preset)?.config;
+        adjust(&mut config);
+        let resolved = config.resolve()?;
+        let trainer = setup::trainer(&resolved, threads)?;
+        Ok((resolved, trainer))
+    } else {
+        let (params, trainer) = pretrain::trained(&args.run, threads, adjust)?;
+        Ok((params.config.resolve()?, trainer))
+    }
+}
+
+/// Part 2: pre-training, raw physics, sampling and TRPO iterations on each physics.
+fn pretraining(args: &Args, counts: &[usize], repeats: usize) -> Result<()> {
+    let (probed, probe) = part2_trainer(args, "mujoco", 1)?;
+    let what = if args.untrained {
+        format!("{}, a fresh run (untrained policy)", args.preset)
+    } else {
+        format!("{}, continued from its checkpoint at iteration {}", args.run.display(), probe.iteration)
+    };
+    drop(probe);
+    println!("\n2. pre-training: {what}, on each physics   [env steps/s; seconds per iteration]");
     println!(
         "physics  threads  (a) raw physics  (b) sampling  (c) TRPO iterations  (b)/(a)  (c)/(a)  sample s  update s"
     );
-    let physics: Vec<&str> = if preset.robot == "ant" { vec!["mujoco"] } else { vec!["mujoco", "planar"] };
-    let resolved: Vec<Resolved> = physics.iter().map(|p| on(&config, p)).collect::<Result<_>>()?;
-    // rows[physics][thread count] = (a, b, c, sample s, update s)
+    let physics: Vec<&str> =
+        if probed.robot == snn4hrl_envs::Robot::Ant { vec!["mujoco"] } else { vec!["mujoco", "planar"] };
+    // rows[physics][thread count] = (threads, a, b, c)
     let mut rows = vec![Vec::new(); physics.len()];
-    for &t in &counts {
+    let mut splits = Vec::new();
+    for &t in counts {
         let mut best: Vec<_> = physics.iter().map(|_| (Best::new(), Best::new(), Best::new())).collect();
         for _ in 0..repeats {
-            for (r, (a, b, c)) in resolved.iter().zip(&mut best) {
-                let sampled = sampling(r, t)?;
-                let raw = replay(r, t, &sampled.1, true, 0.0)?;
+            for (p, (a, b, c)) in physics.iter().zip(&mut best) {
+                let (resolved, mut trainer) = part2_trainer(args, p, t)?;
+                let iteration = trainer.iteration;
+                let sampled = sampling(&mut trainer)?;
+                let raw = replay(&resolved, iteration, t, &sampled.1, true, 0.0)?;
                 if max_gap(&raw.1.0, &path_ends(&sampled.1)) != 0.0 {
                     anyhow::bail!(
                         "the raw-physics replay did not reproduce the sampled trajectories; (a) would not measure the same work"
@@ -173,11 +287,12 @@ pub fn run(args: Args) -> Result<()> {
                 }
                 b.offer((sampled.0, ()));
                 a.offer((raw.0, ()));
-                c.offer(trpo_iterations(r, t, args.iterations)?);
+                let (_, mut trainer) = part2_trainer(args, p, t)?;
+                c.offer(trpo_iterations(&mut trainer, args.iterations));
             }
         }
         for (i, (a, b, c)) in best.into_iter().enumerate() {
-            let ((a, _), (b, _), (c, (sample, update))) = (a.get(), b.get(), c.get());
+            let ((a, _), (b, _), (c, (sample, update, split))) = (a.get(), b.get(), c.get());
             println!(
                 "{:<8} {t:>7}  {a:>15.0}  {b:>12.0}  {c:>19.0}  {:>7.3}  {:>7.3}  {sample:>8.3}  {update:>8.3}",
                 physics[i],
@@ -185,7 +300,17 @@ pub fn run(args: Args) -> Result<()> {
                 c / a
             );
             rows[i].push((t, a, b, c));
+            splits.push(format!(
+                "{} at {t} thread(s): sampling {sample:.3} s = physics {:.3} s + policy and the rest {:.3} s; update {}",
+                physics[i],
+                sample * b / a,
+                sample * (1.0 - b / a),
+                split_line(&split)
+            ));
         }
+    }
+    for s in splits {
+        println!("  {s}");
     }
     let mut scaling = Vec::new();
     for (name, r) in physics.iter().zip(&rows) {
@@ -213,8 +338,29 @@ pub fn run(args: Args) -> Result<()> {
     for s in scaling {
         println!("  {s}");
     }
+    Ok(())
+}
 
-    let skills = match &args.skills {
+/// An update's stages on one line, seconds per iteration.
+fn split_line(s: &UpdateSplit) -> String {
+    let stages: Vec<String> = s.stages().iter().map(|(name, v)| format!("{name} {v:.3}")).collect();
+    format!(
+        "{:.3} s = {} ({} Fisher-vector products, {} line-search evaluations)",
+        s.total(),
+        stages.join(" + "),
+        s.fisher_products,
+        s.line_search_evaluations
+    )
+}
+
+/// Part 3: hierarchy sampling over the skills, against the same controls on the bare physics.
+fn hierarchy(args: &Args, counts: &[usize], repeats: usize) -> Result<()> {
+    let skills_dir = match (&args.skills, args.untrained) {
+        (Some(dir), _) => Some(dir.clone()),
+        (None, false) => Some(args.run.clone()),
+        (None, true) => None,
+    };
+    let skills = match &skills_dir {
         Some(dir) => skills::load(dir)?.set,
         None => {
             // The downstream presets are the Swimmer's.
@@ -234,7 +380,7 @@ pub fn run(args: Args) -> Result<()> {
     };
     let skills = Arc::new(skills);
     let which =
-        args.skills.as_ref().map(|d| format!("skills of {}", d.display())).unwrap_or_else(|| "an untrained SNN".into());
+        skills_dir.map(|d| format!("the skills of {}", d.display())).unwrap_or_else(|| "an untrained SNN".into());
     println!("\n3. downstream, hierarchy sampling, an untrained manager over {which}   [robot steps/s]");
     println!("preset                 physics  threads  (a') raw physics  (d) hierarchy sampling  (d)/(a')");
     for preset in ["swimmer-maze0-hier", "swimmer-gather-hier"] {
@@ -242,7 +388,7 @@ pub fn run(args: Args) -> Result<()> {
         let resolved = [on(&config, "mujoco")?, on(&config, "planar")?];
         let mut ratios = Vec::new();
         let mut substeps = SubstepCounts::default();
-        for &t in &counts {
+        for &t in counts {
             let mut best = [Best::new(), Best::new()];
             for _ in 0..repeats {
                 for (r, b) in resolved.iter().zip(&mut best) {
@@ -272,18 +418,54 @@ pub fn run(args: Args) -> Result<()> {
     Ok(())
 }
 
+/// Part 4: one committed run of each Figure 5 panel kind, continued from its checkpoint.
+fn jobs(args: &Args, counts: &[usize]) -> Result<()> {
+    println!(
+        "\n4. real jobs: committed runs of {} continued from their checkpoints, {} iteration(s) each, their own physics   [robot steps/s; seconds per iteration]",
+        args.results.display(),
+        args.job_iterations
+    );
+    println!("job                     threads  batch (robot steps)  robot steps/s  sample s  update s");
+    let mut splits = Vec::new();
+    for (name, job) in JOBS {
+        let dir = args.results.join(job);
+        for &t in counts {
+            let adjust = |c: &mut ExperimentConfig| {
+                if let Some(n) = args.job_steps {
+                    c.batch_size = n;
+                }
+            };
+            let hierarchical = crate::config::RunParams::load(&dir)?.skills.is_some();
+            let (batch, (rate, (sample, update, split))) = if hierarchical {
+                let (params, mut trainer) = hier::trained(&dir, t, adjust)?;
+                (params.config.batch_size, trpo_iterations(&mut trainer, args.job_iterations))
+            } else {
+                let (params, mut trainer) = pretrain::trained(&dir, t, adjust)?;
+                (params.config.batch_size, trpo_iterations(&mut trainer, args.job_iterations))
+            };
+            println!("{name:<22} {t:>8}  {batch:>19}  {rate:>13.0}  {sample:>8.3}  {update:>8.3}");
+            splits.push(format!("{name} at {t} thread(s): update {}", split_line(&split)));
+        }
+    }
+    for s in splits {
+        println!("  {s}");
+    }
+    Ok(())
+}
+
 /// What a replay gives: the final CoM of every path, and the substeps taken.
 type Replayed = (Vec<[f64; 2]>, SubstepCounts);
 /// One replay worker's share: (path index, final CoM) pairs, and its substeps.
 type WorkerEnds = (Vec<(usize, [f64; 2])>, SubstepCounts);
 
-/// Replays `batch`'s actions from the same start states (same path streams), split by path over
+/// Replays `batch`'s actions from the same start states (the path streams of `iteration`), split by path over
 /// `threads` workers, on `resolved`'s task and physics; `native_limits = false` sends every
 /// joint-limit substep of the planar path to MuJoCo; `nudge` is added to the first velocity of
 /// every start state. Returns steps/s, the final CoM of every path (in path order) and the
 /// substeps taken.
 fn replay(
     resolved: &Resolved,
+    iteration: u64,
     threads: usize,
     batch: &Batch,
     native_limits: bool,
@@ -315,7 +497,7 @@ fn replay(
                     let mut finals = Vec::new();
                     for (p, path) in batch.paths.iter().enumerate().skip(w).step_by(threads) {
                         // The sampler's stream: the latent draw comes first, then the reset noise.
-                        let mut rng = path_rng(seed, 0, p as u64);
+                        let mut rng = path_rng(seed, iteration, p as u64);
                         if k > 0 {
                             rng.below(k);
                         }
@@ -361,27 +543,31 @@ fn max_gap(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
     a.iter().zip(b).fold(0.0f64, |m, (x, y)| m.max((x[0] - y[0]).abs()).max((x[1] - y[1]).abs()))
 }
 
-/// (b): the first batch of a fresh run, timed.
-fn sampling(resolved: &Resolved, threads: usize) -> Result<(f64, Batch)> {
-    let mut trainer = setup::trainer(resolved, threads)?;
+/// (b): the trainer's next batch, timed.
+fn sampling<E: Env, P: TrainablePolicy>(trainer: &mut Trainer<E, P>) -> Result<(f64, Batch)> {
     let start = Instant::now();
-    let batch = trainer.sample(0);
+    let batch = trainer.sample(trainer.iteration);
     Ok((batch.len() as f64 / start.elapsed().as_secs_f64(), batch))
 }
 
-/// (c): `iterations` full TRPO iterations: steps/s, and seconds per iteration of sampling and
-/// of the rest (MI bonus, advantages, baseline, TRPO step).
-fn trpo_iterations(resolved: &Resolved, threads: usize, iterations: usize) -> Result<(f64, (f64, f64))> {
-    let mut trainer = setup::trainer(resolved, threads)?;
-    let (mut sample, mut update) = (0.0, 0.0);
+/// (c): `iterations` full TRPO iterations of `trainer`: robot steps/s, and seconds per iteration
+/// of sampling, of the rest (MI bonus, advantages, baseline, TRPO step), and the rest's stages.
+fn trpo_iterations<E: Env, P: TrainablePolicy>(
+    trainer: &mut Trainer<E, P>,
+    iterations: usize,
+) -> (f64, (f64, f64, UpdateSplit)) {
+    let (mut sample, mut update, mut split) = (0.0, 0.0, UpdateSplit::default());
+    let steps_before = trainer.env_steps;
     let start = Instant::now();
     for _ in 0..iterations {
-        let stats = trainer.iterate();
+        let stats: IterationStats = trainer.iterate();
         sample += stats.sample_seconds;
         update += stats.update_seconds;
+        split.add(&stats.update_split);
     }
     let n = iterations as f64;
-    Ok((trainer.env_steps as f64 / start.elapsed().as_secs_f64(), (sample / n, update / n)))
+    let per_iteration = split.per_iteration(iterations);
+    ((trainer.env_steps - steps_before) as f64 / start.elapsed().as_secs_f64(), (sample / n, update / n, per_iteration))
 }
 
 /// A sampled downstream path: index, robot actions (row-major), final CoM.

@@ -22,7 +22,7 @@ use snn4hrl_envs::{ObservationKind, TaskEnv};
 use snn4hrl_nn::{CategoricalPolicy, DiffPolicy};
 
 use crate::checkpoint::Shape;
-use crate::commands::run_loop::{RunArgs, configure, create_run, drive, ended_label, restore, run_dir_of};
+use crate::commands::run_loop::{RunArgs, configure, create_run, drive, ended_label, load_state, restore, run_dir_of};
 use crate::config::{ExperimentConfig, Resolved, RunParams};
 use crate::error::InputError;
 use crate::plot::{self, ColouredPath};
@@ -51,7 +51,8 @@ pub struct Args {
     pub visit_rollouts: usize,
 }
 
-type HierTrainer = Trainer<HierarchicalEnv<TaskEnv>, CategoricalPolicy>;
+/// A manager's trainer over frozen skills.
+pub(crate) type HierTrainer = Trainer<HierarchicalEnv<TaskEnv>, CategoricalPolicy>;
 
 fn check(config: &ExperimentConfig) -> Result<(), InputError> {
     if config.switch_time == 0 {
@@ -128,6 +129,27 @@ fn build(
         trainer_config.max_path_length
     );
     Ok((Trainer::new(manager, trainer_config, envs), Shape::manager(obs_dim, k, &config.hidden_sizes)))
+}
+
+/// The trainer of the hier run in `dir`, in its checkpoint's state, over the skills it recorded,
+/// with its configuration changed by `adjust` (the physics, the batch) and `threads` workers;
+/// reads `dir` and writes nothing (what `snn4hrl bench` continues to time the real workload).
+pub(crate) fn trained(
+    dir: &Path,
+    threads: usize,
+    adjust: impl FnOnce(&mut ExperimentConfig),
+) -> Result<(RunParams, HierTrainer)> {
+    let mut params = RunParams::load(dir)?;
+    adjust(&mut params.config);
+    check(&params.config)?;
+    let recorded = params
+        .skills
+        .clone()
+        .ok_or_else(|| InputError::new(format!("{}: not a hier run (no skills recorded)", dir.display())))?;
+    let resolved = params.config.resolve()?;
+    let (mut trainer, shape) = build(&resolved, &params.config, &skills::resolve_recorded(dir, &recorded), threads)?;
+    load_state(&mut trainer, &shape, &params.config.robot, dir)?;
+    Ok((params, trainer))
 }
 
 /// Runs `snn4hrl hier`.

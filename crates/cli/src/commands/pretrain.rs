@@ -16,8 +16,8 @@ use snn4hrl_envs::TaskEnv;
 use snn4hrl_nn::GaussianPolicy;
 
 use crate::checkpoint::Shape;
-use crate::commands::run_loop::{RunArgs, configure, create_run, drive, ended_label, restore};
-use crate::config::{Resolved, RunParams};
+use crate::commands::run_loop::{RunArgs, configure, create_run, drive, ended_label, load_state, restore};
+use crate::config::{ExperimentConfig, Resolved, RunParams};
 use crate::error::InputError;
 use crate::lock::DirLock;
 use crate::resources;
@@ -191,6 +191,23 @@ fn resume(dir: &Path, threads: usize, mode: Mode, visit_rollouts: usize) -> Resu
     let shape = Shape::from(trainer.policy.spec());
     let (log, offset) = restore(&mut trainer, &shape, &params.config.robot, dir, &header)?;
     Ok((params, dir.to_path_buf(), trainer, log, offset, lock))
+}
+
+/// The trainer of the finished (or interrupted) run in `dir`, in its checkpoint's state, with
+/// its configuration changed by `adjust` (the physics, the batch) and `threads` workers; reads
+/// `dir` and writes nothing (what `snn4hrl bench` continues to time the real workload).
+pub(crate) fn trained(
+    dir: &Path,
+    threads: usize,
+    adjust: impl FnOnce(&mut ExperimentConfig),
+) -> Result<(RunParams, Trainer<TaskEnv>)> {
+    let mut params = RunParams::load(dir)?;
+    adjust(&mut params.config);
+    let resolved = params.config.resolve()?;
+    let mut trainer = setup::trainer(&resolved, threads)?;
+    let shape = Shape::from(trainer.policy.spec());
+    load_state(&mut trainer, &shape, &params.config.robot, dir)?;
+    Ok((params, trainer))
 }
 
 /// Refuses a run whose batch, or whose final visitation plot, would not fit in memory.

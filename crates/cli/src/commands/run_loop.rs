@@ -195,18 +195,30 @@ pub fn restore<E: Env, P: TrainablePolicy>(
     dir: &Path,
     header: &[String],
 ) -> Result<(CsvLog, f64)> {
+    load_state(trainer, shape, robot, dir)?;
+    let rows = usize::try_from(trainer.iteration).map_err(|_| InputError::new("checkpoint iteration out of range"))?;
+    let (log, last) = CsvLog::resume(&dir.join("progress.csv"), header, rows)?;
+    let time_col = header.iter().position(|h| h == "Time").expect("Time column");
+    let offset = last.and_then(|r| r.get(time_col).and_then(|t| t.parse().ok())).unwrap_or(0.0);
+    eprintln!("resuming {} at iteration {} ({} env steps so far)", dir.display(), trainer.iteration, trainer.env_steps);
+    Ok((log, offset))
+}
+
+/// Puts `trainer` in the state of `dir/checkpoint.json` (parameters, baseline, iteration,
+/// counters), touching nothing in `dir`.
+pub fn load_state<E: Env, P: TrainablePolicy>(
+    trainer: &mut Trainer<E, P>,
+    shape: &Shape,
+    robot: &str,
+    dir: &Path,
+) -> Result<(), InputError> {
     let ck = Checkpoint::load(&dir.join("checkpoint.json"), robot, shape, trainer.policy.param_count())?;
     trainer.params = ck.params;
     trainer.baseline = LinearFeatureBaseline::with_weights(trainer.policy.obs_dim(), ck.baseline);
     trainer.iteration = ck.iterations_done;
     trainer.env_steps = ck.env_steps;
     trainer.nonfinite_updates = ck.nonfinite_updates;
-    let rows = usize::try_from(ck.iterations_done).map_err(|_| InputError::new("checkpoint iteration out of range"))?;
-    let (log, last) = CsvLog::resume(&dir.join("progress.csv"), header, rows)?;
-    let time_col = header.iter().position(|h| h == "Time").expect("Time column");
-    let offset = last.and_then(|r| r.get(time_col).and_then(|t| t.parse().ok())).unwrap_or(0.0);
-    eprintln!("resuming {} at iteration {} ({} env steps so far)", dir.display(), trainer.iteration, trainer.env_steps);
-    Ok((log, offset))
+    Ok(())
 }
 
 /// What the progress line calls a path that ended by itself in `task` for `robot`.
