@@ -70,7 +70,7 @@ bench: build
 
 # Every experiment of the paper end to end at a tiny scale, into runs/experiments-smoke.
 experiments-smoke: build
-	set -e; for e in $$($(BIN) experiment --list | awk 'NR > 1 && NF > 3 && $$1 != "run" {print $$1}'); do \
+	set -e; for e in $$($(BIN) experiment --list | awk 'NR > 1 && NF > 3 && $$1 != "run" && $$1 != "total" && $$1 != "expected:" {print $$1}'); do \
 		$(BIN) experiment $$e --scale 0.000001 --out runs/experiments-smoke; \
 	done
 

@@ -423,6 +423,19 @@ mod tests {
     }
 
     #[test]
+    fn old_loss_is_bitwise_the_loss_at_the_old_parameters() {
+        // 5000 rows = 3 chunks, summed in the same order both ways.
+        let f = fixture(5000);
+        let mut obj = GaussianObjective::new(&f.policy, &f.params, f.inputs.view(), &f.actions, &f.adv, 2);
+        assert_eq!(obj.old_loss().to_bits(), obj.loss_and_kl(&f.params).0.to_bits());
+        // A non-finite log-likelihood makes both NaN.
+        let mut actions = f.actions.clone();
+        actions[7] = f64::INFINITY;
+        let mut obj = GaussianObjective::new(&f.policy, &f.params, f.inputs.view(), &actions, &f.adv, 2);
+        assert!(obj.old_loss().is_nan() && obj.loss_and_kl(&f.params).0.is_nan());
+    }
+
+    #[test]
     fn thread_count_does_not_change_any_number() {
         // 5000 rows = 3 chunks; 1 and 3 threads must agree bit for bit.
         let f = fixture(5000);

@@ -77,7 +77,7 @@ pub fn trpo_step<P: DiffPolicy>(
 ) -> TrpoStats {
     let mut clock = Instant::now();
     let old = params.to_vec();
-    let (loss_before, _) = obj.loss_and_kl(&old);
+    let loss_before = obj.old_loss();
     let g = obj.gradient();
     split.gradient += lap(&mut clock);
     let damping = cfg.cg_damping;

@@ -87,6 +87,23 @@ fn list_names_every_row_of_spec_section_7() {
     ] {
         assert!(s.lines().any(|l| l.split_whitespace().next() == Some(name)), "{name} missing from:\n{s}");
     }
+    // Every row has an expected time at scale 1 both ways (`…s`, `…m`, `…h` or `…d` last), and
+    // the total line adds up the rows' jobs.
+    let rows: Vec<Vec<&str>> = s
+        .lines()
+        .skip(1)
+        .take_while(|l| !l.is_empty())
+        .map(|l| l.split("  ").map(str::trim).filter(|c| !c.is_empty()).collect())
+        .collect();
+    let total = rows.last().expect("a total line");
+    assert_eq!(total[0], "total", "{s}");
+    let jobs: usize = rows[..rows.len() - 1].iter().map(|r| r[1].parse::<usize>().unwrap()).sum();
+    assert_eq!(total[1].parse::<usize>().unwrap(), jobs, "{s}");
+    for r in &rows {
+        for time in &r[3..5] {
+            assert!(time.ends_with(['s', 'm', 'h', 'd']) && time.starts_with(|c: char| c.is_ascii_digit()), "{r:?}");
+        }
+    }
 }
 
 #[test]

@@ -74,22 +74,63 @@ pub struct Args {
     pub run_job: Option<String>,
 }
 
-fn list() {
-    println!("{:<18} {:>5} {:>12}  reproduces", "experiment", "jobs", "robot steps");
+/// `--list`: every experiment with its jobs, robot steps and the time it is expected to take at
+/// scale 1 on this machine, run as the committed roots were (`--jobs` = cores, one thread each):
+/// reusing the shipped skill sets, and from scratch. The speeds come from [`plan::estimate`],
+/// measured now; the experiments are taken to run one after another.
+fn list() -> Result<()> {
+    let cores = resources::cores();
+    let shipped = Some(PathBuf::from(SHIPPED)).filter(|d| d.is_dir());
+    eprintln!("measuring this machine's speed on each task for the expected times (a few seconds)…");
+    let mut tp = Throughput::new();
+    let nowhere = std::path::Path::new("/nonexistent-snn4hrl-root");
+    println!(
+        "{:<18} {:>5} {:>12} {:>10} {:>12}  reproduces",
+        "experiment", "jobs", "robot steps", "expected", "from scratch"
+    );
+    let (mut jobs, mut steps, mut expected, mut scratch) = (0, 0u64, 0.0, 0.0);
     for e in catalog::all() {
         // A root that does not exist: every job counts as to run, so these are the full budgets.
-        let plan = Plan::new(&e, std::path::Path::new("/nonexistent-snn4hrl-root"), &plan::Options::at(1.0));
-        let (jobs, steps) = plan.map(|p| (p.jobs.len(), p.jobs.iter().map(|j| j.steps).sum::<u64>())).unwrap_or((0, 0));
-        println!("{:<18} {:>5} {:>12.3e}  {}", e.name, jobs, steps as f64, e.paper);
+        let with = |shipped: Option<PathBuf>| plan::Options { shipped, ..plan::Options::at(1.0) };
+        let reusing = Plan::new(&e, nowhere, &with(shipped.clone()))?;
+        let fresh = Plan::new(&e, nowhere, &with(None))?;
+        let (t_reusing, _) = plan::estimate(&reusing, cores, 1, &mut tp)?;
+        let (t_fresh, _) = plan::estimate(&fresh, cores, 1, &mut tp)?;
+        let n: u64 = fresh.jobs.iter().map(|j| j.steps).sum();
+        println!(
+            "{:<18} {:>5} {:>12.3e} {:>10} {:>12}  {}",
+            e.name,
+            fresh.jobs.len(),
+            n as f64,
+            human(t_reusing),
+            human(t_fresh),
+            e.paper
+        );
+        jobs += fresh.jobs.len();
+        steps += n;
+        expected += t_reusing;
+        scratch += t_fresh;
     }
-    println!("\nrun one with `snn4hrl experiment NAME [--scale F] [--jobs N] [--out DIR]`; --dry-run prints its plan");
+    println!(
+        "{:<18} {jobs:>5} {:>12.3e} {:>10} {:>12}  the whole paper, one experiment after another",
+        "total",
+        steps as f64,
+        human(expected),
+        human(scratch)
+    );
+    println!(
+        "\nexpected: at scale 1 with --jobs {cores} --threads 1 on this machine, reusing the skill sets shipped in {} ({}); from scratch: pre-training them too",
+        SHIPPED,
+        if shipped.is_some() { "found" } else { "not found: both columns train them" }
+    );
+    println!("run one with `snn4hrl experiment NAME [--scale F] [--jobs N] [--out DIR]`; --dry-run prints its plan");
+    Ok(())
 }
 
 /// Runs `snn4hrl experiment`.
 pub fn run(args: Args) -> Result<()> {
     if args.list {
-        list();
-        return Ok(());
+        return list();
     }
     let name = args.name.as_deref().expect("clap requires a name without --list");
     let Some(experiment) = catalog::find(name) else {
