@@ -1,4 +1,5 @@
-//! Neural networks of snn4hrl, in `f64`, written by hand on `matrixmultiply`.
+//! Neural networks of snn4hrl, in `f64`, written by hand on `matrixmultiply` (and kernels that
+//! give bitwise its numbers on the narrow shapes of these networks).
 //!
 //! * [`Mlp`]: tanh hidden layers, linear output, Glorot-uniform weights, zero biases
 //!   (SPEC §3). Batched [`Mlp::forward`], vector-Jacobian product [`Mlp::vjp`] (backprop into
@@ -17,6 +18,7 @@
 mod activation;
 mod categorical;
 mod diff_policy;
+mod fma_gemm;
 pub mod gaussian;
 mod input;
 mod isa;

@@ -1,9 +1,64 @@
-//! A bounds-checked wrapper over `matrixmultiply::dgemm` for row-major matrices.
+//! Row-major matrix products: `matrixmultiply::dgemm`'s numbers, from the kernels of
+//! [`crate::fma_gemm`] where they reproduce them (an FMA CPU, a covered width), else from
+//! `matrixmultiply` itself.
 #![allow(unsafe_code)]
+
+use crate::fma_gemm::{self, Init};
 
 /// `C ← A·B + beta·C` where `A` is `m × k`, `B` is `k × n`, `C` is `m × n`, all row-major.
 /// `a_t` / `b_t` say that the stored matrix is the transpose (`k × m` / `n × k`).
 pub(crate) fn gemm(m: usize, k: usize, n: usize, a: &[f64], a_t: bool, b: &[f64], b_t: bool, beta: f64, c: &mut [f64]) {
+    assert!(a.len() >= m * k && b.len() >= k * n && c.len() >= m * n, "gemm: buffer too small");
+    if m == 0 || n == 0 {
+        return;
+    }
+    if let Some(fma) = fma_gemm::detect()
+        && k > 0
+        && (beta == 0.0 || beta == 1.0)
+        && !(a_t && b_t)
+        && fma_gemm::covers(n)
+    {
+        let init = if beta == 0.0 { Init::Zero } else { Init::Keep };
+        let covered = if b_t {
+            // B stored n × k: its transpose, once (n·k values; the products are m·n·k).
+            let mut bt = vec![0.0; k * n];
+            for (j, row) in b[..n * k].chunks_exact(k).enumerate() {
+                for (kk, v) in row.iter().enumerate() {
+                    bt[kk * n + j] = *v;
+                }
+            }
+            fma_gemm::gemm(fma, m, k, n, a, a_t, &bt, init, c)
+        } else {
+            fma_gemm::gemm(fma, m, k, n, a, a_t, b, init, c)
+        };
+        if covered {
+            return;
+        }
+    }
+    mm_gemm(m, k, n, a, a_t, b, b_t, beta, c);
+}
+
+/// `C ← A·B + 1·biasᵀ` (the bias row added to every row of the product): bitwise what copying
+/// the bias into every row of `C` and then [`gemm`] with `beta = 1` gives.
+pub(crate) fn gemm_bias(m: usize, k: usize, n: usize, a: &[f64], b: &[f64], bias: &[f64], c: &mut [f64]) {
+    assert!(a.len() >= m * k && b.len() >= k * n && c.len() >= m * n && bias.len() >= n, "gemm: buffer too small");
+    if m == 0 || n == 0 {
+        return;
+    }
+    if let Some(fma) = fma_gemm::detect()
+        && k > 0
+        && fma_gemm::gemm(fma, m, k, n, a, false, b, Init::Bias(&bias[..n]), c)
+    {
+        return;
+    }
+    for row in c[..m * n].chunks_exact_mut(n) {
+        row.copy_from_slice(&bias[..n]);
+    }
+    gemm(m, k, n, a, false, b, false, 1.0, c);
+}
+
+/// [`gemm`] by `matrixmultiply` alone.
+fn mm_gemm(m: usize, k: usize, n: usize, a: &[f64], a_t: bool, b: &[f64], b_t: bool, beta: f64, c: &mut [f64]) {
     assert!(a.len() >= m * k && b.len() >= k * n && c.len() >= m * n, "gemm: buffer too small");
     if m == 0 || n == 0 {
         return;
@@ -35,6 +90,43 @@ pub(crate) fn gemm(m: usize, k: usize, n: usize, a: &[f64], a_t: bool, b: &[f64]
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Values over many magnitudes and signs, with exact zeros, so that any change in the order
+    /// or rounding of a sum shows in the bits.
+    fn awkward(len: usize, seed: u64) -> Vec<f64> {
+        let mut rng = snn4hrl_core::Rng::new(seed);
+        (0..len).map(|i| if i % 11 == 3 { 0.0 } else { rng.normal() * 10f64.powi(rng.below(9) as i32 - 4) }).collect()
+    }
+
+    #[test]
+    fn the_kernels_give_bitwise_matrixmultiply_numbers() {
+        // Every covered width and one that is not; rows that do and do not fill a block of
+        // rows; inner dimensions below, at and above KC (partial sums added into C); both
+        // layouts of A and of B; beta 0 and 1; and the bias start.
+        let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<u64>>();
+        for n in [1, 2, 3, 4, 5, 6, 7, 8, 9, 16, 32, 64] {
+            for (m, k) in [(1, 1), (7, 32), (33, 13), (9, 256), (5, 600)] {
+                for (a_t, b_t) in [(false, false), (true, false), (false, true)] {
+                    let (a, b) = (awkward(m * k, (m * k + n) as u64), awkward(k * n, (k + 7 * n) as u64));
+                    let c0 = awkward(m * n, (m + n) as u64);
+                    for beta in [0.0, 1.0] {
+                        let (mut ours, mut theirs) = (c0.clone(), c0.clone());
+                        gemm(m, k, n, &a, a_t, &b, b_t, beta, &mut ours);
+                        mm_gemm(m, k, n, &a, a_t, &b, b_t, beta, &mut theirs);
+                        assert_eq!(bits(&ours), bits(&theirs), "m {m} k {k} n {n} a_t {a_t} b_t {b_t} beta {beta}");
+                    }
+                    if !a_t && !b_t {
+                        let bias = awkward(n, 99);
+                        let mut ours = c0.clone();
+                        gemm_bias(m, k, n, &a, &b, &bias, &mut ours);
+                        let mut theirs: Vec<f64> = (0..m * n).map(|i| bias[i % n]).collect();
+                        mm_gemm(m, k, n, &a, false, &b, false, 1.0, &mut theirs);
+                        assert_eq!(bits(&ours), bits(&theirs), "bias: m {m} k {k} n {n}");
+                    }
+                }
+            }
+        }
+    }
 
     #[test]
     fn known_products() {

@@ -18,7 +18,7 @@ use snn4hrl_core::Rng;
 use crate::activation::tanh;
 use crate::input::Input;
 use crate::isa::{Isa, for_each_isa};
-use crate::matmul::gemm;
+use crate::matmul::{gemm, gemm_bias};
 
 /// Shape of an MLP; parameters are passed in as a flat slice.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -141,11 +141,8 @@ impl Mlp {
             let (below, rest) = cache.acts.split_at_mut(l);
             let y = &mut rest[0];
             y.resize(n * dout, 0.0);
-            for row in y.chunks_exact_mut(dout) {
-                row.copy_from_slice(b);
-            }
             let x = if l == 0 { input } else { Input::Dense(&below[l - 1]) };
-            times_weights(x, n, din, dout, w, y);
+            bias_plus_times_weights(x, n, din, dout, b, w, y);
             if l + 1 < self.layers() {
                 for v in y.iter_mut() {
                     *v = tanh(*v);
@@ -264,11 +261,8 @@ impl Mlp {
             let (w, _) = self.layer(params, l);
             let (dw, db) = self.layer(v, l);
             next.resize(n * dout, 0.0);
-            for row in next.chunks_exact_mut(dout) {
-                row.copy_from_slice(db);
-            }
             let x = if l == 0 { input } else { Input::Dense(&cache.acts[l - 1]) };
-            times_weights(x, n, din, dout, dw, next);
+            bias_plus_times_weights(x, n, din, dout, db, dw, next);
             if l > 0 {
                 gemm(n, din, dout, tangent, false, w, false, 1.0, next);
             }
@@ -315,6 +309,21 @@ impl Mlp {
             std::mem::swap(cur, next);
         }
         out.copy_from_slice(&cur[..self.output_dim()]);
+    }
+}
+
+/// `y = b + x · w` for `n` input rows (`b` in every row, `w` is `din × dout`): bitwise `b`
+/// copied into every row, then [`times_weights`].
+#[inline(always)]
+fn bias_plus_times_weights(x: Input<'_>, n: usize, din: usize, dout: usize, b: &[f64], w: &[f64], y: &mut [f64]) {
+    match x {
+        Input::Dense(x) => gemm_bias(n, din, dout, x, w, b, y),
+        sparse => {
+            for row in y.chunks_exact_mut(dout) {
+                row.copy_from_slice(b);
+            }
+            times_weights(sparse, n, din, dout, w, y);
+        }
     }
 }
 
