@@ -158,6 +158,12 @@ impl<E: Env, P: TrainablePolicy> Trainer<E, P> {
         let t0 = Instant::now();
         let batch = self.sample(self.iteration);
         let sample_seconds = t0.elapsed().as_secs_f64();
+        self.learn(&batch, sample_seconds)
+    }
+
+    /// Steps 2–5 of an iteration on `batch` (sampled for this iteration, in `sample_seconds`):
+    /// bonus, advantages, baseline fit, update; returns the iteration's statistics.
+    pub fn learn(&mut self, batch: &Batch, sample_seconds: f64) -> IterationStats {
         let t1 = Instant::now();
         let mut clock = t1;
         let mut split = UpdateSplit::default();
@@ -190,7 +196,7 @@ impl<E: Env, P: TrainablePolicy> Trainer<E, P> {
         let data_finite = finite(&batch.obs) && finite(&batch.actions) && finite(&rewards) && finite(&adv);
         split.advantages = lap(&mut clock);
 
-        let inputs = self.policy.batch_inputs(&batch);
+        let inputs = self.policy.batch_inputs(batch);
         let old = self.params.clone();
         let mut obj = Objective::new(&self.policy, &old, inputs.view(), &batch.actions, &adv, self.sampler.threads());
         let entropy = obj.old_entropy();

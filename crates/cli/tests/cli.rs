@@ -807,6 +807,7 @@ fn bench_runs_every_case_on_a_tiny_budget() {
         "swimmer-gather-hier",
         "scaling 2 threads / 1 thread",
         "Fisher-vector products",
+        "(e) the update alone",
         "Maze 0, SNN hierarchy",
         "Maze 1, SNN hierarchy",
         "Maze 2, SNN hierarchy",

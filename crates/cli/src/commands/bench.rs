@@ -13,7 +13,8 @@
 //!    fresh run of `--preset`): (a) raw physics, (b) sampling its next batch, (c) full TRPO
 //!    iterations (sampling, MI bonus, advantages, baseline, update) whose first batch is (b)'s,
 //!    with the time split into sampling (physics = (b)/(a) of it, the policy and the rest) and
-//!    the update, stage by stage.
+//!    the update, stage by stage; (e) the update alone, repeated on one batch from the same
+//!    state.
 //! 3. Downstream: hierarchical sampling on Maze 0 (T = 500) and Gather (T = 10), an untrained
 //!    manager over the skills of `--skills` (default: the SNN of `--run`; `--untrained`: an
 //!    untrained bilinear SNN), paths of 2,500 robot steps, on each physics, against (a′) the
@@ -311,6 +312,31 @@ fn pretraining(args: &Args, counts: &[usize], repeats: usize) -> Result<()> {
     }
     for s in splits {
         println!("  {s}");
+    }
+    // (e): the update alone, repeated on one batch from the same state, so nothing but the update
+    // is timed (the same work whatever the physics: the batch of the last physics).
+    let last = physics.last().expect("a physics");
+    for &t in counts {
+        let (_, mut trainer) = part2_trainer(args, last, t)?;
+        let batch = trainer.sample(trainer.iteration);
+        let state = (trainer.params.clone(), trainer.baseline.clone(), trainer.iteration, trainer.env_steps);
+        let restore = |tr: &mut Trainer<TaskEnv>| {
+            (tr.params, tr.baseline, tr.iteration, tr.env_steps) = state.clone();
+        };
+        let mut best: Option<UpdateSplit> = None;
+        for _ in 0..repeats {
+            let split = trainer.learn(&batch, 0.0).update_split;
+            restore(&mut trainer);
+            if best.is_none_or(|b| split.total() < b.total()) {
+                best = Some(split);
+            }
+        }
+        let best = best.expect("at least one repeat");
+        println!(
+            "  (e) the update alone on one {last} batch of {} steps, {t} thread(s), best of {repeats}: {}",
+            batch.len(),
+            split_line(&best)
+        );
     }
     let mut scaling = Vec::new();
     for (name, r) in physics.iter().zip(&rows) {
