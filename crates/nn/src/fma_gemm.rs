@@ -101,6 +101,8 @@ pub(crate) fn gemm(
         }
         assert!(detect().is_some_and(|d| d == fma || fma == Fma::Avx2), "{fma:?} is not available on this CPU");
         match fma {
+            // SAFETY: the assert above: the CPU reports AVX-512F; the lengths are checked above.
+            Fma::Avx512 if n == 32 => unsafe { wide32::rows(m, k, a, a_t, b, init, c) },
             // SAFETY: the assert above: the CPU reports these instructions.
             Fma::Avx512 => unsafe { avx512(m, k, n, a, a_t, b, init, c) },
             // SAFETY: as above (AVX-512F implies FMA and AVX2).
@@ -190,11 +192,99 @@ fn row_block<const N: usize, const R: usize, const A_T: bool>(
                 }
                 _ => {
                     for j in 0..N {
-                        crow[j] = acc_r[j] + crow[j];
+                        crow[j] += acc_r[j];
                     }
                 }
             }
         }
         start = end;
+    }
+}
+
+/// The width of the hidden layers (32), written with AVX-512 intrinsics so that the
+/// accumulators of four rows (sixteen registers) stay in registers: the same FMA chains as
+/// [`row_block`], element by element.
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+mod wide32 {
+    use std::arch::x86_64::*;
+
+    use super::{Init, KC};
+
+    /// Rows of `C` (`m × 32`) per step.
+    const R: usize = 4;
+
+    /// [`super::gemm`] for `n = 32`.
+    ///
+    /// # Safety
+    /// The CPU must have AVX-512F, and the slices the lengths [`super::gemm`] asserts.
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn rows(m: usize, k: usize, a: &[f64], a_t: bool, b: &[f64], init: Init<'_>, c: &mut [f64]) {
+        let mut i = 0;
+        while i + R <= m {
+            // SAFETY: rows i .. i + R < m of C, columns < 32, k < k; the caller's lengths.
+            unsafe { block::<R>(i, m, k, a, a_t, b, init, c) };
+            i += R;
+        }
+        while i < m {
+            // SAFETY: as above, one row.
+            unsafe { block::<1>(i, m, k, a, a_t, b, init, c) };
+            i += 1;
+        }
+    }
+
+    /// Rows `i0 .. i0 + RR` of `C`.
+    ///
+    /// # Safety
+    /// As [`rows`], with `i0 + RR ≤ m`.
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    unsafe fn block<const RR: usize>(
+        i0: usize,
+        m: usize,
+        k: usize,
+        a: &[f64],
+        a_t: bool,
+        b: &[f64],
+        init: Init<'_>,
+        c: &mut [f64],
+    ) {
+        debug_assert!(i0 + RR <= m && a.len() >= m * k && b.len() >= k * 32 && c.len() >= m * 32);
+        let (a, b, c) = (a.as_ptr(), b.as_ptr(), c.as_mut_ptr());
+        let mut start = 0;
+        while start < k {
+            let end = (start + KC).min(k);
+            let mut acc = [[_mm512_setzero_pd(); 4]; RR];
+            for kk in start..end {
+                // SAFETY: row kk < k of B (k × 32).
+                let brow = unsafe { [0, 8, 16, 24].map(|o| _mm512_loadu_pd(b.add(kk * 32 + o))) };
+                for (r, acc_r) in acc.iter_mut().enumerate() {
+                    let at = if a_t { kk * m + i0 + r } else { (i0 + r) * k + kk };
+                    // SAFETY: at < m·k.
+                    let x = _mm512_set1_pd(unsafe { *a.add(at) });
+                    for g in 0..4 {
+                        acc_r[g] = _mm512_fmadd_pd(x, brow[g], acc_r[g]);
+                    }
+                }
+            }
+            for (r, acc_r) in acc.iter().enumerate() {
+                // SAFETY: row i0 + r < m of C (m × 32).
+                let crow = unsafe { c.add((i0 + r) * 32) };
+                for g in 0..4 {
+                    // SAFETY: columns 8g .. 8g + 8 of that row; the bias has 32 values.
+                    unsafe {
+                        let v = match (start == 0, init) {
+                            (true, Init::Zero) => acc_r[g],
+                            (true, Init::Bias(bias)) => {
+                                _mm512_add_pd(acc_r[g], _mm512_loadu_pd(bias.as_ptr().add(8 * g)))
+                            }
+                            _ => _mm512_add_pd(acc_r[g], _mm512_loadu_pd(crow.add(8 * g))),
+                        };
+                        _mm512_storeu_pd(crow.add(8 * g), v);
+                    }
+                }
+            }
+            start = end;
+        }
     }
 }
