@@ -21,15 +21,14 @@ mod diff_policy;
 mod fma_gemm;
 pub mod gaussian;
 mod input;
-mod isa;
 mod matmul;
 mod mlp;
 mod policy;
+mod sparse32;
 
 pub use activation::tanh;
 pub use categorical::{CategoricalPolicy, log_softmax};
 pub use diff_policy::DiffPolicy;
 pub use input::{Input, SparseRows};
-pub use isa::Isa;
 pub use mlp::{Mlp, MlpCache, MlpScratch};
 pub use policy::{GaussianPolicy, LatentIntegration, MIN_LOG_STD, PolicySpec};

@@ -17,7 +17,6 @@ use snn4hrl_core::Rng;
 
 use crate::activation::tanh;
 use crate::input::Input;
-use crate::isa::{Isa, for_each_isa};
 use crate::matmul::{gemm, gemm_bias};
 
 /// Shape of an MLP; parameters are passed in as a flat slice.
@@ -121,16 +120,6 @@ impl Mlp {
 
     /// Batched forward pass over `n` rows of `input` (`n × d_in`), activations into `cache`.
     pub fn forward(&self, params: &[f64], input: Input<'_>, n: usize, cache: &mut MlpCache) {
-        self.forward_on(Isa::detected(), params, input, n, cache)
-    }
-
-    for_each_isa! {
-        /// [`Mlp::forward`] compiled for `isa` (bitwise the same numbers for every one).
-        pub fn forward_on => forward_body(params: &[f64], input: Input<'_>, n: usize, cache: &mut MlpCache)
-    }
-
-    #[inline(always)]
-    fn forward_body(&self, params: &[f64], input: Input<'_>, n: usize, cache: &mut MlpCache) {
         assert_eq!(params.len(), self.n_params, "MLP parameter count");
         assert_eq!(input.len(self.input_dim()), n, "MLP input rows");
         cache.n = n;
@@ -154,31 +143,6 @@ impl Mlp {
     /// Vector-Jacobian product: accumulates `(∂out/∂θ)ᵀ d_out` into `grad` (`+=`).
     /// `input` and `cache` must be those of the forward pass at `params`.
     pub fn vjp(
-        &self,
-        params: &[f64],
-        input: Input<'_>,
-        cache: &MlpCache,
-        d_out: &[f64],
-        grad: &mut [f64],
-        scratch: &mut MlpScratch,
-    ) {
-        self.vjp_on(Isa::detected(), params, input, cache, d_out, grad, scratch)
-    }
-
-    for_each_isa! {
-        /// [`Mlp::vjp`] compiled for `isa` (bitwise the same numbers for every one).
-        pub fn vjp_on => vjp_body(
-            params: &[f64],
-            input: Input<'_>,
-            cache: &MlpCache,
-            d_out: &[f64],
-            grad: &mut [f64],
-            scratch: &mut MlpScratch,
-        )
-    }
-
-    #[inline(always)]
-    fn vjp_body(
         &self,
         params: &[f64],
         input: Input<'_>,
@@ -219,31 +183,6 @@ impl Mlp {
     /// Jacobian-vector product: writes `(∂out/∂θ) v` (`n × d_out`) into `d_out`.
     /// `input` and `cache` must be those of the forward pass at `params`.
     pub fn jvp(
-        &self,
-        params: &[f64],
-        input: Input<'_>,
-        cache: &MlpCache,
-        v: &[f64],
-        d_out: &mut [f64],
-        scratch: &mut MlpScratch,
-    ) {
-        self.jvp_on(Isa::detected(), params, input, cache, v, d_out, scratch)
-    }
-
-    for_each_isa! {
-        /// [`Mlp::jvp`] compiled for `isa` (bitwise the same numbers for every one).
-        pub fn jvp_on => jvp_body(
-            params: &[f64],
-            input: Input<'_>,
-            cache: &MlpCache,
-            v: &[f64],
-            d_out: &mut [f64],
-            scratch: &mut MlpScratch,
-        )
-    }
-
-    #[inline(always)]
-    fn jvp_body(
         &self,
         params: &[f64],
         input: Input<'_>,
@@ -318,6 +257,10 @@ impl Mlp {
 fn bias_plus_times_weights(x: Input<'_>, n: usize, din: usize, dout: usize, b: &[f64], w: &[f64], y: &mut [f64]) {
     match x {
         Input::Dense(x) => gemm_bias(n, din, dout, x, w, b, y),
+        #[cfg(target_arch = "x86_64")]
+        Input::Sparse { nnz, index, value } if dout == 32 && crate::sparse32::available() => {
+            crate::sparse32::bias_plus_sparse_times(n, nnz, index, value, din, b, w, y)
+        }
         sparse => {
             for row in y.chunks_exact_mut(dout) {
                 row.copy_from_slice(b);
@@ -419,11 +362,9 @@ mod tests {
     }
 
     #[test]
-    fn every_instruction_set_gives_bitwise_the_same_numbers() {
-        // The SNN's shape (bilinear Swimmer input 62 wide, sparse, 2×32, 2 outputs) and a dense
-        // one with widths that leave remainders in every vector width; values spread over many
-        // magnitudes, a few exact zeros, so any reordering of a sum would show.
-        let mut rng = Rng::new(17);
+    fn the_sparse_kernel_gives_bitwise_the_portable_numbers() {
+        // The bilinear Swimmer input (62 wide, 17 entries a row) into 32 units, an odd number of
+        // rows (the kernel takes two at a time), values over many magnitudes with exact zeros.
         let policy = crate::GaussianPolicy::new(crate::PolicySpec {
             obs_dim: 8,
             action_dim: 2,
@@ -431,36 +372,25 @@ mod tests {
             latent_dim: 6,
             integration: crate::LatentIntegration::Bilinear,
         });
-        let n = 301;
-        let obs: Vec<f64> = (0..n * 8).map(|i| if i % 13 == 0 { 0.0 } else { rng.normal() * 3.0 }).collect();
-        let latents: Vec<usize> = (0..n).map(|_| rng.below(6)).collect();
-        let mut sparse = crate::SparseRows::default();
-        policy.build_sparse_inputs(&obs, &latents, &mut sparse);
-        let dense_mlp = Mlp::new(13, &[7, 33], 5);
-        let dense: Vec<f64> = (0..n * 13).map(|_| rng.normal() * 10f64.powi(rng.below(7) as i32 - 3)).collect();
-        for (mlp, input) in [(policy.mlp(), sparse.view()), (&dense_mlp, Input::Dense(&dense))] {
-            let mut p = vec![0.0; mlp.param_count()];
-            mlp.init(&mut rng, &mut p);
-            for v in p.iter_mut() {
-                *v += 0.05 * rng.normal();
-            }
-            let d_out: Vec<f64> = (0..n * mlp.output_dim()).map(|_| rng.normal()).collect();
-            let v: Vec<f64> = (0..p.len()).map(|_| rng.normal()).collect();
-            let run = |isa: Isa| {
-                let (mut cache, mut s) = (MlpCache::default(), MlpScratch::default());
-                mlp.forward_on(isa, &p, input, n, &mut cache);
-                let mut grad = vec![0.5; p.len()];
-                mlp.vjp_on(isa, &p, input, &cache, &d_out, &mut grad, &mut s);
-                let mut jv = vec![0.0; n * mlp.output_dim()];
-                mlp.jvp_on(isa, &p, input, &cache, &v, &mut jv, &mut s);
-                let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<u64>>();
-                (bits(cache.output()), bits(&grad), bits(&jv))
-            };
-            let portable = run(Isa::Portable);
-            for isa in Isa::available() {
-                assert!(run(isa) == portable, "{isa:?} differs from the portable code");
-            }
-        }
+        let mut rng = Rng::new(23);
+        let mut awkward = |len: usize| -> Vec<f64> {
+            (0..len)
+                .map(|i| if i % 7 == 2 { 0.0 } else { rng.normal() * 10f64.powi(rng.below(9) as i32 - 4) })
+                .collect()
+        };
+        let n = 257;
+        let obs = awkward(n * 8);
+        let (w, b) = (awkward(62 * 32), awkward(32));
+        let latents: Vec<usize> = (0..n).map(|r| (r * 5 + r / 3) % 6).collect();
+        let mut rows = crate::SparseRows::default();
+        policy.build_sparse_inputs(&obs, &latents, &mut rows);
+        let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<u64>>();
+        // Forward / JVP: the kernel (taken for 32 wide on this CPU) against bias rows + the loop.
+        let mut ours = vec![0.0; n * 32];
+        bias_plus_times_weights(rows.view(), n, 62, 32, &b, &w, &mut ours);
+        let mut portable: Vec<f64> = (0..n * 32).map(|i| b[i % 32]).collect();
+        times_weights(rows.view(), n, 62, 32, &w, &mut portable);
+        assert_eq!(bits(&ours), bits(&portable));
     }
 
     #[test]
