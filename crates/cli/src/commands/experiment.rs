@@ -242,7 +242,7 @@ pub fn run(args: Args) -> Result<()> {
         .map(|(kind, (rate, n))| format!("{kind}: {rate:.0} robot steps/s, median of {n} run(s)"))
         .collect();
     println!(
-        "(expected times: {}speed measured now on one thread — a hierarchy's over one path of its trained skills, else the physics under random actions × {:.2} for sampling — plus {:.1} µs of update per policy step, × {:.2} per extra thread)",
+        "(expected times: {}speed measured now on one thread — a hierarchy's over one path of its trained skills, else the physics under random actions × {:.2} for sampling — plus the update, {:.1} ns per policy step and multiply-add of the policy network and {:.2} ns per entry of the baseline's Gram matrix, × {:.2} per extra thread)",
         if from_runs.is_empty() {
             String::new()
         } else {
@@ -252,7 +252,8 @@ pub fn run(args: Args) -> Result<()> {
             )
         },
         plan::SAMPLING_EFFICIENCY,
-        plan::UPDATE_SECONDS_PER_POLICY_STEP * 1e6,
+        plan::UPDATE_SECONDS_PER_MULTIPLY_ADD * 1e9,
+        plan::BASELINE_SECONDS_PER_GRAM_ENTRY * 1e9,
         plan::THREAD_EFFICIENCY
     );
     if args.backend == "slurm" {

@@ -14,6 +14,7 @@ use crate::config::{ExperimentConfig, RunParams, default_physics};
 use crate::error::InputError;
 use crate::progress::Table;
 use crate::{presets, setup};
+use snn4hrl_nn::LatentIntegration;
 
 /// Where a job stands.
 #[derive(Clone, Debug, PartialEq)]
@@ -313,12 +314,57 @@ pub struct Throughput {
 /// Fraction of raw physics speed sampling keeps (`snn4hrl bench`: (b)/(a) ≈ 0.86–0.97 for
 /// pre-training, (d)/(a′) ≈ 0.84–1.0 for hierarchical sampling, on either physics).
 pub const SAMPLING_EFFICIENCY: f64 = 0.9;
-/// Seconds of TRPO update (MI bonus, advantages, baseline, CG, line search) per policy step on
-/// one thread (`snn4hrl bench`, part 2: about 0.47 s per 50,000-step batch of the 2×32 SNN, on
-/// either physics). With MuJoCo it was a tenth of an iteration; with the planar solver it is
-/// close to half, so it is counted apart. A hierarchy's policy steps are its manager's
-/// decisions, one per switch.
-pub const UPDATE_SECONDS_PER_POLICY_STEP: f64 = 9.4e-6;
+/// Seconds of TRPO update per policy step and per multiply-add of one forward pass of the policy
+/// network on one row (the forward pass at θ₀, the gradient, ten Fisher-vector products of four
+/// products each and the line search all scale with it), on one thread. Calibrated with
+/// `snn4hrl bench` (e), the update alone of the shipped bilinear SNN: 0.353 s per 50,000-step
+/// batch, 0.007 s of it the baseline fit, and 1,632 multiply-adds a row (17 input entries × 32,
+/// 32 × 32, 32 × 2): 0.346 s / 50,000 / 1,632. It predicts the Maze 0 CoM baseline's update
+/// (48 × 32 + 32 × 32 + 32 × 2, a 316,228-step batch; part 4) at 4.0 s against the 4.2 s measured.
+pub const UPDATE_SECONDS_PER_MULTIPLY_ADD: f64 = 4.24e-9;
+/// Seconds of the baseline fit per policy step and per entry of its Gram matrix
+/// (`m(m + 1)/2` for its `m = 2·obs + 4` features), on one thread: `snn4hrl bench` part 4, the
+/// Maze 0 CoM baseline's fit, 0.501 s for 316,228 steps and 5,050 entries.
+pub const BASELINE_SECONDS_PER_GRAM_ENTRY: f64 = 3.14e-10;
+
+/// Seconds of TRPO update (MI bonus, advantages, baseline, CG, line search) per policy step of
+/// `config` on one thread, from the size of its policy network and of its baseline's features
+/// ([`UPDATE_SECONDS_PER_MULTIPLY_ADD`], [`BASELINE_SECONDS_PER_GRAM_ENTRY`]). A hierarchy's
+/// policy steps are its manager's decisions, one per switch. With MuJoCo the update was a tenth
+/// of an iteration; with the planar solver it is close to half, so it is counted apart.
+pub fn update_seconds_per_policy_step(config: &ExperimentConfig) -> anyhow::Result<f64> {
+    let (multiply_adds, gram_entries) = update_sizes(config)?;
+    Ok(multiply_adds as f64 * UPDATE_SECONDS_PER_MULTIPLY_ADD + gram_entries as f64 * BASELINE_SECONDS_PER_GRAM_ENTRY)
+}
+
+/// The multiply-adds of one forward pass of `config`'s policy network on one row (the first
+/// layer over the entries of its sparse input), and the entries of its baseline's Gram matrix.
+fn update_sizes(config: &ExperimentConfig) -> anyhow::Result<(usize, usize)> {
+    let resolved = config.resolve()?;
+    // (entries of an input row the first layer multiplies, outputs, observation of the baseline)
+    let (entries, outputs, obs) = if config.switch_time > 0 {
+        // A manager: one output per skill of its set, which only the set knows; every skill
+        // set of the paper has K = 6 (SPEC §3).
+        let d = resolved.task.obs_dim();
+        (d, if config.num_skills > 0 { config.num_skills } else { 6 }, d)
+    } else {
+        let spec = &resolved.policy;
+        let d = spec.obs_dim;
+        let entries = match spec.integration {
+            LatentIntegration::None => d,
+            LatentIntegration::Concat => d + 1,
+            LatentIntegration::Bilinear => 2 * d + 1,
+        };
+        (entries, spec.action_dim, d)
+    };
+    let mut widths = vec![entries];
+    widths.extend(&config.hidden_sizes);
+    widths.push(outputs);
+    let multiply_adds: usize = widths.windows(2).map(|w| w[0] * w[1]).sum();
+    let features = 2 * obs + 4;
+    Ok((multiply_adds, features * (features + 1) / 2))
+}
+
 /// Speed-up per extra thread (`snn4hrl bench`: 1.90× on 2 threads).
 pub const THREAD_EFFICIENCY: f64 = 0.95;
 
@@ -475,7 +521,7 @@ pub fn estimate(plan: &Plan, jobs: usize, threads: usize, tp: &mut Throughput) -
                 let plot = if p.status == Status::Finished { 0 } else { final_plot_steps(kind, config, p.scale) };
                 let policy_steps = p.remaining() as f64 / config.switch_time.max(1) as f64;
                 (p.remaining() + plot) as f64 / (sampling * speed)
-                    + policy_steps * UPDATE_SECONDS_PER_POLICY_STEP / speed
+                    + policy_steps * update_seconds_per_policy_step(config)? / speed
             }
             (_, None) => 0.0,
         };
@@ -508,6 +554,18 @@ pub fn human(seconds: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_update_is_sized_by_the_policy_network_and_the_baseline() {
+        let sizes = |preset: &str| update_sizes(&presets::find(preset).unwrap().config).unwrap();
+        // Bilinear Swimmer SNN: 2·8 + 1 = 17 input entries → 32 → 32 → 2 actions; baseline
+        // features 2·8 + 4 = 20, Gram 20·21/2 = 210.
+        assert_eq!(sizes("swimmer-snn-bilinear-mi"), (17 * 32 + 32 * 32 + 32 * 2, 210));
+        // Flat CoM baseline on Maze 0: the observation 8 + 20 + 20 = 48, dense; features 100.
+        assert_eq!(sizes("swimmer-maze0-com"), (48 * 32 + 32 * 32 + 32 * 2, 5050));
+        // The manager on Gather: the observation 8 + 10 + 10 = 28 → 32 → 32 → 6 skills.
+        assert_eq!(sizes("swimmer-gather-hier"), (28 * 32 + 32 * 32 + 32 * 6, 60 * 61 / 2));
+    }
 
     #[test]
     fn scaling_shrinks_the_budget_by_the_factor_and_keeps_paths_whole() {
