@@ -162,7 +162,13 @@ impl Mlp {
             let o = self.offsets[l];
             let (gw, gb) = grad[o..o + din * dout + dout].split_at_mut(din * dout);
             let x = if l == 0 { input } else { Input::Dense(&cache.acts[l - 1]) };
-            add_transposed_times(x, n, din, dout, delta, gw);
+            match x {
+                #[cfg(target_arch = "x86_64")]
+                Input::Sparse { nnz, index, value } if dout == 32 && crate::sparse32::available() => {
+                    crate::sparse32::add_sparse_transposed_times(n, nnz, index, value, din, delta, gw)
+                }
+                x => add_transposed_times(x, n, din, dout, delta, gw),
+            }
             for row in delta.chunks_exact(dout) {
                 for (g, d) in gb.iter_mut().zip(row) {
                     *g += d;
@@ -362,7 +368,7 @@ mod tests {
     }
 
     #[test]
-    fn the_sparse_kernel_gives_bitwise_the_portable_numbers() {
+    fn the_sparse_kernels_give_bitwise_the_portable_numbers() {
         // The bilinear Swimmer input (62 wide, 17 entries a row) into 32 units, an odd number of
         // rows (the kernel takes two at a time), values over many magnitudes with exact zeros.
         let policy = crate::GaussianPolicy::new(crate::PolicySpec {
@@ -391,6 +397,17 @@ mod tests {
         let mut portable: Vec<f64> = (0..n * 32).map(|i| b[i % 32]).collect();
         times_weights(rows.view(), n, 62, 32, &w, &mut portable);
         assert_eq!(bits(&ours), bits(&portable));
+        // VJP: the weight gradient accumulated onto a non-zero start.
+        #[cfg(target_arch = "x86_64")]
+        if crate::sparse32::available() {
+            let (delta, g0) = (awkward(n * 32), awkward(62 * 32));
+            let (mut ours, mut portable) = (g0.clone(), g0.clone());
+            let Input::Sparse { nnz, index, value } = rows.view() else { unreachable!() };
+            crate::sparse32::add_sparse_transposed_times(n, nnz, index, value, 62, &delta, &mut ours);
+            add_transposed_times(rows.view(), n, 62, 32, &delta, &mut portable);
+            assert_eq!(bits(&ours), bits(&portable));
+            assert_ne!(bits(&ours), bits(&g0), "the gradient moved");
+        }
     }
 
     #[test]

@@ -1,10 +1,12 @@
-//! The first layer of an SNN over sparse inputs in the forward pass and the JVP, 32 wide, with
-//! AVX-512: `y_r = b + Σ_j v_rj · W[c_rj]` for every row `r`, the sum taken entry by entry in
-//! stored order, each term rounded and then added (a multiply, then an add: no fused
-//! multiply-add), exactly as the portable loop in `mlp.rs` computes it (a test there compares
-//! the two bit for bit); here two rows' accumulators stay in registers instead of going through
-//! memory after every entry. (The same treatment of the VJP's scattered weight gradient measured
-//! no faster: it is bound by its loads and stores either way.)
+//! The first layer of an SNN over sparse inputs, 32 wide, with AVX-512, computed as the portable
+//! loops in `mlp.rs` compute it, bit for bit (the tests there compare them):
+//!
+//! * forward and JVP, `y_r = b + Σ_j v_rj · W[c_rj]` for every row `r`: the sum taken entry by
+//!   entry in stored order, each term rounded and then added (a multiply, then an add: no fused
+//!   multiply-add); here two rows' accumulators stay in registers instead of going through
+//!   memory after every entry;
+//! * VJP, `G[c_rj] += v_rj · δ_r` for rows in order and entries in stored order, eight doubles
+//!   at a time with `δ_r` loaded once per row (the portable loop runs two at a time).
 
 #![allow(unsafe_code)]
 
@@ -81,6 +83,47 @@ unsafe fn kernel(n: usize, nnz: usize, index: &[u32], value: &[f64], b: &[f64], 
         }
         for g in 0..4 {
             unsafe { _mm512_storeu_pd(y.add(r * 32 + 8 * g), a0[g]) };
+        }
+    }
+}
+
+/// `g += xᵀ · delta` for `n` sparse rows of `nnz` entries, `delta` `n × 32`, `g` `din × 32`. The
+/// CPU must have AVX-512F ([`available`]).
+#[cfg(target_arch = "x86_64")]
+pub(crate) fn add_sparse_transposed_times(
+    n: usize,
+    nnz: usize,
+    index: &[u32],
+    value: &[f64],
+    din: usize,
+    delta: &[f64],
+    g: &mut [f64],
+) {
+    assert!(available(), "AVX-512F is not available on this CPU");
+    assert!(index.len() >= n * nnz && value.len() >= n * nnz && delta.len() >= n * 32 && g.len() >= din * 32);
+    assert!(index[..n * nnz].iter().all(|&c| (c as usize) < din), "a sparse column outside the input");
+    // SAFETY: AVX-512F checked above, and every index the kernel reaches is checked above.
+    unsafe { transposed_kernel(n, nnz, index, value, delta, g) }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn transposed_kernel(n: usize, nnz: usize, index: &[u32], value: &[f64], delta: &[f64], g: &mut [f64]) {
+    use std::arch::x86_64::*;
+    let (d, g) = (delta.as_ptr(), g.as_mut_ptr());
+    for r in 0..n {
+        // SAFETY (all loads and stores): row r < n of delta; row index < din of g (the caller).
+        let dr = unsafe { [0, 8, 16, 24].map(|o| _mm512_loadu_pd(d.add(r * 32 + o))) };
+        for j in 0..nnz {
+            let e = r * nnz + j;
+            let row = unsafe { g.add(index[e] as usize * 32) };
+            let v = _mm512_set1_pd(value[e]);
+            for (q, dq) in dr.iter().enumerate() {
+                unsafe {
+                    let sum = _mm512_add_pd(_mm512_loadu_pd(row.add(8 * q)), _mm512_mul_pd(v, *dq));
+                    _mm512_storeu_pd(row.add(8 * q), sum);
+                }
+            }
         }
     }
 }
