@@ -103,6 +103,10 @@ pub(crate) fn gemm(
         match fma {
             // SAFETY: the assert above: the CPU reports AVX-512F; the lengths are checked above.
             Fma::Avx512 if n == 32 => unsafe { wide32::rows(m, k, a, a_t, b, init, c) },
+            // SAFETY: as above.
+            Fma::Avx512 if n == 2 && (!a_t || m.is_multiple_of(8)) => unsafe {
+                narrow2::rows(m, k, a, a_t, b, init, c)
+            },
             // SAFETY: the assert above: the CPU reports these instructions.
             Fma::Avx512 => unsafe { avx512(m, k, n, a, a_t, b, init, c) },
             // SAFETY: as above (AVX-512F implies FMA and AVX2).
@@ -282,6 +286,94 @@ mod wide32 {
                         };
                         _mm512_storeu_pd(crow.add(8 * g), v);
                     }
+                }
+            }
+            start = end;
+        }
+    }
+}
+
+/// The width of the output layer of the Swimmer's policies (2), with AVX-512 intrinsics: eight
+/// rows of `C` in the lanes of a register (a gather of A's column when A is stored by rows; A's
+/// contiguous row when it is stored transposed), one register per output column. The same FMA
+/// chains as [`row_block`], element by element.
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+mod narrow2 {
+    use std::arch::x86_64::*;
+
+    use super::{Init, KC, row_block};
+
+    /// [`super::gemm`] for `n = 2` (with `a_t`, `m` a multiple of 8).
+    ///
+    /// # Safety
+    /// The CPU must have AVX-512F, and the slices the lengths [`super::gemm`] asserts.
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn rows(m: usize, k: usize, a: &[f64], a_t: bool, b: &[f64], init: Init<'_>, c: &mut [f64]) {
+        debug_assert!(a.len() >= m * k && b.len() >= k * 2 && c.len() >= m * 2);
+        let mut i = 0;
+        while i + 8 <= m {
+            // SAFETY: rows i .. i + 8 ≤ m of C; the caller's lengths.
+            unsafe { block(i, m, k, a, a_t, b, init, c) };
+            i += 8;
+        }
+        // The rows left over (fewer than 8; only when A is stored by rows), one by one.
+        while i < m {
+            row_block::<2, 1, false>(i, m, k, a, b, init, c);
+            i += 1;
+        }
+    }
+
+    /// Rows `i0 .. i0 + 8` of `C`.
+    ///
+    /// # Safety
+    /// As [`rows`], with `i0 + 8 ≤ m`.
+    #[target_feature(enable = "avx512f")]
+    unsafe fn block(i0: usize, m: usize, k: usize, a: &[f64], a_t: bool, b: &[f64], init: Init<'_>, c: &mut [f64]) {
+        let (ap, bp) = (a.as_ptr(), b.as_ptr());
+        // Offsets of A[i0 + r][·] (stored by rows): r·k.
+        let stride = _mm512_setr_epi64(
+            0,
+            k as i64,
+            2 * k as i64,
+            3 * k as i64,
+            4 * k as i64,
+            5 * k as i64,
+            6 * k as i64,
+            7 * k as i64,
+        );
+        let mut start = 0;
+        while start < k {
+            let end = (start + KC).min(k);
+            let (mut acc0, mut acc1) = (_mm512_setzero_pd(), _mm512_setzero_pd());
+            for kk in start..end {
+                // SAFETY: A[i0 + r][kk] for r < 8, i0 + 8 ≤ m, kk < k: within m·k either way.
+                let x = unsafe {
+                    if a_t {
+                        _mm512_loadu_pd(ap.add(kk * m + i0))
+                    } else {
+                        _mm512_i64gather_pd::<8>(stride, ap.add(i0 * k + kk))
+                    }
+                };
+                // SAFETY: row kk < k of B (k × 2).
+                let (b0, b1) = unsafe { (_mm512_set1_pd(*bp.add(kk * 2)), _mm512_set1_pd(*bp.add(kk * 2 + 1))) };
+                acc0 = _mm512_fmadd_pd(x, b0, acc0);
+                acc1 = _mm512_fmadd_pd(x, b1, acc1);
+            }
+            let (mut col0, mut col1) = ([0.0f64; 8], [0.0f64; 8]);
+            // SAFETY: eight doubles each.
+            unsafe {
+                _mm512_storeu_pd(col0.as_mut_ptr(), acc0);
+                _mm512_storeu_pd(col1.as_mut_ptr(), acc1);
+            }
+            for r in 0..8 {
+                let row = &mut c[(i0 + r) * 2..(i0 + r) * 2 + 2];
+                for (j, sum) in [col0[r], col1[r]].into_iter().enumerate() {
+                    row[j] = match (start == 0, init) {
+                        (true, Init::Zero) => sum,
+                        (true, Init::Bias(bias)) => sum + bias[j],
+                        _ => sum + row[j],
+                    };
                 }
             }
             start = end;

@@ -105,7 +105,7 @@ mod tests {
         // layouts of A and of B; beta 0 and 1; and the bias start.
         let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<u64>>();
         for n in [1, 2, 3, 4, 5, 6, 7, 8, 9, 16, 32, 64] {
-            for (m, k) in [(1, 1), (7, 32), (33, 13), (9, 256), (5, 600)] {
+            for (m, k) in [(1, 1), (7, 32), (33, 13), (9, 256), (5, 600), (32, 300), (16, 5)] {
                 for (a_t, b_t) in [(false, false), (true, false), (false, true)] {
                     let (a, b) = (awkward(m * k, (m * k + n) as u64), awkward(k * n, (k + 7 * n) as u64));
                     let c0 = awkward(m * n, (m + n) as u64);
