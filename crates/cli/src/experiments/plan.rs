@@ -320,7 +320,8 @@ pub const SAMPLING_EFFICIENCY: f64 = 0.9;
 /// `snn4hrl bench` (e), the update alone of the shipped bilinear SNN: 0.353 s per 50,000-step
 /// batch, 0.007 s of it the baseline fit, and 1,632 multiply-adds a row (17 input entries × 32,
 /// 32 × 32, 32 × 2): 0.346 s / 50,000 / 1,632. It predicts the Maze 0 CoM baseline's update
-/// (48 × 32 + 32 × 32 + 32 × 2, a 316,228-step batch; part 4) at 4.0 s against the 4.2 s measured.
+/// (48 × 32 + 32 × 32 + 32 × 2, a 316,228-step batch; part 4) at 4.0 s against the 4.2 s measured
+/// (3.8 s once the 2-wide output layer had its kernel).
 pub const UPDATE_SECONDS_PER_MULTIPLY_ADD: f64 = 4.24e-9;
 /// Seconds of the baseline fit per policy step and per entry of its Gram matrix
 /// (`m(m + 1)/2` for its `m = 2·obs + 4` features), on one thread: `snn4hrl bench` part 4, the
