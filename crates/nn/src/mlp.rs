@@ -10,8 +10,9 @@
 //! * JVP in parameter direction `v = (dW_l, db_l)`: `ẋ_0 = 0`,
 //!   `ẏ = ẋ W + x dW + db`, `ẋ_{l+1} = ẏ ⊙ (1 − x_{l+1}²)` (identity on the output).
 //!
-//! The first layer also takes [`Input::Sparse`] rows, multiplied entry by entry; every other
-//! product is a dense `matrixmultiply` GEMM.
+//! The first layer also takes [`Input::Sparse`] rows, multiplied entry by entry (32 wide, by the
+//! AVX-512 kernel of `sparse32.rs` where the CPU has it); every other product is a dense GEMM
+//! with `matrixmultiply`'s numbers (`matmul.rs`). Every path gives bitwise the same results.
 
 use snn4hrl_core::Rng;
 
