@@ -139,6 +139,17 @@ fn by_width(m: usize, k: usize, n: usize, a: &[f64], a_t: bool, b: &[f64], init:
     covered_widths!(dispatch)
 }
 
+/// Puts one block's sum for column `j` into `c`: `c ← sum` (the first block, `β = 0`),
+/// `c ← sum + bias_j` (the first block from a bias) or `c ← sum + c`.
+#[inline(always)]
+fn add_block(first_block: bool, init: Init<'_>, j: usize, sum: f64, c: &mut f64) {
+    *c = match (first_block, init) {
+        (true, Init::Zero) => sum,
+        (true, Init::Bias(bias)) => sum + bias[j],
+        _ => sum + *c,
+    };
+}
+
 /// Every row of `C`, `R` at a time, then the rest one by one.
 #[inline(always)]
 fn rows<const N: usize, const R: usize, const A_T: bool>(
@@ -186,19 +197,9 @@ fn row_block<const N: usize, const R: usize, const A_T: bool>(
             }
         }
         for (r, acc_r) in acc.iter().enumerate() {
-            let crow: &mut [f64; N] = (&mut c[(i0 + r) * N..(i0 + r + 1) * N]).try_into().expect("a row of C");
-            match (start == 0, init) {
-                (true, Init::Zero) => *crow = *acc_r,
-                (true, Init::Bias(bias)) => {
-                    for j in 0..N {
-                        crow[j] = acc_r[j] + bias[j];
-                    }
-                }
-                _ => {
-                    for j in 0..N {
-                        crow[j] += acc_r[j];
-                    }
-                }
+            let crow = &mut c[(i0 + r) * N..(i0 + r + 1) * N];
+            for j in 0..N {
+                add_block(start == 0, init, j, acc_r[j], &mut crow[j]);
             }
         }
         start = end;
@@ -302,7 +303,7 @@ mod wide32 {
 mod narrow2 {
     use std::arch::x86_64::*;
 
-    use super::{Init, KC, row_block};
+    use super::{Init, KC, add_block, row_block};
 
     /// [`super::gemm`] for `n = 2` (with `a_t`, `m` a multiple of 8).
     ///
@@ -369,11 +370,7 @@ mod narrow2 {
             for r in 0..8 {
                 let row = &mut c[(i0 + r) * 2..(i0 + r) * 2 + 2];
                 for (j, sum) in [col0[r], col1[r]].into_iter().enumerate() {
-                    row[j] = match (start == 0, init) {
-                        (true, Init::Zero) => sum,
-                        (true, Init::Bias(bias)) => sum + bias[j],
-                        _ => sum + row[j],
-                    };
+                    add_block(start == 0, init, j, sum, &mut row[j]);
                 }
             }
             start = end;

@@ -455,13 +455,13 @@ fn jobs(args: &Args, counts: &[usize]) -> Result<()> {
     let mut splits = Vec::new();
     for (name, job) in JOBS {
         let dir = args.results.join(job);
+        let hierarchical = crate::config::RunParams::load(&dir)?.skills.is_some();
         for &t in counts {
             let adjust = |c: &mut ExperimentConfig| {
                 if let Some(n) = args.job_steps {
                     c.batch_size = n;
                 }
             };
-            let hierarchical = crate::config::RunParams::load(&dir)?.skills.is_some();
             let (batch, (rate, (sample, update, split))) = if hierarchical {
                 let (params, mut trainer) = hier::trained(&dir, t, adjust)?;
                 (params.config.batch_size, trpo_iterations(&mut trainer, args.job_iterations))

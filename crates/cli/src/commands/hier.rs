@@ -131,14 +131,13 @@ fn build(
     Ok((Trainer::new(manager, trainer_config, envs), Shape::manager(obs_dim, k, &config.hidden_sizes)))
 }
 
-/// The trainer of the hier run in `dir`, in its checkpoint's state, over the skills it recorded,
-/// with its configuration changed by `adjust` (the physics, the batch) and `threads` workers;
-/// reads `dir` and writes nothing (what `snn4hrl bench` continues to time the real workload).
-pub(crate) fn trained(
+/// A fresh trainer for the hier run in `dir` (its params.json, with the configuration changed by
+/// `adjust`), over the skills it recorded, on `threads` workers.
+fn recorded_run(
     dir: &Path,
     threads: usize,
     adjust: impl FnOnce(&mut ExperimentConfig),
-) -> Result<(RunParams, HierTrainer)> {
+) -> Result<(RunParams, HierTrainer, Shape)> {
     let mut params = RunParams::load(dir)?;
     adjust(&mut params.config);
     check(&params.config)?;
@@ -147,7 +146,19 @@ pub(crate) fn trained(
         .clone()
         .ok_or_else(|| InputError::new(format!("{}: not a hier run (no skills recorded)", dir.display())))?;
     let resolved = params.config.resolve()?;
-    let (mut trainer, shape) = build(&resolved, &params.config, &skills::resolve_recorded(dir, &recorded), threads)?;
+    let (trainer, shape) = build(&resolved, &params.config, &skills::resolve_recorded(dir, &recorded), threads)?;
+    Ok((params, trainer, shape))
+}
+
+/// The trainer of the hier run in `dir`, in its checkpoint's state, over the skills it recorded,
+/// with its configuration changed by `adjust` (the physics, the batch) and `threads` workers;
+/// reads `dir` and writes nothing (what `snn4hrl bench` continues to time the real workload).
+pub(crate) fn trained(
+    dir: &Path,
+    threads: usize,
+    adjust: impl FnOnce(&mut ExperimentConfig),
+) -> Result<(RunParams, HierTrainer)> {
+    let (params, mut trainer, shape) = recorded_run(dir, threads, adjust)?;
     load_state(&mut trainer, &shape, &params.config.robot, dir)?;
     Ok((params, trainer))
 }
@@ -158,15 +169,7 @@ pub fn run(args: Args) -> Result<()> {
     let (params, dir, mut trainer, shape, mut log, offset, _lock) = match &args.resume {
         Some(dir) => {
             let lock = run_dir::lock_existing(dir)?;
-            let params = RunParams::load(dir)?;
-            check(&params.config)?;
-            let recorded = params
-                .skills
-                .clone()
-                .ok_or_else(|| InputError::new(format!("{}: not a hier run (no skills recorded)", dir.display())))?;
-            let skills_dir = skills::resolve_recorded(dir, &recorded);
-            let resolved = params.config.resolve()?;
-            let (mut trainer, shape) = build(&resolved, &params.config, &skills_dir, threads)?;
+            let (params, mut trainer, shape) = recorded_run(dir, threads, |_| {})?;
             let header = progress::Columns::new(&params.config, 0).header();
             let (log, offset) = if dir.join("checkpoint.json").exists() {
                 restore(&mut trainer, &shape, &params.config.robot, dir, &header)?
