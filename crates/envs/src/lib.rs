@@ -3,7 +3,8 @@
 //! * [`Robot`]: the robots of the paper (Swimmer, Snake), their MJCF models (written for this
 //!   project from SPEC §2, in `assets/`), observations and heading.
 //! * [`Sim`]: one `MjData` over a shared `MjModel`, stepped `frame_skip` times per action, by
-//!   MuJoCo or by the [`planar`] solver ([`Physics`]).
+//!   MuJoCo or by the [`planar`] solver ([`Physics`]); [`SimLanes`] steps several of them
+//!   together, one per lane of a vector register, with the results of stepping each alone.
 //! * [`PretrainEnv`]: the skill pre-training task (SPEC §2.5): reward = speed of the centre of
 //!   mass minus a control cost, no termination.
 //! * [`MazeEnv`]: Mazes 0–3 (SPEC §6.1) with walls that collide with the robot, a sparse goal
@@ -15,6 +16,7 @@
 //! Environments never see a policy; hierarchies wrap environments in `snn4hrl-algo`.
 
 mod error;
+mod lanes;
 mod physics;
 pub mod planar;
 #[cfg(feature = "render")]
@@ -25,6 +27,7 @@ mod task_env;
 mod tasks;
 
 pub use error::EnvError;
+pub use lanes::{LaneCounts, SimLanes, lane_width};
 pub use physics::{Physics, SubstepCounts};
 #[cfg(feature = "render")]
 pub use render::Renderer;

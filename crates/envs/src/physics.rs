@@ -156,48 +156,89 @@ impl PlanarStepper {
 
     /// `substeps` Euler steps of `data` with its current `ctrl`.
     pub(crate) fn step(&mut self, data: &mut MjData<Arc<MjModel>>, substeps: usize, counts: &mut SubstepCounts) {
+        self.begin(data);
+        let mut planar_time = 0.0;
+        for _ in 0..substeps {
+            self.substep(data, counts, &mut planar_time);
+        }
+        self.finish(data, planar_time);
+    }
+
+    /// Takes the state and the controls of `data` (before a control step's substeps).
+    #[inline(always)]
+    pub(crate) fn begin(&mut self, data: &MjData<Arc<MjModel>>) {
         self.qpos.copy_from_slice(data.qpos());
         self.qvel.copy_from_slice(data.qvel());
         self.ctrl.copy_from_slice(data.ctrl());
-        let warmstart = self.solver.model().warmstart;
-        let h = data.model().opt().timestep;
-        let mut planar_time = 0.0;
-        for _ in 0..substeps {
-            let mut narrow = MujocoNarrowphase { data: &mut *data };
-            match self.solver.substep_with(&mut self.qpos, &mut self.qvel, &self.ctrl, Some(&mut narrow)) {
-                Substep::Smooth => counts.smooth += 1,
-                Substep::Limit => counts.limit += 1,
-                Substep::LimitIterated => counts.limit_iterated += 1,
-                Substep::Contact => counts.contact_planar += 1,
-                Substep::Handoff(why) => {
-                    match why {
-                        Handoff::Contact => counts.contact += 1,
-                        Handoff::Limit => counts.limit_handoff += 1,
-                        Handoff::OutOfRange => counts.out_of_range += 1,
-                    }
-                    data.qpos_mut().copy_from_slice(&self.qpos);
-                    data.qvel_mut().copy_from_slice(&self.qvel);
-                    if warmstart && self.last_planar {
-                        data.qacc_warmstart_mut().copy_from_slice(self.solver.data().qacc());
-                    }
-                    data.set_time(data.time() + planar_time);
-                    planar_time = 0.0;
-                    data.step();
-                    self.qpos.copy_from_slice(data.qpos());
-                    self.qvel.copy_from_slice(data.qvel());
-                    self.last_planar = false;
-                    continue;
+    }
+
+    /// The state and controls between [`Self::begin`] and [`Self::finish`].
+    pub(crate) fn state_mut(&mut self) -> (&mut [f64], &mut [f64], &[f64]) {
+        (&mut self.qpos, &mut self.qvel, &self.ctrl)
+    }
+
+    /// One substep of the state taken by [`Self::begin`]: the planar solver's, or MuJoCo's on
+    /// `data` where the solver declines it. `planar_time` counts the planar substeps' time not
+    /// yet added to `data`'s clock.
+    pub(crate) fn substep(
+        &mut self,
+        data: &mut MjData<Arc<MjModel>>,
+        counts: &mut SubstepCounts,
+        planar_time: &mut f64,
+    ) {
+        let mut narrow = MujocoNarrowphase { data: &mut *data };
+        match self.solver.substep_with(&mut self.qpos, &mut self.qvel, &self.ctrl, Some(&mut narrow)) {
+            Substep::Smooth => counts.smooth += 1,
+            Substep::Limit => counts.limit += 1,
+            Substep::LimitIterated => counts.limit_iterated += 1,
+            Substep::Contact => counts.contact_planar += 1,
+            Substep::Handoff(why) => {
+                match why {
+                    Handoff::Contact => counts.contact += 1,
+                    Handoff::Limit => counts.limit_handoff += 1,
+                    Handoff::OutOfRange => counts.out_of_range += 1,
                 }
+                data.qpos_mut().copy_from_slice(&self.qpos);
+                data.qvel_mut().copy_from_slice(&self.qvel);
+                if self.solver.model().warmstart && self.last_planar {
+                    data.qacc_warmstart_mut().copy_from_slice(self.solver.data().qacc());
+                }
+                data.set_time(data.time() + *planar_time);
+                *planar_time = 0.0;
+                data.step();
+                self.qpos.copy_from_slice(data.qpos());
+                self.qvel.copy_from_slice(data.qvel());
+                self.last_planar = false;
+                return;
             }
-            self.last_planar = true;
-            planar_time += h;
         }
+        self.last_planar = true;
+        *planar_time += data.model().opt().timestep;
+    }
+
+    /// What [`Self::substep`] records of `n` smooth substeps taken elsewhere (in lanes) from
+    /// this state, the last with acceleration `qacc` (the clock is the caller's to advance).
+    #[inline(always)]
+    pub(crate) fn smooth_taken(&mut self, qacc: &[f64], n: u64, counts: &mut SubstepCounts) {
+        counts.smooth += n;
+        self.solver.set_qacc(qacc);
+        self.last_planar = true;
+    }
+
+    /// Writes the state back to `data`, with MuJoCo's warm start and clock.
+    #[inline(always)]
+    pub(crate) fn finish(&mut self, data: &mut MjData<Arc<MjModel>>, planar_time: f64) {
         data.qpos_mut().copy_from_slice(&self.qpos);
         data.qvel_mut().copy_from_slice(&self.qvel);
-        if warmstart && self.last_planar {
+        if self.solver.model().warmstart && self.last_planar {
             data.qacc_warmstart_mut().copy_from_slice(self.solver.data().qacc());
         }
         data.set_time(data.time() + planar_time);
+    }
+
+    /// The planar model.
+    pub(crate) fn planar_model(&self) -> &Arc<PlanarModel> {
+        self.solver.model_arc()
     }
 }
 

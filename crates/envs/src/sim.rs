@@ -13,6 +13,7 @@ use mujoco_rs::prelude::{MjData, MjModel};
 use snn4hrl_core::Rng;
 
 use crate::physics::{PlanarStepper, SubstepCounts};
+use crate::planar::PlanarModel;
 use crate::tasks::pretrain::scale_action;
 use crate::{EnvError, Physics};
 
@@ -158,10 +159,43 @@ impl Sim {
     /// Scales a policy action in `[-1, 1]` to the control range, clips it (SPEC §2), and
     /// advances one control step.
     pub fn act(&mut self, action: &[f64]) {
+        self.set_action(action);
+        self.step_raw_set();
+        self.refresh();
+    }
+
+    /// The first part of [`Sim::act`]: scales and clips `action` into the controls, which the
+    /// next [`Sim::step_raw_set`] (or [`crate::SimLanes::step_raw`]) applies.
+    pub fn set_action(&mut self, action: &[f64]) {
         scale_action(action, &self.ctrl_low, &self.ctrl_high, &mut self.ctrl);
-        let ctrl = std::mem::take(&mut self.ctrl);
-        self.step(&ctrl);
-        self.ctrl = ctrl;
+        self.data.ctrl_mut().copy_from_slice(&self.ctrl);
+    }
+
+    /// Advances `frame_skip` raw substeps with the controls already set.
+    pub fn step_raw_set(&mut self) {
+        match &mut self.planar {
+            Some(p) => p.step(&mut self.data, self.frame_skip, &mut self.counts),
+            None => {
+                for _ in 0..self.frame_skip {
+                    self.data.step();
+                }
+                self.counts.mujoco += self.frame_skip as u64;
+            }
+        }
+    }
+
+    /// The planar model, on the planar path.
+    pub(crate) fn planar_model(&self) -> Option<&Arc<PlanarModel>> {
+        self.planar.as_ref().map(PlanarStepper::planar_model)
+    }
+
+    /// The planar stepper, the MuJoCo state and the substep counts, for lanes.
+    ///
+    /// # Panics
+    /// On a simulation stepped by MuJoCo.
+    pub(crate) fn planar_parts(&mut self) -> (&mut PlanarStepper, &mut MjData<Arc<MjModel>>, &mut SubstepCounts) {
+        let planar = self.planar.as_mut().expect("lanes step planar simulations only");
+        (planar, &mut self.data, &mut self.counts)
     }
 
     /// The controls the last [`Sim::act`] applied (after scaling and clipping).
@@ -179,15 +213,7 @@ impl Sim {
     /// measured by `snn4hrl bench`): `mj_step`, or the planar solver.
     pub fn step_raw(&mut self, ctrl: &[f64]) {
         self.data.ctrl_mut().copy_from_slice(ctrl);
-        match &mut self.planar {
-            Some(p) => p.step(&mut self.data, self.frame_skip, &mut self.counts),
-            None => {
-                for _ in 0..self.frame_skip {
-                    self.data.step();
-                }
-                self.counts.mujoco += self.frame_skip as u64;
-            }
-        }
+        self.step_raw_set();
     }
 
     /// Recomputes positions, the CoM and its velocity for the current state (after

@@ -17,22 +17,23 @@
 
 use super::dynamics::PlanarData;
 use super::model::{MAX_BODIES, MAX_DOF, PlanarModel};
+use super::real::Real;
 use super::spatial::{Force, Inertia, Motion, add_scaled, cross_force, cross_motion, dot};
 
 /// A symmetric 3×3 matrix `[a00, a01, a02, a11, a12, a22]` (an articulated inertia).
-pub(crate) type Sym3 = [f64; 6];
+pub(crate) type Sym3<T = f64> = [T; 6];
 
 /// Dofs of a root block ([`PlanarModel`]'s `root_block`).
 const ROOT_DOFS: usize = 3;
 
-#[inline]
-fn sym_of(i: &Inertia) -> Sym3 {
+#[inline(always)]
+fn sym_of<T: Real>(i: &Inertia<T>) -> Sym3<T> {
     let [hx, hy] = i.first_moment;
-    [i.rot, -hy, hx, i.mass, 0.0, i.mass]
+    [i.rot, -hy, hx, i.mass, T::splat(0.0), i.mass]
 }
 
-#[inline]
-fn sym_apply(a: &Sym3, m: &Motion) -> Force {
+#[inline(always)]
+fn sym_apply<T: Real>(a: &Sym3<T>, m: &Motion<T>) -> Force<T> {
     [
         a[0] * m[0] + a[1] * m[1] + a[2] * m[2],
         a[1] * m[0] + a[3] * m[1] + a[4] * m[2],
@@ -40,18 +41,19 @@ fn sym_apply(a: &Sym3, m: &Motion) -> Force {
     ]
 }
 
-#[inline]
-fn sym_add(a: &mut Sym3, b: &Sym3) {
+#[inline(always)]
+fn sym_add<T: Real>(a: &mut Sym3<T>, b: &Sym3<T>) {
     for k in 0..6 {
         a[k] += b[k];
     }
 }
 
-impl PlanarData {
+impl<T: Real> PlanarData<T> {
     /// `qacc_smooth = M⁻¹ (τ + fluid − bias)` for the joint forces `tau` (after
-    /// [`PlanarData::kinematics`]); keeps the factors for [`Self::inverse_mass_column`].
+    /// [`PlanarData::kinematics`]); keeps the factors for [`PlanarData::inverse_mass_column`].
     #[inline(always)]
-    pub fn aba(&mut self, model: &PlanarModel, qvel: &[f64], tau: &[f64; MAX_DOF]) {
+    pub(crate) fn aba(&mut self, model: &PlanarModel, qvel: &[T], tau: &[T; MAX_DOF]) {
+        let zero = T::splat(0.0);
         let (nv, nb) = (model.nv.min(MAX_DOF), model.bodies.len().min(MAX_BODIES));
         // Velocities and the velocity-product accelerations c of each link, then each body's
         // inertia and velocity-product and fluid forces on the link that carries it. Bodies come
@@ -59,14 +61,14 @@ impl PlanarData {
         for (b, body) in model.bodies.iter().enumerate().take(nb) {
             let mut v = match body.parent {
                 Some(p) => self.velocity[p],
-                None => [0.0; 3],
+                None => [zero; 3],
             };
             for j in body.joints.clone() {
                 let c = cross_motion(&v, &self.cdof[j]);
                 self.link_c[j] = [c[0] * qvel[j], c[1] * qvel[j], c[2] * qvel[j]];
                 v = add_scaled(&v, qvel[j], &self.cdof[j]);
-                self.link_ia[j] = [0.0; 6];
-                self.link_p[j] = [0.0; 3];
+                self.link_ia[j] = [zero; 6];
+                self.link_p[j] = [zero; 3];
             }
             self.velocity[b] = v;
             let link = model.body_link[b];
@@ -88,7 +90,7 @@ impl PlanarData {
             let s = self.cdof[j];
             let ia = self.link_ia[j];
             let u_vec = sym_apply(&ia, &s);
-            let dinv = 1.0 / (dot(&s, &u_vec) + model.armature[j]);
+            let dinv = T::splat(1.0) / (dot(&s, &u_vec) + model.armature[j]);
             let u = tau[j] - dot(&s, &self.link_p[j]);
             (self.link_u[j], self.link_dinv[j], self.link_tau[j]) = (u_vec, dinv, u);
             if let Some(parent) = model.dof_parent[j] {
@@ -112,7 +114,7 @@ impl PlanarData {
                 lp[2] += pa[2];
             }
         }
-        let base: Motion = [0.0, -model.gravity[0], -model.gravity[1]];
+        let base: Motion<T> = [zero, T::splat(-model.gravity[0]), T::splat(-model.gravity[1])];
         if model.root_block {
             self.root_factor(model, tau);
             // a′ = base + c₀ + c₁ + c₂, then D q̈ = u − Uᵀ a′ and a = a′ + S q̈ for the root.
@@ -141,6 +143,41 @@ impl PlanarData {
         }
     }
 
+    /// The root block's factors from the root body's articulated inertia and bias force:
+    /// `U_l = I^A S_l`, `D⁻¹` of `D = Sᵀ I^A S + diag(armature)` (by cofactors: one division
+    /// where the chain of single dofs waits on three), and `u = τ − Sᵀ p^A`.
+    #[inline(always)]
+    fn root_factor(&mut self, model: &PlanarModel, tau: &[T; MAX_DOF]) {
+        let (ia, pa) = (self.link_ia[ROOT_DOFS - 1], self.link_p[ROOT_DOFS - 1]);
+        let s = [self.cdof[0], self.cdof[1], self.cdof[2]];
+        let u = [sym_apply(&ia, &s[0]), sym_apply(&ia, &s[1]), sym_apply(&ia, &s[2])];
+        let d = |l: usize, m: usize| dot(&s[l], &u[m]);
+        let [a, b, c] = [d(0, 0) + model.armature[0], d(0, 1), d(0, 2)];
+        let [e, f, g] = [d(1, 1) + model.armature[1], d(1, 2), d(2, 2) + model.armature[2]];
+        let cof = [e * g - f * f, c * f - b * g, b * f - c * e, a * g - c * c, b * c - a * f, a * e - b * b];
+        let inv_det = T::splat(1.0) / (a * cof[0] + b * cof[1] + c * cof[2]);
+        self.root_dinv = [
+            cof[0] * inv_det,
+            cof[1] * inv_det,
+            cof[2] * inv_det,
+            cof[3] * inv_det,
+            cof[4] * inv_det,
+            cof[5] * inv_det,
+        ];
+        self.root_u = u;
+        self.root_tau = [tau[0] - dot(&s[0], &pa), tau[1] - dot(&s[1], &pa), tau[2] - dot(&s[2], &pa)];
+    }
+
+    /// `a + Σ_l S_l x_l` over the root block's dofs.
+    #[inline(always)]
+    fn root_motion(&self, a: &Motion<T>, x: &[T; 3]) -> Motion<T> {
+        let a = add_scaled(a, x[0], &self.cdof[0]);
+        let a = add_scaled(&a, x[1], &self.cdof[1]);
+        add_scaled(&a, x[2], &self.cdof[2])
+    }
+}
+
+impl PlanarData {
     /// Column `k` of `M⁻¹` (the acceleration a unit force on dof `k` gives, with no velocity
     /// terms and no gravity) from the factors of the last [`Self::aba`]: the backward pass runs
     /// only up `k`'s chain of ancestors, where the force is felt.
@@ -185,39 +222,6 @@ impl PlanarData {
             x[i] = self.link_dinv[i] * (u[i] - dot(&self.link_u[i], &before));
             a[i] = add_scaled(&before, x[i], &self.cdof[i]);
         }
-    }
-
-    /// The root block's factors from the root body's articulated inertia and bias force:
-    /// `U_l = I^A S_l`, `D⁻¹` of `D = Sᵀ I^A S + diag(armature)` (by cofactors: one division
-    /// where the chain of single dofs waits on three), and `u = τ − Sᵀ p^A`.
-    #[inline(always)]
-    fn root_factor(&mut self, model: &PlanarModel, tau: &[f64; MAX_DOF]) {
-        let (ia, pa) = (self.link_ia[ROOT_DOFS - 1], self.link_p[ROOT_DOFS - 1]);
-        let s = [self.cdof[0], self.cdof[1], self.cdof[2]];
-        let u = [sym_apply(&ia, &s[0]), sym_apply(&ia, &s[1]), sym_apply(&ia, &s[2])];
-        let d = |l: usize, m: usize| dot(&s[l], &u[m]);
-        let [a, b, c] = [d(0, 0) + model.armature[0], d(0, 1), d(0, 2)];
-        let [e, f, g] = [d(1, 1) + model.armature[1], d(1, 2), d(2, 2) + model.armature[2]];
-        let cof = [e * g - f * f, c * f - b * g, b * f - c * e, a * g - c * c, b * c - a * f, a * e - b * b];
-        let inv_det = 1.0 / (a * cof[0] + b * cof[1] + c * cof[2]);
-        self.root_dinv = [
-            cof[0] * inv_det,
-            cof[1] * inv_det,
-            cof[2] * inv_det,
-            cof[3] * inv_det,
-            cof[4] * inv_det,
-            cof[5] * inv_det,
-        ];
-        self.root_u = u;
-        self.root_tau = [tau[0] - dot(&s[0], &pa), tau[1] - dot(&s[1], &pa), tau[2] - dot(&s[2], &pa)];
-    }
-
-    /// `a + Σ_l S_l x_l` over the root block's dofs.
-    #[inline(always)]
-    fn root_motion(&self, a: &Motion, x: &[f64; 3]) -> Motion {
-        let a = add_scaled(a, x[0], &self.cdof[0]);
-        let a = add_scaled(&a, x[1], &self.cdof[1]);
-        add_scaled(&a, x[2], &self.cdof[2])
     }
 }
 

@@ -16,43 +16,49 @@
 //! of mass, so that a robot far from the world origin loses no precision.
 
 use super::model::{JointKind, MAX_BODIES, MAX_DOF, PlanarModel};
+use super::real::Real;
 use super::spatial::{Force, Inertia, Motion, add_scaled, cross_force, cross_motion, dot};
 
 /// A dense `MAX_DOF × MAX_DOF` matrix, row-major with stride `MAX_DOF`.
 pub(crate) type Matrix = [f64; MAX_DOF * MAX_DOF];
 
 /// Per-state quantities of the planar solver (MuJoCo's `mjData` for this model class).
+///
+/// The quantities of the smooth path (kinematics, the articulated-body algorithm) are numbers
+/// of type `T`: `f64` for one state, or lanes of several states stepped together
+/// (`lane_solver.rs`); the rest (the mass matrix and what the constrained substeps need) are
+/// computed for one state only.
 #[derive(Clone, Debug)]
-pub struct PlanarData {
+pub struct PlanarData<T = f64> {
     nv: usize,
     /// Body frame origins (absolute), angles, `(cos, sin)`, centres of mass (absolute).
-    pub(crate) origin: [[f64; 2]; MAX_BODIES],
-    pub(crate) angle: [f64; MAX_BODIES],
-    pub(crate) rot: [[f64; 2]; MAX_BODIES],
-    pub(crate) com: [[f64; 2]; MAX_BODIES],
+    pub(crate) origin: [[T; 2]; MAX_BODIES],
+    pub(crate) angle: [T; MAX_BODIES],
+    pub(crate) rot: [[T; 2]; MAX_BODIES],
+    pub(crate) com: [[T; 2]; MAX_BODIES],
     /// Reference point of the spatial vectors.
-    pub(crate) reference: [f64; 2],
-    pub(crate) inertia: [Inertia; MAX_BODIES],
+    pub(crate) reference: [T; 2],
+    pub(crate) inertia: [Inertia<T>; MAX_BODIES],
     composite: [Inertia; MAX_BODIES],
-    pub(crate) velocity: [Motion; MAX_BODIES],
+    pub(crate) velocity: [Motion<T>; MAX_BODIES],
     bias_acc: [Motion; MAX_BODIES],
     force: [Force; MAX_BODIES],
     /// Hinge anchors (absolute) and the motion subspace of each dof (MuJoCo's `cdof`).
-    pub(crate) anchor: [[f64; 2]; MAX_DOF],
-    pub(crate) cdof: [Motion; MAX_DOF],
+    pub(crate) anchor: [[T; 2]; MAX_DOF],
+    pub(crate) cdof: [Motion<T>; MAX_DOF],
     /// Per link (dof) of the articulated-body algorithm: `c`, `I^A`, `p^A`, `U`, `1/D`, `u`
     /// and the link's acceleration.
-    pub(crate) link_c: [Motion; MAX_DOF],
-    pub(crate) link_ia: [crate::planar::aba::Sym3; MAX_DOF],
-    pub(crate) link_p: [Force; MAX_DOF],
-    pub(crate) link_u: [Force; MAX_DOF],
-    pub(crate) link_dinv: [f64; MAX_DOF],
-    pub(crate) link_tau: [f64; MAX_DOF],
-    pub(crate) link_a: [Motion; MAX_DOF],
+    pub(crate) link_c: [Motion<T>; MAX_DOF],
+    pub(crate) link_ia: [crate::planar::aba::Sym3<T>; MAX_DOF],
+    pub(crate) link_p: [Force<T>; MAX_DOF],
+    pub(crate) link_u: [Force<T>; MAX_DOF],
+    pub(crate) link_dinv: [T; MAX_DOF],
+    pub(crate) link_tau: [T; MAX_DOF],
+    pub(crate) link_a: [Motion<T>; MAX_DOF],
     /// The root block's `U` (one force per dof), `D⁻¹` and `u` (see `aba.rs`).
-    pub(crate) root_u: [Force; 3],
-    pub(crate) root_dinv: crate::planar::aba::Sym3,
-    pub(crate) root_tau: [f64; 3],
+    pub(crate) root_u: [Force<T>; 3],
+    pub(crate) root_dinv: crate::planar::aba::Sym3<T>,
+    pub(crate) root_tau: [T; 3],
     /// Mass matrix (dense, stride `MAX_DOF`) and its `L D Lᵀ` factor (unit `L` below the
     /// diagonal, `1/D` on it).
     pub(crate) mass: Matrix,
@@ -64,44 +70,53 @@ pub struct PlanarData {
     /// `qfrc_fluid − qfrc_bias`, from one pass.
     qfrc_fluid_minus_bias: [f64; MAX_DOF],
     pub(crate) qfrc_smooth: [f64; MAX_DOF],
-    pub(crate) qacc_smooth: [f64; MAX_DOF],
+    pub(crate) qacc_smooth: [T; MAX_DOF],
     pub(crate) qacc: [f64; MAX_DOF],
 }
 
 impl PlanarData {
     /// Scratch sized for `model`.
     pub fn new(model: &PlanarModel) -> Self {
+        PlanarData::zeroed(model)
+    }
+}
+
+impl<T: Real> PlanarData<T> {
+    /// Scratch sized for `model`, of any number type.
+    pub(crate) fn zeroed(model: &PlanarModel) -> Self {
+        let (zero, one) = (T::splat(0.0), T::splat(1.0));
+        let inertia = Inertia { rot: zero, first_moment: [zero; 2], mass: zero };
         PlanarData {
             nv: model.nv,
-            origin: [[0.0; 2]; MAX_BODIES],
-            angle: [0.0; MAX_BODIES],
-            rot: [[1.0, 0.0]; MAX_BODIES],
-            com: [[0.0; 2]; MAX_BODIES],
-            reference: [0.0; 2],
-            inertia: [Inertia::default(); MAX_BODIES],
+            origin: [[zero; 2]; MAX_BODIES],
+            angle: [zero; MAX_BODIES],
+            rot: [[one, zero]; MAX_BODIES],
+            com: [[zero; 2]; MAX_BODIES],
+            reference: [zero; 2],
+            inertia: [inertia; MAX_BODIES],
             composite: [Inertia::default(); MAX_BODIES],
-            velocity: [[0.0; 3]; MAX_BODIES],
+            velocity: [[zero; 3]; MAX_BODIES],
             bias_acc: [[0.0; 3]; MAX_BODIES],
             force: [[0.0; 3]; MAX_BODIES],
-            anchor: [[0.0; 2]; MAX_DOF],
-            cdof: [[0.0; 3]; MAX_DOF],
-            link_c: [[0.0; 3]; MAX_DOF],
-            link_ia: [[0.0; 6]; MAX_DOF],
-            link_p: [[0.0; 3]; MAX_DOF],
-            link_u: [[0.0; 3]; MAX_DOF],
-            link_dinv: [0.0; MAX_DOF],
-            link_tau: [0.0; MAX_DOF],
-            link_a: [[0.0; 3]; MAX_DOF],
-            root_u: [[0.0; 3]; 3],
-            root_dinv: [0.0; 6],
-            root_tau: [0.0; 3],
+            anchor: [[zero; 2]; MAX_DOF],
+            cdof: [[zero; 3]; MAX_DOF],
+            link_c: [[zero; 3]; MAX_DOF],
+            link_ia: [[zero; 6]; MAX_DOF],
+            link_p: [[zero; 3]; MAX_DOF],
+            link_u: [[zero; 3]; MAX_DOF],
+            link_dinv: [zero; MAX_DOF],
+            link_tau: [zero; MAX_DOF],
+            link_a: [[zero; 3]; MAX_DOF],
+            root_u: [[zero; 3]; 3],
+            root_dinv: [zero; 6],
+            root_tau: [zero; 3],
             mass: [0.0; MAX_DOF * MAX_DOF],
             factor: [0.0; MAX_DOF * MAX_DOF],
             qfrc_fluid: [0.0; MAX_DOF],
             qfrc_bias: [0.0; MAX_DOF],
             qfrc_fluid_minus_bias: [0.0; MAX_DOF],
             qfrc_smooth: [0.0; MAX_DOF],
-            qacc_smooth: [0.0; MAX_DOF],
+            qacc_smooth: [zero; MAX_DOF],
             qacc: [0.0; MAX_DOF],
         }
     }
@@ -112,7 +127,7 @@ impl PlanarData {
     /// anchor `a` (which stays put) and has `S = sign·(1, a_y, −a_x)`; a slide moves it by
     /// `(q − q0)·u` along its axis `u` turned into the world, with `S = (0, u_x, u_y)`.
     #[inline(always)]
-    pub fn kinematics(&mut self, model: &PlanarModel, qpos: &[f64]) {
+    pub(crate) fn kinematics(&mut self, model: &PlanarModel, qpos: &[T]) {
         for (b, body) in model.bodies.iter().enumerate().take(MAX_BODIES) {
             let (mut o, mut theta, mut r) = match body.parent {
                 Some(p) => {
@@ -124,7 +139,7 @@ impl PlanarData {
                     let r = [rp[0] * body.rot[0] - rp[1] * body.rot[1], rp[1] * body.rot[0] + rp[0] * body.rot[1]];
                     (o, self.angle[p] + body.angle, r)
                 }
-                None => (body.pos, body.angle, body.rot),
+                None => (body.pos.map(T::splat), T::splat(body.angle), body.rot.map(T::splat)),
             };
             for j in body.joints.clone() {
                 let joint = &model.joints[j];
@@ -133,8 +148,8 @@ impl PlanarData {
                     JointKind::Hinge { sign, anchor } => {
                         let a =
                             [o[0] + r[0] * anchor[0] - r[1] * anchor[1], o[1] + r[1] * anchor[0] + r[0] * anchor[1]];
-                        theta += sign * dq;
-                        let (s, c) = super::trig::sin_cos(theta);
+                        theta += dq * sign;
+                        let (s, c) = theta.sin_and_cos();
                         r = [c, s];
                         o = [a[0] - (c * anchor[0] - s * anchor[1]), a[1] - (s * anchor[0] + c * anchor[1])];
                         self.anchor[j] = a;
@@ -142,7 +157,7 @@ impl PlanarData {
                     JointKind::Slide { axis } => {
                         let u = [r[0] * axis[0] - r[1] * axis[1], r[1] * axis[0] + r[0] * axis[1]];
                         o = [o[0] + u[0] * dq, o[1] + u[1] * dq];
-                        self.cdof[j] = [0.0, u[0], u[1]];
+                        self.cdof[j] = [T::splat(0.0), u[0], u[1]];
                     }
                 }
             }
@@ -161,14 +176,16 @@ impl PlanarData {
             for j in body.joints.clone() {
                 if let JointKind::Hinge { sign, .. } = model.joints[j].kind {
                     let a = [self.anchor[j][0] - reference[0], self.anchor[j][1] - reference[1]];
-                    self.cdof[j] = [sign, sign * a[1], -sign * a[0]];
+                    self.cdof[j] = [T::splat(sign), a[1] * sign, a[0] * -sign];
                 }
             }
             let c = [com[0] - reference[0], com[1] - reference[1]];
             self.inertia[b] = Inertia::of_body(body.mass, c, body.izz);
         }
     }
+}
 
+impl PlanarData {
     /// The joint-space mass matrix by the composite-rigid-body algorithm, plus armature.
     #[inline(always)]
     pub fn crb(&mut self, model: &PlanarModel) {
@@ -278,40 +295,6 @@ impl PlanarData {
         }
     }
 
-    /// MuJoCo's inertia-box fluid force on body `b` (`mj_inertiaBoxFluidModel`) as a spatial
-    /// force about the reference point: the body's velocity at its centre of mass in its inertial
-    /// frame, viscous and quadratic terms per box axis, turned back to the world.
-    #[inline(always)]
-    pub(crate) fn fluid_force(&self, model: &PlanarModel, b: usize) -> Force {
-        let Some(fluid) = &model.bodies[b].fluid else { return [0.0; 3] };
-        let v = &self.velocity[b];
-        let c = [self.com[b][0] - self.reference[0], self.com[b][1] - self.reference[1]];
-        let omega = v[0];
-        let lin = [v[1] - omega * c[1], v[2] + omega * c[0]];
-        let [cos, sin] = self.rot[b];
-        // Body-frame velocity of the centre of mass, then per inertial axis k (frame F):
-        // v_k = F[0][k] u₀ + F[1][k] u₁, ω_k = F[2][k] ω; force −β_l v_k − ½ρ b_i b_j |v_k| v_k,
-        // torque −β_a ω_k − ρ b_k (b_i⁴ + b_j⁴) |ω_k| ω_k / 64; back through F and the heading.
-        let u = [cos * lin[0] + sin * lin[1], -sin * lin[0] + cos * lin[1]];
-        let mut w = [0.0; 2];
-        for axis in &fluid.linear[..fluid.n_linear] {
-            let [f0, f1] = axis.frame;
-            let vk = f0 * u[0] + f1 * u[1];
-            let l = vk * axis.viscous - axis.drag * vk.abs() * vk;
-            w[0] += f0 * l;
-            w[1] += f1 * l;
-        }
-        let mut torque = 0.0;
-        for axis in &fluid.angular[..fluid.n_angular] {
-            let f2 = axis.frame[0];
-            let wk = omega * f2;
-            let a = wk * axis.viscous - axis.drag * wk.abs() * wk;
-            torque += f2 * a;
-        }
-        let force = [cos * w[0] - sin * w[1], sin * w[0] + cos * w[1]];
-        [torque + c[0] * force[1] - c[1] * force[0], force[0], force[1]]
-    }
-
     /// All smooth forces, `qfrc_actuator + qfrc_passive − qfrc_bias` (after [`Self::rne`]).
     #[inline(always)]
     pub fn smooth_force(&mut self, model: &PlanarModel, qpos: &[f64], qvel: &[f64], ctrl: &[f64]) {
@@ -355,12 +338,49 @@ impl PlanarData {
     }
 }
 
+impl<T: Real> PlanarData<T> {
+    /// MuJoCo's inertia-box fluid force on body `b` (`mj_inertiaBoxFluidModel`) as a spatial
+    /// force about the reference point: the body's velocity at its centre of mass in its inertial
+    /// frame, viscous and quadratic terms per box axis, turned back to the world.
+    #[inline(always)]
+    pub(crate) fn fluid_force(&self, model: &PlanarModel, b: usize) -> Force<T> {
+        let zero = T::splat(0.0);
+        let Some(fluid) = &model.bodies[b].fluid else { return [zero; 3] };
+        let v = &self.velocity[b];
+        let c = [self.com[b][0] - self.reference[0], self.com[b][1] - self.reference[1]];
+        let omega = v[0];
+        let lin = [v[1] - omega * c[1], v[2] + omega * c[0]];
+        let [cos, sin] = self.rot[b];
+        // Body-frame velocity of the centre of mass, then per inertial axis k (frame F):
+        // v_k = F[0][k] u₀ + F[1][k] u₁, ω_k = F[2][k] ω; force −β_l v_k − ½ρ b_i b_j |v_k| v_k,
+        // torque −β_a ω_k − ρ b_k (b_i⁴ + b_j⁴) |ω_k| ω_k / 64; back through F and the heading.
+        let u = [cos * lin[0] + sin * lin[1], -sin * lin[0] + cos * lin[1]];
+        let mut w = [zero; 2];
+        for axis in &fluid.linear[..fluid.n_linear] {
+            let [f0, f1] = axis.frame;
+            let vk = u[0] * f0 + u[1] * f1;
+            let l = vk * axis.viscous - vk.magnitude() * axis.drag * vk;
+            w[0] += l * f0;
+            w[1] += l * f1;
+        }
+        let mut torque = zero;
+        for axis in &fluid.angular[..fluid.n_angular] {
+            let f2 = axis.frame[0];
+            let wk = omega * f2;
+            let a = wk * axis.viscous - wk.magnitude() * axis.drag * wk;
+            torque += a * f2;
+        }
+        let force = [cos * w[0] - sin * w[1], sin * w[0] + cos * w[1]];
+        [torque + c[0] * force[1] - c[1] * force[0], force[0], force[1]]
+    }
+}
+
 /// Springs, dampers and motors in joint space (`qfrc_spring + qfrc_damper + qfrc_actuator`):
 /// `−k (q − q_spring) − b q̇ + gear · clamp(gain · clamp(ctrl))`.
 #[inline(always)]
-pub(crate) fn joint_forces(model: &PlanarModel, qpos: &[f64], qvel: &[f64], ctrl: &[f64], tau: &mut [f64; MAX_DOF]) {
+pub(crate) fn joint_forces<T: Real>(model: &PlanarModel, qpos: &[T], qvel: &[T], ctrl: &[T], tau: &mut [T; MAX_DOF]) {
     for j in 0..model.nv {
-        let mut passive = 0.0;
+        let mut passive = T::splat(0.0);
         if model.any_stiffness {
             let joint = &model.joints[j];
             passive += -(qpos[j] - joint.spring_ref) * joint.stiffness;
@@ -373,13 +393,13 @@ pub(crate) fn joint_forces(model: &PlanarModel, qpos: &[f64], qvel: &[f64], ctrl
     for (a, act) in model.actuators.iter().enumerate() {
         let mut u = ctrl[a];
         if let Some([lo, hi]) = act.ctrl_range {
-            u = u.clamp(lo, hi);
+            u = u.clamped(lo, hi);
         }
-        let mut force = act.gain * u;
+        let mut force = u * act.gain;
         if let Some([lo, hi]) = act.force_range {
-            force = force.clamp(lo, hi);
+            force = force.clamped(lo, hi);
         }
-        tau[act.dof] += act.gear * force;
+        tau[act.dof] += force * act.gear;
     }
 }
 

@@ -82,9 +82,7 @@ fn power(a: f64, b: f64) -> f64 {
 /// The row of `limit` on `side` (−1 lower, +1 upper) if it is active at `qpos`.
 #[inline(always)]
 fn row(limit: &LimitModel, side: f64, qpos: &[f64], qvel: &[f64]) -> Option<LimitRow> {
-    let value = qpos[limit.joint];
-    let bound = if side < 0.0 { limit.range[0] } else { limit.range[1] };
-    let dist = side * (bound - value);
+    let dist = distance(limit, side, qpos);
     if dist >= limit.margin {
         return None;
     }
@@ -95,6 +93,30 @@ fn row(limit: &LimitModel, side: f64, qpos: &[f64], qvel: &[f64]) -> Option<Limi
     let [k, b] = stiffness_damping(&limit.solref, &limit.solimp);
     let aref = -b * vel - k * imp * (dist - limit.margin);
     Some(LimitRow { dof: limit.joint, jac, r, aref })
+}
+
+/// How far `qpos` is inside `limit`'s bound on `side` (negative beyond it).
+#[inline(always)]
+fn distance(limit: &LimitModel, side: f64, qpos: &[f64]) -> f64 {
+    side_distance(limit, side, qpos[limit.joint])
+}
+
+#[inline(always)]
+fn side_distance(limit: &LimitModel, side: f64, value: f64) -> f64 {
+    let bound = if side < 0.0 { limit.range[0] } else { limit.range[1] };
+    side * (bound - value)
+}
+
+/// Whether `limit`'s joint at `value` has a row on either side ([`rows`] would give one):
+/// within the margin of a bound, or past it.
+#[inline(always)]
+pub(crate) fn within_margin(limit: &LimitModel, value: f64) -> bool {
+    // Not `dist >= margin`: a NaN distance makes a row too.
+    let near = |side: f64| {
+        let dist = side_distance(limit, side, value);
+        dist < limit.margin || dist.is_nan()
+    };
+    near(-1.0) | near(1.0)
 }
 
 /// The active limit rows at `qpos` (MuJoCo's order: joints in order, lower side first).

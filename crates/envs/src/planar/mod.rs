@@ -18,16 +18,21 @@
 mod aba;
 mod contacts;
 mod dynamics;
+mod lane_solver;
 mod limits;
 mod model;
 mod newton;
+mod real;
 mod solver;
-pub mod spatial;
+pub(crate) mod spatial;
 mod trig;
 mod walls;
 
 pub(crate) use contacts::{Contact, Narrowphase};
 pub use dynamics::PlanarData;
+pub(crate) use lane_solver::{LaneSolver, LaneVector, lane};
+pub(crate) use model::MAX_DOF;
 pub use model::{PlanarModel, Unsupported};
 pub(crate) use model::{WallCapsule, WallPair};
+pub(crate) use real::Lanes;
 pub use solver::{Handoff, PlanarSolver, Substep};

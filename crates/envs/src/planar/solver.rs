@@ -12,7 +12,7 @@ use super::walls::WallReach;
 
 /// MuJoCo's `mjMAXVAL`: a state or acceleration beyond it makes MuJoCo warn and reset, so such
 /// substeps are left to MuJoCo.
-const MJ_MAXVAL: f64 = 1e10;
+pub(crate) const MJ_MAXVAL: f64 = 1e10;
 
 /// What happened to a substep.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -106,6 +106,18 @@ impl PlanarSolver {
     /// The model.
     pub fn model(&self) -> &PlanarModel {
         &self.model
+    }
+
+    /// The model, shared.
+    pub(crate) fn model_arc(&self) -> &Arc<PlanarModel> {
+        &self.model
+    }
+
+    /// Records `qacc` as the last substep's acceleration, for a substep taken elsewhere from
+    /// this solver's state (in lanes, `lane_solver.rs`).
+    pub(crate) fn set_qacc(&mut self, qacc: &[f64]) {
+        let nv = self.model.nv;
+        self.data.qacc[..nv].copy_from_slice(&qacc[..nv]);
     }
 
     /// The quantities of the last [`Self::forward`].
@@ -373,7 +385,7 @@ impl limits::InverseMass for MassInverse<'_> {
 }
 
 #[inline(always)]
-fn in_range(v: &[f64]) -> bool {
+pub(crate) fn in_range(v: &[f64]) -> bool {
     v.iter().all(|x| x.abs() <= MJ_MAXVAL)
 }
 

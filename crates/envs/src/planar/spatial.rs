@@ -6,34 +6,38 @@
 //!   point that is at the origin, `v₀ = v_p − ω ẑ × p` for any point `p` of the body.
 //! * A force `f = (τ, fₓ, fᵧ)`: the moment about the origin and the force.
 //! * The power is the dot product `m · f`.
+//!
+//! Everything is generic over the number type ([`Real`]): `f64` for one state, lanes for several.
+
+use super::real::Real;
 
 /// A planar motion vector `(ω, v₀ₓ, v₀ᵧ)`.
-pub type Motion = [f64; 3];
+pub type Motion<T = f64> = [T; 3];
 /// A planar force vector `(τ, fₓ, fᵧ)` (moment about the origin).
-pub type Force = [f64; 3];
+pub type Force<T = f64> = [T; 3];
 
 /// `a · b`.
-#[inline]
-pub fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+#[inline(always)]
+pub(crate) fn dot<T: Real>(a: &[T; 3], b: &[T; 3]) -> T {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 /// `a + s·b`.
-#[inline]
-pub fn add_scaled(a: &[f64; 3], s: f64, b: &[f64; 3]) -> [f64; 3] {
+#[inline(always)]
+pub(crate) fn add_scaled<T: Real>(a: &[T; 3], s: T, b: &[T; 3]) -> [T; 3] {
     [a[0] + s * b[0], a[1] + s * b[1], a[2] + s * b[2]]
 }
 
 /// The motion cross product `m × n`, the rate of change of `n` carried by a body moving with
 /// `m`. With `ẑ × ẑ = 0`: `(0, −ω_m n_vy + ω_n m_vy, ω_m n_vx − ω_n m_vx)`.
-#[inline]
-pub fn cross_motion(m: &Motion, n: &Motion) -> Motion {
-    [0.0, -m[0] * n[2] + n[0] * m[2], m[0] * n[1] - n[0] * m[1]]
+#[inline(always)]
+pub(crate) fn cross_motion<T: Real>(m: &Motion<T>, n: &Motion<T>) -> Motion<T> {
+    [T::splat(0.0), -m[0] * n[2] + n[0] * m[2], m[0] * n[1] - n[0] * m[1]]
 }
 
 /// The force cross product `m ×* f`: `(v_x f_y − v_y f_x, −ω f_y, ω f_x)`.
-#[inline]
-pub fn cross_force(m: &Motion, f: &Force) -> Force {
+#[inline(always)]
+pub(crate) fn cross_force<T: Real>(m: &Motion<T>, f: &Force<T>) -> Force<T> {
     [m[1] * f[2] - m[2] * f[1], -m[0] * f[2], m[0] * f[1]]
 }
 
@@ -48,29 +52,30 @@ pub fn cross_force(m: &Motion, f: &Force) -> Force {
 /// for mass `m`, centre of mass `c` and moment of inertia `I_c` about the z axis through `c`.
 /// Composite inertias are sums of these, so `mass` and `first_moment` are kept as sums too.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Inertia {
+pub struct Inertia<T = f64> {
     /// Moment about the z axis through the origin, `I_c + m|c|²`.
-    pub rot: f64,
+    pub rot: T,
     /// First moment of mass `m c`.
-    pub first_moment: [f64; 2],
+    pub first_moment: [T; 2],
     /// Mass.
-    pub mass: f64,
+    pub mass: T,
 }
 
-impl Inertia {
+impl<T: Real> Inertia<T> {
     /// The inertia of a body of `mass` with its centre at `com` and moment `izz` about it.
-    #[inline]
-    pub fn of_body(mass: f64, com: [f64; 2], izz: f64) -> Self {
+    #[inline(always)]
+    pub(crate) fn of_body(mass: f64, com: [T; 2], izz: f64) -> Self {
+        // Constants on the right of a product or a sum: the same operation, bit for bit.
         Inertia {
-            rot: izz + mass * (com[0] * com[0] + com[1] * com[1]),
-            first_moment: [mass * com[0], mass * com[1]],
-            mass,
+            rot: (com[0] * com[0] + com[1] * com[1]) * mass + izz,
+            first_moment: [com[0] * mass, com[1] * mass],
+            mass: T::splat(mass),
         }
     }
 
     /// `self + other` (composite bodies).
-    #[inline]
-    pub fn add(&mut self, other: &Inertia) {
+    #[inline(always)]
+    pub(crate) fn add(&mut self, other: &Inertia<T>) {
         self.rot += other.rot;
         self.first_moment[0] += other.first_moment[0];
         self.first_moment[1] += other.first_moment[1];
@@ -78,8 +83,8 @@ impl Inertia {
     }
 
     /// The momentum `I m` of a motion.
-    #[inline]
-    pub fn apply(&self, m: &Motion) -> Force {
+    #[inline(always)]
+    pub(crate) fn apply(&self, m: &Motion<T>) -> Force<T> {
         let [hx, hy] = self.first_moment;
         [self.rot * m[0] - hy * m[1] + hx * m[2], -hy * m[0] + self.mass * m[1], hx * m[0] + self.mass * m[2]]
     }

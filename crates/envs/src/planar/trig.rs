@@ -4,6 +4,8 @@
 //! below 1e-19, evaluated by Estrin's scheme. Within 3e-16 of the library's (the tests check it); angles beyond 1.6e6 rad, and
 //! non-finite ones, go to the library.
 
+use super::real::{Lanes, Real};
+
 /// `π/2` as `PIO2_1 + PIO2_2 + PIO2_3`, the first two with 33 significant bits so that
 /// `k · PIO2_1` and `k · PIO2_2` are exact for `|k| < 2^20`.
 const PIO2_1: f64 = 1.5707963267341256;
@@ -34,22 +36,66 @@ const C18: f64 = -1.0 / 6402373705728000.0;
 /// `(sin x, cos x)`.
 #[inline]
 pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
-    if !x.is_finite() || x.abs() >= MAX_REDUCED {
+    if !reducible(x) {
         return x.sin_cos();
     }
+    let (s, c, k) = reduced(x);
+    quadrant(s, c, k)
+}
+
+/// [`sin_cos`] of every lane: the reduction, the series and the quadrant in the lanes (the
+/// quadrant `k mod 4` exactly, as `k − 4⌊k/4⌋` of an integer-valued `k`), and the library's
+/// angles lane by lane.
+#[inline(always)]
+pub(crate) fn sin_cos_lanes<const W: usize>(x: Lanes<W>) -> (Lanes<W>, Lanes<W>) {
+    let (s, c, k) = reduced(x);
+    let q = k.zip(k, |k, _| k - 4.0 * (k * 0.25).floor());
+    let pick = |q: f64, s: f64, c: f64| {
+        let (sin, cos) = if q < 2.0 { (s, c) } else { (-s, -c) };
+        if q == 1.0 || q == 3.0 { (cos, -sin) } else { (sin, cos) }
+    };
+    let mut sin = Lanes(std::array::from_fn(|l| pick(q.0[l], s.0[l], c.0[l]).0));
+    let mut cos = Lanes(std::array::from_fn(|l| pick(q.0[l], s.0[l], c.0[l]).1));
+    let reducible_lanes: [bool; W] = std::array::from_fn(|l| reducible(x.0[l]));
+    if reducible_lanes.contains(&false) {
+        for l in 0..W {
+            if !reducible_lanes[l] {
+                (sin.0[l], cos.0[l]) = x.0[l].sin_cos();
+            }
+        }
+    }
+    (sin, cos)
+}
+
+/// Whether `x` is reduced here (else the library takes it).
+#[inline(always)]
+fn reducible(x: f64) -> bool {
+    x.is_finite() && x.abs() < MAX_REDUCED
+}
+
+/// `sin r`, `cos r` and `k` for `x = k·π/2 + r`, `|r| ≤ π/4`.
+#[inline(always)]
+fn reduced<T: Real>(x: T) -> (T, T, T) {
     // Nearest integer to x·2/π without a library call: adding and removing 1.5·2^52 rounds to
     // an integer (ties to even) for |x·2/π| < 2^51.
     const ROUND: f64 = 6755399441055744.0;
     let k = (x * std::f64::consts::FRAC_2_PI + ROUND) - ROUND;
     let r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
     // Both tails by Estrin's scheme (pairs, then pairs of pairs): a third of Horner's chain of
-    // dependent operations, which is what a substep waits on.
+    // dependent operations, which is what a substep waits on. (A constant added on the right:
+    // addition is commutative, bit for bit.)
     let r2 = r * r;
     let (r4, r8) = (r2 * r2, (r2 * r2) * (r2 * r2));
-    let sin_tail = ((S3 + r2 * S5) + r4 * (S7 + r2 * S9)) + r8 * ((S11 + r2 * S13) + r4 * (S15 + r2 * S17));
-    let cos_tail = ((C4 + r2 * C6) + r4 * (C8 + r2 * C10)) + r8 * ((C12 + r2 * C14) + r4 * (C16 + r2 * C18));
+    let sin_tail = ((r2 * S5 + S3) + r4 * (r2 * S9 + S7)) + r8 * ((r2 * S13 + S11) + r4 * (r2 * S17 + S15));
+    let cos_tail = ((r2 * C6 + C4) + r4 * (r2 * C10 + C8)) + r8 * ((r2 * C14 + C12) + r4 * (r2 * C18 + C16));
     let s = r + r * r2 * sin_tail;
-    let c = (1.0 - 0.5 * r2) + r2 * r2 * cos_tail;
+    let c = (T::splat(1.0) - r2 * 0.5) + r2 * r2 * cos_tail;
+    (s, c, k)
+}
+
+/// `(sin x, cos x)` from those of the reduced angle and its quadrant `k`.
+#[inline(always)]
+fn quadrant(s: f64, c: f64, k: f64) -> (f64, f64) {
     match (k as i64) & 3 {
         0 => (s, c),
         1 => (c, -s),

@@ -1,0 +1,219 @@
+//! Simulations of one model stepped together: each control step's substeps run in the lanes of
+//! vector registers, one simulation per lane, where a substep is smooth; a lane whose substep
+//! meets a joint limit, a wall or MuJoCo's range takes that substep on the scalar path, as it
+//! would alone (`planar/lane_solver.rs`). Every simulation ends bitwise where stepping it alone
+//! would have left it, whichever lane it sat in and whoever shared the register.
+
+use crate::Sim;
+use crate::planar::{LaneSolver, LaneVector, Lanes, MAX_DOF, lane};
+
+/// How many simulations a register holds on this CPU: 8 with AVX-512, 4 with AVX2, else 1 (no
+/// lanes).
+pub fn lane_width() -> usize {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            return 8;
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            return 4;
+        }
+    }
+    1
+}
+
+/// The lane solver of a group of simulations; one per worker, as the simulations' own solvers.
+#[derive(Clone, Debug)]
+pub struct SimLanes {
+    width: Width,
+    /// Run as code compiled for the width's instructions (else the portable compilation).
+    native: bool,
+    counts: LaneCounts,
+}
+
+/// Where the substeps of a group went.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LaneCounts {
+    /// Smooth substeps taken in the lanes.
+    pub lanes: u64,
+    /// Substeps handed to the scalar path (a joint limit, a wall within reach, out of range).
+    pub scalar: u64,
+}
+
+#[derive(Clone, Debug)]
+enum Width {
+    One(Box<LaneSolver<1>>),
+    Four(Box<LaneSolver<4>>),
+    Eight(Box<LaneSolver<8>>),
+}
+
+impl SimLanes {
+    /// Lanes for simulations of `sim`'s model, as wide as the CPU allows ([`lane_width`]), or
+    /// `None` where there is nothing to gain: one lane, a simulation on MuJoCo, or a model whose
+    /// smooth substep lanes do not run (joint damping).
+    pub fn new(sim: &Sim) -> Option<Self> {
+        match lane_width() {
+            1 => None,
+            width => Self::with_width(sim, width, true),
+        }
+    }
+
+    /// Lanes of `width` 1, 4 or 8, compiled for the CPU's instructions (`native`, where it has
+    /// them) or portably; tests and benchmarks compare them.
+    pub fn with_width(sim: &Sim, width: usize, native: bool) -> Option<Self> {
+        let model = sim.planar_model()?.clone();
+        let width = match width {
+            1 => Width::One(Box::new(LaneSolver::new(model)?)),
+            4 => Width::Four(Box::new(LaneSolver::new(model)?)),
+            8 => Width::Eight(Box::new(LaneSolver::new(model)?)),
+            _ => return None,
+        };
+        let native = native && matches!(width, Width::Four(_) | Width::Eight(_)) && lane_width() >= 4;
+        let native = native && (lane_width() == 8 || !matches!(width, Width::Eight(_)));
+        Some(SimLanes { width, native, counts: LaneCounts::default() })
+    }
+
+    /// Simulations per register.
+    pub fn width(&self) -> usize {
+        match self.width {
+            Width::One(_) => 1,
+            Width::Four(_) => 4,
+            Width::Eight(_) => 8,
+        }
+    }
+
+    /// Where the substeps went since the lanes were made (or the counts were taken), and zero.
+    pub fn take_counts(&mut self) -> LaneCounts {
+        std::mem::take(&mut self.counts)
+    }
+
+    /// Whether `sim` can join this group: a planar simulation of the same model.
+    pub fn fits(&self, sim: &Sim) -> bool {
+        let model = match &self.width {
+            Width::One(s) => s.model(),
+            Width::Four(s) => s.model(),
+            Width::Eight(s) => s.model(),
+        };
+        sim.planar_model().is_some_and(|m| std::sync::Arc::ptr_eq(m, model) || **m == **model)
+    }
+
+    /// One control step of every simulation in `sims` (each with its controls set, as
+    /// [`Sim::step_raw`] with them), a register's worth at a time.
+    ///
+    /// # Panics
+    /// If a simulation is not planar; in debug builds, if one does not [`Self::fits`] this
+    /// group (the model is compared in full).
+    #[allow(unsafe_code)]
+    pub fn step_raw(&mut self, sims: &mut [&mut Sim]) {
+        debug_assert!(sims.iter().all(|s| self.fits(s)), "lanes step simulations of their own model only");
+        debug_assert!(sims.windows(2).all(|p| p[0].frame_skip() == p[1].frame_skip()));
+        let counts = &mut self.counts;
+        match &mut self.width {
+            Width::One(s) => step_chunks(s, sims, counts),
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `native` is only true when the CPU has AVX2 (width 4) or AVX-512 (width 8).
+            Width::Four(s) if self.native => unsafe { step_chunks_avx2(s, sims, counts) },
+            #[cfg(target_arch = "x86_64")]
+            Width::Eight(s) if self.native => unsafe { step_chunks_avx512(s, sims, counts) },
+            Width::Four(s) => step_chunks(s, sims, counts),
+            Width::Eight(s) => step_chunks(s, sims, counts),
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn step_chunks_avx2(solver: &mut LaneSolver<4>, sims: &mut [&mut Sim], counts: &mut LaneCounts) {
+    step_chunks(solver, sims, counts)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn step_chunks_avx512(solver: &mut LaneSolver<8>, sims: &mut [&mut Sim], counts: &mut LaneCounts) {
+    step_chunks(solver, sims, counts)
+}
+
+#[inline(always)]
+fn step_chunks<const W: usize>(solver: &mut LaneSolver<W>, sims: &mut [&mut Sim], counts: &mut LaneCounts) {
+    for chunk in sims.chunks_mut(W) {
+        step_chunk(solver, chunk, counts);
+    }
+}
+
+/// Up to `W` simulations' control step: lanes past the chunk's end hold a copy of its last
+/// simulation and are never stepped. What a simulation's stepper records of the substeps the
+/// lanes take for it (the count, the warm start, the clock) is handed over only when that
+/// simulation next takes a substep on the scalar path, and at the end.
+#[inline(always)]
+fn step_chunk<const W: usize>(solver: &mut LaneSolver<W>, chunk: &mut [&mut Sim], taken: &mut LaneCounts) {
+    let n = chunk.len();
+    let (nq, nv) = (chunk[0].qpos().len(), chunk[0].qvel().len());
+    let substeps = chunk[0].frame_skip();
+    let h = solver.model().timestep;
+    let zero: LaneVector<W> = [Lanes::default(); MAX_DOF];
+    let (mut qpos, mut qvel, mut ctrl) = (zero, zero, zero);
+    let mut live = [false; W];
+    let mut planar_time = [0.0; W];
+    // Smooth substeps taken in the lanes and not yet handed to each simulation's stepper.
+    let mut unrecorded = [0u64; W];
+    for l in 0..W {
+        let sim = &mut chunk[l.min(n - 1)];
+        let (stepper, data, _) = sim.planar_parts();
+        if l < n {
+            stepper.begin(data);
+            live[l] = true;
+        }
+        let (q, v, u) = stepper.state_mut();
+        put(&mut qpos, q, l);
+        put(&mut qvel, v, l);
+        put(&mut ctrl, u, l);
+    }
+    for _ in 0..substeps {
+        let stepped = solver.substep(&mut qpos, &mut qvel, &ctrl, live);
+        for l in 0..n {
+            if stepped[l] {
+                // The scalar path's `planar_time += h`, lane by lane.
+                planar_time[l] += h;
+                unrecorded[l] += 1;
+                continue;
+            }
+            let (stepper, data, counts) = chunk[l].planar_parts();
+            if unrecorded[l] > 0 {
+                let k = std::mem::take(&mut unrecorded[l]);
+                taken.lanes += k;
+                stepper.smooth_taken(&solver.qacc(l), k, counts);
+            }
+            {
+                let (q, v, _) = stepper.state_mut();
+                q.copy_from_slice(&lane(&qpos, nq, l)[..nq]);
+                v.copy_from_slice(&lane(&qvel, nv, l)[..nv]);
+            }
+            stepper.substep(data, counts, &mut planar_time[l]);
+            let (q, v, _) = stepper.state_mut();
+            put(&mut qpos, q, l);
+            put(&mut qvel, v, l);
+            taken.scalar += 1;
+        }
+    }
+    for (l, sim) in chunk.iter_mut().enumerate() {
+        let (stepper, data, counts) = sim.planar_parts();
+        if unrecorded[l] > 0 {
+            taken.lanes += unrecorded[l];
+            stepper.smooth_taken(&solver.qacc(l), unrecorded[l], counts);
+        }
+        {
+            let (q, v, _) = stepper.state_mut();
+            q.copy_from_slice(&lane(&qpos, nq, l)[..nq]);
+            v.copy_from_slice(&lane(&qvel, nv, l)[..nv]);
+        }
+        stepper.finish(data, planar_time[l]);
+    }
+}
+
+/// Writes `x` into lane `l`.
+#[inline(always)]
+fn put<const W: usize>(lanes: &mut LaneVector<W>, x: &[f64], l: usize) {
+    for (i, &v) in x.iter().enumerate() {
+        lanes[i].0[l] = v;
+    }
+}

@@ -1,0 +1,192 @@
+//! The number type of the smooth dynamics: `f64` for one state, or [`Lanes`] for `W` states at
+//! once, one per lane of a vector register.
+//!
+//! The kinematics, the fluid force, the joint forces and the articulated-body algorithm are
+//! written once over [`Real`]. Each operation on `Lanes` is the same IEEE operation on every lane
+//! (Rust never fuses a multiply and an add unless asked), so lane `l` of a `W`-wide computation
+//! rounds exactly as the `f64` computation of state `l`: the lanes give bitwise the scalar path's
+//! results, whatever instructions they compile to.
+
+use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
+
+/// A number of the smooth dynamics. Constants of the model are `f64` and combine with it
+/// directly (`x * 2.0`, `x + 1.0`, `x - 1.0`); a constant on the left is [`Real::splat`]ted.
+pub trait Real:
+    Copy
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + AddAssign
+    + SubAssign
+    + Mul<f64, Output = Self>
+    + Add<f64, Output = Self>
+    + Sub<f64, Output = Self>
+{
+    /// `x` in every lane.
+    fn splat(x: f64) -> Self;
+    /// `|x|`.
+    fn magnitude(self) -> Self;
+    /// `x` clamped to `[lo, hi]`, as `f64::clamp`.
+    fn clamped(self, lo: f64, hi: f64) -> Self;
+    /// `(sin x, cos x)` by the planar solver's own routine (`trig.rs`).
+    fn sin_and_cos(self) -> (Self, Self);
+}
+
+impl Real for f64 {
+    #[inline(always)]
+    fn splat(x: f64) -> Self {
+        x
+    }
+    #[inline(always)]
+    fn magnitude(self) -> Self {
+        f64::abs(self)
+    }
+    #[inline(always)]
+    fn clamped(self, lo: f64, hi: f64) -> Self {
+        f64::clamp(self, lo, hi)
+    }
+    #[inline(always)]
+    fn sin_and_cos(self) -> (Self, Self) {
+        super::trig::sin_cos(self)
+    }
+}
+
+/// `W` doubles operated on together, lane by lane.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Lanes<const W: usize>(pub(crate) [f64; W]);
+
+impl<const W: usize> Default for Lanes<W> {
+    #[inline(always)]
+    fn default() -> Self {
+        Lanes([0.0; W])
+    }
+}
+
+impl<const W: usize> Lanes<W> {
+    /// Lane `l`.
+    #[inline(always)]
+    pub(crate) fn lane(self, l: usize) -> f64 {
+        self.0[l]
+    }
+
+    /// Lane by lane, `a` where `mask` holds, else `b`.
+    #[inline(always)]
+    pub(crate) fn select(mask: [bool; W], a: Self, b: Self) -> Self {
+        Lanes(std::array::from_fn(|l| if mask[l] { a.0[l] } else { b.0[l] }))
+    }
+
+    /// Lane by lane, `f(x)`.
+    #[inline(always)]
+    pub(crate) fn map(self, f: impl Fn(f64) -> f64) -> Self {
+        Lanes(std::array::from_fn(|l| f(self.0[l])))
+    }
+
+    /// Lane by lane, `f(x, y)`.
+    #[inline(always)]
+    pub(crate) fn zip(self, other: Self, f: impl Fn(f64, f64) -> f64) -> Self {
+        Lanes(std::array::from_fn(|l| f(self.0[l], other.0[l])))
+    }
+}
+
+macro_rules! lane_operator {
+    ($trait:ident, $method:ident, $op:tt) => {
+        impl<const W: usize> $trait for Lanes<W> {
+            type Output = Self;
+            #[inline(always)]
+            fn $method(self, other: Self) -> Self {
+                self.zip(other, |a, b| a $op b)
+            }
+        }
+    };
+}
+lane_operator!(Add, add, +);
+lane_operator!(Sub, sub, -);
+lane_operator!(Mul, mul, *);
+lane_operator!(Div, div, /);
+
+macro_rules! lane_operator_with_constant {
+    ($trait:ident, $method:ident, $op:tt) => {
+        impl<const W: usize> $trait<f64> for Lanes<W> {
+            type Output = Self;
+            #[inline(always)]
+            fn $method(self, c: f64) -> Self {
+                self.map(|a| a $op c)
+            }
+        }
+    };
+}
+lane_operator_with_constant!(Add, add, +);
+lane_operator_with_constant!(Sub, sub, -);
+lane_operator_with_constant!(Mul, mul, *);
+
+impl<const W: usize> Neg for Lanes<W> {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        self.map(|a| -a)
+    }
+}
+
+impl<const W: usize> AddAssign for Lanes<W> {
+    #[inline(always)]
+    fn add_assign(&mut self, other: Self) {
+        *self = *self + other;
+    }
+}
+
+impl<const W: usize> SubAssign for Lanes<W> {
+    #[inline(always)]
+    fn sub_assign(&mut self, other: Self) {
+        *self = *self - other;
+    }
+}
+
+impl<const W: usize> Real for Lanes<W> {
+    #[inline(always)]
+    fn splat(x: f64) -> Self {
+        Lanes([x; W])
+    }
+    #[inline(always)]
+    fn magnitude(self) -> Self {
+        self.map(f64::abs)
+    }
+    #[inline(always)]
+    fn clamped(self, lo: f64, hi: f64) -> Self {
+        self.map(|a| a.clamp(lo, hi))
+    }
+    #[inline(always)]
+    fn sin_and_cos(self) -> (Self, Self) {
+        super::trig::sin_cos_lanes(self)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_lane_rounds_as_its_own_double() {
+        // Operands chosen so that every operation rounds, and signed zeros and infinities
+        // appear; each lane of each operation must be the f64 operation's bits.
+        let a = [0.1, -0.0, 3.0, 1e308, -7.25, f64::MIN_POSITIVE, 2.0 / 3.0, f64::INFINITY];
+        let b = [0.2, 0.0, -1.0 / 3.0, 10.0, 0.0, 0.5, -1e-300, 1.0];
+        let (x, y) = (Lanes(a), Lanes(b));
+        let bits = |v: Lanes<8>| v.0.map(f64::to_bits);
+        let each = |f: fn(f64, f64) -> f64| std::array::from_fn::<_, 8, _>(|l| f(a[l], b[l]).to_bits());
+        assert_eq!(bits(x + y), each(|p, q| p + q));
+        assert_eq!(bits(x - y), each(|p, q| p - q));
+        assert_eq!(bits(x * y), each(|p, q| p * q));
+        assert_eq!(bits(x / y), each(|p, q| p / q));
+        assert_eq!(bits(x * 0.3), each(|p, _| p * 0.3));
+        assert_eq!(bits(x + 0.3), each(|p, _| p + 0.3));
+        assert_eq!(bits(x - 0.3), each(|p, _| p - 0.3));
+        assert_eq!(bits(-x), each(|p, _| -p));
+        assert_eq!(bits(x.magnitude()), each(|p, _| p.abs()));
+        assert_eq!(bits(x.clamped(-1.0, 1.0)), each(|p, _| p.clamp(-1.0, 1.0)));
+        let (s, c) = x.sin_and_cos();
+        let (ss, cc) = (each(|p, _| p.sin_and_cos().0), each(|p, _| p.sin_and_cos().1));
+        assert_eq!((bits(s), bits(c)), (ss, cc));
+    }
+}
