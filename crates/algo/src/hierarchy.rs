@@ -219,6 +219,20 @@ impl<E: Env> HierarchicalEnv<E> {
     }
 }
 
+/// The skill a manager's one-hot action picks (the first of equal largest entries).
+fn chosen_skill(action: &[f64]) -> usize {
+    action.iter().enumerate().fold(0, |best, (i, a)| if *a > action[best] { i } else { best })
+}
+
+/// One hierarchy's chunk so far, in [`Env::step_all`].
+#[derive(Clone, Copy, Default)]
+struct Chunk {
+    reward: f64,
+    done: bool,
+    com: [f64; 2],
+    cost: usize,
+}
+
 impl<E: Env> Env for HierarchicalEnv<E> {
     fn obs_dim(&self) -> usize {
         self.inner.obs_dim()
@@ -236,7 +250,7 @@ impl<E: Env> Env for HierarchicalEnv<E> {
     }
 
     fn step(&mut self, action: &[f64], obs: &mut [f64]) -> Step {
-        let k = action.iter().enumerate().fold(0, |best, (i, a)| if *a > action[best] { i } else { best });
+        let k = chosen_skill(action);
         let d = self.skills.obs_dim();
         let (mut reward, mut done, mut com, mut cost) = (0.0, false, self.inner.com(), 0);
         while cost < self.switch_time && !done {
@@ -258,6 +272,64 @@ impl<E: Env> Env for HierarchicalEnv<E> {
         obs.copy_from_slice(&self.obs);
         self.last_cost = cost;
         Step { reward, done, com }
+    }
+
+    /// Each hierarchy's chunk, with the robot steps of all of them taken together
+    /// ([`Env::step_unsensed_all`] of the task: the simulations in vector lanes) while their
+    /// skills run; a hierarchy whose chunk ends drops out. Bitwise [`Env::step`] of each.
+    fn step_all(envs: &mut [&mut Self], actions: &[f64], obs: &mut [f64], steps: &mut [Step]) {
+        let Some(first) = envs.first() else { return };
+        let (k_dim, od, ad) = (first.action_dim(), first.obs_dim(), first.inner.action_dim());
+        let (d, switch_time) = (first.skills.obs_dim(), first.switch_time);
+        let n = envs.len();
+        let skill: Vec<usize> = (0..n).map(|i| chosen_skill(&actions[i * k_dim..(i + 1) * k_dim])).collect();
+        let mut chunk: Vec<Chunk> = envs.iter().map(|e| Chunk { com: e.inner.com(), ..Chunk::default() }).collect();
+        let (mut robot_actions, mut next) = (vec![0.0; n * ad], vec![0.0; n * od]);
+        let mut robot_steps = vec![Step { reward: 0.0, done: false, com: [0.0; 2] }; n];
+        let mut running: Vec<usize> = Vec::with_capacity(n);
+        loop {
+            running.clear();
+            running.extend((0..n).filter(|&i| chunk[i].cost < switch_time && !chunk[i].done));
+            if running.is_empty() {
+                break;
+            }
+            let m = running.len();
+            for (j, &i) in running.iter().enumerate() {
+                let e = &mut *envs[i];
+                e.skills.act(skill[i], &e.obs[..d], &mut e.rng, &mut e.scratch, &mut e.action);
+                robot_actions[j * ad..(j + 1) * ad].copy_from_slice(&e.action);
+            }
+            {
+                let mut inners: Vec<&mut E> = envs
+                    .iter_mut()
+                    .zip(&chunk)
+                    .filter(|(_, c)| c.cost < switch_time && !c.done)
+                    .map(|(e, _)| &mut e.inner)
+                    .collect();
+                E::step_unsensed_all(&mut inners, &robot_actions[..m * ad], &mut next[..m * od], &mut robot_steps[..m]);
+            }
+            for (j, &i) in running.iter().enumerate() {
+                let (e, s, c) = (&mut *envs[i], robot_steps[j], &mut chunk[i]);
+                e.next.copy_from_slice(&next[j * od..(j + 1) * od]);
+                std::mem::swap(&mut e.obs, &mut e.next);
+                c.reward += s.reward;
+                c.done = s.done;
+                c.com = s.com;
+                c.cost += 1;
+                if let Some(t) = &mut e.trace {
+                    t.push((c.com, skill[i]));
+                }
+                if let Some(a) = &mut e.action_trace {
+                    a.extend_from_slice(&e.action);
+                }
+            }
+        }
+        for (i, e) in envs.iter_mut().enumerate() {
+            e.inner.sense(&mut e.obs);
+            obs[i * od..(i + 1) * od].copy_from_slice(&e.obs);
+            e.last_cost = chunk[i].cost;
+            steps[i] = Step { reward: chunk[i].reward, done: chunk[i].done, com: chunk[i].com };
+        }
     }
 
     fn com(&self) -> [f64; 2] {

@@ -7,10 +7,15 @@
 //! full). A worker stops claiming once the finished paths plus the paths under way could fill the
 //! batch; paths sampled past the prefix are dropped. Hence any number of threads gives the same
 //! batch, bit for bit.
+//!
+//! A worker may hold several environments and run one path on each in lock step, so that an
+//! environment can step them together ([`Env::step_all`]: the planar simulations in vector
+//! lanes). A lane whose path ends takes the next path index. What a path holds depends only on
+//! its index, so neither the lanes nor the threads change the batch.
 
 use std::sync::Mutex;
 
-use snn4hrl_core::{Batch, Env, PathSlice, Rng};
+use snn4hrl_core::{Batch, Env, PathSlice, Rng, Step};
 use snn4hrl_nn::{GaussianPolicy, MlpScratch};
 
 /// What the sampler needs from a policy: a per-path latent and an action per step.
@@ -90,32 +95,52 @@ struct Claims {
     in_progress: usize,
 }
 
-/// One environment per worker thread, reused across iterations.
+/// Environments per worker thread (each running one path at a time), reused across iterations.
 pub struct Sampler<E: Env> {
-    envs: Vec<E>,
+    workers: Vec<Vec<E>>,
 }
 
 impl<E: Env> Sampler<E> {
     /// A sampler with one worker per environment given.
     pub fn new(envs: Vec<E>) -> Self {
-        assert!(!envs.is_empty(), "a sampler needs at least one environment");
-        Sampler { envs }
+        Self::with_workers(envs.into_iter().map(|e| vec![e]).collect())
+    }
+
+    /// A sampler with one worker per group of environments, each running one path per
+    /// environment in lock step.
+    ///
+    /// # Panics
+    /// If there is no worker, or a worker without an environment.
+    pub fn with_workers(workers: Vec<Vec<E>>) -> Self {
+        assert!(!workers.is_empty(), "a sampler needs at least one worker");
+        assert!(workers.iter().all(|w| !w.is_empty()), "every worker needs an environment");
+        Sampler { workers }
     }
 
     /// Number of worker threads.
     pub fn threads(&self) -> usize {
-        self.envs.len()
+        self.workers.len()
+    }
+
+    /// Paths each worker runs at once.
+    pub fn lanes(&self) -> usize {
+        self.workers[0].len()
     }
 
     /// The first environment (dimensions, diagnostics).
     pub fn env(&self) -> &E {
-        &self.envs[0]
+        &self.workers[0][0]
+    }
+
+    /// Every environment, worker by worker.
+    pub fn envs_mut(&mut self) -> impl Iterator<Item = &mut E> {
+        self.workers.iter_mut().flatten()
     }
 
     /// Samples one batch (see the module docs for the ordering guarantee).
     pub fn sample<P: PathPolicy>(&mut self, policy: &P, req: SampleRequest) -> Batch {
         assert!(req.batch_size > 0 && req.max_path_length > 0);
-        let (obs_dim, action_dim) = (self.envs[0].obs_dim(), self.envs[0].action_dim());
+        let (obs_dim, action_dim) = (self.env().obs_dim(), self.env().action_dim());
         let claims = Mutex::new(Claims::default());
         let results: Mutex<Vec<(usize, Batch)>> = Mutex::new(Vec::new());
         let claim = |finished: Option<usize>| -> Option<usize> {
@@ -132,15 +157,19 @@ impl<E: Env> Sampler<E> {
             Some(c.next - 1)
         };
         std::thread::scope(|scope| {
-            for env in self.envs.iter_mut() {
+            for envs in self.workers.iter_mut() {
                 let (claim, results) = (&claim, &results);
                 scope.spawn(move || {
                     let mut scratch = P::Scratch::default();
-                    let mut finished = None;
-                    while let Some(p) = claim(finished) {
-                        let path = sample_path(env, policy, &mut scratch, req, p as u64, obs_dim, action_dim);
-                        finished = Some(path.len());
-                        results.lock().expect("sampler lock").push((p, path));
+                    if let [env] = envs.as_mut_slice() {
+                        let mut finished = None;
+                        while let Some(p) = claim(finished) {
+                            let path = sample_path(env, policy, &mut scratch, req, p as u64, obs_dim, action_dim);
+                            finished = Some(path.len());
+                            results.lock().expect("sampler lock").push((p, path));
+                        }
+                    } else {
+                        sample_in_lock_step(envs, policy, &mut scratch, req, claim, results);
                     }
                 });
             }
@@ -202,4 +231,82 @@ fn sample_path<E: Env, P: PathPolicy>(
     }
     b.paths.push(PathSlice { start: 0, end: b.len(), terminated, caught: env.caught() });
     b
+}
+
+/// A path under way on one lane of a worker.
+struct Running {
+    p: usize,
+    rng: Rng,
+    latent: usize,
+    path: Batch,
+}
+
+/// Runs one path on each environment of `envs` in lock step, every path from its own stream as
+/// [`sample_path`] runs it: `claim(None)` gives each lane its first path; a lane whose path ends
+/// hands it to `results` and takes the next one `claim` gives (none: the lane stops).
+fn sample_in_lock_step<E: Env, P: PathPolicy>(
+    envs: &mut [E],
+    policy: &P,
+    scratch: &mut P::Scratch,
+    req: SampleRequest,
+    claim: &(dyn Fn(Option<usize>) -> Option<usize> + Sync),
+    results: &Mutex<Vec<(usize, Batch)>>,
+) {
+    let (od, ad, w) = (envs[0].obs_dim(), envs[0].action_dim(), envs.len());
+    let cap = req.max_path_length;
+    let start = |env: &mut E, p: usize, obs: &mut [f64]| {
+        let mut rng = path_rng(req.seed, req.iteration, p as u64);
+        let latent = policy.begin_path(p as u64, &mut rng);
+        let mut path = Batch::new(od, ad);
+        path.obs.reserve(cap * od);
+        path.actions.reserve(cap * ad);
+        env.reset(&mut rng, obs);
+        Running { p, rng, latent, path }
+    };
+    let (mut obs, mut next, mut actions) = (vec![0.0; w * od], vec![0.0; w * od], vec![0.0; w * ad]);
+    let mut steps = vec![Step { reward: 0.0, done: false, com: [0.0; 2] }; w];
+    let mut running: Vec<Option<Running>> = Vec::with_capacity(w);
+    for (l, env) in envs.iter_mut().enumerate() {
+        running.push(claim(None).map(|p| start(env, p, &mut obs[l * od..(l + 1) * od])));
+    }
+    let mut live = Vec::with_capacity(w);
+    loop {
+        live.clear();
+        live.extend((0..w).filter(|&l| running[l].is_some()));
+        if live.is_empty() {
+            return;
+        }
+        for (j, &l) in live.iter().enumerate() {
+            let r = running[l].as_mut().expect("a live lane");
+            let (o, a) = (&obs[l * od..(l + 1) * od], &mut actions[j * ad..(j + 1) * ad]);
+            policy.act(o, r.latent, &mut r.rng, scratch, a);
+        }
+        let n = live.len();
+        {
+            let mut lanes: Vec<&mut E> =
+                envs.iter_mut().zip(&running).filter(|(_, r)| r.is_some()).map(|(e, _)| e).collect();
+            E::step_all(&mut lanes, &actions[..n * ad], &mut next[..n * od], &mut steps[..n]);
+        }
+        for (j, &l) in live.iter().enumerate() {
+            let (env, step) = (&mut envs[l], steps[j]);
+            let r = running[l].as_mut().expect("a live lane");
+            let b = &mut r.path;
+            let t = b.len();
+            b.low_level_steps += env.last_step_cost();
+            b.obs.extend_from_slice(&obs[l * od..(l + 1) * od]);
+            b.actions.extend_from_slice(&actions[j * ad..(j + 1) * ad]);
+            b.rewards.push(step.reward);
+            b.com.push(step.com);
+            b.latents.push(r.latent);
+            b.time.push(t);
+            obs[l * od..(l + 1) * od].copy_from_slice(&next[j * od..(j + 1) * od]);
+            if step.done || b.len() == cap {
+                let end = b.len();
+                b.paths.push(PathSlice { start: 0, end, terminated: step.done, caught: env.caught() });
+                let done = running[l].take().expect("a live lane");
+                results.lock().expect("sampler lock").push((done.p, done.path));
+                running[l] = claim(Some(end)).map(|p| start(env, p, &mut obs[l * od..(l + 1) * od]));
+            }
+        }
+    }
 }

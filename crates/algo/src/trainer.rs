@@ -114,8 +114,16 @@ pub struct Trainer<E: Env, P: TrainablePolicy = GaussianPolicy> {
 }
 
 impl<E: Env, P: TrainablePolicy> Trainer<E, P> {
-    /// A fresh run: parameters drawn from `Rng::stream(&[seed, u64::MAX])`.
+    /// A fresh run: parameters drawn from `Rng::stream(&[seed, u64::MAX])`, one worker thread
+    /// per environment.
     pub fn new(policy: P, config: TrainerConfig, envs: Vec<E>) -> Self {
+        Self::with_workers(policy, config, envs.into_iter().map(|e| vec![e]).collect())
+    }
+
+    /// A fresh run with one worker thread per group of environments, each running one path
+    /// per environment in lock step ([`Sampler::with_workers`]); the results are those of
+    /// [`Self::new`].
+    pub fn with_workers(policy: P, config: TrainerConfig, workers: Vec<Vec<E>>) -> Self {
         let mut rng = snn4hrl_core::Rng::stream(&[config.seed, u64::MAX]);
         let params = policy.init_params(&mut rng);
         let baseline = LinearFeatureBaseline::new(policy.obs_dim());
@@ -127,7 +135,7 @@ impl<E: Env, P: TrainablePolicy> Trainer<E, P> {
             env_steps: 0,
             nonfinite_updates: 0,
             config,
-            sampler: Sampler::new(envs),
+            sampler: Sampler::with_workers(workers),
         }
     }
 

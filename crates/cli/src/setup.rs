@@ -13,8 +13,16 @@ pub fn envs(task: TaskConfig, n: usize) -> Result<Vec<TaskEnv>> {
     (0..n).map(|_| task.make(model.clone()).context("building an environment")).collect()
 }
 
+/// `threads` workers' environments of `task`, [`TaskConfig::lanes`] each (the paths a worker
+/// runs at once), sharing one compiled model.
+pub fn workers(task: TaskConfig, threads: usize) -> Result<Vec<Vec<TaskEnv>>> {
+    let lanes = task.lanes();
+    let mut all = envs(task, threads * lanes)?.into_iter();
+    Ok((0..threads).map(|_| all.by_ref().take(lanes).collect()).collect())
+}
+
 /// A fresh trainer for `resolved` on `threads` workers.
 pub fn trainer(resolved: &Resolved, threads: usize) -> Result<Trainer<TaskEnv>> {
     let policy = GaussianPolicy::new(resolved.policy.clone());
-    Ok(Trainer::new(policy, resolved.trainer.clone(), envs(resolved.task, threads)?))
+    Ok(Trainer::with_workers(policy, resolved.trainer.clone(), workers(resolved.task, threads)?))
 }

@@ -53,4 +53,32 @@ pub trait Env: Send {
     fn caught(&self) -> [usize; 2] {
         [0, 0]
     }
+    /// [`Env::step_unsensed`] of several environments at once: `envs[i]` takes the action
+    /// `actions[i·A..(i+1)·A]` and writes its observation to `obs[i·O..(i+1)·O]` and its step to
+    /// `steps[i]` (A and O the action and observation lengths). The results are bitwise those of
+    /// stepping each in turn; an environment may step them together, e.g. in the lanes of vector
+    /// registers. Default: each in turn.
+    fn step_unsensed_all(envs: &mut [&mut Self], actions: &[f64], obs: &mut [f64], steps: &mut [Step])
+    where
+        Self: Sized,
+    {
+        let Some(first) = envs.first() else { return };
+        let (a, o) = (first.action_dim(), first.obs_dim());
+        for (i, env) in envs.iter_mut().enumerate() {
+            steps[i] = env.step_unsensed(&actions[i * a..(i + 1) * a], &mut obs[i * o..(i + 1) * o]);
+        }
+    }
+    /// [`Env::step`] of several environments at once, as [`Env::step_unsensed_all`]: each one's
+    /// `step_unsensed`, then its `sense`.
+    fn step_all(envs: &mut [&mut Self], actions: &[f64], obs: &mut [f64], steps: &mut [Step])
+    where
+        Self: Sized,
+    {
+        Self::step_unsensed_all(envs, actions, obs, steps);
+        let Some(first) = envs.first() else { return };
+        let o = first.obs_dim();
+        for (i, env) in envs.iter().enumerate() {
+            env.sense(&mut obs[i * o..(i + 1) * o]);
+        }
+    }
 }

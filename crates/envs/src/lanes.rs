@@ -4,12 +4,14 @@
 //! would alone (`planar/lane_solver.rs`). Every simulation ends bitwise where stepping it alone
 //! would have left it, whichever lane it sat in and whoever shared the register.
 
+use std::sync::atomic::{AtomicUsize, Ordering};
+
 use crate::Sim;
 use crate::planar::{LaneSolver, LaneVector, Lanes, MAX_DOF, lane};
 
 /// How many simulations a register holds on this CPU: 8 with AVX-512, 4 with AVX2, else 1 (no
 /// lanes).
-pub fn lane_width() -> usize {
+pub fn cpu_lane_width() -> usize {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512f") {
@@ -20,6 +22,31 @@ pub fn lane_width() -> usize {
         }
     }
     1
+}
+
+/// The width [`set_lane_width`] chose, 0 for the CPU's.
+static CHOSEN_WIDTH: AtomicUsize = AtomicUsize::new(0);
+
+/// How many simulations step together in this process: [`cpu_lane_width`], unless
+/// [`set_lane_width`] chose fewer.
+pub fn lane_width() -> usize {
+    match CHOSEN_WIDTH.load(Ordering::Relaxed) {
+        0 => cpu_lane_width(),
+        chosen => chosen.min(cpu_lane_width()),
+    }
+}
+
+/// Steps at most `width` simulations together from now on in this process (1: each alone; 0:
+/// as many as the CPU allows). Results do not depend on it; `snn4hrl bench --lanes` measures
+/// what it is worth. Widths between the CPU's are rounded down to 4 or 1.
+pub fn set_lane_width(width: usize) {
+    let width = match width {
+        0 => 0,
+        8.. => 8,
+        4..=7 => 4,
+        _ => 1,
+    };
+    CHOSEN_WIDTH.store(width, Ordering::Relaxed);
 }
 
 /// The lane solver of a group of simulations; one per worker, as the simulations' own solvers.
@@ -68,8 +95,9 @@ impl SimLanes {
             8 => Width::Eight(Box::new(LaneSolver::new(model)?)),
             _ => return None,
         };
-        let native = native && matches!(width, Width::Four(_) | Width::Eight(_)) && lane_width() >= 4;
-        let native = native && (lane_width() == 8 || !matches!(width, Width::Eight(_)));
+        let cpu = cpu_lane_width();
+        let native = native && matches!(width, Width::Four(_) | Width::Eight(_)) && cpu >= 4;
+        let native = native && (cpu == 8 || !matches!(width, Width::Eight(_)));
         Some(SimLanes { width, native, counts: LaneCounts::default() })
     }
 

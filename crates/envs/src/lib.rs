@@ -27,7 +27,7 @@ mod task_env;
 mod tasks;
 
 pub use error::EnvError;
-pub use lanes::{LaneCounts, SimLanes, lane_width};
+pub use lanes::{LaneCounts, SimLanes, cpu_lane_width, lane_width, set_lane_width};
 pub use physics::{Physics, SubstepCounts};
 #[cfg(feature = "render")]
 pub use render::Renderer;

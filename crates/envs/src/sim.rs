@@ -12,6 +12,7 @@ use std::sync::Arc;
 use mujoco_rs::prelude::{MjData, MjModel};
 use snn4hrl_core::Rng;
 
+use crate::SimLanes;
 use crate::physics::{PlanarStepper, SubstepCounts};
 use crate::planar::PlanarModel;
 use crate::tasks::pretrain::scale_action;
@@ -29,6 +30,8 @@ pub struct Sim {
     ctrl: Vec<f64>,
     planar: Option<PlanarStepper>,
     counts: SubstepCounts,
+    /// The lanes this simulation lends a group it leads in [`Sim::act_all`] (made on first use).
+    lanes: Option<Box<SimLanes>>,
 }
 
 impl Sim {
@@ -67,6 +70,7 @@ impl Sim {
             ctrl,
             planar,
             counts: SubstepCounts::default(),
+            lanes: None,
         };
         sim.refresh();
         Ok(sim)
@@ -162,6 +166,49 @@ impl Sim {
         self.set_action(action);
         self.step_raw_set();
         self.refresh();
+    }
+
+    /// [`Sim::act`] of several simulations, `actions[i·A..(i+1)·A]` for `sims[i]`: where they
+    /// are planar simulations of one model (one `MjModel`, one frame skip), their substeps run
+    /// in the lanes of vector registers ([`SimLanes`], as wide as the CPU allows), which leaves
+    /// each one bitwise where [`Sim::act`] would.
+    pub fn act_all(sims: &mut [&mut Sim], actions: &[f64]) {
+        Sim::step_raw_all(sims, actions);
+        for sim in sims.iter_mut() {
+            sim.refresh();
+        }
+    }
+
+    /// [`Sim::act_all`] without the refresh: the raw substeps of every simulation under its
+    /// scaled and clipped action (the physics floor `snn4hrl bench` measures).
+    pub fn step_raw_all(sims: &mut [&mut Sim], actions: &[f64]) {
+        let Some(first) = sims.first() else { return };
+        let a = first.action_dim();
+        for (i, sim) in sims.iter_mut().enumerate() {
+            sim.set_action(&actions[i * a..(i + 1) * a]);
+        }
+        match Sim::lanes_for(sims) {
+            Some(mut lanes) => {
+                lanes.step_raw(sims);
+                sims[0].lanes = Some(lanes);
+            }
+            None => sims.iter_mut().for_each(|s| s.step_raw_set()),
+        }
+    }
+
+    /// The first simulation's lanes, taken out, if the group can share them.
+    fn lanes_for(sims: &mut [&mut Sim]) -> Option<Box<SimLanes>> {
+        let (first, rest) = sims.split_first_mut()?;
+        let shared = |s: &&mut Sim| {
+            std::ptr::eq(s.data.model(), first.data.model()) && s.frame_skip == first.frame_skip && s.planar.is_some()
+        };
+        if rest.is_empty() || first.planar.is_none() || !rest.iter().all(shared) {
+            return None;
+        }
+        if first.lanes.is_none() {
+            first.lanes = SimLanes::new(first).map(Box::new);
+        }
+        first.lanes.take()
     }
 
     /// The first part of [`Sim::act`]: scales and clips `action` into the controls, which the

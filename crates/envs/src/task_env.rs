@@ -40,6 +40,24 @@ impl TaskConfig {
         }
     }
 
+    /// Which engine steps the robot.
+    pub fn physics(&self) -> crate::Physics {
+        match self {
+            TaskConfig::Pretrain(c) => c.physics,
+            TaskConfig::Maze(c) => c.physics,
+            TaskConfig::Gather(c) => c.physics,
+        }
+    }
+
+    /// How many paths a sampler's worker should run at once on this task: as many as a vector
+    /// register holds simulations ([`crate::lane_width`]) on the planar path, else one.
+    pub fn lanes(&self) -> usize {
+        match self.physics() {
+            crate::Physics::Planar => crate::lane_width(),
+            crate::Physics::MuJoCo => 1,
+        }
+    }
+
     /// Short name (`pretrain`, `maze`, `gather`).
     pub fn kind(&self) -> &'static str {
         match self {
@@ -113,6 +131,20 @@ impl Env for TaskEnv {
     }
     fn sense(&self, obs: &mut [f64]) {
         dispatch!(self, e => e.sense(obs))
+    }
+    /// The simulations step together ([`crate::Sim::act_all`]: in vector lanes where they are
+    /// planar simulations of one model), then each task takes its step from there.
+    fn step_unsensed_all(envs: &mut [&mut Self], actions: &[f64], obs: &mut [f64], steps: &mut [Step]) {
+        let Some(first) = envs.first() else { return };
+        let (a, o) = (first.action_dim(), first.obs_dim());
+        {
+            let mut sims: Vec<&mut crate::Sim> = envs.iter_mut().map(|e| e.sim_mut()).collect();
+            crate::Sim::act_all(&mut sims, actions);
+        }
+        for (i, env) in envs.iter_mut().enumerate() {
+            let (action, obs) = (&actions[i * a..(i + 1) * a], &mut obs[i * o..(i + 1) * o]);
+            steps[i] = dispatch!(env, e => e.after_act(action, obs));
+        }
     }
     fn com(&self) -> [f64; 2] {
         dispatch!(self, e => e.com())

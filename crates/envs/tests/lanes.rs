@@ -114,7 +114,7 @@ fn run(config: &TaskConfig, mut lanes: Option<&mut SimLanes>) -> Trace {
 fn lanes_give_the_bits_of_each_simulation_stepped_alone() {
     let mut widths = vec![(1, false), (4, false), (8, false)];
     for native in [4, 8] {
-        if snn4hrl_envs::lane_width() >= native {
+        if snn4hrl_envs::cpu_lane_width() >= native {
             widths.push((native, true));
         }
     }

@@ -25,7 +25,8 @@
 //!    steps/s, seconds per iteration of sampling and update, and the update's stages.
 //!
 //! Each at 1 thread and at all threads; each line of substeps says how often a joint limit or a
-//! wall was met. Nothing is written anywhere.
+//! wall was met. Every part steps the planar simulations in vector lanes, as runs do
+//! (`--lanes 1` measures them stepped one by one). Nothing is written anywhere.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -38,7 +39,7 @@ use snn4hrl_algo::sampler::{LatentChoice, PathPolicy, path_rng};
 use snn4hrl_algo::trainable::TrainablePolicy;
 use snn4hrl_algo::{IterationStats, Trainer, UpdateSplit};
 use snn4hrl_core::{Batch, Env, Rng};
-use snn4hrl_envs::{SubstepCounts, TaskConfig, TaskEnv, scale_action};
+use snn4hrl_envs::{Sim, SubstepCounts, TaskConfig, TaskEnv};
 use snn4hrl_nn::{CategoricalPolicy, GaussianPolicy, LatentIntegration, PolicySpec};
 
 use crate::commands::{hier, pretrain};
@@ -97,6 +98,10 @@ pub struct Args {
     /// Robot steps per batch of the part-4 jobs (default: each job's own).
     #[arg(long)]
     pub job_steps: Option<usize>,
+    /// Planar simulations stepped together in vector lanes (1: each alone; default: as many as
+    /// the CPU's registers hold, 8 with AVX-512, 4 with AVX2). The results are the same.
+    #[arg(long)]
+    pub lanes: Option<usize>,
     /// The parts to run, e.g. `--parts 2,4` (default: all).
     #[arg(long, value_delimiter = ',', default_value = "1,2,3,4")]
     pub parts: Vec<u8>,
@@ -164,10 +169,17 @@ pub fn run(args: Args) -> Result<()> {
     if all > 1 {
         counts.push(all);
     }
+    if args.lanes == Some(0) {
+        return Err(InputError::new("--lanes must be ≥ 1").into());
+    }
+    snn4hrl_envs::set_lane_width(args.lanes.unwrap_or(0));
     let repeats = args.repeats.max(1);
     println!(
-        "bench: {} env steps per measurement, {} TRPO iteration(s), best of {repeats} (each repeat measures every column of a row back to back)",
-        args.steps, args.iterations
+        "bench: {} env steps per measurement, {} TRPO iteration(s), best of {repeats} (each repeat measures every column of a row back to back); planar simulations in lanes of {} (the CPU's registers hold {})",
+        args.steps,
+        args.iterations,
+        snn4hrl_envs::lane_width(),
+        snn4hrl_envs::cpu_lane_width()
     );
     if args.parts.contains(&1) {
         raw_physics(&args, &counts, repeats)?;
@@ -502,26 +514,26 @@ fn replay(
     };
     let model = resolved.task.model()?;
     let robot = resolved.robot;
-    let mut sims: Vec<_> = (0..threads).map(|_| robot.sim(model.clone(), task.physics)).collect::<Result<_, _>>()?;
-    for sim in &mut sims {
+    let lanes = resolved.task.lanes();
+    let mut workers: Vec<Vec<Sim>> = (0..threads)
+        .map(|_| (0..lanes).map(|_| robot.sim(model.clone(), task.physics)).collect::<Result<_, _>>())
+        .collect::<Result<_, _>>()?;
+    for sim in workers.iter_mut().flatten() {
         sim.set_native_limits(native_limits);
     }
-    let range = model.actuator_ctrlrange().to_vec();
-    let (low, high): (Vec<f64>, Vec<f64>) = range.iter().map(|r| (r[0], r[1])).unzip();
     let ad = batch.action_dim;
     let (seed, k) = (resolved.trainer.seed, resolved.policy.latent_dim);
     let (pos_noise, vel_noise) = (task.reset_pos_noise, task.reset_vel_noise);
     let start = Instant::now();
     let results: Vec<WorkerEnds> = std::thread::scope(|s| {
-        let handles: Vec<_> = sims
+        let handles: Vec<_> = workers
             .iter_mut()
             .enumerate()
-            .map(|(w, sim)| {
-                let (low, high) = (&low, &high);
+            .map(|(w, sims)| {
                 s.spawn(move || {
-                    let mut ctrl = vec![0.0; ad];
-                    let mut finals = Vec::new();
-                    for (p, path) in batch.paths.iter().enumerate().skip(w).step_by(threads) {
+                    let paths = batch.paths.iter().enumerate().skip(w).step_by(threads);
+                    let paths = paths.map(|(p, path)| (p, &batch.actions[path.start * ad..path.end * ad]));
+                    let reset = |sim: &mut Sim, p: usize| {
                         // The sampler's stream: the latent draw comes first, then the reset noise.
                         let mut rng = path_rng(seed, iteration, p as u64);
                         if k > 0 {
@@ -533,15 +545,11 @@ fn replay(
                             v[0] += nudge;
                             sim.set_state(&q, &v);
                         }
-                        for t in path.start..path.end {
-                            scale_action(&batch.actions[t * ad..(t + 1) * ad], low, high, &mut ctrl);
-                            sim.step_raw(&ctrl);
-                        }
-                        sim.refresh();
-                        let c = sim.com();
-                        finals.push((p, [c[0], c[1]]));
-                    }
-                    (finals, sim.take_substep_counts())
+                    };
+                    let finals = replay_in_lanes(sims, |sim| sim, paths, reset);
+                    let mut counts = SubstepCounts::default();
+                    sims.iter_mut().for_each(|sim| counts.add(&sim.take_substep_counts()));
+                    (finals, counts)
                 })
             })
             .collect();
@@ -557,6 +565,62 @@ fn replay(
         counts.add(c);
     }
     Ok((batch.len() as f64 / secs, (finals, counts)))
+}
+
+/// Replays `paths` (index, actions row-major) on `sims` in lock step, one path per simulation,
+/// the next path going to the first simulation free ([`Sim::step_raw_all`]: in vector lanes on
+/// the planar path); `reset` draws a path's start state. Returns each path's final CoM.
+fn replay_in_lanes<'a, S>(
+    units: &mut [S],
+    sim_of: fn(&mut S) -> &mut Sim,
+    mut paths: impl Iterator<Item = (usize, &'a [f64])>,
+    mut reset: impl FnMut(&mut S, usize),
+) -> Vec<(usize, [f64; 2])> {
+    let ad = sim_of(&mut units[0]).action_dim();
+    let mut running: Vec<Option<(usize, &[f64])>> = vec![None; units.len()];
+    let mut finals = Vec::new();
+    let mut actions = vec![0.0; units.len() * ad];
+    let com = |sim: &Sim| {
+        let c = sim.com();
+        [c[0], c[1]]
+    };
+    loop {
+        for (unit, lane) in units.iter_mut().zip(&mut running) {
+            while lane.is_none() {
+                let Some((p, acts)) = paths.next() else { break };
+                reset(unit, p);
+                if acts.is_empty() {
+                    finals.push((p, com(sim_of(unit))));
+                } else {
+                    *lane = Some((p, acts));
+                }
+            }
+        }
+        let mut live: Vec<&mut Sim> = Vec::with_capacity(units.len());
+        for (unit, lane) in units.iter_mut().zip(&mut running) {
+            if let Some((_, acts)) = lane {
+                let n = live.len();
+                actions[n * ad..(n + 1) * ad].copy_from_slice(&acts[..ad]);
+                *acts = &acts[ad..];
+                live.push(sim_of(unit));
+            }
+        }
+        if live.is_empty() {
+            return finals;
+        }
+        let n = live.len();
+        Sim::step_raw_all(&mut live, &actions[..n * ad]);
+        for (unit, lane) in units.iter_mut().zip(&mut running) {
+            if let Some((p, acts)) = *lane
+                && acts.is_empty()
+            {
+                let sim = sim_of(unit);
+                sim.refresh();
+                finals.push((p, com(sim)));
+                *lane = None;
+            }
+        }
+    }
 }
 
 /// The final CoM of every sampled path.
@@ -617,41 +681,81 @@ fn downstream(
     let manager = CategoricalPolicy::new(resolved.task.obs_dim(), &[32, 32], k);
     let manager_params = manager.init_params(&mut Rng::new(2));
     let n_paths = steps.div_ceil(DOWNSTREAM_PATH).max(threads);
-    let mut hier: Vec<_> = setup::envs(resolved.task, threads)?
-        .into_iter()
-        .map(|e| HierarchicalEnv::new(e, ego, skills.clone(), t))
-        .collect::<Result<_, _>>()
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
-    // (d): path p runs on worker p mod threads, from stream (1, 0, p).
+    let lanes = resolved.task.lanes();
+    let mut hier: Vec<Vec<HierarchicalEnv<TaskEnv>>> = (0..threads)
+        .map(|_| {
+            setup::envs(resolved.task, lanes)?
+                .into_iter()
+                .map(|e| HierarchicalEnv::new(e, ego, skills.clone(), t).map_err(|e| anyhow::anyhow!("{e}")))
+                .collect::<Result<Vec<_>>>()
+        })
+        .collect::<Result<_>>()?;
+    // (d): path p runs on worker p mod threads, from stream (1, 0, p), in the worker's first
+    // free lane.
     let start = Instant::now();
     let recorded: Vec<Vec<RecordedPath>> = std::thread::scope(|s| {
         let handles: Vec<_> = hier
             .iter_mut()
             .enumerate()
-            .map(|(w, env)| {
+            .map(|(w, envs)| {
                 let actor = manager.actor(&manager_params, LatentChoice::Uniform);
                 s.spawn(move || {
-                    env.record_actions();
                     let mut scratch = Default::default();
-                    let (mut obs, mut next, mut choice) =
-                        (vec![0.0; env.obs_dim()], vec![0.0; env.obs_dim()], vec![0.0; k]);
+                    let od = envs[0].obs_dim();
+                    let n = envs.len();
+                    let (mut obs, mut next, mut choice) = (vec![0.0; n * od], vec![0.0; n * od], vec![0.0; n * k]);
+                    let mut steps = vec![snn4hrl_core::Step { reward: 0.0, done: false, com: [0.0; 2] }; n];
+                    // Per lane: the path, its stream and its robot steps so far.
+                    let mut running: Vec<Option<(usize, Rng, usize)>> = vec![None; n];
+                    let mut paths = (w..n_paths).step_by(threads);
                     let mut out = Vec::new();
-                    for p in (w..n_paths).step_by(threads) {
-                        let mut rng = path_rng(1, 0, p as u64);
-                        env.reset(&mut rng, &mut obs);
-                        let mut robot_steps = 0;
-                        while robot_steps < DOWNSTREAM_PATH {
-                            actor.act(&obs, 0, &mut rng, &mut scratch, &mut choice);
-                            let step = env.step(&choice, &mut next);
-                            std::mem::swap(&mut obs, &mut next);
-                            robot_steps += env.last_step_cost();
-                            if step.done {
-                                break;
+                    loop {
+                        for (l, env) in envs.iter_mut().enumerate() {
+                            if running[l].is_none()
+                                && let Some(p) = paths.next()
+                            {
+                                let mut rng = path_rng(1, 0, p as u64);
+                                env.record_actions();
+                                env.reset(&mut rng, &mut obs[l * od..(l + 1) * od]);
+                                running[l] = Some((p, rng, 0));
                             }
                         }
-                        out.push((p, env.take_actions(), env.com()));
+                        let live: Vec<usize> = (0..n).filter(|&l| running[l].is_some()).collect();
+                        if live.is_empty() {
+                            return out;
+                        }
+                        for (j, &l) in live.iter().enumerate() {
+                            let (_, rng, _) = running[l].as_mut().expect("a live lane");
+                            actor.act(
+                                &obs[l * od..(l + 1) * od],
+                                0,
+                                rng,
+                                &mut scratch,
+                                &mut choice[j * k..(j + 1) * k],
+                            );
+                        }
+                        let m = live.len();
+                        {
+                            let mut group: Vec<&mut HierarchicalEnv<TaskEnv>> =
+                                envs.iter_mut().zip(&running).filter(|(_, r)| r.is_some()).map(|(e, _)| e).collect();
+                            HierarchicalEnv::step_all(
+                                &mut group,
+                                &choice[..m * k],
+                                &mut next[..m * od],
+                                &mut steps[..m],
+                            );
+                        }
+                        for (j, &l) in live.iter().enumerate() {
+                            obs[l * od..(l + 1) * od].copy_from_slice(&next[j * od..(j + 1) * od]);
+                            let env = &mut envs[l];
+                            let (p, _, robot_steps) = running[l].as_mut().expect("a live lane");
+                            *robot_steps += env.last_step_cost();
+                            if steps[j].done || *robot_steps >= DOWNSTREAM_PATH {
+                                out.push((*p, env.take_actions(), env.com()));
+                                running[l] = None;
+                            }
+                        }
                     }
-                    out
                 })
             })
             .collect();
@@ -659,39 +763,33 @@ fn downstream(
     });
     let hier_secs = start.elapsed().as_secs_f64();
     let mut substeps = SubstepCounts::default();
-    for env in &mut hier {
+    for env in hier.iter_mut().flatten() {
         substeps.add(&env.inner_mut().sim_mut().take_substep_counts());
     }
     let nu = robot.nu();
     let total: usize = recorded.iter().flatten().map(|(_, a, _)| a.len() / nu).sum();
     // (a′): the same controls on the bare physics, same start states (the hierarchy's reset
     // draws one word for its own stream before the task's reset).
-    let mut plain = setup::envs(resolved.task, threads)?;
+    let mut plain: Vec<Vec<TaskEnv>> =
+        (0..threads).map(|_| setup::envs(resolved.task, lanes)).collect::<Result<_>>()?;
     let start = Instant::now();
     let matched: Vec<bool> = std::thread::scope(|s| {
         let handles: Vec<_> = plain
             .iter_mut()
             .zip(&recorded)
-            .map(|(env, paths)| {
+            .map(|(envs, paths)| {
                 s.spawn(move || {
-                    let range = env.sim_mut().model().actuator_ctrlrange().to_vec();
-                    let (low, high): (Vec<f64>, Vec<f64>) = range.iter().map(|r| (r[0], r[1])).unzip();
-                    let mut ctrl = vec![0.0; nu];
-                    let mut obs = vec![0.0; env.obs_dim()];
-                    let mut all = true;
-                    for (p, actions, com) in paths {
-                        let mut rng = path_rng(1, 0, *p as u64);
+                    let mut obs = vec![0.0; envs[0].obs_dim()];
+                    let reset = |env: &mut TaskEnv, p: usize| {
+                        let mut rng = path_rng(1, 0, p as u64);
                         rng.next_u64();
                         env.reset(&mut rng, &mut obs);
-                        for a in actions.chunks_exact(nu) {
-                            scale_action(a, &low, &high, &mut ctrl);
-                            env.sim_mut().step_raw(&ctrl);
-                        }
-                        env.sim_mut().refresh();
-                        let c = env.sim_mut().com();
-                        all &= [c[0], c[1]] == *com;
-                    }
-                    all
+                    };
+                    let replayed = paths.iter().map(|(p, actions, _)| (*p, actions.as_slice()));
+                    let finals = replay_in_lanes(envs, TaskEnv::sim_mut, replayed, reset);
+                    let want: std::collections::HashMap<usize, [f64; 2]> =
+                        paths.iter().map(|(p, _, com)| (*p, *com)).collect();
+                    finals.iter().all(|(p, com)| want[p] == *com)
                 })
             })
             .collect();

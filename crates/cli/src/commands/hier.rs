@@ -64,6 +64,20 @@ fn check(config: &ExperimentConfig) -> Result<(), InputError> {
     Ok(())
 }
 
+/// `threads` workers' task environments seen through the skills in `skills_dir`, as many per
+/// worker as it runs paths at once ([`snn4hrl_envs::TaskConfig::lanes`]); also the skill kind.
+pub(crate) fn hier_workers(
+    resolved: &Resolved,
+    config: &ExperimentConfig,
+    skills_dir: &Path,
+    threads: usize,
+) -> Result<(Vec<Vec<HierarchicalEnv<TaskEnv>>>, &'static str)> {
+    let lanes = resolved.task.lanes();
+    let (envs, kind) = hier_envs(resolved, config, skills_dir, threads * lanes)?;
+    let mut all = envs.into_iter();
+    Ok(((0..threads).map(|_| all.by_ref().take(lanes).collect()).collect(), kind))
+}
+
 /// `threads` task environments seen through the skills in `skills_dir`; also the skill kind.
 pub(crate) fn hier_envs(
     resolved: &Resolved,
@@ -98,8 +112,8 @@ fn build(
     skills_dir: &Path,
     threads: usize,
 ) -> Result<(HierTrainer, Shape)> {
-    let (envs, kind) = hier_envs(resolved, config, skills_dir, threads)?;
-    let k = envs[0].action_dim();
+    let (workers, kind) = hier_workers(resolved, config, skills_dir, threads)?;
+    let k = workers[0][0].action_dim();
     let obs_dim = resolved.task.obs_dim();
     let manager = CategoricalPolicy::new(obs_dim, &config.hidden_sizes, k);
     let t = config.switch_time;
@@ -128,7 +142,7 @@ fn build(
         trainer_config.batch_size,
         trainer_config.max_path_length
     );
-    Ok((Trainer::new(manager, trainer_config, envs), Shape::manager(obs_dim, k, &config.hidden_sizes)))
+    Ok((Trainer::with_workers(manager, trainer_config, workers), Shape::manager(obs_dim, k, &config.hidden_sizes)))
 }
 
 /// A fresh trainer for the hier run in `dir` (its params.json, with the configuration changed by

@@ -26,8 +26,6 @@ pub(crate) struct LaneSolver<const W: usize> {
     data: PlanarData<Lanes<W>>,
     /// Each lane's acceleration in the last substep the lanes took for it.
     kept_qacc: LaneVector<W>,
-    /// One lane's frames, for the wall test.
-    single: PlanarData,
     walls: WallReach,
 }
 
@@ -41,8 +39,8 @@ impl<const W: usize> LaneSolver<W> {
         if model.any_damping {
             return None;
         }
-        let (data, single, walls) = (PlanarData::zeroed(&model), PlanarData::new(&model), WallReach::new(&model));
-        Some(LaneSolver { model, data, kept_qacc: [Lanes::default(); MAX_DOF], single, walls })
+        let (data, walls) = (PlanarData::zeroed(&model), WallReach::new(&model));
+        Some(LaneSolver { model, data, kept_qacc: [Lanes::default(); MAX_DOF], walls })
     }
 
     /// The model.
@@ -77,14 +75,9 @@ impl<const W: usize> LaneSolver<W> {
         }
         self.data.kinematics(model, qpos);
         if !model.capsules.is_empty() {
-            for (l, smooth) in smooth.iter_mut().enumerate() {
-                if *smooth {
-                    for b in 0..model.bodies.len() {
-                        self.single.origin[b] = self.data.origin[b].map(|x| x.lane(l));
-                        self.single.rot[b] = self.data.rot[b].map(|x| x.lane(l));
-                    }
-                    *smooth = !self.walls.test(model, &self.single);
-                }
+            let near = self.walls.near_in_lanes(model, &self.data);
+            for l in 0..W {
+                smooth[l] &= !near[l];
             }
             if !smooth.contains(&true) {
                 return smooth;

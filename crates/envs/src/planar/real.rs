@@ -32,6 +32,10 @@ pub trait Real:
     fn clamped(self, lo: f64, hi: f64) -> Self;
     /// `(sin x, cos x)` by the planar solver's own routine (`trig.rs`).
     fn sin_and_cos(self) -> (Self, Self);
+    /// `f64::min` (the number where the other is NaN).
+    fn minimum(self, other: Self) -> Self;
+    /// `f64::max` (the number where the other is NaN).
+    fn maximum(self, other: Self) -> Self;
 }
 
 impl Real for f64 {
@@ -50,6 +54,14 @@ impl Real for f64 {
     #[inline(always)]
     fn sin_and_cos(self) -> (Self, Self) {
         super::trig::sin_cos(self)
+    }
+    #[inline(always)]
+    fn minimum(self, other: Self) -> Self {
+        f64::min(self, other)
+    }
+    #[inline(always)]
+    fn maximum(self, other: Self) -> Self {
+        f64::max(self, other)
     }
 }
 
@@ -159,6 +171,14 @@ impl<const W: usize> Real for Lanes<W> {
     #[inline(always)]
     fn sin_and_cos(self) -> (Self, Self) {
         super::trig::sin_cos_lanes(self)
+    }
+    #[inline(always)]
+    fn minimum(self, other: Self) -> Self {
+        self.zip(other, f64::min)
+    }
+    #[inline(always)]
+    fn maximum(self, other: Self) -> Self {
+        self.zip(other, f64::max)
     }
 }
 

@@ -9,6 +9,7 @@
 
 use super::dynamics::PlanarData;
 use super::model::{PlanarModel, WallCapsule, WallPair};
+use super::real::{Lanes, Real};
 
 /// Extra clearance (length units) on top of the margin, far above rounding.
 const SAFETY: f64 = 1e-6;
@@ -46,18 +47,10 @@ impl WallReach {
         let (mut low, mut high) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
         for capsule in &model.capsules {
             let axis = Placed::new(capsule, model, data);
-            low = [low[0].min(axis.low[0]), low[1].min(axis.low[1])];
-            high = [high[0].max(axis.high[0]), high[1].max(axis.high[1])];
+            grow_bounds(&mut low, &mut high, &axis.low, &axis.high);
             self.placed.push(axis);
         }
-        let reach = self.reach;
-        let near_some_box = model.boxes.iter().fold(false, |near, wall| {
-            near | !((high[0] + reach < wall.aabb[0])
-                | (low[0] - reach > wall.aabb[2])
-                | (high[1] + reach < wall.aabb[1])
-                | (low[1] - reach > wall.aabb[3]))
-        });
-        if !near_some_box {
+        if !self.near_some_box(model, low, high) {
             return false;
         }
         self.pairs.clear();
@@ -71,6 +64,31 @@ impl WallReach {
             }
         }
         any
+    }
+
+    /// The first stage of [`Self::test`] in every lane: whether the bounds of all the capsules
+    /// come within reach of some box. A lane where they do not cannot touch a wall (`test`
+    /// returns false there, from the same numbers).
+    #[inline(always)]
+    pub(crate) fn near_in_lanes<const W: usize>(&self, model: &PlanarModel, data: &PlanarData<Lanes<W>>) -> [bool; W] {
+        let (mut low, mut high) = ([Lanes::splat(f64::INFINITY); 2], [Lanes::splat(f64::NEG_INFINITY); 2]);
+        for capsule in &model.capsules {
+            let (_, l, h) = place(capsule, model, data);
+            grow_bounds(&mut low, &mut high, &l, &h);
+        }
+        std::array::from_fn(|l| self.near_some_box(model, low.map(|x| x.lane(l)), high.map(|x| x.lane(l))))
+    }
+
+    /// Whether bounds `low`–`high`, grown by the reach, meet some box's bounds.
+    #[inline(always)]
+    fn near_some_box(&self, model: &PlanarModel, low: [f64; 2], high: [f64; 2]) -> bool {
+        let reach = self.reach;
+        model.boxes.iter().fold(false, |near, wall| {
+            near | !((high[0] + reach < wall.aabb[0])
+                | (low[0] - reach > wall.aabb[2])
+                | (high[1] + reach < wall.aabb[1])
+                | (low[1] - reach > wall.aabb[3]))
+        })
     }
 
     /// Whether MuJoCo's pair `k` may touch, at the state of the last [`Self::test`] that returned
@@ -92,17 +110,8 @@ struct Placed {
 impl Placed {
     #[inline(always)]
     fn new(capsule: &WallCapsule, model: &PlanarModel, data: &PlanarData) -> Self {
-        let b = capsule.body;
-        let (o, [c, s]) = (data.origin[b], data.rot[b]);
-        let z = model.bodies[b].z;
-        let turn = |v: [f64; 3]| [c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]];
-        let center = turn(capsule.center);
-        let center = [o[0] + center[0], o[1] + center[1], z + center[2]];
-        let axis = turn(capsule.axis);
-        let hl = capsule.half_length;
-        let p0 = [center[0] - hl * axis[0], center[1] - hl * axis[1], center[2] - hl * axis[2]];
-        let p1 = [center[0] + hl * axis[0], center[1] + hl * axis[1], center[2] + hl * axis[2]];
-        Placed { ends: [p0, p1], low: [p0[0].min(p1[0]), p0[1].min(p1[1])], high: [p0[0].max(p1[0]), p0[1].max(p1[1])] }
+        let (ends, low, high) = place(capsule, model, data);
+        Placed { ends, low, high }
     }
 
     /// The bounds first, then the slab test against the box grown by radius and margin.
@@ -129,6 +138,31 @@ impl Placed {
         let [p0, p1] = self.ends;
         segment_hits_box(local(p0), local(p1), [wall.half[0] + grow, wall.half[1] + grow, wall.half[2] + grow])
     }
+}
+
+/// A capsule's axis segment at the state of `data` (any number type): its ends and its
+/// world-aligned bounds. (Constants on the right of a product or a sum: the same operation, bit
+/// for bit.)
+#[inline(always)]
+fn place<T: Real>(capsule: &WallCapsule, model: &PlanarModel, data: &PlanarData<T>) -> ([[T; 3]; 2], [T; 2], [T; 2]) {
+    let b = capsule.body;
+    let (o, [c, s]) = (data.origin[b], data.rot[b]);
+    let z = model.bodies[b].z;
+    let turn = |v: [f64; 3]| [c * v[0] - s * v[1], s * v[0] + c * v[1], T::splat(v[2])];
+    let center = turn(capsule.center);
+    let center = [o[0] + center[0], o[1] + center[1], center[2] + z];
+    let axis = turn(capsule.axis);
+    let hl = capsule.half_length;
+    let p0 = [center[0] - axis[0] * hl, center[1] - axis[1] * hl, center[2] - axis[2] * hl];
+    let p1 = [center[0] + axis[0] * hl, center[1] + axis[1] * hl, center[2] + axis[2] * hl];
+    ([p0, p1], [p0[0].minimum(p1[0]), p0[1].minimum(p1[1])], [p0[0].maximum(p1[0]), p0[1].maximum(p1[1])])
+}
+
+/// Widens `low`–`high` to cover `l`–`h`.
+#[inline(always)]
+fn grow_bounds<T: Real>(low: &mut [T; 2], high: &mut [T; 2], l: &[T; 2], h: &[T; 2]) {
+    *low = [low[0].minimum(l[0]), low[1].minimum(l[1])];
+    *high = [high[0].maximum(h[0]), high[1].maximum(h[1])];
 }
 
 /// Slab test: does the segment `a → e` meet the box `|x_k| ≤ half_k`?

@@ -215,6 +215,27 @@ impl Env for GatherEnv {
 
     fn step_unsensed(&mut self, action: &[f64], obs: &mut [f64]) -> Step {
         self.sim.act(action);
+        self.after_act(action, obs)
+    }
+
+    fn com(&self) -> [f64; 2] {
+        let c = self.sim.com();
+        [c[0], c[1]]
+    }
+
+    fn sense(&self, obs: &mut [f64]) {
+        self.write_readings(obs);
+    }
+
+    fn caught(&self) -> [usize; 2] {
+        self.caught
+    }
+}
+
+impl GatherEnv {
+    /// The rest of [`Env::step_unsensed`] once the simulation has taken `action`: the objects
+    /// caught, the reward, the robot's observation and the end of the episode.
+    pub(crate) fn after_act(&mut self, action: &[f64], obs: &mut [f64]) -> Step {
         let com = self.com();
         let r2 = self.config.catch_range * self.config.catch_range;
         let near = |o: &[f64; 2]| (o[0] - com[0]).powi(2) + (o[1] - com[1]).powi(2) < r2;
@@ -235,19 +256,6 @@ impl Env for GatherEnv {
             return Step { reward: reward - 10.0, done: true, com };
         }
         Step { reward, done: self.apples.is_empty() && self.bombs.is_empty(), com }
-    }
-
-    fn com(&self) -> [f64; 2] {
-        let c = self.sim.com();
-        [c[0], c[1]]
-    }
-
-    fn sense(&self, obs: &mut [f64]) {
-        self.write_readings(obs);
-    }
-
-    fn caught(&self) -> [usize; 2] {
-        self.caught
     }
 }
 

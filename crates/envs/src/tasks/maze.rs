@@ -195,6 +195,23 @@ impl Env for MazeEnv {
 
     fn step_unsensed(&mut self, action: &[f64], obs: &mut [f64]) -> Step {
         self.sim.act(action);
+        self.after_act(action, obs)
+    }
+
+    fn sense(&self, obs: &mut [f64]) {
+        self.write_readings(obs);
+    }
+
+    fn com(&self) -> [f64; 2] {
+        let c = self.sim.com();
+        [c[0], c[1]]
+    }
+}
+
+impl MazeEnv {
+    /// The rest of [`Env::step_unsensed`] once the simulation has taken `action`: the robot's
+    /// observation, the goal and the inner reward.
+    pub(crate) fn after_act(&mut self, action: &[f64], obs: &mut [f64]) -> Step {
         self.observe_robot(obs);
         let com = self.com();
         if self.layout.at_goal(com) {
@@ -207,15 +224,6 @@ impl Env for MazeEnv {
             0.0
         };
         Step { reward: inner, done: self.config.robot.has_fallen(&self.sim), com }
-    }
-
-    fn sense(&self, obs: &mut [f64]) {
-        self.write_readings(obs);
-    }
-
-    fn com(&self) -> [f64; 2] {
-        let c = self.sim.com();
-        [c[0], c[1]]
     }
 }
 

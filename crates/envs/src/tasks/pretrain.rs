@@ -116,14 +116,22 @@ impl Env for PretrainEnv {
 
     fn step(&mut self, action: &[f64], obs: &mut [f64]) -> Step {
         self.sim.act(action);
-        self.config.robot.observe(&self.sim, self.config.observation, obs);
-        let reward = self.config.robot.pretrain_reward(&self.sim, action, self.config.ctrl_cost_coef);
-        Step { reward, done: self.config.robot.has_fallen(&self.sim), com: self.com() }
+        self.after_act(action, obs)
     }
 
     fn com(&self) -> [f64; 2] {
         let c = self.sim.com();
         [c[0], c[1]]
+    }
+}
+
+impl PretrainEnv {
+    /// The rest of a step once the simulation has taken `action`: the observation, the reward
+    /// and whether the robot fell.
+    pub(crate) fn after_act(&mut self, action: &[f64], obs: &mut [f64]) -> Step {
+        self.config.robot.observe(&self.sim, self.config.observation, obs);
+        let reward = self.config.robot.pretrain_reward(&self.sim, action, self.config.ctrl_cost_coef);
+        Step { reward, done: self.config.robot.has_fallen(&self.sim), com: self.com() }
     }
 }
 
