@@ -7,7 +7,8 @@
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::Sim;
-use crate::planar::{LaneSolver, LaneVector, Lanes, MAX_DOF, lane};
+use crate::physics::{PlanarStepper, SubstepCounts};
+use crate::planar::{LaneSolver, LaneVector, Lanes, MAX_DOF, Substep, lane, put};
 
 /// How many simulations a register holds on this CPU: 8 with AVX-512, 4 with AVX2, else 1 (no
 /// lanes).
@@ -61,9 +62,12 @@ pub struct SimLanes {
 /// Where the substeps of a group went.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct LaneCounts {
-    /// Smooth substeps taken in the lanes.
+    /// Substeps taken in the lanes (smooth, or settling their joint limits).
     pub lanes: u64,
-    /// Substeps handed to the scalar path (a joint limit, a wall within reach, out of range).
+    /// Of those, the ones with joint limits.
+    pub lanes_limit: u64,
+    /// Substeps handed to the scalar path (a wall within reach, MuJoCo's Newton iterations,
+    /// out of range).
     pub scalar: u64,
 }
 
@@ -170,7 +174,7 @@ fn step_chunks<const W: usize>(solver: &mut LaneSolver<W>, sims: &mut [&mut Sim]
 
 /// Up to `W` simulations' control step: lanes past the chunk's end hold a copy of its last
 /// simulation and are never stepped. What a simulation's stepper records of the substeps the
-/// lanes take for it (the count, the warm start, the clock) is handed over only when that
+/// lanes take for it (the counts, the warm start, the clock) is handed over only when that
 /// simulation next takes a substep on the scalar path, and at the end.
 #[inline(always)]
 fn step_chunk<const W: usize>(solver: &mut LaneSolver<W>, chunk: &mut [&mut Sim], taken: &mut LaneCounts) {
@@ -180,68 +184,65 @@ fn step_chunk<const W: usize>(solver: &mut LaneSolver<W>, chunk: &mut [&mut Sim]
     let h = solver.model().timestep;
     let zero: LaneVector<W> = [Lanes::default(); MAX_DOF];
     let (mut qpos, mut qvel, mut ctrl) = (zero, zero, zero);
-    let mut live = [false; W];
+    let (mut live, mut native_limits) = ([false; W], [false; W]);
     let mut planar_time = [0.0; W];
-    // Smooth substeps taken in the lanes and not yet handed to each simulation's stepper.
-    let mut unrecorded = [0u64; W];
+    // Substeps taken in the lanes (smooth, with limits) not yet handed to each stepper.
+    let mut unrecorded = [[0u64; 2]; W];
     for l in 0..W {
         let sim = &mut chunk[l.min(n - 1)];
         let (stepper, data, _) = sim.planar_parts();
         if l < n {
             stepper.begin(data);
             live[l] = true;
+            native_limits[l] = stepper.native_limits();
         }
         let (q, v, u) = stepper.state_mut();
         put(&mut qpos, q, l);
         put(&mut qvel, v, l);
         put(&mut ctrl, u, l);
     }
+    let mut record = |stepper: &mut PlanarStepper, qacc: &[f64], counts: &mut SubstepCounts, done: &mut [u64; 2]| {
+        let [smooth, limit] = std::mem::take(done);
+        if smooth + limit > 0 {
+            taken.lanes += smooth + limit;
+            taken.lanes_limit += limit;
+            stepper.taken_elsewhere(qacc, smooth, limit, counts);
+        }
+    };
     for _ in 0..substeps {
-        let stepped = solver.substep(&mut qpos, &mut qvel, &ctrl, live);
+        let kinds = solver.substep(&mut qpos, &mut qvel, &ctrl, live, native_limits);
         for l in 0..n {
-            if stepped[l] {
-                // The scalar path's `planar_time += h`, lane by lane.
-                planar_time[l] += h;
-                unrecorded[l] += 1;
-                continue;
+            match kinds[l] {
+                Some(kind) => {
+                    // The scalar path's `planar_time += h`, lane by lane.
+                    planar_time[l] += h;
+                    unrecorded[l][usize::from(kind != Substep::Smooth)] += 1;
+                }
+                None => {
+                    let (stepper, data, counts) = chunk[l].planar_parts();
+                    record(stepper, &solver.qacc(l), counts, &mut unrecorded[l]);
+                    {
+                        let (q, v, _) = stepper.state_mut();
+                        q.copy_from_slice(&lane(&qpos, nq, l)[..nq]);
+                        v.copy_from_slice(&lane(&qvel, nv, l)[..nv]);
+                    }
+                    stepper.substep(data, counts, &mut planar_time[l]);
+                    let (q, v, _) = stepper.state_mut();
+                    put(&mut qpos, q, l);
+                    put(&mut qvel, v, l);
+                    taken.scalar += 1;
+                }
             }
-            let (stepper, data, counts) = chunk[l].planar_parts();
-            if unrecorded[l] > 0 {
-                let k = std::mem::take(&mut unrecorded[l]);
-                taken.lanes += k;
-                stepper.smooth_taken(&solver.qacc(l), k, counts);
-            }
-            {
-                let (q, v, _) = stepper.state_mut();
-                q.copy_from_slice(&lane(&qpos, nq, l)[..nq]);
-                v.copy_from_slice(&lane(&qvel, nv, l)[..nv]);
-            }
-            stepper.substep(data, counts, &mut planar_time[l]);
-            let (q, v, _) = stepper.state_mut();
-            put(&mut qpos, q, l);
-            put(&mut qvel, v, l);
-            taken.scalar += 1;
         }
     }
     for (l, sim) in chunk.iter_mut().enumerate() {
         let (stepper, data, counts) = sim.planar_parts();
-        if unrecorded[l] > 0 {
-            taken.lanes += unrecorded[l];
-            stepper.smooth_taken(&solver.qacc(l), unrecorded[l], counts);
-        }
+        record(stepper, &solver.qacc(l), counts, &mut unrecorded[l]);
         {
             let (q, v, _) = stepper.state_mut();
             q.copy_from_slice(&lane(&qpos, nq, l)[..nq]);
             v.copy_from_slice(&lane(&qvel, nv, l)[..nv]);
         }
         stepper.finish(data, planar_time[l]);
-    }
-}
-
-/// Writes `x` into lane `l`.
-#[inline(always)]
-fn put<const W: usize>(lanes: &mut LaneVector<W>, x: &[f64], l: usize) {
-    for (i, &v) in x.iter().enumerate() {
-        lanes[i].0[l] = v;
     }
 }

@@ -216,13 +216,20 @@ impl PlanarStepper {
         *planar_time += data.model().opt().timestep;
     }
 
-    /// What [`Self::substep`] records of `n` smooth substeps taken elsewhere (in lanes) from
-    /// this state, the last with acceleration `qacc` (the clock is the caller's to advance).
+    /// What [`Self::substep`] records of substeps taken elsewhere (in lanes) from this state,
+    /// `smooth` of them smooth and `limit` with joint limits, the last with acceleration `qacc`
+    /// (the clock is the caller's to advance).
     #[inline(always)]
-    pub(crate) fn smooth_taken(&mut self, qacc: &[f64], n: u64, counts: &mut SubstepCounts) {
-        counts.smooth += n;
+    pub(crate) fn taken_elsewhere(&mut self, qacc: &[f64], smooth: u64, limit: u64, counts: &mut SubstepCounts) {
+        counts.smooth += smooth;
+        counts.limit += limit;
         self.solver.set_qacc(qacc);
         self.last_planar = true;
+    }
+
+    /// Whether joint limits are solved natively (else their substeps go to MuJoCo).
+    pub(crate) fn native_limits(&self) -> bool {
+        self.solver.native_limits()
     }
 
     /// Writes the state back to `data`, with MuJoCo's warm start and clock.

@@ -1,7 +1,8 @@
 //! Simulations stepped together in lanes against the same simulations stepped alone: bitwise
 //! the same states, accelerations, clocks and substep counts, on every model the planar path
 //! steps, over paths that cross joint limits (and MuJoCo's Newton iterations), push into walls
-//! and reset, at widths 1, 4 and 8, compiled portably and for the CPU.
+//! and reset, with joint limits solved natively or sent to MuJoCo, at widths 1, 4 and 8,
+//! compiled portably and for the CPU.
 
 use snn4hrl_core::Rng;
 use snn4hrl_envs::{
@@ -74,6 +75,10 @@ struct Trace {
 /// `lanes`, and records the bits of every state.
 fn run(config: &TaskConfig, mut lanes: Option<&mut SimLanes>) -> Trace {
     let mut envs = envs(config);
+    // Every fourth simulation sends its joint-limit substeps to MuJoCo.
+    for (i, env) in envs.iter_mut().enumerate() {
+        env.sim_mut().set_native_limits(i % 4 != 1);
+    }
     let spread = if matches!(config, TaskConfig::Maze(_)) { 5.0 } else { 1.0 };
     let mut rngs: Vec<Rng> = (0..SIMS as u64).map(|i| Rng::stream(&[7, i])).collect();
     let mut states = Vec::new();
@@ -137,6 +142,7 @@ fn lanes_give_the_bits_of_each_simulation_stepped_alone() {
             assert_eq!(alone.counts, together.counts, "{name}, width {width}: substep counts");
             let taken = lanes.take_counts();
             in_lanes.lanes += taken.lanes;
+            in_lanes.lanes_limit += taken.lanes_limit;
             in_lanes.scalar += taken.scalar;
         }
         alone.counts.iter().for_each(|c| total.add(c));
@@ -144,5 +150,6 @@ fn lanes_give_the_bits_of_each_simulation_stepped_alone() {
     // The paths met what the lanes hand to the scalar path, and the lanes took the rest.
     assert!(total.limit > 10_000 && total.limit_iterated > 20, "{}", total.summary());
     assert!(total.contact_planar > 1_000 && total.smooth > 50_000, "{}", total.summary());
-    assert!(in_lanes.lanes > in_lanes.scalar, "{in_lanes:?}");
+    assert!(in_lanes.lanes > in_lanes.scalar && in_lanes.lanes_limit > 100_000, "{in_lanes:?}");
+    assert!(total.limit_handoff > 1_000, "{}", total.summary());
 }

@@ -103,6 +103,11 @@ impl PlanarSolver {
         self.native_limits = native && self.model.limits_native;
     }
 
+    /// Whether joint limits are solved here (else their substeps go to MuJoCo).
+    pub(crate) fn native_limits(&self) -> bool {
+        self.native_limits
+    }
+
     /// The model.
     pub fn model(&self) -> &PlanarModel {
         &self.model
@@ -368,9 +373,9 @@ fn replay(
 
 /// Columns of `M⁻¹` from the factors the last forward pass left: the articulated-body
 /// algorithm's, or with damping the `L D Lᵀ` factor of `M`.
-struct MassInverse<'a> {
-    model: &'a PlanarModel,
-    data: &'a PlanarData,
+pub(crate) struct MassInverse<'a> {
+    pub(crate) model: &'a PlanarModel,
+    pub(crate) data: &'a PlanarData,
 }
 
 impl limits::InverseMass for MassInverse<'_> {
