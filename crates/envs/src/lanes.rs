@@ -4,6 +4,7 @@
 //! would alone (`planar/lane_solver.rs`). Every simulation ends bitwise where stepping it alone
 //! would have left it, whichever lane it sat in and whoever shared the register.
 
+use std::sync::OnceLock;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::Sim;
@@ -28,26 +29,45 @@ pub fn cpu_lane_width() -> usize {
 /// The width [`set_lane_width`] chose, 0 for the CPU's.
 static CHOSEN_WIDTH: AtomicUsize = AtomicUsize::new(0);
 
-/// How many simulations step together in this process: [`cpu_lane_width`], unless
-/// [`set_lane_width`] chose fewer.
+/// How many simulations step together in this process: what [`set_lane_width`] chose, else
+/// what the environment variable `SNN4HRL_LANES` says, else 4; never more than
+/// [`cpu_lane_width`].
 pub fn lane_width() -> usize {
-    match CHOSEN_WIDTH.load(Ordering::Relaxed) {
-        0 => cpu_lane_width(),
+    let chosen = match CHOSEN_WIDTH.load(Ordering::Relaxed) {
+        0 => *FROM_ENVIRONMENT.get_or_init(|| {
+            std::env::var("SNN4HRL_LANES").ok().and_then(|v| v.trim().parse().ok()).map_or(0, supported_width)
+        }),
+        chosen => chosen,
+    };
+    match chosen {
+        0 => DEFAULT_WIDTH.min(cpu_lane_width()),
         chosen => chosen.min(cpu_lane_width()),
     }
 }
 
+/// The width used unless chosen otherwise: 4, also where AVX-512 holds 8. Measured on the real
+/// jobs (docs/RESULTS.md, "Environments in lanes"), eight lanes were no faster than four on
+/// pre-training and slower on Gather and the mazes.
+const DEFAULT_WIDTH: usize = 4;
+
+/// `SNN4HRL_LANES`, read once (0: unset or not a number).
+static FROM_ENVIRONMENT: OnceLock<usize> = OnceLock::new();
+
 /// Steps at most `width` simulations together from now on in this process (1: each alone; 0:
-/// as many as the CPU allows). Results do not depend on it; `snn4hrl bench --lanes` measures
-/// what it is worth. Widths between the CPU's are rounded down to 4 or 1.
+/// the default). Results do not depend on it; `snn4hrl bench --lanes` measures
+/// what it is worth. Widths between the supported ones are rounded down to 4 or 1.
 pub fn set_lane_width(width: usize) {
-    let width = match width {
+    CHOSEN_WIDTH.store(supported_width(width), Ordering::Relaxed);
+}
+
+/// The supported width at most `width` (0 stays 0: the CPU's).
+fn supported_width(width: usize) -> usize {
+    match width {
         0 => 0,
         8.. => 8,
         4..=7 => 4,
         _ => 1,
-    };
-    CHOSEN_WIDTH.store(width, Ordering::Relaxed);
+    }
 }
 
 /// The lane solver of a group of simulations; one per worker, as the simulations' own solvers.
@@ -79,9 +99,9 @@ enum Width {
 }
 
 impl SimLanes {
-    /// Lanes for simulations of `sim`'s model, as wide as the CPU allows ([`lane_width`]), or
-    /// `None` where there is nothing to gain: one lane, a simulation on MuJoCo, or a model whose
-    /// smooth substep lanes do not run (joint damping).
+    /// Lanes for simulations of `sim`'s model, [`lane_width`] wide, or `None` where there is
+    /// nothing to gain: one lane, a simulation on MuJoCo, or a model whose smooth substep lanes
+    /// do not run (joint damping).
     pub fn new(sim: &Sim) -> Option<Self> {
         match lane_width() {
             1 => None,

@@ -98,8 +98,8 @@ pub struct Args {
     /// Robot steps per batch of the part-4 jobs (default: each job's own).
     #[arg(long)]
     pub job_steps: Option<usize>,
-    /// Planar simulations stepped together in vector lanes (1: each alone; default: as many as
-    /// the CPU's registers hold, 8 with AVX-512, 4 with AVX2). The results are the same.
+    /// Planar simulations stepped together in vector lanes: 1 (each alone), 4 (the default) or
+    /// 8 (with AVX-512). The results are the same.
     #[arg(long)]
     pub lanes: Option<usize>,
     /// The parts to run, e.g. `--parts 2,4` (default: all).
