@@ -19,6 +19,10 @@ use snn4hrl_nn::{DiffPolicy, Input, MlpCache, MlpScratch};
 /// Rows per chunk of parallel work (fixed so results do not depend on the thread count).
 pub const CHUNK_ROWS: usize = 2048;
 
+/// Rows per block of a chunk's Fisher-vector product: a multiple of the 256-row blocks in
+/// which the weight gradients sum, so that blocking leaves every number as it was.
+const FISHER_BLOCK_ROWS: usize = 512;
+
 struct Chunk {
     start: usize,
     end: usize,
@@ -216,17 +220,21 @@ impl<'a, P: DiffPolicy> Objective<'a, P> {
         let e = &self.old_extra;
         let v_net = &v[..n_net];
         let parts = par_map(&mut self.chunks, self.threads, |c| {
-            let rows = c.end - c.start;
-            let x = inputs.rows(c.start, c.end, w);
-            c.d_out.resize(rows * od, 0.0);
-            policy.mlp().jvp(net, x, &c.old, v_net, &mut c.d_out, &mut c.scratch);
-            let y = c.old.output();
-            for r in 0..rows {
-                policy.fisher_out(&y[r * od..][..od], e, n, &mut c.d_out[r * od..][..od]);
-            }
             c.grad.clear();
             c.grad.resize(n_net, 0.0);
-            policy.mlp().vjp(net, x, &c.old, &c.d_out, &mut c.grad, &mut c.scratch);
+            // Block by block, so each block's activations stay in cache from the JVP to the
+            // VJP; blocks of 512 rows keep the VJP's sums bitwise those of the whole chunk.
+            for start in (0..c.end - c.start).step_by(FISHER_BLOCK_ROWS) {
+                let rows = start..(start + FISHER_BLOCK_ROWS).min(c.end - c.start);
+                let x = inputs.rows(c.start + rows.start, c.start + rows.end, w);
+                c.d_out.resize(rows.len() * od, 0.0);
+                policy.mlp().jvp_rows(net, x, &c.old, rows.clone(), v_net, &mut c.d_out, &mut c.scratch);
+                let y = &c.old.output()[rows.start * od..rows.end * od];
+                for r in 0..rows.len() {
+                    policy.fisher_out(&y[r * od..][..od], e, n, &mut c.d_out[r * od..][..od]);
+                }
+                policy.mlp().vjp_rows(net, x, &c.old, rows, &c.d_out, &mut c.grad, &mut c.scratch);
+            }
             std::mem::take(&mut c.grad)
         });
         out[..n_net].fill(0.0);

@@ -1,8 +1,9 @@
 //! Simulations of one model stepped together: each control step's substeps run in the lanes of
-//! vector registers, one simulation per lane, where a substep is smooth; a lane whose substep
-//! meets a joint limit, a wall or MuJoCo's range takes that substep on the scalar path, as it
-//! would alone (`planar/lane_solver.rs`). Every simulation ends bitwise where stepping it alone
-//! would have left it, whichever lane it sat in and whoever shared the register.
+//! vector registers, one simulation per lane, where a substep is smooth or settles its joint
+//! limits; a lane whose substep comes within reach of a wall, needs MuJoCo's Newton iterations
+//! or leaves MuJoCo's range takes that substep on the scalar path, as it would alone
+//! (`planar/lane_solver.rs`). Every simulation ends bitwise where stepping it alone would have
+//! left it, whichever lane it sat in and whoever shared the register.
 
 use std::sync::OnceLock;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -26,7 +27,7 @@ pub fn cpu_lane_width() -> usize {
     1
 }
 
-/// The width [`set_lane_width`] chose, 0 for the CPU's.
+/// The width [`set_lane_width`] chose, 0 for the default.
 static CHOSEN_WIDTH: AtomicUsize = AtomicUsize::new(0);
 
 /// How many simulations step together in this process: what [`set_lane_width`] chose, else
@@ -60,7 +61,7 @@ pub fn set_lane_width(width: usize) {
     CHOSEN_WIDTH.store(supported_width(width), Ordering::Relaxed);
 }
 
-/// The supported width at most `width` (0 stays 0: the CPU's).
+/// The supported width at most `width` (0 stays 0: the default).
 fn supported_width(width: usize) -> usize {
     match width {
         0 => 0,
@@ -89,6 +90,27 @@ pub struct LaneCounts {
     /// Substeps handed to the scalar path (a wall within reach, MuJoCo's Newton iterations,
     /// out of range).
     pub scalar: u64,
+}
+
+impl LaneCounts {
+    /// `self + other`.
+    pub fn add(&mut self, other: &LaneCounts) {
+        self.lanes += other.lanes;
+        self.lanes_limit += other.lanes_limit;
+        self.scalar += other.scalar;
+    }
+
+    /// One line: e.g. `in lanes 91.2 % (joint limits 8.0 %), scalar path 8.8 %`.
+    pub fn summary(&self) -> String {
+        let total = (self.lanes + self.scalar).max(1) as f64;
+        let share = |n: u64| 100.0 * n as f64 / total;
+        format!(
+            "in lanes {:.1} % (joint limits {:.1} %), scalar path {:.1} %",
+            share(self.lanes),
+            share(self.lanes_limit),
+            share(self.scalar)
+        )
+    }
 }
 
 #[derive(Clone, Debug)]

@@ -196,6 +196,12 @@ impl Sim {
         }
     }
 
+    /// Where the substeps of the groups this simulation led went (it leads a group it comes
+    /// first in), and zero.
+    pub fn take_lane_counts(&mut self) -> crate::LaneCounts {
+        self.lanes.as_mut().map(|l| l.take_counts()).unwrap_or_default()
+    }
+
     /// The first simulation's lanes, taken out, if the group can share them.
     fn lanes_for(sims: &mut [&mut Sim]) -> Option<Box<SimLanes>> {
         let (first, rest) = sims.split_first_mut()?;

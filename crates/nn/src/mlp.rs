@@ -46,6 +46,12 @@ impl MlpCache {
     pub fn output(&self) -> &[f64] {
         self.acts.last().map(|a| a.as_slice()).unwrap_or(&[])
     }
+
+    /// Rows `rows` of layer `l`'s output.
+    fn act(&self, l: usize, rows: &std::ops::Range<usize>) -> &[f64] {
+        let width = self.acts[l].len() / self.n.max(1);
+        &self.acts[l][rows.start * width..rows.end * width]
+    }
 }
 
 /// Work buffers for [`Mlp::vjp`], [`Mlp::jvp`] and [`Mlp::forward_one`], reused across calls.
@@ -152,7 +158,27 @@ impl Mlp {
         grad: &mut [f64],
         scratch: &mut MlpScratch,
     ) {
-        let n = cache.n;
+        self.vjp_rows(params, input, cache, 0..cache.n, d_out, grad, scratch);
+    }
+
+    /// [`Mlp::vjp`] over rows `rows` of the forward pass in `cache` only, with `input` those
+    /// rows' inputs. Blocks of rows taken in order, each a multiple of 256 rows long but the last,
+    /// accumulate bitwise as one call over all of them: the weight gradients sum the rows in
+    /// blocks of 256 from the first (`matrixmultiply`'s inner blocks, and the kernels that
+    /// reproduce them), and the rest row by row.
+    #[allow(clippy::too_many_arguments)]
+    pub fn vjp_rows(
+        &self,
+        params: &[f64],
+        input: Input<'_>,
+        cache: &MlpCache,
+        rows: std::ops::Range<usize>,
+        d_out: &[f64],
+        grad: &mut [f64],
+        scratch: &mut MlpScratch,
+    ) {
+        let n = rows.len();
+        assert!(rows.end <= cache.n, "VJP rows beyond the forward pass");
         assert_eq!(d_out.len(), n * self.output_dim(), "VJP cotangent shape");
         assert_eq!(grad.len(), self.n_params, "VJP gradient length");
         let MlpScratch { a: delta, b: below_delta } = scratch;
@@ -162,7 +188,7 @@ impl Mlp {
             let (din, dout) = (self.sizes[l], self.sizes[l + 1]);
             let o = self.offsets[l];
             let (gw, gb) = grad[o..o + din * dout + dout].split_at_mut(din * dout);
-            let x = if l == 0 { input } else { Input::Dense(&cache.acts[l - 1]) };
+            let x = if l == 0 { input } else { Input::Dense(cache.act(l - 1, &rows)) };
             match x {
                 #[cfg(target_arch = "x86_64")]
                 Input::Sparse { nnz, index, value } if dout == 32 && crate::sparse32::available() => {
@@ -179,7 +205,7 @@ impl Mlp {
                 let (w, _) = self.layer(params, l);
                 below_delta.resize(n * din, 0.0);
                 gemm(n, dout, din, delta, false, w, true, 0.0, below_delta);
-                for (d, h) in below_delta.iter_mut().zip(&cache.acts[l - 1]) {
+                for (d, h) in below_delta.iter_mut().zip(cache.act(l - 1, &rows)) {
                     *d *= 1.0 - h * h;
                 }
                 std::mem::swap(delta, below_delta);
@@ -198,7 +224,24 @@ impl Mlp {
         d_out: &mut [f64],
         scratch: &mut MlpScratch,
     ) {
-        let n = cache.n;
+        self.jvp_rows(params, input, cache, 0..cache.n, v, d_out, scratch);
+    }
+
+    /// [`Mlp::jvp`] over rows `rows` of the forward pass in `cache` only, with `input` those
+    /// rows' inputs; each row's tangent is its own, so blocks give bitwise one call's rows.
+    #[allow(clippy::too_many_arguments)]
+    pub fn jvp_rows(
+        &self,
+        params: &[f64],
+        input: Input<'_>,
+        cache: &MlpCache,
+        rows: std::ops::Range<usize>,
+        v: &[f64],
+        d_out: &mut [f64],
+        scratch: &mut MlpScratch,
+    ) {
+        let n = rows.len();
+        assert!(rows.end <= cache.n, "JVP rows beyond the forward pass");
         assert_eq!(v.len(), self.n_params, "JVP direction length");
         assert_eq!(d_out.len(), n * self.output_dim(), "JVP output shape");
         let MlpScratch { a: tangent, b: next } = scratch;
@@ -207,13 +250,13 @@ impl Mlp {
             let (w, _) = self.layer(params, l);
             let (dw, db) = self.layer(v, l);
             next.resize(n * dout, 0.0);
-            let x = if l == 0 { input } else { Input::Dense(&cache.acts[l - 1]) };
+            let x = if l == 0 { input } else { Input::Dense(cache.act(l - 1, &rows)) };
             bias_plus_times_weights(x, n, din, dout, db, dw, next);
             if l > 0 {
                 gemm(n, din, dout, tangent, false, w, false, 1.0, next);
             }
             if l + 1 < self.layers() {
-                for (t, h) in next.iter_mut().zip(&cache.acts[l]) {
+                for (t, h) in next.iter_mut().zip(cache.act(l, &rows)) {
                     *t *= 1.0 - h * h;
                 }
             }
@@ -408,6 +451,61 @@ mod tests {
             add_transposed_times(rows.view(), n, 62, 32, &delta, &mut portable);
             assert_eq!(bits(&ours), bits(&portable));
             assert_ne!(bits(&ours), bits(&g0), "the gradient moved");
+        }
+    }
+
+    #[test]
+    fn products_over_blocks_of_rows_are_bitwise_the_whole_batch() {
+        // The bilinear SNN (sparse input) and a dense net the width of the Maze 0 CoM baseline,
+        // 1,500 rows: the VJP accumulated block by block (512 rows, the last shorter) and the
+        // JVP block by block against one call over all rows. Blocks of 300 rows, which cut the
+        // 256-row sums elsewhere, do change the dense net's weight gradient.
+        let snn = crate::GaussianPolicy::new(crate::PolicySpec {
+            obs_dim: 8,
+            action_dim: 2,
+            hidden: vec![32, 32],
+            latent_dim: 6,
+            integration: crate::LatentIntegration::Bilinear,
+        });
+        let mut rng = Rng::new(31);
+        let n = 1500;
+        let obs: Vec<f64> = (0..n * 8).map(|_| rng.normal()).collect();
+        let latents: Vec<usize> = (0..n).map(|r| r % 6).collect();
+        let mut sparse = crate::SparseRows::default();
+        snn.build_sparse_inputs(&obs, &latents, &mut sparse);
+        let dense_net = Mlp::new(48, &[32, 32], 2);
+        let dense: Vec<f64> = (0..n * 48).map(|_| rng.normal()).collect();
+        let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<u64>>();
+        for (mlp, input, width) in [(snn.mlp(), sparse.view(), 62), (&dense_net, Input::Dense(&dense), 48)] {
+            let mut p = vec![0.0; mlp.param_count()];
+            mlp.init(&mut rng, &mut p);
+            p.iter_mut().for_each(|x| *x += 0.1 * rng.normal());
+            let mut cache = MlpCache::default();
+            mlp.forward(&p, input, n, &mut cache);
+            let d_out: Vec<f64> = (0..n * 2).map(|_| rng.normal()).collect();
+            let v: Vec<f64> = (0..p.len()).map(|_| rng.normal()).collect();
+            let mut s = MlpScratch::default();
+            let (mut whole, mut tangent) = (vec![0.0; p.len()], vec![0.0; n * 2]);
+            mlp.vjp(&p, input, &cache, &d_out, &mut whole, &mut s);
+            mlp.jvp(&p, input, &cache, &v, &mut tangent, &mut s);
+            let blocked = |block: usize, s: &mut MlpScratch| {
+                let (mut grad, mut tangents) = (vec![0.0; p.len()], Vec::new());
+                for start in (0..n).step_by(block) {
+                    let rows = start..(start + block).min(n);
+                    let x = input.rows(rows.start, rows.end, width);
+                    let mut t = vec![0.0; rows.len() * 2];
+                    mlp.jvp_rows(&p, x, &cache, rows.clone(), &v, &mut t, s);
+                    tangents.extend(t);
+                    mlp.vjp_rows(&p, x, &cache, rows.clone(), &d_out[rows.start * 2..rows.end * 2], &mut grad, s);
+                }
+                (grad, tangents)
+            };
+            let (grad, tangents) = blocked(512, &mut s);
+            assert_eq!(bits(&grad), bits(&whole), "VJP over blocks of 512 rows ({width} wide input)");
+            assert_eq!(bits(&tangents), bits(&tangent), "JVP over blocks of 512 rows ({width} wide input)");
+            if width == 48 {
+                assert_ne!(bits(&blocked(300, &mut s).0), bits(&whole), "blocks of 300 rows cut the sums");
+            }
         }
     }
 

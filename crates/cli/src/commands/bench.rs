@@ -39,7 +39,7 @@ use snn4hrl_algo::sampler::{LatentChoice, PathPolicy, path_rng};
 use snn4hrl_algo::trainable::TrainablePolicy;
 use snn4hrl_algo::{IterationStats, Trainer, UpdateSplit};
 use snn4hrl_core::{Batch, Env, Rng};
-use snn4hrl_envs::{Sim, SubstepCounts, TaskConfig, TaskEnv};
+use snn4hrl_envs::{LaneCounts, Sim, SubstepCounts, TaskConfig, TaskEnv};
 use snn4hrl_nn::{CategoricalPolicy, GaussianPolicy, LatentIntegration, PolicySpec};
 
 use crate::commands::{hier, pretrain};
@@ -425,7 +425,7 @@ fn hierarchy(args: &Args, counts: &[usize], repeats: usize) -> Result<()> {
         let config = presets::find(preset)?.config;
         let resolved = [on(&config, "mujoco")?, on(&config, "planar")?];
         let mut ratios = Vec::new();
-        let mut substeps = SubstepCounts::default();
+        let (mut substeps, mut lane_counts) = (SubstepCounts::default(), LaneCounts::default());
         for &t in counts {
             let mut best = [Best::new(), Best::new()];
             for _ in 0..repeats {
@@ -435,12 +435,12 @@ fn hierarchy(args: &Args, counts: &[usize], repeats: usize) -> Result<()> {
             }
             let mut rates = [0.0; 2];
             for (i, b) in best.into_iter().enumerate() {
-                let (d, (raw, same, c)) = b.get();
+                let (d, (raw, same, c, lanes)) = b.get();
                 if !same {
                     anyhow::bail!("the raw-physics replay of {preset} did not reproduce the sampled trajectories");
                 }
                 if i == 1 {
-                    substeps = c;
+                    (substeps, lane_counts) = (c, lanes);
                 }
                 println!(
                     "{preset:<22} {:<8} {t:>7}  {raw:>16.0}  {d:>22.0}  {:>8.3}",
@@ -451,7 +451,12 @@ fn hierarchy(args: &Args, counts: &[usize], repeats: usize) -> Result<()> {
             }
             ratios.push(format!("{:.2}× at {t} thread(s)", rates[1] / rates[0]));
         }
-        println!("  {preset}: planar/MuJoCo (d) {}; {}", ratios.join(", "), substeps.summary());
+        println!(
+            "  {preset}: planar/MuJoCo (d) {}; {}; on the planar path {}",
+            ratios.join(", "),
+            substeps.summary(),
+            lane_counts.summary()
+        );
     }
     Ok(())
 }
@@ -674,7 +679,7 @@ fn downstream(
     t: usize,
     threads: usize,
     steps: usize,
-) -> Result<(f64, (f64, bool, SubstepCounts))> {
+) -> Result<(f64, (f64, bool, SubstepCounts, LaneCounts))> {
     let robot = resolved.robot;
     let ego = robot.obs_dim(snn4hrl_envs::ObservationKind::Ego);
     let k = skills.num_skills();
@@ -762,9 +767,10 @@ fn downstream(
         handles.into_iter().map(|h| h.join().expect("bench worker")).collect()
     });
     let hier_secs = start.elapsed().as_secs_f64();
-    let mut substeps = SubstepCounts::default();
+    let (mut substeps, mut in_lanes) = (SubstepCounts::default(), LaneCounts::default());
     for env in hier.iter_mut().flatten() {
         substeps.add(&env.inner_mut().sim_mut().take_substep_counts());
+        in_lanes.add(&env.inner_mut().sim_mut().take_lane_counts());
     }
     let nu = robot.nu();
     let total: usize = recorded.iter().flatten().map(|(_, a, _)| a.len() / nu).sum();
@@ -796,5 +802,5 @@ fn downstream(
         handles.into_iter().map(|h| h.join().expect("bench worker")).collect()
     });
     let raw_secs = start.elapsed().as_secs_f64();
-    Ok((total as f64 / hier_secs, (total as f64 / raw_secs, matched.iter().all(|m| *m), substeps)))
+    Ok((total as f64 / hier_secs, (total as f64 / raw_secs, matched.iter().all(|m| *m), substeps, in_lanes)))
 }

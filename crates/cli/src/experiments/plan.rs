@@ -5,7 +5,9 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use snn4hrl_core::{Env, Rng};
+use snn4hrl_algo::hierarchy::HierarchicalEnv;
+use snn4hrl_core::{Env, Rng, Step};
+use snn4hrl_envs::TaskEnv;
 
 use super::{Experiment, Job, JobKind};
 use crate::checkpoint::Counters;
@@ -390,19 +392,28 @@ impl Throughput {
             return Ok(*r);
         }
         let task = config.resolve()?.task;
-        let mut env = setup::envs(task, 1)?.pop().expect("one env");
+        // As many environments as a sampler's worker runs at once, stepped together.
+        let lanes = task.lanes();
+        let mut envs = setup::envs(task, lanes)?;
         let mut rng = Rng::new(7);
-        let (mut obs, mut action) = (vec![0.0; env.obs_dim()], vec![0.0; env.action_dim()]);
-        let mut next = obs.clone();
-        env.reset(&mut rng, &mut obs);
+        let (od, ad) = (envs[0].obs_dim(), envs[0].action_dim());
+        let (mut obs, mut actions) = (vec![0.0; lanes * od], vec![0.0; lanes * ad]);
+        let mut steps = vec![Step { reward: 0.0, done: false, com: [0.0; 2] }; lanes];
+        for (env, obs) in envs.iter_mut().zip(obs.chunks_exact_mut(od)) {
+            env.reset(&mut rng, obs);
+        }
         let start = Instant::now();
         let mut n = 0u64;
         while n < 500 || start.elapsed().as_secs_f64() < 0.15 {
-            action.iter_mut().for_each(|a| *a = rng.normal());
-            if env.step(&action, &mut next).done {
-                env.reset(&mut rng, &mut obs);
+            actions.iter_mut().for_each(|a| *a = rng.normal());
+            let mut group: Vec<&mut TaskEnv> = envs.iter_mut().collect();
+            TaskEnv::step_all(&mut group, &actions, &mut obs, &mut steps);
+            for ((env, obs), step) in envs.iter_mut().zip(obs.chunks_exact_mut(od)).zip(&steps) {
+                if step.done {
+                    env.reset(&mut rng, obs);
+                }
             }
-            n += 1;
+            n += lanes as u64;
         }
         let rate = n as f64 / start.elapsed().as_secs_f64();
         self.cache.insert(key, rate);
@@ -420,22 +431,30 @@ impl Throughput {
             return Ok(*r);
         }
         let resolved = config.resolve()?;
-        let mut env = hier_envs(&resolved, config, skills, 1)?.0.pop().expect("one env");
+        // As many hierarchies as a sampler's worker runs at once, stepped together.
+        let lanes = resolved.task.lanes();
+        let mut envs = hier_envs(&resolved, config, skills, lanes)?.0;
         let mut rng = Rng::new(7);
-        let k = env.action_dim();
-        let (mut obs, mut choice) = (vec![0.0; env.obs_dim()], vec![0.0; k]);
-        let mut next = obs.clone();
-        env.reset(&mut rng, &mut obs);
+        let (od, k) = (envs[0].obs_dim(), envs[0].action_dim());
+        let (mut obs, mut choices) = (vec![0.0; lanes * od], vec![0.0; lanes * k]);
+        let mut chunks = vec![Step { reward: 0.0, done: false, com: [0.0; 2] }; lanes];
+        for (env, obs) in envs.iter_mut().zip(obs.chunks_exact_mut(od)) {
+            env.reset(&mut rng, obs);
+        }
         let start = Instant::now();
         let mut steps = 0;
-        while steps < config.max_path_length.max(1) {
-            choice.fill(0.0);
-            choice[rng.below(k)] = 1.0;
-            let done = env.step(&choice, &mut next).done;
-            std::mem::swap(&mut obs, &mut next);
-            steps += env.last_step_cost();
-            if done {
-                env.reset(&mut rng, &mut obs);
+        while steps < config.max_path_length.max(1) * lanes {
+            choices.fill(0.0);
+            for choice in choices.chunks_exact_mut(k) {
+                choice[rng.below(k)] = 1.0;
+            }
+            let mut group: Vec<&mut HierarchicalEnv<TaskEnv>> = envs.iter_mut().collect();
+            HierarchicalEnv::step_all(&mut group, &choices, &mut obs, &mut chunks);
+            for ((env, obs), chunk) in envs.iter_mut().zip(obs.chunks_exact_mut(od)).zip(&chunks) {
+                steps += env.last_step_cost();
+                if chunk.done {
+                    env.reset(&mut rng, obs);
+                }
             }
         }
         let rate = steps as f64 / start.elapsed().as_secs_f64();
