@@ -134,7 +134,7 @@ fn sample(run_dir: &Path, rollouts: usize, steps: usize, threads: usize) -> Resu
         &Shape::from(policy.spec()),
         policy.param_count(),
     )?;
-    let mut sampler = Sampler::new(setup::envs(resolved.task, threads)?);
+    let mut sampler = Sampler::with_workers(setup::workers(resolved.task, threads)?);
     let actor = GaussianActor { policy: &policy, params: &ck.params, latents: LatentChoice::RoundRobin };
     let req = SampleRequest {
         seed: params.config.seed,
