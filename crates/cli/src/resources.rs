@@ -45,6 +45,8 @@ pub struct BatchShape<'a> {
     pub max_path: usize,
     /// Worker threads.
     pub threads: usize,
+    /// Paths each worker runs at once (its lanes, [`snn4hrl_envs::TaskConfig::lanes`]).
+    pub lanes: usize,
     /// Observation length.
     pub obs_dim: usize,
     /// Hidden widths.
@@ -61,10 +63,11 @@ pub struct BatchShape<'a> {
 const BASE_BYTES: f64 = 16e6;
 
 impl BatchShape<'_> {
-    /// Policy steps held at once: the batch plus one path per worker, or the visitation
-    /// rollouts if they are more.
+    /// Policy steps held at once: the batch plus one path per lane of every worker, or the
+    /// visitation rollouts if they are more.
     pub fn steps_held(&self) -> f64 {
-        (self.batch_steps as f64 + self.threads as f64 * self.max_path as f64).max(self.visit_steps as f64)
+        let in_flight = (self.threads * self.lanes.max(1)) as f64 * self.max_path as f64;
+        (self.batch_steps as f64 + in_flight).max(self.visit_steps as f64)
     }
 
     /// Bytes per policy step held.
@@ -129,6 +132,7 @@ mod tests {
             batch_steps: 50_000,
             max_path: 500,
             threads: 1,
+            lanes: 1,
             obs_dim: 8,
             hidden: &hidden,
             latents: 6,

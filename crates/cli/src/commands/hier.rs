@@ -127,6 +127,7 @@ fn build(
         batch_steps: trainer_config.batch_size,
         max_path: trainer_config.max_path_length,
         threads,
+        lanes: resolved.task.lanes(),
         obs_dim,
         hidden: &config.hidden_sizes,
         latents: 0,

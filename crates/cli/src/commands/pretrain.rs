@@ -216,6 +216,7 @@ fn check_memory(resolved: &Resolved, threads: usize, visit_rollouts: usize) -> R
         batch_steps: resolved.trainer.batch_size,
         max_path: resolved.trainer.max_path_length,
         threads,
+        lanes: resolved.task.lanes(),
         obs_dim: resolved.policy.obs_dim,
         hidden: &resolved.policy.hidden,
         latents: resolved.policy.latent_dim,
