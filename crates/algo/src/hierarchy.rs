@@ -250,28 +250,9 @@ impl<E: Env> Env for HierarchicalEnv<E> {
     }
 
     fn step(&mut self, action: &[f64], obs: &mut [f64]) -> Step {
-        let k = chosen_skill(action);
-        let d = self.skills.obs_dim();
-        let (mut reward, mut done, mut com, mut cost) = (0.0, false, self.inner.com(), 0);
-        while cost < self.switch_time && !done {
-            self.skills.act(k, &self.obs[..d], &mut self.rng, &mut self.scratch, &mut self.action);
-            let s = self.inner.step_unsensed(&self.action, &mut self.next);
-            std::mem::swap(&mut self.obs, &mut self.next);
-            reward += s.reward;
-            done = s.done;
-            com = s.com;
-            cost += 1;
-            if let Some(t) = &mut self.trace {
-                t.push((com, k));
-            }
-            if let Some(a) = &mut self.action_trace {
-                a.extend_from_slice(&self.action);
-            }
-        }
-        self.inner.sense(&mut self.obs);
-        obs.copy_from_slice(&self.obs);
-        self.last_cost = cost;
-        Step { reward, done, com }
+        let mut step = [Step { reward: 0.0, done: false, com: [0.0; 2] }];
+        Self::step_all(&mut [self], action, obs, &mut step);
+        step[0]
     }
 
     /// Each hierarchy's chunk, with the robot steps of all of them taken together

@@ -170,7 +170,7 @@ impl Sim {
 
     /// [`Sim::act`] of several simulations, `actions[i·A..(i+1)·A]` for `sims[i]`: where they
     /// are planar simulations of one model (one `MjModel`, one frame skip), their substeps run
-    /// in the lanes of vector registers ([`SimLanes`], as wide as the CPU allows), which leaves
+    /// in the lanes of vector registers ([`SimLanes`], [`crate::lane_width`] wide), which leaves
     /// each one bitwise where [`Sim::act`] would.
     pub fn act_all(sims: &mut [&mut Sim], actions: &[f64]) {
         Sim::step_raw_all(sims, actions);
