@@ -161,16 +161,7 @@ impl<E: Env> Sampler<E> {
                 let (claim, results) = (&claim, &results);
                 scope.spawn(move || {
                     let mut scratch = P::Scratch::default();
-                    if let [env] = envs.as_mut_slice() {
-                        let mut finished = None;
-                        while let Some(p) = claim(finished) {
-                            let path = sample_path(env, policy, &mut scratch, req, p as u64, obs_dim, action_dim);
-                            finished = Some(path.len());
-                            results.lock().expect("sampler lock").push((p, path));
-                        }
-                    } else {
-                        sample_in_lock_step(envs, policy, &mut scratch, req, claim, results);
-                    }
+                    sample_in_lock_step(envs, policy, &mut scratch, req, claim, results);
                 });
             }
         });
@@ -192,47 +183,6 @@ pub fn path_rng(seed: u64, iteration: u64, p: u64) -> Rng {
     Rng::stream(&[seed, iteration, p])
 }
 
-/// Samples path `p` of `req.iteration` from its own random stream.
-fn sample_path<E: Env, P: PathPolicy>(
-    env: &mut E,
-    policy: &P,
-    scratch: &mut P::Scratch,
-    req: SampleRequest,
-    p: u64,
-    obs_dim: usize,
-    action_dim: usize,
-) -> Batch {
-    let mut rng = path_rng(req.seed, req.iteration, p);
-    let latent = policy.begin_path(p, &mut rng);
-    let mut b = Batch::new(obs_dim, action_dim);
-    let cap = req.max_path_length;
-    b.obs.reserve(cap * obs_dim);
-    b.actions.reserve(cap * action_dim);
-    let mut obs = vec![0.0; obs_dim];
-    let mut next = vec![0.0; obs_dim];
-    let mut action = vec![0.0; action_dim];
-    env.reset(&mut rng, &mut obs);
-    let mut terminated = false;
-    for t in 0..cap {
-        policy.act(&obs, latent, &mut rng, scratch, &mut action);
-        let step = env.step(&action, &mut next);
-        b.low_level_steps += env.last_step_cost();
-        b.obs.extend_from_slice(&obs);
-        b.actions.extend_from_slice(&action);
-        b.rewards.push(step.reward);
-        b.com.push(step.com);
-        b.latents.push(latent);
-        b.time.push(t);
-        std::mem::swap(&mut obs, &mut next);
-        if step.done {
-            terminated = true;
-            break;
-        }
-    }
-    b.paths.push(PathSlice { start: 0, end: b.len(), terminated, caught: env.caught() });
-    b
-}
-
 /// A path under way on one lane of a worker.
 struct Running {
     p: usize,
@@ -241,9 +191,10 @@ struct Running {
     path: Batch,
 }
 
-/// Runs one path on each environment of `envs` in lock step, every path from its own stream as
-/// [`sample_path`] runs it: `claim(None)` gives each lane its first path; a lane whose path ends
-/// hands it to `results` and takes the next one `claim` gives (none: the lane stops).
+/// Runs one path on each environment of `envs` in lock step, path `p` from its own stream
+/// ([`path_rng`]: its latent, its start state, its actions): `claim(None)` gives each lane its
+/// first path; a lane whose path ends hands it to `results` and takes the next one `claim` gives
+/// (none: the lane stops).
 fn sample_in_lock_step<E: Env, P: PathPolicy>(
     envs: &mut [E],
     policy: &P,
