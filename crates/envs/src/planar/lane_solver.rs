@@ -17,7 +17,8 @@ use std::sync::Arc;
 use super::dynamics::{PlanarData, joint_forces};
 use super::limits::{self, LimitRow, LimitScratch};
 use super::model::{MAX_DOF, PlanarModel};
-use super::real::{Lanes, Real};
+use super::real::Real;
+use super::simd::Lanes;
 use super::solver::{MJ_MAXVAL, MassInverse, Substep};
 use super::walls::WallReach;
 

@@ -4,7 +4,9 @@
 //! below 1e-19, evaluated by Estrin's scheme. Within 3e-16 of the library's (the tests check it); angles beyond 1.6e6 rad, and
 //! non-finite ones, go to the library.
 
-use super::real::{Lanes, Real};
+use std::ops::{Add, Mul, Sub};
+
+use super::simd::Lanes;
 
 /// `π/2` as `PIO2_1 + PIO2_2 + PIO2_3`, the first two with 33 significant bits so that
 /// `k · PIO2_1` and `k · PIO2_2` are exact for `|k| < 2^20`.
@@ -75,7 +77,11 @@ fn reducible(x: f64) -> bool {
 
 /// `sin r`, `cos r` and `k` for `x = k·π/2 + r`, `|r| ≤ π/4`.
 #[inline(always)]
-fn reduced<T: Real>(x: T) -> (T, T, T) {
+fn reduced<T>(x: T) -> (T, T, T)
+where
+    T: Copy + Add<Output = T> + Sub<Output = T> + Mul<Output = T> + From<f64>,
+    T: Add<f64, Output = T> + Sub<f64, Output = T> + Mul<f64, Output = T>,
+{
     // Nearest integer to x·2/π without a library call: adding and removing 1.5·2^52 rounds to
     // an integer (ties to even) for |x·2/π| < 2^51.
     const ROUND: f64 = 6755399441055744.0;
@@ -89,7 +95,7 @@ fn reduced<T: Real>(x: T) -> (T, T, T) {
     let sin_tail = ((r2 * S5 + S3) + r4 * (r2 * S9 + S7)) + r8 * ((r2 * S13 + S11) + r4 * (r2 * S17 + S15));
     let cos_tail = ((r2 * C6 + C4) + r4 * (r2 * C10 + C8)) + r8 * ((r2 * C14 + C12) + r4 * (r2 * C18 + C16));
     let s = r + r * r2 * sin_tail;
-    let c = (T::splat(1.0) - r2 * 0.5) + r2 * r2 * cos_tail;
+    let c = (T::from(1.0) - r2 * 0.5) + r2 * r2 * cos_tail;
     (s, c, k)
 }
 

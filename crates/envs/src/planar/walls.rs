@@ -9,7 +9,8 @@
 
 use super::dynamics::PlanarData;
 use super::model::{PlanarModel, WallCapsule, WallPair};
-use super::real::{Lanes, Real};
+use super::real::Real;
+use super::simd::Lanes;
 
 /// Extra clearance (length units) on top of the margin, far above rounding.
 const SAFETY: f64 = 1e-6;
