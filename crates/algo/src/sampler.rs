@@ -122,19 +122,9 @@ impl<E: Env> Sampler<E> {
         self.workers.len()
     }
 
-    /// Paths each worker runs at once.
-    pub fn lanes(&self) -> usize {
-        self.workers[0].len()
-    }
-
     /// The first environment (dimensions, diagnostics).
     pub fn env(&self) -> &E {
         &self.workers[0][0]
-    }
-
-    /// Every environment, worker by worker.
-    pub fn envs_mut(&mut self) -> impl Iterator<Item = &mut E> {
-        self.workers.iter_mut().flatten()
     }
 
     /// Samples one batch (see the module docs for the ordering guarantee).
