@@ -147,15 +147,6 @@ impl SimLanes {
         Some(SimLanes { width, native, counts: LaneCounts::default() })
     }
 
-    /// Simulations per register.
-    pub fn width(&self) -> usize {
-        match self.width {
-            Width::One(_) => 1,
-            Width::Four(_) => 4,
-            Width::Eight(_) => 8,
-        }
-    }
-
     /// Where the substeps went since the lanes were made (or the counts were taken), and zero.
     pub fn take_counts(&mut self) -> LaneCounts {
         std::mem::take(&mut self.counts)
@@ -221,7 +212,6 @@ fn step_chunks<const W: usize>(solver: &mut LaneSolver<W>, sims: &mut [&mut Sim]
 #[inline(always)]
 fn step_chunk<const W: usize>(solver: &mut LaneSolver<W>, chunk: &mut [&mut Sim], taken: &mut LaneCounts) {
     let n = chunk.len();
-    let (nq, nv) = (chunk[0].qpos().len(), chunk[0].qvel().len());
     let substeps = chunk[0].frame_skip();
     let h = solver.model().timestep;
     let zero: LaneVector<W> = [Lanes::default(); MAX_DOF];
@@ -238,10 +228,8 @@ fn step_chunk<const W: usize>(solver: &mut LaneSolver<W>, chunk: &mut [&mut Sim]
             live[l] = true;
             native_limits[l] = stepper.native_limits();
         }
-        let (q, v, u) = stepper.state_mut();
-        put(&mut qpos, q, l);
-        put(&mut qvel, v, l);
-        put(&mut ctrl, u, l);
+        take_from_stepper(stepper, &mut qpos, &mut qvel, l);
+        put(&mut ctrl, stepper.state_mut().2, l);
     }
     let mut record = |stepper: &mut PlanarStepper, qacc: &[f64], counts: &mut SubstepCounts, done: &mut [u64; 2]| {
         let [smooth, limit] = std::mem::take(done);
@@ -263,15 +251,9 @@ fn step_chunk<const W: usize>(solver: &mut LaneSolver<W>, chunk: &mut [&mut Sim]
                 None => {
                     let (stepper, data, counts) = chunk[l].planar_parts();
                     record(stepper, &solver.qacc(l), counts, &mut unrecorded[l]);
-                    {
-                        let (q, v, _) = stepper.state_mut();
-                        q.copy_from_slice(&lane(&qpos, nq, l)[..nq]);
-                        v.copy_from_slice(&lane(&qvel, nv, l)[..nv]);
-                    }
+                    hand_to_stepper(stepper, &qpos, &qvel, l);
                     stepper.substep(data, counts, &mut planar_time[l]);
-                    let (q, v, _) = stepper.state_mut();
-                    put(&mut qpos, q, l);
-                    put(&mut qvel, v, l);
+                    take_from_stepper(stepper, &mut qpos, &mut qvel, l);
                     taken.scalar += 1;
                 }
             }
@@ -280,11 +262,29 @@ fn step_chunk<const W: usize>(solver: &mut LaneSolver<W>, chunk: &mut [&mut Sim]
     for (l, sim) in chunk.iter_mut().enumerate() {
         let (stepper, data, counts) = sim.planar_parts();
         record(stepper, &solver.qacc(l), counts, &mut unrecorded[l]);
-        {
-            let (q, v, _) = stepper.state_mut();
-            q.copy_from_slice(&lane(&qpos, nq, l)[..nq]);
-            v.copy_from_slice(&lane(&qvel, nv, l)[..nv]);
-        }
+        hand_to_stepper(stepper, &qpos, &qvel, l);
         stepper.finish(data, planar_time[l]);
     }
+}
+
+/// Writes lane `l`'s state into `stepper` (before its scalar substep, and at the end).
+#[inline(always)]
+fn hand_to_stepper<const W: usize>(stepper: &mut PlanarStepper, qpos: &LaneVector<W>, qvel: &LaneVector<W>, l: usize) {
+    let (q, v, _) = stepper.state_mut();
+    let (nq, nv) = (q.len(), v.len());
+    q.copy_from_slice(&lane(qpos, nq, l)[..nq]);
+    v.copy_from_slice(&lane(qvel, nv, l)[..nv]);
+}
+
+/// Reads `stepper`'s state into lane `l` (at the start, and after its scalar substep).
+#[inline(always)]
+fn take_from_stepper<const W: usize>(
+    stepper: &mut PlanarStepper,
+    qpos: &mut LaneVector<W>,
+    qvel: &mut LaneVector<W>,
+    l: usize,
+) {
+    let (q, v, _) = stepper.state_mut();
+    put(qpos, q, l);
+    put(qvel, v, l);
 }

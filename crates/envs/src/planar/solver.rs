@@ -390,7 +390,7 @@ impl limits::InverseMass for MassInverse<'_> {
 }
 
 #[inline(always)]
-pub(crate) fn in_range(v: &[f64]) -> bool {
+fn in_range(v: &[f64]) -> bool {
     v.iter().all(|x| x.abs() <= MJ_MAXVAL)
 }
 
