@@ -89,9 +89,9 @@ impl<const W: usize> LaneSolver<W> {
         }
         self.data.kinematics(model, qpos);
         if !model.capsules.is_empty() {
-            let near = self.walls.near_in_lanes(model, &self.data);
+            let touch = self.walls.touch_in_lanes(model, &self.data);
             for l in 0..W {
-                taken[l] &= !near[l];
+                taken[l] &= !touch[l];
             }
             if !taken.contains(&true) {
                 return [None; W];

@@ -139,22 +139,28 @@ impl State<'_> {
         }
     }
 
-    /// Factors `H = M + Σ_active D JᵀJ` for the current active set.
+    /// Factors `H = M + Σ_active D JᵀJ` for the current active set. Only the lower triangle
+    /// and the diagonal are built: they are all that [`ldl_factor`] reads (row `a` of the sum
+    /// takes `D Jₐ J_b` for `b ≤ a`, rows in order, as the full square would).
     fn make_hessian(&mut self) {
-        self.hessian = *self.mass;
+        let nv = self.nv;
+        for a in 0..nv {
+            let row = a * MAX_DOF..a * MAX_DOF + a + 1;
+            self.hessian[row.clone()].copy_from_slice(&self.mass[row]);
+        }
         for (i, r) in self.rows.iter().enumerate() {
             if self.active[i] {
-                for a in 0..self.nv {
+                for a in 0..nv {
                     let dja = self.d[i] * r.j[a];
                     if dja != 0.0 {
-                        for b in 0..self.nv {
+                        for b in 0..=a {
                             self.hessian[a * MAX_DOF + b] += dja * r.j[b];
                         }
                     }
                 }
             }
         }
-        ldl_factor(&mut self.hessian, self.nv);
+        ldl_factor(&mut self.hessian, nv);
     }
 
     fn update_mgrad(&mut self) {

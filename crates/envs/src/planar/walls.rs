@@ -67,17 +67,38 @@ impl WallReach {
         any
     }
 
-    /// The first stage of [`Self::test`] in every lane: whether the bounds of all the capsules
-    /// come within reach of some box. A lane where they do not cannot touch a wall (`test`
-    /// returns false there, from the same numbers).
+    /// [`Self::test`] in every lane: whether some declared pair may touch at the lane's state.
+    /// The capsules are placed by the same operations in every lane, so each lane's answer is
+    /// the one `test` gives on that state alone. The robot-wide bounds settle most lanes; a lane
+    /// they leave near a wall has its capsules held against their boxes one by one.
     #[inline(always)]
-    pub(crate) fn near_in_lanes<const W: usize>(&self, model: &PlanarModel, data: &PlanarData<Lanes<W>>) -> [bool; W] {
+    pub(crate) fn touch_in_lanes<const W: usize>(&self, model: &PlanarModel, data: &PlanarData<Lanes<W>>) -> [bool; W] {
         let (mut low, mut high) = ([Lanes::splat(f64::INFINITY); 2], [Lanes::splat(f64::NEG_INFINITY); 2]);
         for capsule in &model.capsules {
             let (_, l, h) = place(capsule, model, data);
             grow_bounds(&mut low, &mut high, &l, &h);
         }
-        std::array::from_fn(|l| self.near_some_box(model, low.map(|x| x.lane(l)), high.map(|x| x.lane(l))))
+        let near: [bool; W] =
+            std::array::from_fn(|l| self.near_some_box(model, low.map(|x| x.lane(l)), high.map(|x| x.lane(l))));
+        if !near.contains(&true) {
+            return near;
+        }
+        let mut touch = [false; W];
+        for capsule in &model.capsules {
+            let (ends, low, high) = place(capsule, model, data);
+            for l in 0..W {
+                if !near[l] || touch[l] {
+                    continue;
+                }
+                let axis = Placed {
+                    ends: ends.map(|p| p.map(|x| x.lane(l))),
+                    low: low.map(|x| x.lane(l)),
+                    high: high.map(|x| x.lane(l)),
+                };
+                touch[l] = capsule.pairs.iter().any(|pair| axis.may_touch(capsule, pair, model));
+            }
+        }
+        touch
     }
 
     /// Whether bounds `low`–`high`, grown by the reach, meet some box's bounds.
@@ -194,14 +215,15 @@ fn segment_hits_box(a: [f64; 3], e: [f64; 3], half: [f64; 3]) -> bool {
 #[cfg(test)]
 mod tests {
     use super::{Placed, WallReach, segment_hits_box};
-    use crate::planar::{PlanarData, PlanarModel};
+    use crate::planar::{Lanes, MAX_DOF, PlanarData, PlanarModel, put};
     use crate::{MazeConfig, MazeId, Robot, TaskConfig};
     use snn4hrl_core::Rng;
 
     #[test]
     fn the_robot_wide_bounds_decide_as_the_pairs_do() {
         // Poses all over each maze: near walls, grazing them, inside them and in the open. The
-        // answer with the robot-wide bounds first must be the pair-by-pair one, pair for pair.
+        // answer with the robot-wide bounds first must be the pair-by-pair one, pair for pair,
+        // and in lanes the one of each lane's pose alone.
         for robot in [Robot::Swimmer, Robot::Snake] {
             for maze in [MazeId::Maze0, MazeId::Maze3] {
                 let config = MazeConfig::paper(robot, maze);
@@ -210,7 +232,8 @@ mod tests {
                 let (mut near, mut far) = (0, 0);
                 let mut rng = Rng::new(9);
                 let spread = 3.0 * config.cell_size;
-                for _ in 0..4000 {
+                let (mut lane_qpos, mut lane_data) = ([Lanes::<4>::default(); MAX_DOF], PlanarData::zeroed(&planar));
+                for k in 0..4000 {
                     let mut qpos = vec![rng.uniform_range(-spread, spread), rng.uniform_range(-spread, spread)];
                     qpos.extend((2..planar.nv()).map(|_| rng.uniform_range(-3.2, 3.2)));
                     data.kinematics(&planar, &qpos);
@@ -223,6 +246,10 @@ mod tests {
                     }
                     let any = by_pairs.iter().any(|&p| p);
                     assert_eq!(walls.test(&planar, &data), any, "{robot:?} {maze:?} at {qpos:?}");
+                    // The same pose in lane `k % 4` of four, beside the poses before it.
+                    put(&mut lane_qpos, &qpos, k % 4);
+                    lane_data.kinematics(&planar, &lane_qpos);
+                    assert_eq!(walls.touch_in_lanes(&planar, &lane_data)[k % 4], any, "in lanes, at {qpos:?}");
                     if any {
                         let pairs: Vec<bool> = (0..by_pairs.len()).map(|k| walls.pair(k)).collect();
                         assert_eq!(pairs, by_pairs, "{robot:?} {maze:?} at {qpos:?}");
