@@ -33,6 +33,15 @@ struct Chunk {
     grad: Vec<f64>,
 }
 
+/// The working memory of an [`Objective`], kept from one update to the next
+/// ([`Objective::new_in`], [`Objective::into_buffers`]): each update's forward passes and
+/// products then write into memory the process already holds instead of tens of megabytes of
+/// fresh pages, which the kernel would zero first.
+#[derive(Default)]
+pub struct ObjectiveBuffers {
+    chunks: Vec<Chunk>,
+}
+
 /// The surrogate objective of one TRPO update.
 pub struct Objective<'a, P: DiffPolicy> {
     policy: &'a P,
@@ -59,23 +68,38 @@ impl<'a, P: DiffPolicy> Objective<'a, P> {
         advantages: &'a [f64],
         threads: usize,
     ) -> Self {
+        Self::new_in(ObjectiveBuffers::default(), policy, old_params, inputs, actions, advantages, threads)
+    }
+
+    /// [`Self::new`] in the memory of an earlier objective (the numbers do not depend on it).
+    pub fn new_in(
+        buffers: ObjectiveBuffers,
+        policy: &'a P,
+        old_params: &[f64],
+        inputs: Input<'a>,
+        actions: &'a [f64],
+        advantages: &'a [f64],
+        threads: usize,
+    ) -> Self {
         let n = advantages.len();
         let w = policy.mlp().input_dim();
         let ad = policy.action_width();
         let od = policy.mlp().output_dim();
         assert_eq!(inputs.len(w), n, "objective input rows");
         assert_eq!(actions.len(), n * ad, "objective actions shape");
-        let chunks = (0..n.div_ceil(CHUNK_ROWS))
-            .map(|c| Chunk {
-                start: c * CHUNK_ROWS,
-                end: ((c + 1) * CHUNK_ROWS).min(n),
-                old: MlpCache::default(),
-                eval: MlpCache::default(),
-                scratch: MlpScratch::default(),
-                d_out: Vec::new(),
-                grad: Vec::new(),
-            })
-            .collect();
+        let mut chunks = buffers.chunks;
+        chunks.resize_with(n.div_ceil(CHUNK_ROWS), || Chunk {
+            start: 0,
+            end: 0,
+            old: MlpCache::default(),
+            eval: MlpCache::default(),
+            scratch: MlpScratch::default(),
+            d_out: Vec::new(),
+            grad: Vec::new(),
+        });
+        for (c, chunk) in chunks.iter_mut().enumerate() {
+            (chunk.start, chunk.end) = (c * CHUNK_ROWS, ((c + 1) * CHUNK_ROWS).min(n));
+        }
         let old_extra = policy.extra(old_params);
         let mut obj = Objective {
             policy,
@@ -100,6 +124,11 @@ impl<'a, P: DiffPolicy> Objective<'a, P> {
         });
         obj.old_logp = logps.concat();
         obj
+    }
+
+    /// The memory, for the next update's [`Self::new_in`].
+    pub fn into_buffers(self) -> ObjectiveBuffers {
+        ObjectiveBuffers { chunks: self.chunks }
     }
 
     /// Number of rows.

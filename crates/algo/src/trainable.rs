@@ -43,8 +43,9 @@ pub trait TrainablePolicy: DiffPolicy + Send {
     fn init_params(&self, rng: &mut Rng) -> Vec<f64>;
     /// The actor for `params`.
     fn actor<'a>(&'a self, params: &'a [f64], latents: LatentChoice) -> Self::Actor<'a>;
-    /// The batch as network inputs.
-    fn batch_inputs(&self, batch: &Batch) -> Inputs;
+    /// The batch as network inputs, written into the memory of `reuse` (an earlier batch's)
+    /// when given.
+    fn batch_inputs(&self, batch: &Batch, reuse: Option<Inputs>) -> Inputs;
 }
 
 impl TrainablePolicy for GaussianPolicy {
@@ -61,8 +62,11 @@ impl TrainablePolicy for GaussianPolicy {
     fn actor<'a>(&'a self, params: &'a [f64], latents: LatentChoice) -> GaussianActor<'a> {
         GaussianActor { policy: self, params, latents }
     }
-    fn batch_inputs(&self, batch: &Batch) -> Inputs {
-        let mut rows = SparseRows::default();
+    fn batch_inputs(&self, batch: &Batch, reuse: Option<Inputs>) -> Inputs {
+        let mut rows = match reuse {
+            Some(Inputs::Sparse(rows)) => rows,
+            _ => SparseRows::default(),
+        };
         self.build_sparse_inputs(&batch.obs, &batch.latents, &mut rows);
         Inputs::Sparse(rows)
     }
@@ -110,7 +114,13 @@ impl TrainablePolicy for CategoricalPolicy {
     fn actor<'a>(&'a self, params: &'a [f64], _latents: LatentChoice) -> CategoricalActor<'a> {
         CategoricalActor { policy: self, params }
     }
-    fn batch_inputs(&self, batch: &Batch) -> Inputs {
-        Inputs::Dense(batch.obs.clone())
+    fn batch_inputs(&self, batch: &Batch, reuse: Option<Inputs>) -> Inputs {
+        let mut rows = match reuse {
+            Some(Inputs::Dense(rows)) => rows,
+            _ => Vec::new(),
+        };
+        rows.clear();
+        rows.extend_from_slice(&batch.obs);
+        Inputs::Dense(rows)
     }
 }

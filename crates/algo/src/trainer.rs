@@ -15,9 +15,9 @@ use snn4hrl_nn::GaussianPolicy;
 use crate::baseline::LinearFeatureBaseline;
 use crate::gae;
 use crate::mi_bonus::add_mi_bonus;
-use crate::objective::Objective;
+use crate::objective::{Objective, ObjectiveBuffers};
 use crate::sampler::{LatentChoice, SampleRequest, Sampler};
-use crate::trainable::TrainablePolicy;
+use crate::trainable::{Inputs, TrainablePolicy};
 use crate::trpo::{TrpoConfig, TrpoStats, trpo_step};
 use crate::update_split::{UpdateSplit, lap};
 
@@ -111,6 +111,9 @@ pub struct Trainer<E: Env, P: TrainablePolicy = GaussianPolicy> {
     pub nonfinite_updates: u64,
     config: TrainerConfig,
     sampler: Sampler<E>,
+    /// The last update's working memory and network inputs, for the next one's.
+    objective_buffers: ObjectiveBuffers,
+    inputs: Option<Inputs>,
 }
 
 impl<E: Env, P: TrainablePolicy> Trainer<E, P> {
@@ -136,6 +139,8 @@ impl<E: Env, P: TrainablePolicy> Trainer<E, P> {
             nonfinite_updates: 0,
             config,
             sampler: Sampler::with_workers(workers),
+            objective_buffers: ObjectiveBuffers::default(),
+            inputs: None,
         }
     }
 
@@ -204,9 +209,11 @@ impl<E: Env, P: TrainablePolicy> Trainer<E, P> {
         let data_finite = finite(&batch.obs) && finite(&batch.actions) && finite(&rewards) && finite(&adv);
         split.advantages = lap(&mut clock);
 
-        let inputs = self.policy.batch_inputs(batch);
+        let inputs = self.policy.batch_inputs(batch, self.inputs.take());
         let old = self.params.clone();
-        let mut obj = Objective::new(&self.policy, &old, inputs.view(), &batch.actions, &adv, self.sampler.threads());
+        let buffers = std::mem::take(&mut self.objective_buffers);
+        let threads = self.sampler.threads();
+        let mut obj = Objective::new_in(buffers, &self.policy, &old, inputs.view(), &batch.actions, &adv, threads);
         let entropy = obj.old_entropy();
         split.objective = lap(&mut clock);
         let trpo = if data_finite {
@@ -225,6 +232,8 @@ impl<E: Env, P: TrainablePolicy> Trainer<E, P> {
                 nonfinite: true,
             }
         };
+        self.objective_buffers = obj.into_buffers();
+        self.inputs = Some(inputs);
         if !finite(&self.params) {
             // Unreachable by construction (only finite candidates are accepted); kept as a guard.
             self.params = old;

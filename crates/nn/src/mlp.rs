@@ -451,6 +451,22 @@ mod tests {
             add_transposed_times(rows.view(), n, 62, 32, &delta, &mut portable);
             assert_eq!(bits(&ours), bits(&portable));
             assert_ne!(bits(&ours), bits(&g0), "the gradient moved");
+            // Rows that break the observation-first layout, among rows that keep it: an entry
+            // back at a leading column, a leading column out of place, a repeated column.
+            let mut broken = index.to_vec();
+            for (r, row) in broken.chunks_exact_mut(nnz).enumerate() {
+                match r % 5 {
+                    1 => row[nnz - 1] = 3,
+                    2 => row.swap(0, 1),
+                    3 => row[4] = row[9],
+                    _ => {}
+                }
+            }
+            let (mut ours, mut portable) = (g0.clone(), g0.clone());
+            crate::sparse32::add_sparse_transposed_times(n, nnz, &broken, value, 62, &delta, &mut ours);
+            let broken_rows = Input::Sparse { nnz, index: &broken, value };
+            add_transposed_times(broken_rows, n, 62, 32, &delta, &mut portable);
+            assert_eq!(bits(&ours), bits(&portable));
         }
     }
 

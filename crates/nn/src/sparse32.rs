@@ -6,7 +6,8 @@
 //!   multiply-add); here two rows' accumulators stay in registers instead of going through
 //!   memory after every entry;
 //! * VJP, `G[c_rj] += v_rj · δ_r` for rows in order and entries in stored order, eight doubles
-//!   at a time with `δ_r` loaded once per row (the portable loop runs two at a time).
+//!   at a time with `δ_r` loaded once per row (the portable loop runs two at a time); the rows
+//!   of `G` at the observation's columns stay in registers from one input row to the next.
 
 #![allow(unsafe_code)]
 
@@ -38,25 +39,26 @@ pub(crate) fn bias_plus_sparse_times(
     assert!(available(), "AVX-512F is not available on this CPU");
     assert!(index.len() >= n * nnz && value.len() >= n * nnz && b.len() >= 32 && w.len() >= din * 32);
     assert!(y.len() >= n * 32);
-    assert!(index[..n * nnz].iter().all(|&c| (c as usize) < din), "a sparse column outside the input");
-    // SAFETY: AVX-512F checked above, and every index the kernel reaches is checked above.
-    unsafe { kernel(n, nnz, index, value, b, w, y) }
+    // SAFETY: AVX-512F checked above, the lengths above, and the kernel checks each column
+    // against `din` before it reads that row of `w`.
+    unsafe { kernel(n, nnz, index, value, din, b, w, y) }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn kernel(n: usize, nnz: usize, index: &[u32], value: &[f64], b: &[f64], w: &[f64], y: &mut [f64]) {
+unsafe fn kernel(n: usize, nnz: usize, index: &[u32], value: &[f64], din: usize, b: &[f64], w: &[f64], y: &mut [f64]) {
     use std::arch::x86_64::*;
     let (w, y) = (w.as_ptr(), y.as_mut_ptr());
     // SAFETY (all loads and stores below): b has 32 values, W has a row of 32 at every column
-    // index (checked by the caller), and y has 32 values per row r < n.
+    // index below din (checked by [`column`]), and y has 32 values per row r < n.
     let bias = unsafe { [0, 8, 16, 24].map(|o| _mm512_loadu_pd(b.as_ptr().add(o))) };
     let mut r = 0;
     while r + 2 <= n {
         let (mut a0, mut a1) = (bias, bias);
         for j in 0..nnz {
             let (e0, e1) = (r * nnz + j, (r + 1) * nnz + j);
-            let (w0, w1) = (unsafe { w.add(index[e0] as usize * 32) }, unsafe { w.add(index[e1] as usize * 32) });
+            let (c0, c1) = (column(index[e0], din), column(index[e1], din));
+            let (w0, w1) = (unsafe { w.add(c0 * 32) }, unsafe { w.add(c1 * 32) });
             let (v0, v1) = (_mm512_set1_pd(value[e0]), _mm512_set1_pd(value[e1]));
             for g in 0..4 {
                 a0[g] = _mm512_add_pd(a0[g], _mm512_mul_pd(v0, unsafe { _mm512_loadu_pd(w0.add(8 * g)) }));
@@ -75,7 +77,7 @@ unsafe fn kernel(n: usize, nnz: usize, index: &[u32], value: &[f64], b: &[f64], 
         let mut a0 = bias;
         for j in 0..nnz {
             let e0 = r * nnz + j;
-            let w0 = unsafe { w.add(index[e0] as usize * 32) };
+            let w0 = unsafe { w.add(column(index[e0], din) * 32) };
             let v0 = _mm512_set1_pd(value[e0]);
             for g in 0..4 {
                 a0[g] = _mm512_add_pd(a0[g], _mm512_mul_pd(v0, unsafe { _mm512_loadu_pd(w0.add(8 * g)) }));
@@ -101,29 +103,89 @@ pub(crate) fn add_sparse_transposed_times(
 ) {
     assert!(available(), "AVX-512F is not available on this CPU");
     assert!(index.len() >= n * nnz && value.len() >= n * nnz && delta.len() >= n * 32 && g.len() >= din * 32);
-    assert!(index[..n * nnz].iter().all(|&c| (c as usize) < din), "a sparse column outside the input");
-    // SAFETY: AVX-512F checked above, and every index the kernel reaches is checked above.
-    unsafe { transposed_kernel(n, nnz, index, value, delta, g) }
+    // SAFETY: AVX-512F checked above, the lengths above, and the kernel checks each column
+    // against `din` before it touches that row of `g`.
+    unsafe { transposed_kernel(n, nnz, index, value, din, delta, g) }
 }
+
+/// The leading columns whose rows of `g` the VJP keeps in registers: an SNN row stores the
+/// observation first, at columns `0, 1, …` (the Swimmer's has 8 entries, the Snake's more).
+const HELD: usize = 8;
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn transposed_kernel(n: usize, nnz: usize, index: &[u32], value: &[f64], delta: &[f64], g: &mut [f64]) {
+unsafe fn transposed_kernel(
+    n: usize,
+    nnz: usize,
+    index: &[u32],
+    value: &[f64],
+    din: usize,
+    delta: &[f64],
+    g: &mut [f64],
+) {
     use std::arch::x86_64::*;
     let (d, g) = (delta.as_ptr(), g.as_mut_ptr());
-    for r in 0..n {
-        // SAFETY (all loads and stores): row r < n of delta; row index < din of g (the caller).
-        let dr = unsafe { [0, 8, 16, 24].map(|o| _mm512_loadu_pd(d.add(r * 32 + o))) };
-        for j in 0..nnz {
-            let e = r * nnz + j;
-            let row = unsafe { g.add(index[e] as usize * 32) };
-            let v = _mm512_set1_pd(value[e]);
-            for (q, dq) in dr.iter().enumerate() {
-                unsafe {
-                    let sum = _mm512_add_pd(_mm512_loadu_pd(row.add(8 * q)), _mm512_mul_pd(v, *dq));
-                    _mm512_storeu_pd(row.add(8 * q), sum);
+    // Half a row of `g` (16 columns, two registers) at a time: `acc[c]` holds that half of row
+    // `c < HELD` while the rows whose first `HELD` entries are the columns `0 … HELD − 1` (and
+    // whose other entries lie beyond them) go by; any other row finds `g` in memory as the
+    // plain loop leaves it. Every element of `g` takes its terms in the same order either way.
+    let held = nnz >= HELD && din >= HELD;
+    for half in [0, 16] {
+        // SAFETY (all loads and stores): rows c < HELD ≤ din of g; columns half .. half + 16.
+        let load = |c: usize| unsafe { [0, 8].map(|o| _mm512_loadu_pd(g.add(c * 32 + half + o))) };
+        let store = |acc: &[[__m512d; 2]; HELD]| {
+            for (c, a) in acc.iter().enumerate() {
+                unsafe { [0, 8].iter().zip(a).for_each(|(o, x)| _mm512_storeu_pd(g.add(c * 32 + half + o), *x)) };
+            }
+        };
+        let mut acc = if held { std::array::from_fn(load) } else { [[_mm512_setzero_pd(); 2]; HELD] };
+        for r in 0..n {
+            let entries = &index[r * nnz..(r + 1) * nnz];
+            // SAFETY: row r < n of delta, columns half .. half + 16.
+            let dr = unsafe { [0, 8].map(|o| _mm512_loadu_pd(d.add(r * 32 + half + o))) };
+            let fits = held
+                && entries[..HELD].iter().enumerate().all(|(j, &c)| c as usize == j)
+                && entries[HELD..].iter().all(|&c| c as usize >= HELD);
+            let first = if fits {
+                for (j, a) in acc.iter_mut().enumerate() {
+                    let v = _mm512_set1_pd(value[r * nnz + j]);
+                    for q in 0..2 {
+                        a[q] = _mm512_add_pd(a[q], _mm512_mul_pd(v, dr[q]));
+                    }
+                }
+                HELD
+            } else {
+                if held {
+                    store(&acc);
+                }
+                0
+            };
+            for j in first..nnz {
+                let e = r * nnz + j;
+                // SAFETY: a row below din of g ([`column`]), columns half .. half + 16.
+                let row = unsafe { g.add(column(index[e], din) * 32 + half) };
+                let v = _mm512_set1_pd(value[e]);
+                for (q, dq) in dr.iter().enumerate() {
+                    unsafe {
+                        let sum = _mm512_add_pd(_mm512_loadu_pd(row.add(8 * q)), _mm512_mul_pd(v, *dq));
+                        _mm512_storeu_pd(row.add(8 * q), sum);
+                    }
                 }
             }
+            if held && !fits {
+                acc = std::array::from_fn(load);
+            }
+        }
+        if held {
+            store(&acc);
         }
     }
+}
+
+/// A stored column, checked to lie inside the input (the kernels read and write that row).
+#[inline(always)]
+fn column(index: u32, din: usize) -> usize {
+    let c = index as usize;
+    assert!(c < din, "a sparse column outside the input");
+    c
 }
