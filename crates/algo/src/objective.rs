@@ -258,10 +258,7 @@ impl<'a, P: DiffPolicy> Objective<'a, P> {
                 let x = inputs.rows(c.start + rows.start, c.start + rows.end, w);
                 c.d_out.resize(rows.len() * od, 0.0);
                 policy.mlp().jvp_rows(net, x, &c.old, rows.clone(), v_net, &mut c.d_out, &mut c.scratch);
-                let y = &c.old.output()[rows.start * od..rows.end * od];
-                for r in 0..rows.len() {
-                    policy.fisher_out(&y[r * od..][..od], e, n, &mut c.d_out[r * od..][..od]);
-                }
+                policy.fisher_out_rows(&c.old.output()[rows.start * od..rows.end * od], e, n, &mut c.d_out);
                 policy.mlp().vjp_rows(net, x, &c.old, rows, &c.d_out, &mut c.grad, &mut c.scratch);
             }
             std::mem::take(&mut c.grad)

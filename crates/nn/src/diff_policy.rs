@@ -37,6 +37,15 @@ pub trait DiffPolicy: Sync {
     fn surrogate_grad(&self, y: &[f64], e: &[f64], a: &[f64], adv: f64, n: f64, d_y: &mut [f64], g_e: &mut [f64]);
     /// In place `u ← M(y, e) u / N` for one row (`u = J v`).
     fn fisher_out(&self, y: &[f64], e: &[f64], n: f64, u: &mut [f64]);
+    /// [`Self::fisher_out`] for every row of `ys` and `us` (rows of the network's output
+    /// width), bitwise the calls row by row; a policy whose `M` does not depend on the row
+    /// computes it once.
+    fn fisher_out_rows(&self, ys: &[f64], e: &[f64], n: f64, us: &mut [f64]) {
+        let width = self.mlp().output_dim();
+        for (y, u) in ys.chunks_exact(width).zip(us.chunks_exact_mut(width)) {
+            self.fisher_out(y, e, n, u);
+        }
+    }
     /// `out = F_e v` for the extra block.
     fn fisher_extra(&self, e: &[f64], v: &[f64], out: &mut [f64]);
     /// Row `n`'s share of `∇ KL̄`: writes `∂/∂y1` into `d_y`, adds `∂/∂e1` into `g_e`.

@@ -263,6 +263,15 @@ impl DiffPolicy for GaussianPolicy {
             u[i] *= (-2.0 * e[i]).exp() / n;
         }
     }
+    fn fisher_out_rows(&self, _ys: &[f64], e: &[f64], n: f64, us: &mut [f64]) {
+        // The same factor in every row: each computed once, as `fisher_out` computes it.
+        let factor: Vec<f64> = e.iter().map(|e| (-2.0 * e).exp() / n).collect();
+        for u in us.chunks_exact_mut(factor.len()) {
+            for (u, f) in u.iter_mut().zip(&factor) {
+                *u *= f;
+            }
+        }
+    }
     fn fisher_extra(&self, _e: &[f64], v: &[f64], out: &mut [f64]) {
         // log σ block: ∂²/∂s² [s + σ₀² e^{−2s}/2] = 2 at s = log σ₀.
         for i in 0..v.len() {
@@ -339,6 +348,23 @@ mod tests {
             }
             assert_eq!(rebuilt, dense, "{integration}");
         }
+    }
+
+    #[test]
+    fn the_fisher_factor_over_rows_is_bitwise_the_row_by_row_one() {
+        let policy = GaussianPolicy::new(spec(LatentIntegration::Bilinear, 6));
+        let e = [-0.37, 0.81];
+        let ys: Vec<f64> = (0..14).map(|i| i as f64 * 0.3 - 2.0).collect();
+        let us: Vec<f64> = (0..14).map(|i| (i as f64 * 1.7).sin() * 10f64.powi(i % 5 - 2)).collect();
+        let mut by_rows = us.clone();
+        policy.fisher_out_rows(&ys, &e, 50_000.0, &mut by_rows);
+        let mut one_by_one = us.clone();
+        for (y, u) in ys.chunks_exact(2).zip(one_by_one.chunks_exact_mut(2)) {
+            policy.fisher_out(y, &e, 50_000.0, u);
+        }
+        let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<u64>>();
+        assert_eq!(bits(&by_rows), bits(&one_by_one));
+        assert_ne!(bits(&by_rows), bits(&us));
     }
 
     #[test]
