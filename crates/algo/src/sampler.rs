@@ -26,6 +26,23 @@ pub trait PathPolicy: Sync {
     fn begin_path(&self, path: u64, rng: &mut Rng) -> usize;
     /// Samples an action for `obs` under `latent`.
     fn act(&self, obs: &[f64], latent: usize, rng: &mut Rng, scratch: &mut Self::Scratch, action: &mut [f64]);
+    /// Samples an action for each of several paths at once: row `j` of `obs` under
+    /// `latents[j]`, drawing from `rngs[j]`, into row `j` of `actions`. Bitwise [`Self::act`]
+    /// on each row in turn, which is what the default does.
+    fn act_all(
+        &self,
+        obs: &[f64],
+        latents: &[usize],
+        rngs: &mut [&mut Rng],
+        scratch: &mut Self::Scratch,
+        actions: &mut [f64],
+    ) {
+        let n = latents.len().max(1);
+        let (od, ad) = (obs.len() / n, actions.len() / n);
+        for (j, rng) in rngs.iter_mut().enumerate() {
+            self.act(&obs[j * od..(j + 1) * od], latents[j], rng, scratch, &mut actions[j * ad..(j + 1) * ad]);
+        }
+    }
 }
 
 /// How an SNN's latent is chosen for each path.
@@ -72,6 +89,25 @@ impl PathPolicy for GaussianActor<'_> {
         s.mean.resize(action.len(), 0.0);
         self.policy.build_input(obs, latent, &mut s.input);
         self.policy.sample(self.params, &s.input, rng, &mut s.mlp, &mut s.mean, action);
+    }
+
+    /// All rows through the network together ([`GaussianPolicy::sample_rows`]).
+    fn act_all(
+        &self,
+        obs: &[f64],
+        latents: &[usize],
+        rngs: &mut [&mut Rng],
+        s: &mut GaussianScratch,
+        actions: &mut [f64],
+    ) {
+        let (spec, n) = (self.policy.spec(), latents.len());
+        let (od, din) = (spec.obs_dim, spec.input_dim());
+        s.input.resize(n * din, 0.0);
+        s.mean.resize(n * spec.action_dim, 0.0);
+        for (j, &latent) in latents.iter().enumerate() {
+            self.policy.build_input(&obs[j * od..(j + 1) * od], latent, &mut s.input[j * din..(j + 1) * din]);
+        }
+        self.policy.sample_rows(self.params, &s.input, rngs, &mut s.mlp, &mut s.mean, actions);
     }
 }
 
@@ -211,18 +247,22 @@ fn sample_in_lock_step<E: Env, P: PathPolicy>(
         running.push(claim(None).map(|p| start(env, p, &mut obs[l * od..(l + 1) * od])));
     }
     let mut live = Vec::with_capacity(w);
+    let (mut live_obs, mut latents) = (Vec::with_capacity(w * od), Vec::with_capacity(w));
     loop {
         live.clear();
         live.extend((0..w).filter(|&l| running[l].is_some()));
         if live.is_empty() {
             return;
         }
-        for (j, &l) in live.iter().enumerate() {
-            let r = running[l].as_mut().expect("a live lane");
-            let (o, a) = (&obs[l * od..(l + 1) * od], &mut actions[j * ad..(j + 1) * ad]);
-            policy.act(o, r.latent, &mut r.rng, scratch, a);
-        }
         let n = live.len();
+        live_obs.clear();
+        latents.clear();
+        for &l in &live {
+            live_obs.extend_from_slice(&obs[l * od..(l + 1) * od]);
+            latents.push(running[l].as_ref().expect("a live lane").latent);
+        }
+        let mut rngs: Vec<&mut Rng> = running.iter_mut().flatten().map(|r| &mut r.rng).collect();
+        policy.act_all(&live_obs, &latents, &mut rngs, scratch, &mut actions[..n * ad]);
         {
             let mut lanes: Vec<&mut E> =
                 envs.iter_mut().zip(&running).filter(|(_, r)| r.is_some()).map(|(e, _)| e).collect();

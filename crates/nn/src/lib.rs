@@ -4,7 +4,8 @@
 //! * [`Mlp`]: tanh hidden layers, linear output, Glorot-uniform weights, zero biases
 //!   (SPEC §3). Batched [`Mlp::forward`], vector-Jacobian product [`Mlp::vjp`] (backprop into
 //!   the parameters) and Jacobian-vector product [`Mlp::jvp`] (forward-mode in a parameter
-//!   direction), plus an allocation-free batch-1 [`Mlp::forward_one`] for sampling.
+//!   direction), plus an allocation-free batch-1 [`Mlp::forward_one`] for sampling, and
+//!   [`Mlp::forward_rows`], the same for the rows of several environments at once.
 //! * [`gaussian`]: diagonal-Gaussian log-likelihood, KL and entropy.
 //! * [`CategoricalPolicy`]: softmax over K choices, the manager of the hierarchy.
 //! * [`DiffPolicy`]: what TRPO needs from either (log-likelihood, KL and their derivatives).
@@ -19,6 +20,7 @@ mod activation;
 mod categorical;
 mod diff_policy;
 mod fma_gemm;
+mod forward_rows;
 pub mod gaussian;
 mod input;
 mod matmul;

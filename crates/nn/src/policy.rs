@@ -213,6 +213,31 @@ impl GaussianPolicy {
         action: &mut [f64],
     ) {
         self.mean_one(params, input, scratch, mean);
+        self.add_noise(params, mean, rng, action);
+    }
+
+    /// [`Self::sample`] for each of the `n` rows of `inputs`, row `j` drawing from `rngs[j]`:
+    /// bitwise the calls row by row, with the means of all rows from one
+    /// [`Mlp::forward_rows`].
+    pub fn sample_rows(
+        &self,
+        params: &[f64],
+        inputs: &[f64],
+        rngs: &mut [&mut Rng],
+        scratch: &mut MlpScratch,
+        means: &mut [f64],
+        actions: &mut [f64],
+    ) {
+        let (n, ad) = (rngs.len(), self.spec.action_dim);
+        let (net, _) = self.split(params);
+        self.mlp.forward_rows(net, inputs, n, scratch, means);
+        for (j, rng) in rngs.iter_mut().enumerate() {
+            self.add_noise(params, &means[j * ad..(j + 1) * ad], rng, &mut actions[j * ad..(j + 1) * ad]);
+        }
+    }
+
+    /// `a = μ + σ ⊙ ε`, `ε ~ N(0, I)` drawn in order.
+    fn add_noise(&self, params: &[f64], mean: &[f64], rng: &mut Rng, action: &mut [f64]) {
         let (_, raw) = self.split(params);
         for i in 0..action.len() {
             action[i] = mean[i] + raw[i].max(MIN_LOG_STD).exp() * rng.normal();
