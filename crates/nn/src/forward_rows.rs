@@ -13,11 +13,29 @@ use crate::activation::tanh;
 use crate::mlp::{Mlp, MlpScratch};
 
 /// Rows that go through a layer together (four: [`layer`] names each one's accumulator).
-pub(crate) const ROWS: usize = 4;
+const ROWS: usize = 4;
+
+impl Mlp {
+    /// [`Self::forward_one`] for each of the `n` rows of `x` (`n × input`), into the rows of
+    /// `out` (`n × output`): bitwise the calls row by row, four rows at a time through each
+    /// layer.
+    pub fn forward_rows(&self, params: &[f64], x: &[f64], n: usize, scratch: &mut MlpScratch, out: &mut [f64]) {
+        let (din, dout) = (self.input_dim(), self.output_dim());
+        assert!(x.len() >= n * din && out.len() >= n * dout, "forward rows: shapes");
+        let mut r = 0;
+        while r + ROWS <= n {
+            forward_four(self, params, &x[r * din..(r + ROWS) * din], scratch, &mut out[r * dout..(r + ROWS) * dout]);
+            r += ROWS;
+        }
+        for r in r..n {
+            self.forward_one(params, &x[r * din..(r + 1) * din], scratch, &mut out[r * dout..(r + 1) * dout]);
+        }
+    }
+}
 
 /// `out` (`ROWS × output`) ← the network at each of the `ROWS` rows of `x` (`ROWS × input`).
 #[allow(unsafe_code)]
-pub(crate) fn forward_four(mlp: &Mlp, params: &[f64], x: &[f64], scratch: &mut MlpScratch, out: &mut [f64]) {
+fn forward_four(mlp: &Mlp, params: &[f64], x: &[f64], scratch: &mut MlpScratch, out: &mut [f64]) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") {
@@ -111,6 +129,51 @@ fn layer_any(din: usize, dout: usize, stride: usize, x: &[f64], w: &[f64], b: &[
                 for (yj, wj) in yr.iter_mut().zip(&w[i * dout..(i + 1) * dout]) {
                     *yj += xi * wj;
                 }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use snn4hrl_core::Rng;
+
+    use crate::{Mlp, MlpScratch};
+
+    #[test]
+    fn forward_rows_are_bitwise_forward_one_row_by_row() {
+        // The SNN's shape (32 hidden, 2 out), the manager's (6 out), a wide one (64, through
+        // the any-width loop) and an odd one; rows with zeros, tiny, huge and signed-zero inputs,
+        // counts that leave a remainder after the groups of four.
+        let shapes: [(usize, &[usize], usize); 4] =
+            [(62, &[32, 32], 2), (20, &[32, 32], 6), (14, &[64, 64], 2), (3, &[5], 7)];
+        for (din, hidden, dout) in shapes {
+            let mlp = Mlp::new(din, hidden, dout);
+            let mut rng = Rng::new(din as u64);
+            let mut p = vec![0.0; mlp.param_count()];
+            mlp.init(&mut rng, &mut p);
+            for v in p.iter_mut() {
+                *v += 0.3 * rng.normal();
+            }
+            for n in [1, 4, 7, 13] {
+                let x: Vec<f64> = (0..n * din)
+                    .map(|i| match i % 9 {
+                        0 | 4 => 0.0,
+                        5 => -0.0,
+                        7 => rng.normal() * 1e-300,
+                        8 => rng.normal() * 1e3,
+                        _ => rng.normal(),
+                    })
+                    .collect();
+                let mut s = MlpScratch::default();
+                let mut rows = vec![0.0; n * dout];
+                mlp.forward_rows(&p, &x, n, &mut s, &mut rows);
+                let mut one = vec![0.0; n * dout];
+                for r in 0..n {
+                    mlp.forward_one(&p, &x[r * din..(r + 1) * din], &mut s, &mut one[r * dout..(r + 1) * dout]);
+                }
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>();
+                assert_eq!(bits(&rows), bits(&one), "{din} → {hidden:?} → {dout}, {n} rows");
             }
         }
     }
