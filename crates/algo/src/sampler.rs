@@ -102,6 +102,7 @@ impl PathPolicy for GaussianActor<'_> {
     ) {
         let (spec, n) = (self.policy.spec(), latents.len());
         let (od, din) = (spec.obs_dim, spec.input_dim());
+        assert_eq!(obs.len(), n * od, "one observation of the policy's width per row");
         s.input.resize(n * din, 0.0);
         s.mean.resize(n * spec.action_dim, 0.0);
         for (j, &latent) in latents.iter().enumerate() {
