@@ -10,7 +10,7 @@
 //! compilation was slower: 554 against 504 ns per row of the SNN, four rows at a time.)
 
 use crate::activation::tanh;
-use crate::mlp::{Mlp, MlpScratch};
+use crate::mlp::{Mlp, MlpScratch, layer_of_one_row};
 
 /// Rows that go through a layer together (four: [`layer`] names each one's accumulator).
 const ROWS: usize = 4;
@@ -117,20 +117,11 @@ fn layer<const O: usize>(din: usize, stride: usize, x: &[f64], w: &[f64], b: &[f
     }
 }
 
-/// [`layer`] for any output width, row after row.
+/// [`layer`] for any output width: `forward_one`'s layer, row after row.
 #[inline(always)]
 fn layer_any(din: usize, dout: usize, stride: usize, x: &[f64], w: &[f64], b: &[f64], y: &mut [f64]) {
     for r in 0..ROWS {
-        let yr = &mut y[r * stride..r * stride + dout];
-        yr.copy_from_slice(b);
-        for i in 0..din {
-            let xi = x[r * stride + i];
-            if xi != 0.0 {
-                for (yj, wj) in yr.iter_mut().zip(&w[i * dout..(i + 1) * dout]) {
-                    *yj += xi * wj;
-                }
-            }
-        }
+        layer_of_one_row(&x[r * stride..r * stride + din], w, b, &mut y[r * stride..r * stride + dout]);
     }
 }
 

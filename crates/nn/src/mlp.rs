@@ -285,19 +285,7 @@ impl Mlp {
             let (din, dout) = (self.sizes[l], self.sizes[l + 1]);
             let (w, b) = self.layer(params, l);
             let y = &mut next[..dout];
-            y.copy_from_slice(b);
-            for i in 0..din {
-                let xi = cur[i];
-                // Most of an SNN's input is zeros (the bilinear block of the other latents);
-                // a zero adds nothing (at most the sign of an exact zero sum).
-                if xi == 0.0 {
-                    continue;
-                }
-                let wrow = &w[i * dout..(i + 1) * dout];
-                for (yj, wj) in y.iter_mut().zip(wrow) {
-                    *yj += xi * wj;
-                }
-            }
+            layer_of_one_row(&cur[..din], w, b, y);
             if l + 1 < self.layers() {
                 for v in y.iter_mut() {
                     *v = tanh(*v);
@@ -311,6 +299,24 @@ impl Mlp {
 
 /// `y = b + x · w` for `n` input rows (`b` in every row, `w` is `din × dout`): bitwise `b`
 /// copied into every row, then [`times_weights`].
+/// One layer of [`Mlp::forward_one`]: `y = b`, then `y += x_i · W_i` for each input `i` in
+/// order whose value is not zero (`W` is `x.len() × y.len()`, row-major).
+#[inline(always)]
+pub(crate) fn layer_of_one_row(x: &[f64], w: &[f64], b: &[f64], y: &mut [f64]) {
+    let dout = y.len();
+    y.copy_from_slice(b);
+    for (i, &xi) in x.iter().enumerate() {
+        // Most of an SNN's input is zeros (the bilinear block of the other latents); a zero
+        // adds nothing (at most the sign of an exact zero sum).
+        if xi == 0.0 {
+            continue;
+        }
+        for (yj, wj) in y.iter_mut().zip(&w[i * dout..(i + 1) * dout]) {
+            *yj += xi * wj;
+        }
+    }
+}
+
 #[inline(always)]
 fn bias_plus_times_weights(x: Input<'_>, n: usize, din: usize, dout: usize, b: &[f64], w: &[f64], y: &mut [f64]) {
     match x {
