@@ -297,8 +297,6 @@ impl Mlp {
     }
 }
 
-/// `y = b + x · w` for `n` input rows (`b` in every row, `w` is `din × dout`): bitwise `b`
-/// copied into every row, then [`times_weights`].
 /// One layer of [`Mlp::forward_one`]: `y = b`, then `y += x_i · W_i` for each input `i` in
 /// order whose value is not zero (`W` is `x.len() × y.len()`, row-major).
 #[inline(always)]
@@ -317,6 +315,8 @@ pub(crate) fn layer_of_one_row(x: &[f64], w: &[f64], b: &[f64], y: &mut [f64]) {
     }
 }
 
+/// `y = b + x · w` for `n` input rows (`b` in every row, `w` is `din × dout`): bitwise `b`
+/// copied into every row, then [`times_weights`].
 #[inline(always)]
 fn bias_plus_times_weights(x: Input<'_>, n: usize, din: usize, dout: usize, b: &[f64], w: &[f64], y: &mut [f64]) {
     match x {
