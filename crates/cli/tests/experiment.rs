@@ -64,7 +64,9 @@ fn without_timing(csv: &[u8]) -> String {
 
 #[test]
 fn list_names_every_row_of_spec_section_7() {
-    let o = Command::new(BIN).args(["experiment", "--list"]).output().unwrap();
+    // No committed roots to time the jobs over (that takes a while at the tests' opt-level).
+    let o =
+        Command::new(BIN).args(["experiment", "--list", "--results", "/nonexistent-snn4hrl-results"]).output().unwrap();
     assert!(o.status.success(), "{}", text(&o));
     let s = String::from_utf8_lossy(&o.stdout);
     // SPEC §7 / issue 5: pre-training visitation grids (+ the 80 %/100 % claim), six policies,

@@ -2,22 +2,26 @@
 //! run one of the paper's experiments (SPEC §7) end to end — every training run, skill set and
 //! exploration rollout it needs, then its figures, headline numbers and report. Before it starts
 //! it prints the plan: the jobs, their robot steps and the time expected from this machine's
-//! measured physics speed. Finished jobs are skipped and interrupted ones resumed, so running the
-//! same command again continues where it stopped (see `crate::experiments`).
+//! speed on each kind of job, measured then (`crate::experiments::throughput`). Finished jobs
+//! are skipped and interrupted ones resumed, so running the same command again continues where
+//! it stopped (see `crate::experiments`).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Result;
 
 use crate::error::InputError;
-
-/// The repository's shipped skill sets, found from where this binary was built.
-const SHIPPED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../pretrained");
-use crate::experiments::plan::{self, Plan, Status, Throughput, human};
+use crate::experiments::plan::{self, Plan, Status, human};
+use crate::experiments::throughput::{self, Throughput};
 use crate::experiments::{Experiment, JobKind, catalog, figures, runner, slurm};
 use crate::lock::DirLock;
 use crate::resources;
+
+/// The repository's shipped skill sets, found from where this binary was built.
+const SHIPPED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../pretrained");
+/// The committed experiment roots, whose trained policies time the real workload.
+const RESULTS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../results");
 
 /// Arguments of `snn4hrl experiment`.
 #[derive(clap::Args)]
@@ -44,6 +48,10 @@ pub struct Args {
     /// Train every skill set, even where a shipped one matches.
     #[arg(long)]
     pub no_pretrained: bool,
+    /// Committed experiment roots (`DIR/NAME/runs/…`) whose trained policies time each kind of
+    /// job for the expected times (default: the repository's `results/`).
+    #[arg(long, value_name = "DIR")]
+    pub results: Option<PathBuf>,
     /// Jobs run at a time.
     #[arg(long, default_value_t = 1)]
     pub jobs: usize,
@@ -78,11 +86,14 @@ pub struct Args {
 /// scale 1 on this machine, run as the committed roots were (`--jobs` = cores, one thread each):
 /// reusing the shipped skill sets, and from scratch. The speeds come from [`plan::estimate`],
 /// measured now; the experiments are taken to run one after another.
-fn list() -> Result<()> {
+fn list(results: &Path) -> Result<()> {
     let cores = resources::cores();
     let shipped = Some(PathBuf::from(SHIPPED)).filter(|d| d.is_dir());
-    eprintln!("measuring this machine's speed on each task for the expected times (a few seconds)…");
-    let mut tp = Throughput::new();
+    eprintln!(
+        "measuring this machine's speed on each kind of job for the expected times, over the committed runs in {} (about half a minute)…",
+        results.display()
+    );
+    let mut tp = Throughput::with_stand_ins(results, shipped.clone())?;
     let nowhere = std::path::Path::new("/nonexistent-snn4hrl-root");
     println!(
         "{:<18} {:>5} {:>12} {:>10} {:>12}  reproduces",
@@ -129,8 +140,9 @@ fn list() -> Result<()> {
 
 /// Runs `snn4hrl experiment`.
 pub fn run(args: Args) -> Result<()> {
+    let results = args.results.clone().unwrap_or_else(|| PathBuf::from(RESULTS));
     if args.list {
-        return list();
+        return list(&results);
     }
     let name = args.name.as_deref().expect("clap requires a name without --list");
     let Some(experiment) = catalog::find(name) else {
@@ -196,7 +208,7 @@ pub fn run(args: Args) -> Result<()> {
         Some(DirLock::take(&root, "experiment root")?)
     };
     let plan = Plan::new(&experiment, &root, &options)?;
-    let mut tp = Throughput::new();
+    let mut tp = Throughput::with_stand_ins(&results, options.shipped.clone())?;
     let (expected, per_job) = plan::estimate(&plan, args.jobs, threads, &mut tp)?;
     println!("experiment {} — {}", experiment.name, experiment.paper);
     println!("scale {} (skills {skills_scale}) → {}", args.scale, root.display());
@@ -242,7 +254,7 @@ pub fn run(args: Args) -> Result<()> {
         .map(|(kind, (rate, n))| format!("{kind}: {rate:.0} robot steps/s, median of {n} run(s)"))
         .collect();
     println!(
-        "(expected times: {}speed measured now on one thread — a hierarchy's over one path of its trained skills, else the physics under random actions × {:.2} for sampling — plus the update, {:.1} ns per policy step and multiply-add of the policy network and {:.2} ns per entry of the baseline's Gram matrix, × {:.2} per extra thread)",
+        "(expected times: {}speed measured now on one thread — the trained policy of a committed run of the same kind in {}, one path in each lane; else a hierarchy's over one path of its trained skills (for skills still to train, those of the same name in the pretrained directory); else the physics under random actions × {:.2} — plus the update, {:.1} ns per policy step and multiply-add of the policy network and {:.2} ns per entry of the baseline's Gram matrix, × {:.2} per extra thread)",
         if from_runs.is_empty() {
             String::new()
         } else {
@@ -251,10 +263,11 @@ pub fn run(args: Args) -> Result<()> {
                 from_runs.join("; ")
             )
         },
-        plan::SAMPLING_EFFICIENCY,
-        plan::UPDATE_SECONDS_PER_MULTIPLY_ADD * 1e9,
-        plan::BASELINE_SECONDS_PER_GRAM_ENTRY * 1e9,
-        plan::THREAD_EFFICIENCY
+        results.display(),
+        throughput::SAMPLING_EFFICIENCY,
+        throughput::UPDATE_SECONDS_PER_MULTIPLY_ADD * 1e9,
+        throughput::BASELINE_SECONDS_PER_GRAM_ENTRY * 1e9,
+        throughput::THREAD_EFFICIENCY
     );
     if args.backend == "slurm" {
         let root = std::fs::canonicalize(&root).unwrap_or(root.clone());

@@ -105,13 +105,14 @@ pub(crate) fn hier_envs(
     Ok((envs, loaded.kind))
 }
 
-/// The manager's trainer: T-step chunks over `threads` task environments.
+/// The manager's trainer: T-step chunks over `threads` task environments, with a line that says
+/// what it runs over (for the run's output).
 fn build(
     resolved: &Resolved,
     config: &ExperimentConfig,
     skills_dir: &Path,
     threads: usize,
-) -> Result<(HierTrainer, Shape)> {
+) -> Result<(HierTrainer, Shape, String)> {
     let (workers, kind) = hier_workers(resolved, config, skills_dir, threads)?;
     let k = workers[0][0].action_dim();
     let obs_dim = resolved.task.obs_dim();
@@ -135,7 +136,7 @@ fn build(
         visit_steps: 0,
     }
     .check()?;
-    eprintln!(
+    let summary = format!(
         "hier: {} skills ({}) from {}, T = {t}, manager batch {} decisions, path ≤ {} decisions",
         k,
         kind,
@@ -143,16 +144,17 @@ fn build(
         trainer_config.batch_size,
         trainer_config.max_path_length
     );
-    Ok((Trainer::with_workers(manager, trainer_config, workers), Shape::manager(obs_dim, k, &config.hidden_sizes)))
+    let shape = Shape::manager(obs_dim, k, &config.hidden_sizes);
+    Ok((Trainer::with_workers(manager, trainer_config, workers), shape, summary))
 }
 
 /// A fresh trainer for the hier run in `dir` (its params.json, with the configuration changed by
-/// `adjust`), over the skills it recorded, on `threads` workers.
+/// `adjust`), over the skills it recorded, on `threads` workers; and [`build`]'s line.
 fn recorded_run(
     dir: &Path,
     threads: usize,
     adjust: impl FnOnce(&mut ExperimentConfig),
-) -> Result<(RunParams, HierTrainer, Shape)> {
+) -> Result<(RunParams, HierTrainer, Shape, String)> {
     let mut params = RunParams::load(dir)?;
     adjust(&mut params.config);
     check(&params.config)?;
@@ -161,8 +163,9 @@ fn recorded_run(
         .clone()
         .ok_or_else(|| InputError::new(format!("{}: not a hier run (no skills recorded)", dir.display())))?;
     let resolved = params.config.resolve()?;
-    let (trainer, shape) = build(&resolved, &params.config, &skills::resolve_recorded(dir, &recorded), threads)?;
-    Ok((params, trainer, shape))
+    let (trainer, shape, summary) =
+        build(&resolved, &params.config, &skills::resolve_recorded(dir, &recorded), threads)?;
+    Ok((params, trainer, shape, summary))
 }
 
 /// The trainer of the hier run in `dir`, in its checkpoint's state, over the skills it recorded,
@@ -173,7 +176,7 @@ pub(crate) fn trained(
     threads: usize,
     adjust: impl FnOnce(&mut ExperimentConfig),
 ) -> Result<(RunParams, HierTrainer)> {
-    let (params, mut trainer, shape) = recorded_run(dir, threads, adjust)?;
+    let (params, mut trainer, shape, _) = recorded_run(dir, threads, adjust)?;
     load_state(&mut trainer, &shape, &params.config.robot, dir)?;
     Ok((params, trainer))
 }
@@ -184,7 +187,8 @@ pub fn run(args: Args) -> Result<()> {
     let (params, dir, mut trainer, shape, mut log, offset, _lock) = match &args.resume {
         Some(dir) => {
             let lock = run_dir::lock_existing(dir)?;
-            let (params, mut trainer, shape) = recorded_run(dir, threads, |_| {})?;
+            let (params, mut trainer, shape, summary) = recorded_run(dir, threads, |_| {})?;
+            eprintln!("{summary}");
             let header = progress::Columns::new(&params.config, 0).header();
             let (log, offset) = if dir.join("checkpoint.json").exists() {
                 restore(&mut trainer, &shape, &params.config.robot, dir, &header)?
@@ -198,7 +202,8 @@ pub fn run(args: Args) -> Result<()> {
                 configure(args.preset.as_deref().expect("clap requires --preset"), &args.run)?;
             check(&config)?;
             let skills_dir = skills::absolute(args.skills.as_deref().expect("clap requires --skills"));
-            let (trainer, shape) = build(&resolved, &config, &skills_dir, threads)?;
+            let (trainer, shape, summary) = build(&resolved, &config, &skills_dir, threads)?;
+            eprintln!("{summary}");
             let recorded = skills::recorded(&run_dir_of(&args.run, &preset, config.seed), &skills_dir);
             let params =
                 RunParams { preset, snn4hrl_version: env!("CARGO_PKG_VERSION").into(), config, skills: Some(recorded) };

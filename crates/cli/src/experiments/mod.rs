@@ -6,6 +6,8 @@
 //!   directories, what is finished, how long the rest should take.
 //! * [`runner`]: runs the unfinished jobs as `snn4hrl` subprocesses, `--jobs` at a time, in
 //!   dependency order.
+//! * [`throughput`]: how fast this machine runs each kind of job, measured now, for the plan's
+//!   expected times.
 //! * [`figures`]: renders the figures, the headline numbers and the HTML report.
 //!
 //! Layout under the output root: `runs/ID/` one directory per job (shared between experiments,
@@ -17,6 +19,7 @@ pub mod figures;
 pub mod plan;
 pub mod runner;
 pub mod slurm;
+pub mod throughput;
 
 /// What a job runs.
 #[derive(Clone, Debug, PartialEq)]

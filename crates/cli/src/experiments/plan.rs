@@ -3,20 +3,16 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
-use snn4hrl_algo::hierarchy::HierarchicalEnv;
-use snn4hrl_core::{Env, Rng, Step};
-use snn4hrl_envs::TaskEnv;
-
+use super::throughput::{
+    SAMPLING_EFFICIENCY, SkillsKind, THREAD_EFFICIENCY, Throughput, committed_kind, update_seconds_per_policy_step,
+};
 use super::{Experiment, Job, JobKind};
 use crate::checkpoint::Counters;
-use crate::commands::hier::hier_envs;
 use crate::config::{ExperimentConfig, RunParams, default_physics};
 use crate::error::InputError;
+use crate::presets;
 use crate::progress::Table;
-use crate::{presets, setup};
-use snn4hrl_nn::LatentIntegration;
 
 /// Where a job stands.
 #[derive(Clone, Debug, PartialEq)]
@@ -307,162 +303,6 @@ fn plan_job(job: &Job, root: &Path, options: &Options) -> Result<Planned, InputE
     Ok(planned(dir, sets, config, steps, status, false))
 }
 
-/// Measured robot steps per second of one thread stepping the physics of `config`'s task with
-/// random actions (cached per task setting).
-pub struct Throughput {
-    cache: BTreeMap<String, f64>,
-}
-
-/// Fraction of raw physics speed sampling keeps (`snn4hrl bench`: (b)/(a) ≈ 0.86–0.97 for
-/// pre-training, (d)/(a′) ≈ 0.84–1.0 for hierarchical sampling, on either physics).
-pub const SAMPLING_EFFICIENCY: f64 = 0.9;
-/// Seconds of TRPO update per policy step and per multiply-add of one forward pass of the policy
-/// network on one row (the forward pass at θ₀, the gradient, ten Fisher-vector products of four
-/// products each and the line search all scale with it), on one thread. Calibrated with
-/// `snn4hrl bench` (e), the update alone of the shipped bilinear SNN: 0.353 s per 50,000-step
-/// batch, 0.007 s of it the baseline fit, and 1,632 multiply-adds a row (17 input entries × 32,
-/// 32 × 32, 32 × 2): 0.346 s / 50,000 / 1,632. It predicts the Maze 0 CoM baseline's update
-/// (48 × 32 + 32 × 32 + 32 × 2, a 316,228-step batch; part 4) at 4.0 s against the 4.2 s measured
-/// (3.8 s once the 2-wide output layer had its kernel).
-pub const UPDATE_SECONDS_PER_MULTIPLY_ADD: f64 = 4.24e-9;
-/// Seconds of the baseline fit per policy step and per entry of its Gram matrix
-/// (`m(m + 1)/2` for its `m = 2·obs + 4` features), on one thread: `snn4hrl bench` part 4, the
-/// Maze 0 CoM baseline's fit, 0.501 s for 316,228 steps and 5,050 entries.
-pub const BASELINE_SECONDS_PER_GRAM_ENTRY: f64 = 3.14e-10;
-
-/// Seconds of TRPO update (MI bonus, advantages, baseline, CG, line search) per policy step of
-/// `config` on one thread, from the size of its policy network and of its baseline's features
-/// ([`UPDATE_SECONDS_PER_MULTIPLY_ADD`], [`BASELINE_SECONDS_PER_GRAM_ENTRY`]). A hierarchy's
-/// policy steps are its manager's decisions, one per switch. With MuJoCo the update was a tenth
-/// of an iteration; with the planar solver it is close to half, so it is counted apart.
-pub fn update_seconds_per_policy_step(config: &ExperimentConfig) -> anyhow::Result<f64> {
-    let (multiply_adds, gram_entries) = update_sizes(config)?;
-    Ok(multiply_adds as f64 * UPDATE_SECONDS_PER_MULTIPLY_ADD + gram_entries as f64 * BASELINE_SECONDS_PER_GRAM_ENTRY)
-}
-
-/// The multiply-adds of one forward pass of `config`'s policy network on one row (the first
-/// layer over the entries of its sparse input), and the entries of its baseline's Gram matrix.
-fn update_sizes(config: &ExperimentConfig) -> anyhow::Result<(usize, usize)> {
-    let resolved = config.resolve()?;
-    // (entries of an input row the first layer multiplies, outputs, observation of the baseline)
-    let (entries, outputs, obs) = if config.switch_time > 0 {
-        // A manager: one output per skill of its set, which only the set knows; every skill
-        // set of the paper has K = 6 (SPEC §3).
-        let d = resolved.task.obs_dim();
-        (d, if config.num_skills > 0 { config.num_skills } else { 6 }, d)
-    } else {
-        let spec = &resolved.policy;
-        let d = spec.obs_dim;
-        let entries = match spec.integration {
-            LatentIntegration::None => d,
-            LatentIntegration::Concat => d + 1,
-            LatentIntegration::Bilinear => 2 * d + 1,
-        };
-        (entries, spec.action_dim, d)
-    };
-    let mut widths = vec![entries];
-    widths.extend(&config.hidden_sizes);
-    widths.push(outputs);
-    let multiply_adds: usize = widths.windows(2).map(|w| w[0] * w[1]).sum();
-    let features = 2 * obs + 4;
-    Ok((multiply_adds, features * (features + 1) / 2))
-}
-
-/// Speed-up per extra thread (`snn4hrl bench`: 1.90× on 2 threads).
-pub const THREAD_EFFICIENCY: f64 = 0.95;
-
-impl Throughput {
-    /// An empty cache.
-    pub fn new() -> Self {
-        Throughput { cache: BTreeMap::new() }
-    }
-
-    /// The cache key of `config`'s task setting.
-    fn key(config: &ExperimentConfig) -> String {
-        format!(
-            "{} {} {} {:?} {:?}",
-            config.robot, config.physics, config.task, config.cell_size, config.activity_range
-        )
-    }
-
-    /// Robot steps per second of one thread on `config`'s task.
-    pub fn physics(&mut self, config: &ExperimentConfig) -> anyhow::Result<f64> {
-        let key = Self::key(config);
-        if let Some(r) = self.cache.get(&key) {
-            return Ok(*r);
-        }
-        let task = config.resolve()?.task;
-        // As many environments as a sampler's worker runs at once, stepped together.
-        let lanes = task.lanes();
-        let mut envs = setup::envs(task, lanes)?;
-        let mut rng = Rng::new(7);
-        let (od, ad) = (envs[0].obs_dim(), envs[0].action_dim());
-        let (mut obs, mut actions) = (vec![0.0; lanes * od], vec![0.0; lanes * ad]);
-        let mut steps = vec![Step { reward: 0.0, done: false, com: [0.0; 2] }; lanes];
-        for (env, obs) in envs.iter_mut().zip(obs.chunks_exact_mut(od)) {
-            env.reset(&mut rng, obs);
-        }
-        let start = Instant::now();
-        let mut n = 0u64;
-        while n < 500 || start.elapsed().as_secs_f64() < 0.15 {
-            actions.iter_mut().for_each(|a| *a = rng.normal());
-            let mut group: Vec<&mut TaskEnv> = envs.iter_mut().collect();
-            TaskEnv::step_all(&mut group, &actions, &mut obs, &mut steps);
-            for ((env, obs), step) in envs.iter_mut().zip(obs.chunks_exact_mut(od)).zip(&steps) {
-                if step.done {
-                    env.reset(&mut rng, obs);
-                }
-            }
-            n += lanes as u64;
-        }
-        let rate = n as f64 / start.elapsed().as_secs_f64();
-        self.cache.insert(key, rate);
-        Ok(rate)
-    }
-
-    /// Robot steps per second of one thread sampling `config`'s hierarchy over the trained
-    /// skills in `skills`, skill networks included: one path's worth of robot steps from the
-    /// start, a uniformly random skill every switch. Random actions barely move a robot, while
-    /// trained skills swim into walls, and a substep with a wall contact costs several free ones
-    /// (cached per task setting, whichever skills come first).
-    pub fn hierarchy(&mut self, config: &ExperimentConfig, skills: &Path) -> anyhow::Result<f64> {
-        let key = format!("hierarchy {}", Self::key(config));
-        if let Some(r) = self.cache.get(&key) {
-            return Ok(*r);
-        }
-        let resolved = config.resolve()?;
-        // As many hierarchies as a sampler's worker runs at once, stepped together.
-        let lanes = resolved.task.lanes();
-        let mut envs = hier_envs(&resolved, config, skills, lanes)?.0;
-        let mut rng = Rng::new(7);
-        let (od, k) = (envs[0].obs_dim(), envs[0].action_dim());
-        let (mut obs, mut choices) = (vec![0.0; lanes * od], vec![0.0; lanes * k]);
-        let mut chunks = vec![Step { reward: 0.0, done: false, com: [0.0; 2] }; lanes];
-        for (env, obs) in envs.iter_mut().zip(obs.chunks_exact_mut(od)) {
-            env.reset(&mut rng, obs);
-        }
-        let start = Instant::now();
-        let mut steps = 0;
-        while steps < config.max_path_length.max(1) * lanes {
-            choices.fill(0.0);
-            for choice in choices.chunks_exact_mut(k) {
-                choice[rng.below(k)] = 1.0;
-            }
-            let mut group: Vec<&mut HierarchicalEnv<TaskEnv>> = envs.iter_mut().collect();
-            HierarchicalEnv::step_all(&mut group, &choices, &mut obs, &mut chunks);
-            for ((env, obs), chunk) in envs.iter_mut().zip(obs.chunks_exact_mut(od)).zip(&chunks) {
-                steps += env.last_step_cost();
-                if chunk.done {
-                    env.reset(&mut rng, obs);
-                }
-            }
-        }
-        let rate = steps as f64 / start.elapsed().as_secs_f64();
-        self.cache.insert(key, rate);
-        Ok(rate)
-    }
-}
-
 /// What a job's speed is taken to be like: its preset and, for a hierarchy, the preset of its
 /// skills (a Multi-policy set and an SNN swim differently). `None` for jobs that are not one run.
 fn speed_kind(plan: &Plan, p: &Planned) -> Option<String> {
@@ -507,9 +347,9 @@ pub fn measured_speeds(plan: &Plan) -> BTreeMap<String, (f64, usize)> {
 /// Expected wall seconds of the unfinished jobs with `jobs` running at a time on `threads`
 /// threads each, then the schedule the runner follows (dependency order, first free slot).
 /// Per-job times come from the speed this root's runs of the same kind measured
-/// ([`measured_speeds`], at the threads they ran with), else from speeds measured now: a
-/// hierarchy's over its skills when they are trained ([`Throughput::hierarchy`]), otherwise the
-/// task's physics under random actions.
+/// ([`measured_speeds`], at the threads they ran with), else from speeds measured now (see
+/// [`super::throughput`]): over a committed run of the same kind, over the hierarchy's trained
+/// (or stand-in) skills, or the task's physics under random actions; plus the update.
 pub fn estimate(plan: &Plan, jobs: usize, threads: usize, tp: &mut Throughput) -> anyhow::Result<(f64, Vec<f64>)> {
     let speed = threads as f64 * THREAD_EFFICIENCY.powi(threads as i32 - 1);
     let measured = measured_speeds(plan);
@@ -529,13 +369,8 @@ pub fn estimate(plan: &Plan, jobs: usize, threads: usize, tp: &mut Throughput) -
                 (p.remaining() + plot) as f64 / rate
             }
             (kind, Some(config)) => {
-                // Sampling speed: a hierarchy's over its skills once they are trained.
-                let trained = match kind {
-                    JobKind::Hier { skills } => plan.get(skills).filter(|s| s.status == Status::Finished),
-                    _ => None,
-                };
-                let sampling = match trained {
-                    Some(skills) => tp.hierarchy(config, &skills.dir)?,
+                let sampling = match sampling_speed(plan, p, kind, config, tp)? {
+                    Some(rate) => rate,
                     None => tp.physics(config)? * SAMPLING_EFFICIENCY,
                 };
                 let plot = if p.status == Status::Finished { 0 } else { final_plot_steps(kind, config, p.scale) };
@@ -560,6 +395,35 @@ pub fn estimate(plan: &Plan, jobs: usize, threads: usize, tp: &mut Throughput) -
     Ok((slots.iter().cloned().fold(0.0, f64::max), seconds))
 }
 
+/// The sampling speed of training job `p` on one thread, measured over trained policies where
+/// there are some: a committed run of its kind, else (a hierarchy) its skills once trained or
+/// the shipped skills that stand in for them. `None`: nothing trained to time it over.
+fn sampling_speed(
+    plan: &Plan,
+    p: &Planned,
+    kind: &JobKind,
+    config: &ExperimentConfig,
+    tp: &mut Throughput,
+) -> anyhow::Result<Option<f64>> {
+    let skills = match kind {
+        JobKind::Hier { skills } => plan.get(skills),
+        _ => None,
+    };
+    let skills_kind = skills.map(|s| match s.job.kind {
+        JobKind::Multipolicy { .. } => SkillsKind::MultiPolicy,
+        _ => SkillsKind::Snn,
+    });
+    if let Some(rate) = tp.committed(&committed_kind(config, &p.job.preset, skills_kind))? {
+        return Ok(Some(rate));
+    }
+    let Some(skills) = skills else {
+        return Ok(None);
+    };
+    let dir =
+        if skills.status == Status::Finished { Some(skills.dir.clone()) } else { tp.shipped_stand_in(&skills.job.id) };
+    dir.map(|dir| tp.hierarchy(config, &dir)).transpose()
+}
+
 /// `1h 02m`, `3m 05s`, `12s`.
 pub fn human(seconds: f64) -> String {
     let s = seconds.round() as u64;
@@ -574,18 +438,6 @@ pub fn human(seconds: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn the_update_is_sized_by_the_policy_network_and_the_baseline() {
-        let sizes = |preset: &str| update_sizes(&presets::find(preset).unwrap().config).unwrap();
-        // Bilinear Swimmer SNN: 2·8 + 1 = 17 input entries → 32 → 32 → 2 actions; baseline
-        // features 2·8 + 4 = 20, Gram 20·21/2 = 210.
-        assert_eq!(sizes("swimmer-snn-bilinear-mi"), (17 * 32 + 32 * 32 + 32 * 2, 210));
-        // Flat CoM baseline on Maze 0: the observation 8 + 20 + 20 = 48, dense; features 100.
-        assert_eq!(sizes("swimmer-maze0-com"), (48 * 32 + 32 * 32 + 32 * 2, 5050));
-        // The manager on Gather: the observation 8 + 10 + 10 = 28 → 32 → 32 → 6 skills.
-        assert_eq!(sizes("swimmer-gather-hier"), (28 * 32 + 32 * 32 + 32 * 6, 60 * 61 / 2));
-    }
 
     #[test]
     fn scaling_shrinks_the_budget_by_the_factor_and_keeps_paths_whole() {
@@ -612,7 +464,7 @@ mod tests {
             let mut tp = Throughput::new();
             let (total, _) = estimate(&plan, 2, 1, &mut tp).unwrap();
             assert!(total.is_finite() && total > 0.0);
-            tp.cache.keys().filter(|k| k.starts_with("hierarchy ")).count()
+            tp.measured().1
         };
         // The shipped skill sets match at skills scale 1: the hierarchies are timed over them.
         assert_eq!(timed(&Options { scale: 1e-8, skills_scale: 1.0, shipped: Some(shipped) }), 1);

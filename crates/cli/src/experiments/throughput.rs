@@ -1,0 +1,365 @@
+//! How fast this machine runs each kind of job, measured now: what [`super::plan::estimate`]
+//! turns into expected times.
+//!
+//! A job's sampling speed comes, in this order of preference, from
+//! * a committed run of the same kind in the repository's experiment roots (`results/`),
+//!   sampled with its trained policy ([`Throughput::committed`]): trained policies swim into
+//!   walls, and a substep in wall contact costs many free ones;
+//! * for a hierarchy, its skills, trained (or shipped skills of the same name standing in for
+//!   skills still to train), under a random manager ([`Throughput::hierarchy`]);
+//! * the task's physics under random actions ([`Throughput::physics`]).
+//!
+//! The update is modelled from the sizes of the policy network and the baseline
+//! ([`update_seconds_per_policy_step`]).
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use snn4hrl_algo::Trainer;
+use snn4hrl_algo::hierarchy::HierarchicalEnv;
+use snn4hrl_algo::trainable::TrainablePolicy;
+use snn4hrl_core::{Env, Rng, Step};
+use snn4hrl_envs::TaskEnv;
+use snn4hrl_nn::LatentIntegration;
+
+use crate::commands::hier::hier_envs;
+use crate::commands::{hier, pretrain};
+use crate::config::{ExperimentConfig, RunParams};
+use crate::setup;
+
+/// Robot steps per second of one thread on each kind of job, measured now (cached per kind).
+pub struct Throughput {
+    cache: BTreeMap<String, f64>,
+    /// Committed runs by the kind of job they stand for ([`committed_kind`]).
+    committed: BTreeMap<String, PathBuf>,
+    /// Shipped skill sets (`pretrained/NAME`) that stand in for skills still to train.
+    shipped: Option<PathBuf>,
+}
+
+/// Fraction of raw physics speed sampling keeps (`snn4hrl bench`: (b)/(a) ≈ 0.86–0.97 for
+/// pre-training, (d)/(a′) ≈ 0.84–1.0 for hierarchical sampling, on either physics).
+pub const SAMPLING_EFFICIENCY: f64 = 0.9;
+/// Seconds of TRPO update per policy step and per multiply-add of one forward pass of the policy
+/// network on one row (the forward pass at θ₀, the gradient, ten Fisher-vector products of four
+/// products each and the line search all scale with it), on one thread. Calibrated on the real
+/// workload: pre-training iterations continued from the shipped bilinear SNN
+/// (`swimmer-snn-bilinear-a0.01-s10`), whose `UpdateTime` had a median of 0.310 s per
+/// 50,000-step batch (the mean of six runs' medians over ten iterations each), 0.007 s of it the
+/// baseline fit, and 1,632 multiply-adds a row (17 input entries × 32, 32 × 32, 32 × 2):
+/// 0.303 s / 50,000 / 1,632. (`snn4hrl bench` (e), the best of three updates of one batch, gave
+/// 0.268–0.293 s in the same session.)
+pub const UPDATE_SECONDS_PER_MULTIPLY_ADD: f64 = 3.71e-9;
+/// Seconds of the baseline fit per policy step and per entry of its Gram matrix
+/// (`m(m + 1)/2` for its `m = 2·obs + 4` features), on one thread: `snn4hrl bench` part 4, the
+/// Maze 0 CoM baseline's fit, 0.501 s for 316,228 steps and 5,050 entries.
+pub const BASELINE_SECONDS_PER_GRAM_ENTRY: f64 = 3.14e-10;
+
+/// Seconds of TRPO update (MI bonus, advantages, baseline, CG, line search) per policy step of
+/// `config` on one thread, from the size of its policy network and of its baseline's features
+/// ([`UPDATE_SECONDS_PER_MULTIPLY_ADD`], [`BASELINE_SECONDS_PER_GRAM_ENTRY`]). A hierarchy's
+/// policy steps are its manager's decisions, one per switch. With MuJoCo the update was a tenth
+/// of an iteration; with the planar solver it is close to half, so it is counted apart.
+pub fn update_seconds_per_policy_step(config: &ExperimentConfig) -> anyhow::Result<f64> {
+    let (multiply_adds, gram_entries) = update_sizes(config)?;
+    Ok(multiply_adds as f64 * UPDATE_SECONDS_PER_MULTIPLY_ADD + gram_entries as f64 * BASELINE_SECONDS_PER_GRAM_ENTRY)
+}
+
+/// The multiply-adds of one forward pass of `config`'s policy network on one row (the first
+/// layer over the entries of its sparse input), and the entries of its baseline's Gram matrix.
+fn update_sizes(config: &ExperimentConfig) -> anyhow::Result<(usize, usize)> {
+    let resolved = config.resolve()?;
+    // (entries of an input row the first layer multiplies, outputs, observation of the baseline)
+    let (entries, outputs, obs) = if config.switch_time > 0 {
+        // A manager: one output per skill of its set, which only the set knows; every skill
+        // set of the paper has K = 6 (SPEC §3).
+        let d = resolved.task.obs_dim();
+        (d, if config.num_skills > 0 { config.num_skills } else { 6 }, d)
+    } else {
+        let spec = &resolved.policy;
+        let d = spec.obs_dim;
+        let entries = match spec.integration {
+            LatentIntegration::None => d,
+            LatentIntegration::Concat => d + 1,
+            LatentIntegration::Bilinear => 2 * d + 1,
+        };
+        (entries, spec.action_dim, d)
+    };
+    let mut widths = vec![entries];
+    widths.extend(&config.hidden_sizes);
+    widths.push(outputs);
+    let multiply_adds: usize = widths.windows(2).map(|w| w[0] * w[1]).sum();
+    let features = 2 * obs + 4;
+    Ok((multiply_adds, features * (features + 1) / 2))
+}
+
+/// Speed-up per extra thread (`snn4hrl bench`: 1.90× on 2 threads).
+pub const THREAD_EFFICIENCY: f64 = 0.95;
+
+impl Throughput {
+    /// An empty cache with nothing to stand in (the tests' plans, timed cheaply).
+    #[cfg(test)]
+    pub fn new() -> Self {
+        Throughput { cache: BTreeMap::new(), committed: BTreeMap::new(), shipped: None }
+    }
+
+    /// An empty cache that times each kind of job over a committed run of that kind in the
+    /// experiment roots under `results` (`results/NAME/runs/…`) where there is one, and a
+    /// hierarchy whose skills are still to train over the shipped skills of the same name in
+    /// `shipped`.
+    pub fn with_stand_ins(results: &Path, shipped: Option<PathBuf>) -> anyhow::Result<Self> {
+        Ok(Throughput { cache: BTreeMap::new(), committed: committed_runs(results)?, shipped })
+    }
+
+    /// The shipped skills that stand in for the skills of job `id` (`pretrain/NAME`), if any.
+    pub fn shipped_stand_in(&self, id: &str) -> Option<PathBuf> {
+        let name = id.strip_prefix("pretrain/")?;
+        let dir = self.shipped.as_ref()?.join(name);
+        (dir.join("checkpoint.json").is_file() || dir.join("skillset.json").is_file()).then_some(dir)
+    }
+
+    /// Robot steps per second of one thread sampling with the trained policy of the committed
+    /// run of `kind` ([`committed_kind`]), if there is one: one path in each of a sampler
+    /// worker's lanes, from the run's checkpoint (nothing is written).
+    pub fn committed(&mut self, kind: &str) -> anyhow::Result<Option<f64>> {
+        let Some(dir) = self.committed.get(kind).cloned() else {
+            return Ok(None);
+        };
+        let key = format!("committed {kind}");
+        if let Some(r) = self.cache.get(&key) {
+            return Ok(Some(*r));
+        }
+        let params = RunParams::load(&dir)?;
+        let lanes = params.config.resolve()?.task.lanes();
+        let one_path_per_lane = |c: &mut ExperimentConfig| {
+            c.batch_size = c.batch_size.min(c.max_path_length.saturating_mul(lanes));
+        };
+        let rate = if params.skills.is_some() {
+            sampling_rate(&mut hier::trained(&dir, 1, one_path_per_lane)?.1)
+        } else {
+            sampling_rate(&mut pretrain::trained(&dir, 1, one_path_per_lane)?.1)
+        };
+        self.cache.insert(key, rate);
+        Ok(Some(rate))
+    }
+
+    /// How many speeds of each source this cache holds: (committed runs, hierarchies over
+    /// skills, bare physics).
+    #[cfg(test)]
+    pub fn measured(&self) -> (usize, usize, usize) {
+        let count = |prefix: &str| self.cache.keys().filter(|k| k.starts_with(prefix)).count();
+        let (committed, hierarchy) = (count("committed "), count("hierarchy "));
+        (committed, hierarchy, self.cache.len() - committed - hierarchy)
+    }
+
+    /// The cache key of `config`'s task setting.
+    fn key(config: &ExperimentConfig) -> String {
+        format!(
+            "{} {} {} {:?} {:?}",
+            config.robot, config.physics, config.task, config.cell_size, config.activity_range
+        )
+    }
+
+    /// Robot steps per second of one thread on `config`'s task.
+    pub fn physics(&mut self, config: &ExperimentConfig) -> anyhow::Result<f64> {
+        let key = Self::key(config);
+        if let Some(r) = self.cache.get(&key) {
+            return Ok(*r);
+        }
+        let task = config.resolve()?.task;
+        // As many environments as a sampler's worker runs at once, stepped together.
+        let lanes = task.lanes();
+        let mut envs = setup::envs(task, lanes)?;
+        let mut rng = Rng::new(7);
+        let (od, ad) = (envs[0].obs_dim(), envs[0].action_dim());
+        let (mut obs, mut actions) = (vec![0.0; lanes * od], vec![0.0; lanes * ad]);
+        let mut steps = vec![Step { reward: 0.0, done: false, com: [0.0; 2] }; lanes];
+        for (env, obs) in envs.iter_mut().zip(obs.chunks_exact_mut(od)) {
+            env.reset(&mut rng, obs);
+        }
+        let start = Instant::now();
+        let mut n = 0u64;
+        while n < 500 || start.elapsed().as_secs_f64() < 0.15 {
+            actions.iter_mut().for_each(|a| *a = rng.normal());
+            let mut group: Vec<&mut TaskEnv> = envs.iter_mut().collect();
+            TaskEnv::step_all(&mut group, &actions, &mut obs, &mut steps);
+            for ((env, obs), step) in envs.iter_mut().zip(obs.chunks_exact_mut(od)).zip(&steps) {
+                if step.done {
+                    env.reset(&mut rng, obs);
+                }
+            }
+            n += lanes as u64;
+        }
+        let rate = n as f64 / start.elapsed().as_secs_f64();
+        self.cache.insert(key, rate);
+        Ok(rate)
+    }
+
+    /// Robot steps per second of one thread sampling `config`'s hierarchy over the trained
+    /// skills in `skills`, skill networks included: one path's worth of robot steps from the
+    /// start, a uniformly random skill every switch. Random actions barely move a robot, while
+    /// trained skills swim into walls, and a substep with a wall contact costs several free ones
+    /// (cached per task setting, whichever skills come first).
+    pub fn hierarchy(&mut self, config: &ExperimentConfig, skills: &Path) -> anyhow::Result<f64> {
+        let key = format!("hierarchy {}", Self::key(config));
+        if let Some(r) = self.cache.get(&key) {
+            return Ok(*r);
+        }
+        let resolved = config.resolve()?;
+        // As many hierarchies as a sampler's worker runs at once, stepped together.
+        let lanes = resolved.task.lanes();
+        let mut envs = hier_envs(&resolved, config, skills, lanes)?.0;
+        let mut rng = Rng::new(7);
+        let (od, k) = (envs[0].obs_dim(), envs[0].action_dim());
+        let (mut obs, mut choices) = (vec![0.0; lanes * od], vec![0.0; lanes * k]);
+        let mut chunks = vec![Step { reward: 0.0, done: false, com: [0.0; 2] }; lanes];
+        for (env, obs) in envs.iter_mut().zip(obs.chunks_exact_mut(od)) {
+            env.reset(&mut rng, obs);
+        }
+        let start = Instant::now();
+        let mut steps = 0;
+        while steps < config.max_path_length.max(1) * lanes {
+            choices.fill(0.0);
+            for choice in choices.chunks_exact_mut(k) {
+                choice[rng.below(k)] = 1.0;
+            }
+            let mut group: Vec<&mut HierarchicalEnv<TaskEnv>> = envs.iter_mut().collect();
+            HierarchicalEnv::step_all(&mut group, &choices, &mut obs, &mut chunks);
+            for ((env, obs), chunk) in envs.iter_mut().zip(obs.chunks_exact_mut(od)).zip(&chunks) {
+                steps += env.last_step_cost();
+                if chunk.done {
+                    env.reset(&mut rng, obs);
+                }
+            }
+        }
+        let rate = steps as f64 / start.elapsed().as_secs_f64();
+        self.cache.insert(key, rate);
+        Ok(rate)
+    }
+}
+
+/// Robot steps per second of one batch that `trainer` samples at its iteration.
+fn sampling_rate<E: Env, P: TrainablePolicy>(trainer: &mut Trainer<E, P>) -> f64 {
+    let start = Instant::now();
+    let batch = trainer.sample(trainer.iteration);
+    batch.low_level_steps as f64 / start.elapsed().as_secs_f64()
+}
+
+/// The kind of job a committed run stands for: its task setting, its preset and, for a
+/// hierarchy, whether its skills are an SNN or a Multi-policy set (they swim differently).
+pub fn committed_kind(config: &ExperimentConfig, preset: &str, skills: Option<SkillsKind>) -> String {
+    let over = match skills {
+        None => String::new(),
+        Some(SkillsKind::Snn) => " over an SNN".into(),
+        Some(SkillsKind::MultiPolicy) => " over a Multi-policy set".into(),
+    };
+    format!("{} {preset}{over}", Throughput::key(config))
+}
+
+/// What a hierarchy's skills are.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SkillsKind {
+    /// A pre-trained SNN.
+    Snn,
+    /// A Multi-policy set.
+    MultiPolicy,
+}
+
+/// The committed runs under `results` (`results/NAME/runs/…/ID` with a checkpoint), the first
+/// in path order of each kind ([`committed_kind`]).
+fn committed_runs(results: &Path) -> anyhow::Result<BTreeMap<String, PathBuf>> {
+    let mut runs = BTreeMap::new();
+    let Ok(roots) = std::fs::read_dir(results) else {
+        return Ok(runs);
+    };
+    let mut dirs: Vec<PathBuf> =
+        roots.filter_map(|e| Some(e.ok()?.path().join("runs"))).filter(|d| d.is_dir()).collect();
+    dirs.sort();
+    let mut found = Vec::new();
+    for runs_dir in dirs {
+        collect_runs(&runs_dir, 3, &mut found);
+    }
+    found.sort();
+    for dir in found {
+        let params = RunParams::load(&dir)?;
+        let skills = match &params.skills {
+            None => None,
+            Some(s) if dir.join(s).join("skillset.json").is_file() => Some(SkillsKind::MultiPolicy),
+            Some(_) => Some(SkillsKind::Snn),
+        };
+        runs.entry(committed_kind(&params.config, &params.preset, skills)).or_insert(dir);
+    }
+    Ok(runs)
+}
+
+/// Directories under `dir`, `depth` levels deep at most, that hold a run's `params.json` and
+/// `checkpoint.json`.
+fn collect_runs(dir: &Path, depth: usize, out: &mut Vec<PathBuf>) {
+    if dir.join("params.json").is_file() && dir.join("checkpoint.json").is_file() {
+        out.push(dir.to_path_buf());
+        return;
+    }
+    if depth == 0 {
+        return;
+    }
+    for entry in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+        if entry.path().is_dir() {
+            collect_runs(&entry.path(), depth - 1, out);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::presets;
+
+    #[test]
+    fn each_kind_of_committed_run_stands_in_for_its_jobs() {
+        let results = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../results");
+        let tp = Throughput::with_stand_ins(&results, None).unwrap();
+        let kind = |preset: &str, skills| committed_kind(&presets::find(preset).unwrap().config, preset, skills);
+        let run = |kind: &str| {
+            let dir =
+                tp.committed.get(kind).unwrap_or_else(|| panic!("no committed run of {kind}: {:?}", tp.committed));
+            dir.strip_prefix(&results).unwrap().to_string_lossy().into_owned()
+        };
+        // Maze 0's three kinds: the CoM baseline, and hierarchies over an SNN and over the
+        // Multi-policy set, each the first of its kind in path order.
+        assert_eq!(run(&kind("swimmer-maze0-com", None)), "maze0/runs/swimmer-maze0/com-seed1");
+        assert_eq!(
+            run(&kind("swimmer-maze0-hier", Some(SkillsKind::MultiPolicy))),
+            "maze0/runs/swimmer-maze0/multi-seed1"
+        );
+        assert_eq!(run(&kind("swimmer-maze0-hier", Some(SkillsKind::Snn))), "maze0/runs/swimmer-maze0/snn10-a0-seed1");
+        // Gather's hierarchy is another task setting, and nothing stands in for a kind no root ran.
+        assert!(run(&kind("swimmer-gather-hier", Some(SkillsKind::Snn))).starts_with("gather/runs/"));
+        assert!(!tp.committed.contains_key(&kind("swimmer-snn-bilinear-mi", None)));
+        // A directory without roots has none.
+        assert!(Throughput::with_stand_ins(Path::new("/nonexistent-results"), None).unwrap().committed.is_empty());
+    }
+
+    #[test]
+    fn shipped_skills_stand_in_for_skills_still_to_train() {
+        let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../pretrained");
+        let tp = Throughput::with_stand_ins(Path::new("/nonexistent-results"), Some(shipped.clone())).unwrap();
+        let stand_in = |id: &str| tp.shipped_stand_in(id);
+        assert_eq!(stand_in("pretrain/swimmer-snn-bilinear-a0-s10"), Some(shipped.join("swimmer-snn-bilinear-a0-s10")));
+        assert_eq!(stand_in("pretrain/swimmer-multipolicy"), Some(shipped.join("swimmer-multipolicy")));
+        assert_eq!(stand_in("pretrain/swimmer-snn-bilinear-a0.3-s10"), None);
+        assert_eq!(stand_in("swimmer-maze0/com-seed1"), None);
+        assert_eq!(Throughput::new().shipped_stand_in("pretrain/swimmer-multipolicy"), None);
+    }
+
+    #[test]
+    fn the_update_is_sized_by_the_policy_network_and_the_baseline() {
+        let sizes = |preset: &str| update_sizes(&presets::find(preset).unwrap().config).unwrap();
+        // Bilinear Swimmer SNN: 2·8 + 1 = 17 input entries → 32 → 32 → 2 actions; baseline
+        // features 2·8 + 4 = 20, Gram 20·21/2 = 210.
+        assert_eq!(sizes("swimmer-snn-bilinear-mi"), (17 * 32 + 32 * 32 + 32 * 2, 210));
+        // Flat CoM baseline on Maze 0: the observation 8 + 20 + 20 = 48, dense; features 100.
+        assert_eq!(sizes("swimmer-maze0-com"), (48 * 32 + 32 * 32 + 32 * 2, 5050));
+        // The manager on Gather: the observation 8 + 10 + 10 = 28 → 32 → 32 → 6 skills.
+        assert_eq!(sizes("swimmer-gather-hier"), (28 * 32 + 32 * 32 + 32 * 6, 60 * 61 / 2));
+    }
+}
