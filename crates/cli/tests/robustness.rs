@@ -118,6 +118,8 @@ fn a_second_writer_is_refused_and_the_first_ends_as_a_lone_run() {
             a.push("--force".into());
             a
         },
+        // Its plot would go into the run directory.
+        vec!["visit".into(), d.clone(), "--rollouts".into(), "2".into(), "--steps".into(), "10".into()],
     ];
     for a in &second_writers {
         let o = run(a);
@@ -126,6 +128,16 @@ fn a_second_writer_is_refused_and_the_first_ends_as_a_lone_run() {
         assert!(err.contains(&format!("is in use by another snn4hrl process (pid {pid})")), "{a:?}: {err}");
         assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
     }
+    // A plot written elsewhere only reads the run: it needs no lock.
+    let elsewhere = scratch("two-writers-plot").with_extension("png");
+    let plot: Vec<String> = ["visit", &d, "--rollouts", "2", "--steps", "10", "--out", elsewhere.to_str().unwrap()]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let o = run(&plot);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(elsewhere.is_file());
+    fs::remove_file(&elsewhere).unwrap();
     assert!(first.try_wait().unwrap().is_none(), "the first writer was still running during the refusals");
     assert_eq!(fs::read(dir.join("params.json")).unwrap(), csv_before, "the refused writers changed nothing");
     let o = first.wait_with_output().unwrap();

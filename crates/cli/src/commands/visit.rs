@@ -17,6 +17,7 @@ use snn4hrl_nn::GaussianPolicy;
 use crate::checkpoint::{Checkpoint, Shape};
 use crate::config::RunParams;
 use crate::error::InputError;
+use crate::lock::DirLock;
 use crate::plot::{self, Arena, ColouredPath};
 use crate::resources;
 use crate::{setup, skills};
@@ -97,10 +98,37 @@ pub fn run(args: Args) -> Result<()> {
         return Err(InputError::new("--rollouts and --steps must be ≥ 1").into());
     }
     let out = args.out.clone().unwrap_or_else(|| args.run_dir.join("visitation.png"));
+    // A run or a skill set may be writing its directory: like every writer, `visit` holds the
+    // directory's lock while its plot goes there (a plot written elsewhere only reads it).
+    let _lock = match directory_kind(&args.run_dir) {
+        Some(what) if writes_into(&out, &args.run_dir) => Some(DirLock::take(&args.run_dir, what)?),
+        _ => None,
+    };
     let report = analyse(&args.run_dir, args.rollouts, args.steps, resources::threads(args.threads)?, &out)?;
     report.print();
     println!("visitation plot: {}", out.display());
     Ok(())
+}
+
+/// What `dir` is, as the lock's message names it: a run directory or a skill set; `None` for
+/// anything else (which [`analyse`] refuses, and which gets no lock file).
+fn directory_kind(dir: &Path) -> Option<&'static str> {
+    if dir.join("skillset.json").is_file() {
+        Some("skill-set directory")
+    } else if dir.join("params.json").is_file() {
+        Some("run directory")
+    } else {
+        None
+    }
+}
+
+/// Whether the file `out` goes into the directory `dir` itself.
+fn writes_into(out: &Path, dir: &Path) -> bool {
+    let parent = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    match (std::fs::canonicalize(parent), std::fs::canonicalize(dir)) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    }
 }
 
 /// What a task's plot shows under the paths: a maze's walls and goal; nothing elsewhere.
