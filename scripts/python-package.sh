@@ -14,8 +14,10 @@ venv=$(realpath "$venv")
 py="$venv/bin/python"
 "$py" -m pip install -q --disable-pip-version-check maturin==1.16.0 patchelf==0.19.3.0 gymnasium==1.4.0 numpy==2.4.6
 if [ "${2:-}" = --test ]; then
-    # The tests also train a manager with Stable-Baselines3 (PyTorch from PyPI: a few GB).
-    "$py" -m pip install -q --disable-pip-version-check pytest==9.2.0 stable-baselines3==2.9.2 torch==2.15.0
+    # The tests also train a manager with Stable-Baselines3 (PyTorch from PyPI: a few GB) and
+    # read the runs' event files back with TensorBoard's own reader.
+    "$py" -m pip install -q --disable-pip-version-check pytest==9.2.0 stable-baselines3==2.9.2 torch==2.15.0 \
+        tensorboard==2.22.0
 fi
 # maturin patches its copy of the module in target/maturin; a stale copy fails the next repair.
 rm -rf target/maturin target/wheels/snn4hrl-*.whl

@@ -24,10 +24,11 @@ def cli(*args: str) -> None:
 
 
 def run_files(d) -> dict:
-    """Every file of a run but its wall times (progress.csv's time columns) and its lock."""
+    """Every file of a run but its wall times (progress.csv's time columns, TensorBoard's tb/)
+    and its lock."""
     out = {}
     for p in sorted(d.rglob("*")):
-        if p.is_file() and p.name != ".lock":
+        if p.is_file() and p.name != ".lock" and "tb" not in p.relative_to(d).parts:
             text = p.read_bytes()
             if p.name == "progress.csv":
                 rows = [r.split(",") for r in text.decode().splitlines()]

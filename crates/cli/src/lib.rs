@@ -21,6 +21,7 @@ mod setup;
 mod skill_search;
 mod skills;
 mod stop;
+mod tensorboard;
 
 use clap::{Parser, Subcommand};
 

@@ -167,17 +167,18 @@ fn tiny_experiments_run_end_to_end_and_draw_every_figure() {
 }
 
 /// What an experiment's runs hold, to compare two roots: every file under `ROOT/runs` but the
-/// plots (drawn from the runs) and `.tmp` files (a killed write's leftovers), with progress.csv
-/// read without its wall-clock columns.
+/// plots (drawn from the runs), `.tmp` files (a killed write's leftovers) and TensorBoard's
+/// `tb/` (its events carry wall times), with progress.csv read without its wall-clock columns.
 fn comparable(root: &Path) -> Vec<(PathBuf, String)> {
-    tree(&root.join("runs"), &|p| p.extension().is_some_and(|x| x == "png" || x == "tmp"))
-        .into_iter()
-        .map(|(p, b)| {
-            let t =
-                if p.ends_with("progress.csv") { without_timing(&b) } else { String::from_utf8_lossy(&b).into_owned() };
-            (p, t)
-        })
-        .collect()
+    tree(&root.join("runs"), &|p| {
+        p.extension().is_some_and(|x| x == "png" || x == "tmp") || p.components().any(|c| c.as_os_str() == "tb")
+    })
+    .into_iter()
+    .map(|(p, b)| {
+        let t = if p.ends_with("progress.csv") { without_timing(&b) } else { String::from_utf8_lossy(&b).into_owned() };
+        (p, t)
+    })
+    .collect()
 }
 
 #[test]

@@ -167,7 +167,7 @@ fn a_write_past_the_file_size_limit_keeps_the_last_good_iteration_and_resumes_bi
     let want = lone_run("lone-fsize", 12);
     let dir = scratch("fsize");
     // 2 kB per file (ulimit -f counts 1 kB blocks): the checkpoint (about 1 kB) fits,
-    // progress.csv outgrows it after a few rows.
+    // TensorBoard's event file and progress.csv outgrow it after a few rows.
     let cmd = format!(
         "ulimit -f 2 && exec {BIN} {}",
         args(&dir, 12).iter().map(|a| format!("'{a}'")).collect::<Vec<_>>().join(" ")

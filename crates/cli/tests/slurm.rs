@@ -110,7 +110,8 @@ fn text(o: &Output) -> String {
     format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
 }
 
-/// Every file of `ROOT/runs` but plots and lock files, progress.csv without its timing columns.
+/// Every file of `ROOT/runs` but plots, lock files and TensorBoard's `tb/` (wall times),
+/// progress.csv without its timing columns.
 fn runs(root: &Path) -> Vec<(PathBuf, String)> {
     let mut out = Vec::new();
     let mut stack = vec![root.join("runs")];
@@ -119,7 +120,9 @@ fn runs(root: &Path) -> Vec<(PathBuf, String)> {
             let p = e.path();
             let name = e.file_name().to_string_lossy().into_owned();
             if p.is_dir() {
-                stack.push(p);
+                if name != "tb" {
+                    stack.push(p);
+                }
             } else if !(name.ends_with(".png") || name == ".lock" || name.ends_with(".tmp")) {
                 let text = fs::read_to_string(&p).unwrap();
                 let text = if name == "progress.csv" { without_timing(&text) } else { text };

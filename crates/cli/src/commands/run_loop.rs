@@ -18,6 +18,7 @@ use crate::config::{ExperimentConfig, Resolved, RunParams};
 use crate::error::InputError;
 use crate::lock::DirLock;
 use crate::run_dir::{self, CsvLog, write_atomic};
+use crate::tensorboard::EventWriter;
 use crate::{presets, progress, stop};
 
 /// Arguments every training command takes.
@@ -106,6 +107,8 @@ pub fn drive<E: Env, P: TrainablePolicy>(
     let start = Instant::now();
     let mut consecutive_nonfinite = 0;
     let (iteration_at_start, steps_at_start) = (trainer.iteration, trainer.env_steps);
+    // TensorBoard's copy of the rows, in a file of this session's own (opened at its first row).
+    let (header, mut events) = (columns.header(), None::<EventWriter>);
     while trainer.iteration < n_iter {
         let stopped = stop::check(|| format!("after iteration {}", trainer.iteration), || resume.to_string());
         if let Err(stopped) = stopped {
@@ -124,7 +127,13 @@ pub fn drive<E: Env, P: TrainablePolicy>(
                 stats.iteration
             )
         };
-        log.append(&columns.row(&stats, elapsed)).with_context(unsaved)?;
+        let row = columns.row(&stats, elapsed);
+        log.append(&row).with_context(unsaved)?;
+        let events = match &mut events {
+            Some(events) => events,
+            None => events.insert(EventWriter::create(dir).with_context(unsaved)?),
+        };
+        events.row(&header, &row).with_context(unsaved)?;
         Checkpoint::new(
             robot,
             shape,
