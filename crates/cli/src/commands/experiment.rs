@@ -208,6 +208,7 @@ pub fn run(args: Args) -> Result<()> {
         Some(DirLock::take(&root, "experiment root")?)
     };
     let plan = Plan::new(&experiment, &root, &options)?;
+    eprintln!("measuring this machine's speed on the plan's kinds of job for the expected times…");
     let mut tp = Throughput::with_stand_ins(&results, options.shipped.clone())?;
     let (expected, per_job) = plan::estimate(&plan, args.jobs, threads, &mut tp)?;
     println!("experiment {} — {}", experiment.name, experiment.paper);
