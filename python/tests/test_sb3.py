@@ -8,7 +8,9 @@ from stable_baselines3.common.env_checker import check_env
 import snn4hrl
 
 
-def test_ppo_trains_a_manager_over_skills_pretrained_from_python(tmp_path):
+def test_ppo_trains_a_manager_over_skills_pretrained_from_python(tmp_path, monkeypatch):
+    # Stable-Baselines3's logger makes a folder of its own, in /tmp unless told otherwise.
+    monkeypatch.setenv("SB3_LOGDIR", str(tmp_path / "sb3"))
     skills = snn4hrl.pretrain(
         "swimmer-snn-bilinear-mi", tmp_path / "snn", n_iterations=2, batch_size=2000, max_path_length=100, visit_rollouts=6
     )
