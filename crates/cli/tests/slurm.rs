@@ -180,29 +180,49 @@ fn the_slurm_backend_makes_the_local_runs_survives_kills_and_blocks_after_a_fail
     let o = cluster.snn4hrl(&root, &["--backend", "slurm"]);
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains("37 Slurm job(s) submitted"), "36 jobs and the figures: {}", text(&o));
-    let requeued = jobid(&root, "pretrain/swimmer-snn-bilinear-a0.01-s30");
-    let requeued_dir = root.join("runs/pretrain/swimmer-snn-bilinear-a0.01-s30");
-    let killed_id = "pretrain/swimmer-snn-bilinear-a0.01-s40";
-    let killed = jobid(&root, killed_id);
-    for (id, job, how) in
-        [("pretrain/swimmer-snn-bilinear-a0.01-s30", &requeued, "requeue"), (killed_id, &killed, "kill")]
-    {
-        // Between its first and its last iteration.
+    let requeued_id = "pretrain/swimmer-snn-bilinear-a0.01-s30";
+    let requeued_dir = root.join("runs").join(requeued_id);
+    // Between its first and its last iteration.
+    let mid_run = |id: &str| {
         let start = Instant::now();
-        while !(1..5).contains(&iterations_done(&root.join("runs").join(id))) {
-            assert!(start.elapsed() < Duration::from_secs(300), "job {job} never ran: {}", cluster.state(job));
+        loop {
+            match iterations_done(&root.join("runs").join(id)) {
+                1..5 => return true,
+                5.. => return false,
+                0 => {}
+            }
+            assert!(
+                start.elapsed() < Duration::from_secs(300),
+                "job {id} never ran: {}",
+                cluster.state(&jobid(&root, id))
+            );
             std::thread::sleep(Duration::from_millis(2));
         }
-        if how == "requeue" {
-            assert!(cluster.cmd("scontrol").args(["requeue", job]).status().unwrap().success());
-            // Slurm holds a requeued job for two minutes; let it start again at once.
-            let _ = cluster.cmd("scontrol").args(["update", &format!("jobid={job}"), "StartTime=now"]).status();
-        } else {
-            // Cancelled mid-run: it stops after its iteration and Slurm ends it as cancelled, so
-            // its dependents can never start.
-            assert!(cluster.cmd("scancel").args(["--full", "--signal=KILL", job]).status().unwrap().success());
-        }
-    }
+    };
+    assert!(mid_run(requeued_id), "{requeued_id} ran to its end before it could be requeued");
+    let requeued = jobid(&root, requeued_id);
+    assert!(cluster.cmd("scontrol").args(["requeue", &requeued]).status().unwrap().success());
+    // Slurm holds a requeued job for two minutes; let it start again at once.
+    let _ = cluster.cmd("scontrol").args(["update", &format!("jobid={requeued}"), "StartTime=now"]).status();
+    // Cancelled mid-run: it stops after its iteration and Slurm ends it as cancelled, so its
+    // dependents can never start. A job of five short iterations may end before the cancel lands
+    // on a busy machine; then the next one is cancelled instead.
+    let killed_id = ["pretrain/swimmer-snn-bilinear-a0.01-s40", "pretrain/swimmer-snn-bilinear-a0.01-s50"]
+        .into_iter()
+        .find(|id| {
+            if !mid_run(id) {
+                return false;
+            }
+            let job = jobid(&root, id);
+            assert!(cluster.cmd("scancel").args(["--full", "--signal=KILL", &job]).status().unwrap().success());
+            let start = Instant::now();
+            while cluster.state(&job).starts_with("RUNNING") || cluster.state(&job).starts_with("COMPLETING") {
+                assert!(start.elapsed() < Duration::from_secs(60), "{id} outlived its cancel: {}", cluster.state(&job));
+                std::thread::sleep(Duration::from_millis(20));
+            }
+            iterations_done(&root.join("runs").join(id)) < 5
+        })
+        .expect("a pre-training job cancelled between its first and its last iteration");
     // The killed job's dependents wait forever; everything else finishes.
     let blocked = cluster.wait(&root, "the jobs that can run", |s| {
         !s.contains(" queued ") && !s.contains(" running ") && s.contains("blocked")
