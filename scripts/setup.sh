@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Prepares a fresh Debian machine for snn4hrl: the system packages it needs (pkg-config, the
-# DejaVu font for plot labels, python3 + pip to fetch MuJoCo, EGL and Mesa for headless frames),
-# then MuJoCo 3.17.0 itself.
+# DejaVu font for plot labels, python3 + pip to fetch MuJoCo, EGL and Mesa for headless frames,
+# ffmpeg to encode videos), then MuJoCo 3.17.0 itself.
 #
 # Usage: scripts/setup.sh [MUJOCO_PREFIX]
 #   As root the default prefix is /usr/local (found by pkg-config with no environment).
@@ -20,14 +20,19 @@ python3 -m pip --version >/dev/null 2>&1 || missing+=(python3-pip)
 for pkg in libegl1 libegl-mesa0 libgl1-mesa-dri; do
     dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
 done
-if [ ${#missing[@]} -gt 0 ]; then
+# Videos (`snn4hrl video`): H.264 MP4 through Debian's ffmpeg, without what it only recommends
+# (VA-API, Vulkan and speech-recognition packages: 107 packages against 94).
+lean=()
+command -v ffmpeg >/dev/null 2>&1 && command -v ffprobe >/dev/null 2>&1 || lean+=(ffmpeg)
+if [ ${#missing[@]} -gt 0 ] || [ ${#lean[@]} -gt 0 ]; then
     if [ "$(id -u)" = 0 ]; then
-        echo "setup: installing ${missing[*]}"
+        echo "setup: installing $(echo "${missing[@]}" "${lean[@]}")"
         export DEBIAN_FRONTEND=noninteractive
         apt-get update -q >/dev/null
-        apt-get install -y -q "${missing[@]}" >/dev/null
+        [ ${#missing[@]} -eq 0 ] || apt-get install -y -q "${missing[@]}" >/dev/null
+        [ ${#lean[@]} -eq 0 ] || apt-get install -y -q --no-install-recommends "${lean[@]}" >/dev/null
     else
-        echo "setup: error: missing system packages: ${missing[*]} (install them with apt-get as root)" >&2
+        echo "setup: error: missing system packages: $(echo "${missing[@]}" "${lean[@]}") (install them with apt-get as root)" >&2
         exit 1
     fi
 fi

@@ -12,18 +12,28 @@ Importing the package registers ``snn4hrl/{Robot}{Task}-v0`` for the Swimmer and
     envs = snn4hrl.make_vec("snn4hrl/SwimmerGather-v0", num_envs=16, threads=2)  # native threads
     manager = snn4hrl.SkillEnv("snn4hrl/SwimmerMaze0-v0", skills="pretrained/swimmer-snn-bilinear-a0-s10")
     skill = snn4hrl.load("pretrained/swimmer-snn-bilinear-a0-s10").act(obs[:8], latent=3)
+
+and trains as the command line does, with a callback after every iteration::
+
+    snn4hrl.pretrain("swimmer-snn-bilinear-mi", "runs/snn", n_iterations=50, callback=print)
+    with snn4hrl.Run.resume("runs/snn") as run:    # or step a run yourself
+        row = run.iterate()
+    snn4hrl.video("runs/snn", "skills.mp4")        # each skill's rollout, captioned
 """
 
 from snn4hrl import _native
 from snn4hrl.envs import TaskEnv, env_ids, register_all
 from snn4hrl.policy import Policy, load
+from snn4hrl.run import Run
 from snn4hrl.skills import SkillEnv
 from snn4hrl.train import hier, multipolicy, pretrain, train
 from snn4hrl.vector import TaskVectorEnv, make_vec
+from snn4hrl.video import video
 
 __version__ = _native.__version__
 __all__ = [
     "Policy",
+    "Run",
     "SkillEnv",
     "TaskEnv",
     "TaskVectorEnv",
@@ -35,6 +45,7 @@ __all__ = [
     "pretrain",
     "register_all",
     "train",
+    "video",
     "__version__",
 ]
 

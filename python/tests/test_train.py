@@ -108,7 +108,7 @@ def test_ctrl_c_stops_after_the_iteration_and_resume_continues_bitwise(tmp_path)
     try:
         snn4hrl.pretrain("swimmer-trpo", tmp_path / "cut", visit_rollouts=2, **long)
     except KeyboardInterrupt as stopped:
-        assert re.search(r"stopped after iteration \d+; continue with: snn4hrl pretrain --resume", str(stopped)), stopped
+        assert re.search(r"stopped after iteration \d+; continue with: snn4hrl.pretrain\(resume=", str(stopped)), stopped
     else:
         pytest.fail(f"the run went to its end; Ctrl-C was pressed after iteration {ctrl_c.sent_at}")
     done = json.loads((tmp_path / "cut" / "checkpoint.json").read_text())["iterations_done"]
@@ -127,3 +127,46 @@ def test_bad_trainer_input_is_a_value_error(tmp_path):
     with pytest.raises(ValueError, match="skills="):
         snn4hrl.hier("swimmer-gather-hier", tmp_path / "x")
     assert not (tmp_path / "x").exists(), "nothing written"
+
+
+def test_a_callback_sees_every_row_as_progress_csv_has_it(tmp_path):
+    seen = []
+    d = snn4hrl.pretrain("swimmer-snn-bilinear-mi", tmp_path / "run", visit_rollouts=2, callback=seen.append, **TINY)
+    assert [row["Iteration"] for row in seen] == [0, 1, 2]
+    with open(d / "progress.csv") as f:
+        header, *rows = [line.split(",") for line in f.read().splitlines()]
+    for row, line in zip(seen, rows, strict=True):
+        assert list(row) == header
+        assert all(row[k] == float(v) for k, v in zip(header, line, strict=True) if not k.endswith("Time"))
+    assert (d / "visitation.png").is_file()
+
+
+def test_a_callback_that_returns_false_stops_the_run_and_resume_continues_bitwise(tmp_path):
+    long = {"n_iterations": 5, "batch_size": 1000, "max_path_length": 100}
+    snn4hrl.pretrain("swimmer-trpo", tmp_path / "whole", visit_rollouts=2, verbose=False, **long)
+    stop_after_two = lambda row: row["Iteration"] < 1  # noqa: E731 - False once iteration 1 is saved
+    d = snn4hrl.pretrain("swimmer-trpo", tmp_path / "cut", visit_rollouts=2, callback=stop_after_two, **long)
+    assert json.loads((d / "checkpoint.json").read_text())["iterations_done"] == 2
+    assert not (d / "visitation.png").exists(), "a stopped run draws no final plot"
+    snn4hrl.pretrain(resume=d, visit_rollouts=2)
+    assert run_files(d) == run_files(tmp_path / "whole")
+
+
+def test_a_run_steps_by_iteration_and_holds_its_directory(tmp_path):
+    with snn4hrl.Run.create("pretrain", "swimmer-trpo", tmp_path / "run", seed=4, **TINY) as run:
+        assert (run.kind, run.iteration, run.n_iterations, run.done) == ("pretrain", 0, 3, False)
+        first = run.iterate()
+        assert first["Iteration"] == 0 and run.iteration == 1
+        with pytest.raises(ValueError, match="in use"):
+            snn4hrl.Run.resume(tmp_path / "run")
+        progress = run.progress
+        rows = len(progress["Iteration"])
+        assert rows == 1
+        assert run.policy.action_dim == 2
+    with snn4hrl.Run.resume(tmp_path / "run") as run:
+        assert run.iteration == 1
+        assert run.run() is True
+        assert run.done
+        assert "visitation plot:" in run.finish()
+    with pytest.raises(ValueError, match="closed"):
+        run.iterate()

@@ -1,29 +1,16 @@
-//! The `snn4hrl` command line and what the Python bindings share with it: the binary
-//! (`main.rs`) only calls [`main`]; [`api`] is what `snn4hrl-py` calls.
+//! The `snn4hrl` command line: clap's arguments, progress bars and printing over the library's
+//! typed calls (the `snn4hrl` crate). The binary (`main.rs`) only calls [`main`].
 //!
 //! Exit codes: 0 success, 1 failure of the program, 2 bad input (unknown preset, malformed
 //! config, out-of-range value, unusable run directory or checkpoint, a run directory in use),
 //! 130 / 143 a run stopped by SIGINT / SIGTERM at a safe point (it says how to continue).
 
-pub mod api;
-mod checkpoint;
 mod commands;
-mod config;
-mod error;
-mod experiments;
-mod lock;
-mod plot;
-mod presets;
-mod progress;
-mod resources;
-mod run_dir;
-mod setup;
-mod skill_search;
-mod skills;
-mod stop;
-mod tensorboard;
+mod runner_view;
+mod signals;
 
 use clap::{Parser, Subcommand};
+use snn4hrl::train::Kind;
 
 /// Stochastic Neural Networks for Hierarchical Reinforcement Learning (Florensa, Duan & Abbeel,
 /// ICLR 2017) on MuJoCo robots.
@@ -48,6 +35,8 @@ enum Command {
     Hier(commands::hier::Args),
     /// Visitation plot and per-skill table of a trained policy.
     Visit(commands::visit::Args),
+    /// An MP4 of a trained policy: an SNN's skills one after the other, or a manager's rollout.
+    Video(commands::video::Args),
     /// One long rollout (Gaussian actions or a random manager over skills) and its CoM plot.
     Explore(commands::explore::Args),
     /// Learning curves (mean ± std over the runs of each variant) from progress.csv files.
@@ -69,13 +58,13 @@ enum Command {
 pub fn main() {
     quiet_on_a_closed_pipe();
     let cli = Cli::parse();
-    stop::catch_file_size_signal();
+    signals::catch_file_size_signal();
     if let Err(e) = dispatch(cli.command) {
-        if let Some(stopped) = e.downcast_ref::<stop::Stopped>() {
+        if let Some(stopped) = e.downcast_ref::<snn4hrl::stop::Stopped>() {
             eprintln!("{stopped}");
             std::process::exit(stopped.exit_code());
         }
-        let input = e.downcast_ref::<error::InputError>().is_some();
+        let input = e.downcast_ref::<snn4hrl::error::InputError>().is_some();
         eprintln!("error: {e:#}");
         std::process::exit(if input { 2 } else { 1 });
     }
@@ -85,11 +74,12 @@ pub fn main() {
 fn dispatch(command: Command) -> anyhow::Result<()> {
     match command {
         Command::Presets => commands::presets::run(),
-        Command::Pretrain(a) => commands::pretrain::run(a, commands::pretrain::Mode::Pretrain),
-        Command::Train(a) => commands::pretrain::run(a, commands::pretrain::Mode::Train),
+        Command::Pretrain(a) => commands::pretrain::run(a, Kind::Pretrain),
+        Command::Train(a) => commands::pretrain::run(a, Kind::Train),
         Command::Hier(a) => commands::hier::run(a),
         Command::Multipolicy(a) => commands::multipolicy::run(a),
         Command::Visit(a) => commands::visit::run(a),
+        Command::Video(a) => commands::video::run(a),
         Command::Explore(a) => commands::explore::run(a),
         Command::Plot(a) => commands::plot::run(a),
         Command::Report(a) => commands::report::run(a),

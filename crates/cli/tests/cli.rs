@@ -1020,3 +1020,71 @@ fn every_shipped_skill_set_is_at_the_full_budget_and_drives_a_hierarchy() {
         fs::remove_dir_all(&out).unwrap();
     }
 }
+
+/// ffprobe's count of the video frames it decoded in `mp4`, and their size.
+fn probed(mp4: &Path) -> (usize, usize, usize) {
+    let o = Command::new("ffprobe")
+        .args(["-v", "error", "-count_frames", "-select_streams", "v:0", "-show_entries"])
+        .args(["stream=nb_read_frames,width,height", "-of", "csv=p=0"])
+        .arg(mp4)
+        .output()
+        .expect("ffprobe (scripts/setup.sh installs ffmpeg)");
+    let text = String::from_utf8_lossy(&o.stdout);
+    let v: Vec<usize> = text.trim().split(',').map(|x| x.parse().unwrap()).collect();
+    (v[2], v[0], v[1])
+}
+
+#[test]
+fn video_films_each_latent_of_a_shipped_snn_and_refuses_bad_input() {
+    let dir = scratch("video");
+    let snn = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../pretrained/swimmer-snn-bilinear-a0-s10");
+    let all = dir.join("all.mp4");
+    let o = run(&["video", snn.to_str().unwrap(), "--steps", "8", "--every", "4", "--width", "64", "--height", "48"]
+        .into_iter()
+        .chain(["--out", all.to_str().unwrap()])
+        .collect::<Vec<_>>());
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("12 frames"), "{}", String::from_utf8_lossy(&o.stdout));
+    assert_eq!(probed(&all), (12, 64, 48), "two frames of each of the six latents");
+    let one = dir.join("one.mp4");
+    let o = run(&[
+        "video",
+        snn.to_str().unwrap(),
+        "--latent",
+        "2",
+        "--steps",
+        "3",
+        "--width",
+        "64",
+        "--height",
+        "48",
+        "--out",
+        one.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(probed(&one).0, 3);
+    for (args, says) in [
+        (vec!["--width", "63"], "even width and height"),
+        (vec!["--latent", "6"], "latent 6 does not exist"),
+        (vec!["--steps", "0"], "must be ≥ 1"),
+    ] {
+        let bad = dir.join("bad.mp4");
+        let mut all_args = vec!["video", snn.to_str().unwrap(), "--out", bad.to_str().unwrap()];
+        all_args.extend(args);
+        let o = run(&all_args);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        let err = stderr(&o);
+        assert!(err.lines().count() <= 2 && err.contains(says), "{err}");
+        assert!(!bad.exists() && !dir.join("bad.mp4.part").exists(), "nothing written");
+    }
+    // No EGL driver to be found (libglvnd looks for none): a clear line, exit 1, no file.
+    let o = Command::new(BIN)
+        .args(["video", snn.to_str().unwrap(), "--steps", "2", "--out", dir.join("none.mp4").to_str().unwrap()])
+        .env("__EGL_VENDOR_LIBRARY_DIRS", dir.join("no-vendors"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("no offscreen renderer could start"), "{}", stderr(&o));
+    assert!(!dir.join("none.mp4").exists());
+    fs::remove_dir_all(&dir).unwrap();
+}

@@ -11,7 +11,8 @@
 //!   reward and LIDAR-like wall/goal [`sensors`].
 //! * [`GatherEnv`]: food collection (SPEC §6.2): apples +1, bombs −1, bin sensors.
 //!
-//! * [`Renderer`] (feature `render`): frames of a simulation, offscreen.
+//! * [`Scene`]: what a frame of a task shows (the camera's [`View`], Gather's objects);
+//!   [`Renderer`] (feature `render`) draws it offscreen.
 //!
 //! Environments never see a policy; hierarchies wrap environments in `snn4hrl-algo`.
 
@@ -22,6 +23,7 @@ pub mod planar;
 #[cfg(feature = "render")]
 mod render;
 mod robots;
+mod scene;
 mod sim;
 mod task_env;
 mod tasks;
@@ -32,6 +34,7 @@ pub use physics::{Physics, SubstepCounts};
 #[cfg(feature = "render")]
 pub use render::Renderer;
 pub use robots::{ObservationKind, Robot};
+pub use scene::{Marker, MarkerKind, Scene, View};
 pub use sim::Sim;
 pub use task_env::{TaskConfig, TaskEnv};
 pub use tasks::gather::{GatherConfig, GatherEnv};

@@ -111,6 +111,16 @@ impl TaskEnv {
     pub fn sim_mut(&mut self) -> &mut crate::Sim {
         dispatch!(self, e => e.sim_mut())
     }
+
+    /// What a frame of it shows now: the whole maze from above; Gather's objects around the
+    /// robot; the robot alone in pre-training.
+    pub fn scene(&self) -> crate::Scene {
+        match self {
+            TaskEnv::Pretrain(_) => crate::Scene::following(),
+            TaskEnv::Maze(e) => crate::Scene::maze(e.layout()),
+            TaskEnv::Gather(e) => crate::Scene::gather(e.sensor_range(), e.apples(), e.bombs()),
+        }
+    }
 }
 
 impl Env for TaskEnv {

@@ -1,16 +1,16 @@
-//! `snn4hrl._native`: the Python face of the tasks. It only converts types and calls
-//! `snn4hrl_cli::api`, the code the command line runs; the Gymnasium classes are the pure
-//! Python package beside it (`python/snn4hrl/`). Bad input raises `ValueError` with the command
-//! line's one-line message, other failures `RuntimeError`; arrays are handed to numpy without a
-//! copy.
+//! `snn4hrl._native`: the Python face of the library (the `snn4hrl` crate). It only converts
+//! types and calls the library's typed functions, the ones the command line calls: the tasks and
+//! policies here, the training runs in [`run`]. The Gymnasium classes and the trainers' Python
+//! functions are the pure Python package beside it (`python/snn4hrl/`). Bad input raises
+//! `ValueError` with the command line's one-line message, other failures `RuntimeError`; arrays
+//! are handed to numpy without a copy.
 
-use std::sync::mpsc;
-use std::time::Duration;
+mod run;
 
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
-use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use snn4hrl_cli::api::{self, BatchStep, Policy, RunFailure, Task, TaskBatch};
+use snn4hrl::api::{BatchStep, Policy, Task, TaskBatch};
 use snn4hrl_core::Rng;
 
 /// One environment of a task: `Task(preset, overrides)`, e.g.
@@ -300,40 +300,32 @@ impl PyPolicy {
     }
 }
 
-/// Runs one `snn4hrl` command line (`["pretrain", "--preset", …]`) in this process, the GIL
-/// released. Ctrl-C (or any signal Python turns into `KeyboardInterrupt`) stops the run after its
-/// current iteration, as on the command line, and raises `KeyboardInterrupt` with where it stopped
-/// and how to continue. Bad input raises `ValueError`, other failures `RuntimeError`.
+/// Films the run or skill set in `run` into `out` (default: RUN/video.mp4), the GIL released:
+/// `(path, frames, fps, summary)`. Bad input raises `ValueError`, a renderer or encoder that
+/// cannot start `RuntimeError`.
 #[pyfunction]
-fn run_command(py: Python<'_>, args: Vec<String>) -> PyResult<()> {
-    let (done, mut outcome) = mpsc::channel();
-    std::thread::spawn(move || {
-        let _ = done.send(api::run(&args));
-    });
-    let mut interrupted: Option<PyErr> = None;
-    let result = loop {
-        let (received, back) = py.detach(move || (outcome.recv_timeout(Duration::from_millis(100)), outcome));
-        outcome = back;
-        match received {
-            Ok(result) => break result,
-            Err(mpsc::RecvTimeoutError::Timeout) => {
-                if interrupted.is_none()
-                    && let Err(e) = py.check_signals()
-                {
-                    api::request_stop();
-                    interrupted = Some(e);
-                }
-            }
-            Err(mpsc::RecvTimeoutError::Disconnected) => {
-                break Err(RunFailure::Failed("the run's thread ended without a result".into()));
-            }
+#[pyo3(signature = (run, out = None, latent = None, steps = None, every = None, width = 480, height = 480, seed = 0))]
+#[allow(clippy::too_many_arguments)]
+fn video(
+    py: Python<'_>,
+    run: std::path::PathBuf,
+    out: Option<std::path::PathBuf>,
+    latent: Option<usize>,
+    steps: Option<usize>,
+    every: Option<usize>,
+    width: usize,
+    height: usize,
+    seed: u64,
+) -> PyResult<(std::path::PathBuf, usize, f64, String)> {
+    let out = out.unwrap_or_else(|| run.join("video.mp4"));
+    let request = snn4hrl::video::Request { latent, steps, every, width, height, seed };
+    let made = py.detach(|| snn4hrl::video::record(&run, &request, &out));
+    match made {
+        Ok(v) => Ok((v.path.clone(), v.frames, v.fps, v.to_string())),
+        Err(e) if e.downcast_ref::<snn4hrl::error::InputError>().is_some() => {
+            Err(PyValueError::new_err(format!("{e:#}")))
         }
-    };
-    match result {
-        Ok(()) => interrupted.map_or(Ok(()), Err),
-        Err(RunFailure::Input(m)) => Err(PyValueError::new_err(m)),
-        Err(RunFailure::Stopped(m)) => Err(PyKeyboardInterrupt::new_err(m)),
-        Err(RunFailure::Failed(m)) => Err(PyRuntimeError::new_err(m)),
+        Err(e) => Err(PyRuntimeError::new_err(format!("{e:#}"))),
     }
 }
 
@@ -343,7 +335,9 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyTask>()?;
     m.add_class::<PyTaskBatch>()?;
     m.add_class::<PyPolicy>()?;
-    m.add_function(wrap_pyfunction!(run_command, m)?)?;
+    m.add_class::<run::PyRun>()?;
+    m.add_class::<run::PySkillSet>()?;
+    m.add_function(wrap_pyfunction!(video, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

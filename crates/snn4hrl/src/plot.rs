@@ -32,7 +32,8 @@ const FONT_PATHS: [&str; 3] = [
     "/usr/local/share/fonts/DejaVuSans.ttf",
 ];
 
-fn ensure_font() -> Result<()> {
+/// Registers DejaVu Sans as plotters' `sans-serif` (once per process).
+pub(crate) fn ensure_font() -> Result<()> {
     static LOADED: OnceLock<Result<(), String>> = OnceLock::new();
     LOADED
         .get_or_init(|| {

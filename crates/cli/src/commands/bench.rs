@@ -42,11 +42,11 @@ use snn4hrl_core::{Batch, Env, Rng};
 use snn4hrl_envs::{LaneCounts, Sim, SubstepCounts, TaskConfig, TaskEnv};
 use snn4hrl_nn::{CategoricalPolicy, GaussianPolicy, LatentIntegration, PolicySpec};
 
-use crate::commands::{hier, pretrain};
-use crate::config::{ExperimentConfig, Resolved};
-use crate::error::InputError;
-use crate::resources;
-use crate::{presets, setup, skills};
+use snn4hrl::config::{ExperimentConfig, Resolved};
+use snn4hrl::error::InputError;
+use snn4hrl::resources;
+use snn4hrl::train::{flat, manager};
+use snn4hrl::{presets, setup, skills};
 
 /// The shipped SNN whose pre-training part 2 continues, and whose skills part 3 runs.
 const SHIPPED_SNN: &str = "pretrained/swimmer-snn-bilinear-a0.01-s10";
@@ -262,7 +262,7 @@ fn part2_trainer(args: &Args, physics: &str, threads: usize) -> Result<(Resolved
         let trainer = setup::trainer(&resolved, threads)?;
         Ok((resolved, trainer))
     } else {
-        let (params, trainer) = pretrain::trained(&args.run, threads, adjust)?;
+        let (params, trainer) = flat::trained(&args.run, threads, adjust)?;
         Ok((params.config.resolve()?, trainer))
     }
 }
@@ -472,7 +472,7 @@ fn jobs(args: &Args, counts: &[usize]) -> Result<()> {
     let mut splits = Vec::new();
     for (name, job) in JOBS {
         let dir = args.results.join(job);
-        let hierarchical = crate::config::RunParams::load(&dir)?.skills.is_some();
+        let hierarchical = snn4hrl::config::RunParams::load(&dir)?.skills.is_some();
         for &t in counts {
             let adjust = |c: &mut ExperimentConfig| {
                 if let Some(n) = args.job_steps {
@@ -480,10 +480,10 @@ fn jobs(args: &Args, counts: &[usize]) -> Result<()> {
                 }
             };
             let (batch, (rate, (sample, update, split))) = if hierarchical {
-                let (params, mut trainer) = hier::trained(&dir, t, adjust)?;
+                let (params, mut trainer) = manager::trained(&dir, t, adjust)?;
                 (params.config.batch_size, trpo_iterations(&mut trainer, args.job_iterations))
             } else {
-                let (params, mut trainer) = pretrain::trained(&dir, t, adjust)?;
+                let (params, mut trainer) = flat::trained(&dir, t, adjust)?;
                 (params.config.batch_size, trpo_iterations(&mut trainer, args.job_iterations))
             };
             println!("{name:<22} {t:>8}  {batch:>19}  {rate:>13.0}  {sample:>8.3}  {update:>8.3}");

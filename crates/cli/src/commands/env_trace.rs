@@ -13,10 +13,10 @@ use std::path::PathBuf;
 use anyhow::Result;
 use snn4hrl_core::{Env, Rng};
 
-use crate::api::Policy;
-use crate::commands::hier::hier_envs;
-use crate::error::InputError;
-use crate::{presets, setup};
+use snn4hrl::api::Policy;
+use snn4hrl::error::InputError;
+use snn4hrl::train::manager::hier_envs;
+use snn4hrl::{presets, setup};
 
 /// Arguments of `snn4hrl env-trace`.
 #[derive(clap::Args)]

@@ -2,21 +2,23 @@
 //! run one of the paper's experiments (SPEC §7) end to end — every training run, skill set and
 //! exploration rollout it needs, then its figures, headline numbers and report. Before it starts
 //! it prints the plan: the jobs, their robot steps and the time expected from this machine's
-//! speed on each kind of job, measured then (`crate::experiments::throughput`). Finished jobs
+//! speed on each kind of job, measured then (`snn4hrl::experiments::throughput`). Finished jobs
 //! are skipped and interrupted ones resumed, so running the same command again continues where
-//! it stopped (see `crate::experiments`).
+//! it stopped (see `snn4hrl::experiments`).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 
-use crate::error::InputError;
-use crate::experiments::plan::{self, Plan, Status, human};
-use crate::experiments::throughput::{self, Throughput};
-use crate::experiments::{Experiment, JobKind, catalog, figures, runner, slurm};
-use crate::lock::DirLock;
-use crate::resources;
+use snn4hrl::error::InputError;
+use snn4hrl::experiments::plan::{self, Plan, Status, human};
+use snn4hrl::experiments::throughput::{self, Throughput};
+use snn4hrl::experiments::{Experiment, JobKind, catalog, figures, runner, slurm};
+use snn4hrl::lock::DirLock;
+use snn4hrl::resources;
+
+use crate::runner_view::RunnerView;
 
 /// The repository's shipped skill sets, found from where this binary was built.
 const SHIPPED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../pretrained");
@@ -282,7 +284,7 @@ pub fn run(args: Args) -> Result<()> {
             name: experiment.name,
         };
         let plan = Plan { root: root.clone(), ..plan };
-        let n = slurm::submit(&plan, &how, args.dry_run)?;
+        let n = slurm::submit(&plan, &how, args.dry_run, &mut |line| println!("{line}"))?;
         if !args.dry_run {
             let same: Vec<String> = how.experiment_args.iter().map(|a| a.to_string_lossy().into_owned()).collect();
             println!("{n} Slurm job(s) submitted; watch them with: snn4hrl {} --status", same.join(" "));
@@ -296,7 +298,9 @@ pub fn run(args: Args) -> Result<()> {
     let same = same_experiment(&args, experiment.name, &root, args.pretrained.as_deref());
     let same: Vec<String> = same.iter().map(|a| a.to_string_lossy().into_owned()).collect();
     let resume = format!("snn4hrl {} --jobs {} --threads {threads}", same.join(" "), args.jobs);
-    let failures = runner::run(&plan, args.jobs, threads, &resume)?;
+    crate::signals::on_signal("once the running jobs have stopped after their current iteration");
+    let exe = std::env::current_exe().context("cannot find the snn4hrl binary to run jobs with")?;
+    let failures = runner::run(&exe, &plan, args.jobs, threads, &resume, &mut RunnerView::new())?;
     let wall = start.elapsed().as_secs_f64();
     let plan = Plan::new(&experiment, &root, &options)?;
     eprintln!("drawing the figures");
@@ -336,7 +340,9 @@ fn run_job(
     let Some(p) = plan.get(id) else {
         return Err(InputError::new(format!("experiment {} has no job `{id}`", experiment.name)).into());
     };
-    let code = runner::run_one(p, &plan, threads)?;
+    crate::signals::on_signal("once the job has stopped after its current iteration");
+    let exe = std::env::current_exe().context("cannot find the snn4hrl binary to run jobs with")?;
+    let code = runner::run_one(&exe, p, &plan, threads, &mut RunnerView::lines())?;
     if code != 0 {
         std::process::exit(code);
     }

@@ -19,9 +19,9 @@ use snn4hrl_algo::sampler::GaussianScratch;
 use snn4hrl_core::{Env, Rng};
 use snn4hrl_envs::{PretrainConfig, Robot, TaskConfig};
 
-use crate::error::InputError;
-use crate::plot::{self, ColouredPath};
-use crate::{presets, setup, skills};
+use snn4hrl::error::InputError;
+use snn4hrl::plot::{self, ColouredPath};
+use snn4hrl::{presets, setup, skills};
 
 /// Arguments of `snn4hrl explore`.
 #[derive(clap::Args)]

@@ -1,4 +1,4 @@
-//! One module per subcommand.
+//! One module per subcommand, and what the training ones share ([`training`]).
 
 pub mod bench;
 pub mod env_trace;
@@ -10,6 +10,7 @@ pub mod plot;
 pub mod presets;
 pub mod pretrain;
 pub mod report;
-pub mod run_loop;
 pub mod skill_search;
+pub mod training;
+pub mod video;
 pub mod visit;

@@ -1,22 +1,17 @@
 //! `snn4hrl multipolicy`: the Multi-policy baseline's skills (paper §6.4): K flat policies trained
 //! independently on the pre-training task (seeds 10, 20, …, as the released code), recorded as
-//! one skill set (`DIR/skillset.json`) that `snn4hrl hier --skills DIR` accepts. Members already
-//! finished are kept; an interrupted member is resumed.
+//! one skill set (`DIR/skillset.json`) that `snn4hrl hier --skills DIR` accepts
+//! ([`snn4hrl::train::multipolicy`]). Members already finished are kept; an interrupted member
+//! is resumed.
 
 use std::path::PathBuf;
 
 use anyhow::Result;
+use snn4hrl::error::InputError;
+use snn4hrl::resources;
+use snn4hrl::train::multipolicy::{SkillSet, State};
 
-use crate::checkpoint::Counters;
-use crate::commands::pretrain::{self, Mode};
-use crate::config::RunParams;
-use crate::error::InputError;
-use crate::lock::DirLock;
-use crate::presets;
-use crate::resources;
-use crate::run_dir::write_atomic;
-use crate::skills::{SKILLSET_FORMAT, SkillSetFile};
-use crate::stop::Stopped;
+use crate::commands::training::{announce, drive, finish, options};
 
 /// Arguments of `snn4hrl multipolicy`.
 #[derive(clap::Args)]
@@ -46,68 +41,30 @@ pub fn run(args: Args) -> Result<()> {
     if args.k == 0 {
         return Err(InputError::new("--k must be ≥ 1").into());
     }
-    let preset = presets::find(&args.preset)?;
-    if preset.config.integration != "none" || preset.config.task != "pretrain" {
-        return Err(InputError::new(format!(
-            "{} is not a flat pre-training preset (use e.g. swimmer-trpo)",
-            preset.name
-        ))
-        .into());
-    }
-    let mut probe = preset.config.clone();
-    for s in &args.set {
-        probe.set(s)?;
-    }
-    probe.resolve()?;
     resources::threads(args.threads)?;
-    std::fs::create_dir_all(&args.out)
-        .map_err(|e| InputError::new(format!("cannot create {}: {e}", args.out.display())))?;
-    let _lock = DirLock::take(&args.out, "skill-set directory")?;
+    let set = SkillSet::open(&args.preset, args.k, &args.set, &args.out)?;
     // A member stopped by a signal is continued by running this same command again.
-    let again = || {
-        let sets: String = args.set.iter().map(|s| format!(" --set {s}")).collect();
-        format!("snn4hrl multipolicy --preset {} --k {}{sets} --out {}", preset.name, args.k, args.out.display())
-    };
-    let continue_with_this_command = |e: anyhow::Error| match e.downcast::<Stopped>() {
-        Ok(stopped) => Stopped { resume: again(), ..stopped }.into(),
-        Err(e) => e,
-    };
-    let mut runs = Vec::new();
-    for i in 0..args.k {
-        let name = format!("policy{i}");
-        let dir = args.out.join(&name);
-        let seed = 10 * (i as u64 + 1);
-        let finished = RunParams::load(&dir).ok().and_then(|p| {
-            let c = Counters::read(&dir.join("checkpoint.json")).ok()??;
-            Some(c.iterations_done >= p.config.n_iterations as u64)
-        });
-        match finished {
-            Some(true) => eprintln!("multipolicy: {name} (seed {seed}) already trained"),
-            Some(false) | None if dir.join("params.json").exists() => {
-                eprintln!("multipolicy: resuming {name} (seed {seed})");
-                pretrain::run(pretrain::Args::resume(dir.clone(), args.threads, args.visit_rollouts), Mode::Pretrain)
-                    .map_err(continue_with_this_command)?;
+    let sets: String = args.set.iter().map(|s| format!(" --set {s}")).collect();
+    let again =
+        format!("snn4hrl multipolicy --preset {} --k {}{sets} --out {}", set.preset(), args.k, args.out.display());
+    let mut options = options(args.threads, args.visit_rollouts);
+    options.resume_hint = Some(again);
+    for (i, member) in set.members().iter().enumerate() {
+        let (name, seed) = (&member.name, member.seed);
+        match member.state {
+            State::Finished => {
+                eprintln!("multipolicy: {name} (seed {seed}) already trained");
+                continue;
             }
-            _ => {
-                eprintln!("multipolicy: training {name} (seed {seed}), {}/{}", i + 1, args.k);
-                pretrain::run(
-                    pretrain::Args::fresh(
-                        &preset.name,
-                        seed,
-                        args.set.clone(),
-                        dir.clone(),
-                        args.threads,
-                        args.visit_rollouts,
-                    ),
-                    Mode::Pretrain,
-                )
-                .map_err(continue_with_this_command)?;
-            }
+            State::Partial => eprintln!("multipolicy: resuming {name} (seed {seed})"),
+            State::Fresh => eprintln!("multipolicy: training {name} (seed {seed}), {}/{}", i + 1, args.k),
         }
-        runs.push(name);
+        let mut run = set.run(member, &options)?;
+        announce(&run);
+        drive(&mut run)?;
+        finish(&mut run)?;
     }
-    let file = SkillSetFile { format: SKILLSET_FORMAT.into(), version: 1, robot: preset.config.robot.clone(), runs };
-    write_atomic(&args.out.join("skillset.json"), serde_json::to_string_pretty(&file)?.as_bytes())?;
-    println!("Multi-policy skill set of {} policies: {}", args.k, args.out.join("skillset.json").display());
+    let path = set.finish()?;
+    println!("Multi-policy skill set of {} policies: {}", args.k, path.display());
     Ok(())
 }

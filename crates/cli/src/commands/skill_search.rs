@@ -1,6 +1,6 @@
 //! `snn4hrl skill-search --skills DIR [--maze maze0] [--cell-size S]`: could any sequence of these
 //! skills, one every T steps within the maze's path length, reach the goal from the start? The
-//! beam search of [`crate::skill_search`] on the real maze (the task's physics and walls, the
+//! beam search of [`snn4hrl::skill_search`] on the real maze (the task's physics and walls, the
 //! skills' sampled actions as in `hier`). It prints the first sequence that reaches the goal
 //! (replayed from the start to check it), or that none did within the search and the one that
 //! ended nearest to the goal along the free space. That tells "these skills cannot" apart from
@@ -15,10 +15,10 @@ use snn4hrl_algo::sampler::GaussianScratch;
 use snn4hrl_core::{Env, Rng};
 use snn4hrl_envs::{MazeConfig, MazeId, MazeLayout, ObservationKind, Rect, Robot, TaskConfig, TaskEnv};
 
-use crate::error::InputError;
-use crate::plot::{self, Arena, ColouredPath};
-use crate::skill_search::{Branching, DistanceField, Outcome, Settings, search, stream_key};
-use crate::{presets, resources, setup, skills};
+use snn4hrl::error::InputError;
+use snn4hrl::plot::{self, Arena, ColouredPath};
+use snn4hrl::skill_search::{Branching, DistanceField, Outcome, Settings, search, stream_key};
+use snn4hrl::{presets, resources, setup, skills};
 
 /// Arguments of `snn4hrl skill-search`.
 #[derive(clap::Args)]

@@ -159,6 +159,11 @@ impl GatherEnv {
         &self.bombs
     }
 
+    /// How far its sensors see.
+    pub fn sensor_range(&self) -> f64 {
+        self.config.sensor_range
+    }
+
     /// Replaces the objects (tests).
     pub fn set_objects(&mut self, apples: Vec<[f64; 2]>, bombs: Vec<[f64; 2]>) {
         self.apples = apples;

@@ -7,7 +7,7 @@ use snn4hrl_algo::hierarchy::HierarchicalEnv;
 use snn4hrl_core::{Env, Rng};
 use snn4hrl_envs::{TaskConfig, TaskEnv};
 
-use crate::commands::hier::hier_envs;
+use crate::train::manager::hier_envs;
 use crate::{presets, setup};
 
 /// The environment: the task itself, or the manager's view of it over skills. (One per task, so
@@ -34,11 +34,16 @@ impl Inner {
     }
 
     #[cfg(feature = "render")]
-    fn sim_mut(&mut self) -> &mut snn4hrl_envs::Sim {
+    fn task_mut(&mut self) -> &mut TaskEnv {
         match self {
-            Inner::Plain(e) => e.sim_mut(),
-            Inner::Skills(e) => e.inner_mut().sim_mut(),
+            Inner::Plain(e) => e,
+            Inner::Skills(e) => e.inner_mut(),
         }
+    }
+
+    #[cfg(feature = "render")]
+    fn sim_mut(&mut self) -> &mut snn4hrl_envs::Sim {
+        self.task_mut().sim_mut()
     }
 }
 
@@ -188,9 +193,12 @@ impl Task {
     }
 
     /// The current state as an RGB frame of `renderer`'s size, `height × width × 3` bytes from
-    /// the top row. (The renderer holds a GL context, which stays on its thread; a task does not.)
+    /// the top row, showing the task ([`TaskEnv::scene`]: a maze from above, Gather's apples and
+    /// bombs). (The renderer holds a GL context, which stays on its thread; a task does not.)
     #[cfg(feature = "render")]
     pub fn frame(&mut self, renderer: &mut snn4hrl_envs::Renderer) -> Result<Vec<u8>, String> {
-        renderer.frame(self.env.sim_mut()).map_err(|e| e.to_string())
+        let task = self.env.task_mut();
+        let scene = task.scene();
+        renderer.frame(task.sim_mut(), &scene).map_err(|e| e.to_string())
     }
 }

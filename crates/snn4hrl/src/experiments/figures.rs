@@ -9,11 +9,11 @@ use anyhow::Result;
 
 use super::plan::{Plan, Status, visit_rollouts};
 use super::{Experiment, Figure, JobKind, Variant};
-use crate::commands::plot::{curve, x_column};
-use crate::commands::report;
-use crate::commands::visit::{self, VisitReport};
+use crate::curves::{curve, x_column};
 use crate::plot::learning_curves;
+use crate::report;
 use crate::run_dir::write_atomic;
+use crate::visit::{self, VisitReport};
 
 /// A skill "goes forward" (backward) when its mean final CoM lies within this many degrees of
 /// the +x (−x) axis, the robot's initial heading…

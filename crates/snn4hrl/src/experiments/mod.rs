@@ -4,8 +4,9 @@
 //! * [`catalog`]: which experiments exist and what each runs and draws.
 //! * [`plan`]: one experiment's jobs made concrete under an output root — scaled settings, run
 //!   directories, what is finished, how long the rest should take.
-//! * [`runner`]: runs the unfinished jobs as `snn4hrl` subprocesses, `--jobs` at a time, in
-//!   dependency order.
+//! * [`runner`]: runs the unfinished jobs as subprocesses of the `snn4hrl` command line,
+//!   `--jobs` at a time, in dependency order.
+//! * [`slurm`]: submits them to Slurm instead, one batch job each.
 //! * [`throughput`]: how fast this machine runs each kind of job, measured now, for the plan's
 //!   expected times.
 //! * [`figures`]: renders the figures, the headline numbers and the HTML report.

@@ -1,10 +1,12 @@
-//! Runs a plan's unfinished jobs as `snn4hrl` subprocesses (the binary running now), `jobs` at a
-//! time with `threads` worker threads each, every job after the jobs it depends on. A job's
+//! Runs a plan's unfinished jobs as subprocesses of the `snn4hrl` command line (the binary a
+//! front end names), `jobs` at a time with `threads` worker threads each, every job after the
+//! jobs it depends on. A job's
 //! output goes to `ROOT/logs/ID.log` (appended, so a resumed job keeps its history); an
 //! interrupted training job is continued with `--resume`, which reproduces an uninterrupted run
 //! exactly. A failed job is reported with its log and its dependents are skipped; the others go on.
 //!
-//! On SIGINT or SIGTERM the runner starts nothing new, passes the signal on to the running jobs
+//! On a stop request ([`stop::request`], which the command line makes on SIGINT or SIGTERM) the
+//! runner starts nothing new, passes the signal on to the running jobs
 //! (each stops after its current iteration, checkpoint written; one that got it from the
 //! terminal too counts the two as one), waits for them, and stops with [`Stopped`], naming the
 //! command that continues the experiment.
@@ -12,14 +14,12 @@
 use std::collections::BTreeSet;
 use std::ffi::OsString;
 use std::fs::{File, OpenOptions};
-use std::io::IsTerminal;
 use std::os::unix::process::ExitStatusExt;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
-use indicatif::{ProgressBar, ProgressStyle};
 use nix::sys::signal::{Signal, kill};
 use nix::unistd::Pid;
 
@@ -160,19 +160,29 @@ fn finish_job(p: &Planned) -> Result<()> {
     Ok(())
 }
 
-/// Runs the one job `p` in the foreground, its output to this process's stdout and stderr (a
-/// cluster job's log): started, or resumed if it was cut. A signal is passed on to it; the
-/// job's exit status is returned.
-pub fn run_one(p: &Planned, plan: &Plan, threads: usize) -> Result<i32> {
-    let exe = std::env::current_exe().context("cannot find the snn4hrl binary to run jobs with")?;
+/// What a front end shows of the runner's work.
+pub trait Watcher {
+    /// A line: a job started, finished, stopped or failed.
+    fn say(&mut self, line: String);
+    /// Whether it shows [`progress`](Watcher::progress) (which reads the running jobs' logs).
+    fn shows_progress(&self) -> bool {
+        false
+    }
+    /// Robot steps done of `total` so far, and the jobs running.
+    fn progress(&mut self, _done: u64, _total: u64, _running: &[&str]) {}
+}
+
+/// Runs the one job `p` with the command line `exe` in the foreground, its output to this
+/// process's stdout and stderr (a cluster job's log): started, or resumed if it was cut. A stop
+/// request is passed on to it; the job's exit status is returned.
+pub fn run_one(exe: &Path, p: &Planned, plan: &Plan, threads: usize, watcher: &mut dyn Watcher) -> Result<i32> {
     if p.status == Status::Finished {
-        eprintln!("{} is finished", p.job.id);
+        watcher.say(format!("{} is finished", p.job.id));
         return Ok(0);
     }
-    stop::on_signal("once the job has stopped after its current iteration");
     let what = if matches!(p.status, Status::Partial(_)) { "resuming" } else { "starting" };
-    eprintln!("{what} {}", p.job.id);
-    let mut child = spawn_job(&exe, p, plan, threads, Stdio::inherit(), Stdio::inherit())?;
+    watcher.say(format!("{what} {}", p.job.id));
+    let mut child = spawn_job(exe, p, plan, threads, Stdio::inherit(), Stdio::inherit())?;
     let mut forwarded = false;
     loop {
         if let Some(status) = child.try_wait()? {
@@ -202,13 +212,6 @@ struct Running {
     steps_at_start: u64,
 }
 
-fn say(bar: &Option<ProgressBar>, msg: String) {
-    match bar {
-        Some(b) => b.println(msg),
-        None => eprintln!("{msg}"),
-    }
-}
-
 /// The last non-empty line of a log (what a failed job said last).
 pub fn last_line(log: &Path) -> String {
     std::fs::read_to_string(log)
@@ -217,26 +220,22 @@ pub fn last_line(log: &Path) -> String {
         .unwrap_or_default()
 }
 
-/// Runs every unfinished job of `plan`; returns the jobs that failed or were skipped. `resume` is
-/// the command that continues the experiment, for the message of a stop.
-pub fn run(plan: &Plan, jobs: usize, threads: usize, resume: &str) -> Result<Vec<Failure>> {
-    stop::on_signal("once the running jobs have stopped after their current iteration");
+/// Runs every unfinished job of `plan` with the command line `exe`; returns the jobs that failed
+/// or were skipped. `resume` is the command that continues the experiment, for the message of a
+/// stop.
+pub fn run(
+    exe: &Path,
+    plan: &Plan,
+    jobs: usize,
+    threads: usize,
+    resume: &str,
+    watcher: &mut dyn Watcher,
+) -> Result<Vec<Failure>> {
     let mut stopping: Option<i32> = None;
-    let exe = std::env::current_exe().context("cannot find the snn4hrl binary to run jobs with")?;
     let mut done: BTreeSet<String> =
         plan.jobs.iter().filter(|p| p.status == Status::Finished).map(|p| p.job.id.clone()).collect();
     let mut pending: Vec<usize> = (0..plan.jobs.len()).filter(|&i| plan.jobs[i].status != Status::Finished).collect();
     let total_steps: u64 = plan.jobs.iter().map(|p| p.remaining()).sum();
-    let bar = std::io::stderr().is_terminal().then(|| {
-        let b = ProgressBar::new(total_steps);
-        b.set_style(
-            ProgressStyle::with_template(
-                "{bar:30} {human_pos}/{human_len} robot steps | {msg} | {elapsed_precise} ETA {eta}",
-            )
-            .expect("template"),
-        );
-        b
-    });
     let mut failures: Vec<Failure> = Vec::new();
     let mut failed: BTreeSet<String> = BTreeSet::new();
     let mut running: Vec<Running> = Vec::new();
@@ -274,10 +273,10 @@ pub fn run(plan: &Plan, jobs: usize, threads: usize, resume: &str) -> Result<Vec
                 let p = &plan.jobs[index];
                 let log = log_path(&plan.root, &p.job.id);
                 let log_file = open_log(&log)?;
-                let child = spawn_job(&exe, p, plan, threads, log_file.try_clone()?.into(), log_file.into())?;
+                let child = spawn_job(exe, p, plan, threads, log_file.try_clone()?.into(), log_file.into())?;
                 n_started += 1;
                 let what = if matches!(p.status, Status::Partial(_)) { "resuming" } else { "starting" };
-                say(&bar, format!("[{n_started}/{n_todo}] {what} {} (log: {})", p.job.id, log.display()));
+                watcher.say(format!("[{n_started}/{n_todo}] {what} {} (log: {})", p.job.id, log.display()));
                 running.push(Running { index, child, started: Instant::now(), steps_at_start: steps_on_disk(&p.dir) });
                 continue;
             }
@@ -297,29 +296,25 @@ pub fn run(plan: &Plan, jobs: usize, threads: usize, resume: &str) -> Result<Vec
                 finish_job(p)?;
                 finished_steps += p.remaining();
                 done.insert(p.job.id.clone());
-                say(&bar, format!("finished {} in {}", p.job.id, human(r.started.elapsed().as_secs_f64())));
+                watcher.say(format!("finished {} in {}", p.job.id, human(r.started.elapsed().as_secs_f64())));
             } else if stopping.or(stop::requested()).is_some_and(|signal| stopped_by(status, signal)) {
-                say(&bar, format!("stopped {} ({})", p.job.id, last_line(&log)));
+                watcher.say(format!("stopped {} ({})", p.job.id, last_line(&log)));
             } else {
                 let reason = format!("{status}: {}", last_line(&log));
-                say(&bar, format!("FAILED {} ({reason}); log: {}", p.job.id, log.display()));
+                watcher.say(format!("FAILED {} ({reason}); log: {}", p.job.id, log.display()));
                 failures.push(Failure { id: p.job.id.clone(), reason, log });
                 failed.insert(p.job.id.clone());
             }
         }
-        if let Some(b) = &bar {
+        if watcher.shows_progress() {
             let live: u64 =
                 running.iter().map(|r| steps_on_disk(&plan.jobs[r.index].dir).saturating_sub(r.steps_at_start)).sum();
-            b.set_position((finished_steps + live).min(total_steps));
             let names: Vec<&str> = running.iter().map(|r| plan.jobs[r.index].job.id.as_str()).collect();
-            b.set_message(names.join(", "));
+            watcher.progress((finished_steps + live).min(total_steps), total_steps, &names);
         }
         if !running.is_empty() {
             std::thread::sleep(Duration::from_millis(300));
         }
-    }
-    if let Some(b) = bar {
-        b.finish_and_clear();
     }
     if let Some(signal) = stopping
         && done.len() < plan.jobs.len()

@@ -130,8 +130,15 @@ impl Submission<'_> {
     }
 
     /// Writes the script of `id`, submits it after `after` (Slurm job ids) and records its id;
-    /// with `dry_run` only prints what it would submit.
-    fn submit(&self, root: &Path, id: &str, after: &[String], dry_run: bool) -> Result<String> {
+    /// with `dry_run` only tells `say` what it would submit.
+    fn submit(
+        &self,
+        root: &Path,
+        id: &str,
+        after: &[String],
+        dry_run: bool,
+        say: &mut dyn FnMut(String),
+    ) -> Result<String> {
         let (script_path, jobid_path) = files(root, id);
         let script = self.script(root, id);
         let mut sbatch: Vec<String> = vec!["--parsable".into()];
@@ -139,7 +146,7 @@ impl Submission<'_> {
             sbatch.push(format!("--dependency=afterok:{}", after.join(":")));
         }
         if dry_run {
-            println!("# {id}: sbatch {} {}\n{script}", sbatch.join(" "), script_path.display());
+            say(format!("# {id}: sbatch {} {}\n{script}", sbatch.join(" "), script_path.display()));
             return Ok(format!("<{id}>"));
         }
         std::fs::create_dir_all(script_path.parent().expect("slurm dir"))
@@ -160,8 +167,8 @@ impl Submission<'_> {
 }
 
 /// Submits every unfinished job of `plan` that is not already queued or running, then the
-/// figures job; prints one line per job. Returns how many jobs were submitted.
-pub fn submit(plan: &Plan, how: &Submission, dry_run: bool) -> Result<usize> {
+/// figures job; tells `say` one line per job. Returns how many jobs were submitted.
+pub fn submit(plan: &Plan, how: &Submission, dry_run: bool, say: &mut dyn FnMut(String)) -> Result<usize> {
     let queue = if dry_run { BTreeMap::new() } else { queue() };
     let mut live: BTreeMap<String, String> = BTreeMap::new(); // job id → Slurm job id
     let mut submitted = 0;
@@ -172,7 +179,7 @@ pub fn submit(plan: &Plan, how: &Submission, dry_run: bool) -> Result<usize> {
         if let Some(jobid) = recorded_id(&plan.root, &p.job.id) {
             match queue.get(&jobid) {
                 Some(s) if s.alive() => {
-                    println!("{:<44} already queued or running as Slurm job {jobid}", p.job.id);
+                    say(format!("{:<44} already queued or running as Slurm job {jobid}", p.job.id));
                     live.insert(p.job.id.clone(), jobid);
                     continue;
                 }
@@ -182,9 +189,9 @@ pub fn submit(plan: &Plan, how: &Submission, dry_run: bool) -> Result<usize> {
             }
         }
         let after: Vec<String> = p.job.deps().iter().filter_map(|d| live.get(*d).cloned()).collect();
-        let jobid = how.submit(&plan.root, &p.job.id, &after, dry_run)?;
+        let jobid = how.submit(&plan.root, &p.job.id, &after, dry_run, say)?;
         if !dry_run {
-            println!("{:<44} submitted as Slurm job {jobid}{}", p.job.id, waits(&after));
+            say(format!("{:<44} submitted as Slurm job {jobid}{}", p.job.id, waits(&after)));
         }
         live.insert(p.job.id.clone(), jobid);
         submitted += 1;
@@ -199,9 +206,9 @@ pub fn submit(plan: &Plan, how: &Submission, dry_run: bool) -> Result<usize> {
     }
     if !figures_alive || submitted > 0 {
         let after: Vec<String> = live.values().cloned().collect();
-        let jobid = how.submit(&plan.root, FIGURES_JOB, &after, dry_run)?;
+        let jobid = how.submit(&plan.root, FIGURES_JOB, &after, dry_run, say)?;
         if !dry_run {
-            println!("{:<44} submitted as Slurm job {jobid}{}", "figures, summary.md, report.html", waits(&after));
+            say(format!("{:<44} submitted as Slurm job {jobid}{}", "figures, summary.md, report.html", waits(&after)));
         }
         submitted += 1;
     }

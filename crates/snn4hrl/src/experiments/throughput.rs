@@ -23,10 +23,10 @@ use snn4hrl_core::{Env, Rng, Step};
 use snn4hrl_envs::TaskEnv;
 use snn4hrl_nn::LatentIntegration;
 
-use crate::commands::hier::hier_envs;
-use crate::commands::{hier, pretrain};
 use crate::config::{ExperimentConfig, RunParams};
 use crate::setup;
+use crate::train::manager::hier_envs;
+use crate::train::{flat, manager};
 
 /// Robot steps per second of one thread on each kind of job, measured now (cached per kind).
 pub struct Throughput {
@@ -99,7 +99,7 @@ pub const THREAD_EFFICIENCY: f64 = 0.95;
 impl Throughput {
     /// An empty cache with nothing to stand in (the tests' plans, timed cheaply).
     #[cfg(test)]
-    pub fn new() -> Self {
+    pub(crate) fn new() -> Self {
         Throughput { cache: BTreeMap::new(), committed: BTreeMap::new(), shipped: None }
     }
 
@@ -135,9 +135,9 @@ impl Throughput {
             c.batch_size = c.batch_size.min(c.max_path_length.saturating_mul(lanes));
         };
         let rate = if params.skills.is_some() {
-            sampling_rate(&mut hier::trained(&dir, 1, one_path_per_lane)?.1)
+            sampling_rate(&mut manager::trained(&dir, 1, one_path_per_lane)?.1)
         } else {
-            sampling_rate(&mut pretrain::trained(&dir, 1, one_path_per_lane)?.1)
+            sampling_rate(&mut flat::trained(&dir, 1, one_path_per_lane)?.1)
         };
         self.cache.insert(key, rate);
         Ok(Some(rate))

@@ -1,0 +1,273 @@
+//! A manager over frozen skills (paper §4.4): its environments, its trainer, and the rollouts of
+//! a trained one drawn over the task.
+//!
+//! The manager (a categorical MLP over the task observation) picks a skill every
+//! `switch_time` robot steps; `batch_size` and `max_path_length` count robot steps (paper:
+//! mazes 1M / 10k, Gather 100k / 5k) and are divided by T for the manager's batch.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use anyhow::Result;
+use snn4hrl_algo::hierarchy::{HierarchicalEnv, SkillSet};
+use snn4hrl_algo::sampler::{LatentChoice, PathPolicy, path_rng};
+use snn4hrl_algo::trainable::TrainablePolicy;
+use snn4hrl_algo::{Trainer, TrainerConfig};
+use snn4hrl_core::Env;
+use snn4hrl_envs::{ObservationKind, TaskEnv};
+use snn4hrl_nn::{CategoricalPolicy, DiffPolicy};
+
+use crate::checkpoint::Shape;
+use crate::config::{ExperimentConfig, Resolved, RunParams};
+use crate::error::InputError;
+use crate::plot::{self, ColouredPath};
+use crate::resources::BatchShape;
+use crate::run_dir::write_atomic;
+use crate::train::restore::load_state;
+use crate::{setup, skills};
+
+/// A manager's trainer over frozen skills.
+pub type HierTrainer = Trainer<HierarchicalEnv<TaskEnv>, CategoricalPolicy>;
+
+pub(crate) fn check(config: &ExperimentConfig) -> Result<(), InputError> {
+    if config.switch_time == 0 {
+        return Err(InputError::new("hier needs switch_time ≥ 1 (use a `*-hier` preset or --set switch_time=T)"));
+    }
+    if config.task == "pretrain" {
+        return Err(InputError::new("hier trains on a downstream task (maze0…maze3, gather), not `pretrain`"));
+    }
+    Ok(())
+}
+
+/// `threads` workers' task environments seen through the skills in `skills_dir`, as many per
+/// worker as it runs paths at once ([`snn4hrl_envs::TaskConfig::lanes`]); also the skill kind.
+pub fn hier_workers(
+    resolved: &Resolved,
+    config: &ExperimentConfig,
+    skills_dir: &Path,
+    threads: usize,
+) -> Result<(Vec<Vec<HierarchicalEnv<TaskEnv>>>, &'static str)> {
+    let lanes = resolved.task.lanes();
+    let (envs, kind) = hier_envs(resolved, config, skills_dir, threads * lanes)?;
+    let mut all = envs.into_iter();
+    Ok(((0..threads).map(|_| all.by_ref().take(lanes).collect()).collect(), kind))
+}
+
+/// `threads` task environments seen through the skills in `skills_dir`; also the skill kind.
+pub fn hier_envs(
+    resolved: &Resolved,
+    config: &ExperimentConfig,
+    skills_dir: &Path,
+    threads: usize,
+) -> Result<(Vec<HierarchicalEnv<TaskEnv>>, &'static str)> {
+    let loaded = skills::load(skills_dir)?;
+    if loaded.robot != config.robot {
+        return Err(InputError::new(format!(
+            "the skills in {} were trained for robot `{}` but the task is for `{}`",
+            skills_dir.display(),
+            loaded.robot,
+            config.robot
+        ))
+        .into());
+    }
+    let set: Arc<SkillSet> = Arc::new(loaded.set);
+    let robot_obs = resolved.robot.obs_dim(ObservationKind::Ego);
+    let envs = setup::envs(resolved.task, threads)?
+        .into_iter()
+        .map(|e| HierarchicalEnv::new(e, robot_obs, set.clone(), config.switch_time))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| InputError::new(format!("skills in {}: {e}", skills_dir.display())))?;
+    Ok((envs, loaded.kind))
+}
+
+/// The manager's trainer: T-step chunks over `threads` task environments, with a line that says
+/// what it runs over (for the run's output).
+pub(crate) fn build(
+    resolved: &Resolved,
+    config: &ExperimentConfig,
+    skills_dir: &Path,
+    threads: usize,
+) -> Result<(HierTrainer, Shape, String)> {
+    let (workers, kind) = hier_workers(resolved, config, skills_dir, threads)?;
+    let k = workers[0][0].action_dim();
+    let obs_dim = resolved.task.obs_dim();
+    let manager = CategoricalPolicy::new(obs_dim, &config.hidden_sizes, k);
+    let t = config.switch_time;
+    let trainer_config = TrainerConfig {
+        batch_size: config.batch_size.div_ceil(t),
+        max_path_length: config.max_path_length.div_ceil(t),
+        mi_bonus_coef: 0.0,
+        ..resolved.trainer.clone()
+    };
+    BatchShape {
+        batch_steps: trainer_config.batch_size,
+        max_path: trainer_config.max_path_length,
+        threads,
+        lanes: resolved.task.lanes(),
+        obs_dim,
+        hidden: &config.hidden_sizes,
+        latents: 0,
+        params: manager.param_count(),
+        visit_steps: 0,
+    }
+    .check()?;
+    let summary = format!(
+        "hier: {} skills ({}) from {}, T = {t}, manager batch {} decisions, path ≤ {} decisions",
+        k,
+        kind,
+        skills_dir.display(),
+        trainer_config.batch_size,
+        trainer_config.max_path_length
+    );
+    let shape = Shape::manager(obs_dim, k, &config.hidden_sizes);
+    Ok((Trainer::with_workers(manager, trainer_config, workers), shape, summary))
+}
+
+/// A fresh trainer for the hier run in `dir` (its params.json, with the configuration changed by
+/// `adjust`), over the skills it recorded, on `threads` workers; and [`build`]'s line.
+pub(crate) fn recorded_run(
+    dir: &Path,
+    threads: usize,
+    adjust: impl FnOnce(&mut ExperimentConfig),
+) -> Result<(RunParams, HierTrainer, Shape, String)> {
+    let mut params = RunParams::load(dir)?;
+    adjust(&mut params.config);
+    check(&params.config)?;
+    let recorded = params
+        .skills
+        .clone()
+        .ok_or_else(|| InputError::new(format!("{}: not a hier run (no skills recorded)", dir.display())))?;
+    let resolved = params.config.resolve()?;
+    let (trainer, shape, summary) =
+        build(&resolved, &params.config, &skills::resolve_recorded(dir, &recorded), threads)?;
+    Ok((params, trainer, shape, summary))
+}
+
+/// The trainer of the hier run in `dir`, in its checkpoint's state, over the skills it recorded,
+/// with its configuration changed by `adjust` (the physics, the batch) and `threads` workers;
+/// reads `dir` and writes nothing (what `snn4hrl bench` continues to time the real workload).
+pub fn trained(
+    dir: &Path,
+    threads: usize,
+    adjust: impl FnOnce(&mut ExperimentConfig),
+) -> Result<(RunParams, HierTrainer)> {
+    let (params, mut trainer, shape, _) = recorded_run(dir, threads, adjust)?;
+    load_state(&mut trainer, &shape, &params.config.robot, dir)?;
+    Ok((params, trainer))
+}
+
+/// What the rollouts of a trained manager showed (its `Display` is the summary a front end
+/// prints).
+pub struct ManagerRollouts {
+    /// Rollouts drawn.
+    pub rollouts: usize,
+    /// Rollouts the task ended (maze goal, Gather cleared, Ant fallen).
+    pub ended: usize,
+    /// What ending means here, e.g. "goal reached".
+    pub ending: &'static str,
+    /// Skill changes before the end, in each rollout the task ended.
+    pub changes_when_ended: Vec<usize>,
+    /// How often each skill was chosen, over all decisions.
+    pub choices: Vec<usize>,
+    /// Where the rollouts' substeps ran (the physics and its counts).
+    pub physics: String,
+    /// The table of rollouts (`rollouts.csv`).
+    pub table: PathBuf,
+}
+
+impl fmt::Display for ManagerRollouts {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "episodes ended by the task ({}): {}/{}", self.ending, self.ended, self.rollouts)?;
+        if !self.changes_when_ended.is_empty() {
+            let c = &self.changes_when_ended;
+            let mean = c.iter().sum::<usize>() as f64 / c.len() as f64;
+            writeln!(f, "skill changes before the end (those episodes): mean {mean:.2}, each {c:?}")?;
+        }
+        let total: usize = self.choices.iter().sum::<usize>().max(1);
+        let share: Vec<String> = self
+            .choices
+            .iter()
+            .enumerate()
+            .map(|(i, u)| format!("{i}: {:.0}%", 100.0 * *u as f64 / total as f64))
+            .collect();
+        writeln!(f, "skill choices: {}", share.join(", "))?;
+        writeln!(f, "{}", self.physics)?;
+        writeln!(f, "rollout table: {}", self.table.display())
+    }
+}
+
+/// Rolls out the trained manager `rollouts` times with the robot's CoM recorded and draws it,
+/// coloured by skill; writes `rollouts.csv` next to the plot (per rollout: manager decisions,
+/// skill changes, whether the task ended it — maze goal, Gather cleared, Ant fallen — return,
+/// objects caught). Returns how often each skill was chosen and where the rollouts' substeps
+/// ran (planar or MuJoCo).
+pub(crate) fn draw(
+    trainer: &mut HierTrainer,
+    resolved: &Resolved,
+    params: &RunParams,
+    out: &Path,
+    rollouts: usize,
+) -> Result<ManagerRollouts> {
+    let run_dir = out.parent().unwrap_or(Path::new("."));
+    let skills_dir = skills::resolve_recorded(run_dir, params.skills.as_deref().unwrap_or(""));
+    let mut env = hier_envs(resolved, &params.config, &skills_dir, 1)?.0.pop().expect("one env");
+    let k = trainer.policy.choices();
+    let actor = trainer.policy.actor(&trainer.params, LatentChoice::Uniform);
+    let mut scratch = Default::default();
+    let (mut obs, mut next, mut action) = (vec![0.0; env.obs_dim()], vec![0.0; env.obs_dim()], vec![0.0; k]);
+    let mut segments: Vec<ColouredPath> = Vec::new();
+    let mut uses = vec![0usize; k];
+    let mut table = String::from("Rollout,Decisions,SkillChanges,EndedByTask,Return,Apples,Bombs\n");
+    let (mut ended_total, mut changes_when_ended) = (0, Vec::new());
+    let max_decisions = params.config.max_path_length.div_ceil(params.config.switch_time);
+    env.record_trace();
+    for r in 0..rollouts {
+        let mut rng = path_rng(params.config.seed, u64::MAX - 2, r as u64);
+        env.reset(&mut rng, &mut obs);
+        let mut last = env.com();
+        let (mut decisions, mut changes, mut previous, mut ret, mut ended) = (0, 0, None, 0.0, false);
+        for _ in 0..max_decisions {
+            actor.act(&obs, 0, &mut rng, &mut scratch, &mut action);
+            let s = env.step(&action, &mut next);
+            std::mem::swap(&mut obs, &mut next);
+            decisions += 1;
+            ret += s.reward;
+            let trace = env.take_trace();
+            if let Some((_, skill)) = trace.first() {
+                uses[*skill] += 1;
+                if previous.is_some_and(|p| p != *skill) {
+                    changes += 1;
+                }
+                previous = Some(*skill);
+                let mut points = vec![last];
+                points.extend(trace.iter().map(|(c, _)| *c));
+                last = *points.last().expect("non-empty");
+                segments.push(ColouredPath { latent: *skill, points });
+            }
+            if s.done {
+                ended = true;
+                break;
+            }
+        }
+        if ended {
+            ended_total += 1;
+            changes_when_ended.push(changes);
+        }
+        let [apples, bombs] = env.caught();
+        table.push_str(&format!("{r},{decisions},{changes},{},{ret},{apples},{bombs}\n", ended as u8));
+    }
+    let title = format!("{} — {} manager rollouts, CoM coloured by skill", params.preset, rollouts);
+    plot::visitation_png(out, &title, &segments, k, &crate::visit::task_arena(&resolved.task), "skill")?;
+    let csv = out.with_file_name("rollouts.csv");
+    write_atomic(&csv, table.as_bytes())?;
+    let ending = match (params.config.task.as_str(), params.config.robot.as_str()) {
+        (t, _) if t.starts_with("maze") => "goal reached",
+        (_, "ant") => "fell or cleared",
+        _ => "cleared",
+    };
+    // Where these rollouts' substeps ran: on a maze, wall contacts (MuJoCo) set the pace.
+    let sim = env.inner_mut().sim_mut();
+    let physics = format!("physics {}: {}", sim.physics().name(), sim.substep_counts().summary());
+    Ok(ManagerRollouts { rollouts, ended: ended_total, ending, changes_when_ended, choices: uses, physics, table: csv })
+}

@@ -1,0 +1,63 @@
+//! Putting a trainer back in the state of its run's checkpoint, and reopening the run's log at
+//! the same iteration.
+
+use std::path::Path;
+
+use anyhow::Result;
+use snn4hrl_algo::Trainer;
+use snn4hrl_algo::baseline::LinearFeatureBaseline;
+use snn4hrl_algo::trainable::TrainablePolicy;
+use snn4hrl_core::Env;
+
+use crate::checkpoint::{Checkpoint, Shape};
+use crate::error::InputError;
+use crate::run_dir::CsvLog;
+
+/// Where a resumed run's log stands.
+pub(crate) struct Restored {
+    /// `progress.csv`, open for the next row.
+    pub log: CsvLog,
+    /// Wall time of the earlier sessions, seconds.
+    pub time_offset: f64,
+    /// Whether a checkpoint was restored (else the run starts over).
+    pub resumed: bool,
+}
+
+/// Puts `trainer` in the state of `dir/checkpoint.json` and reopens `dir/progress.csv` cut back
+/// to the checkpoint's iteration, with the wall time already spent; without a checkpoint (the
+/// run stopped before its first), starts `progress.csv` over.
+pub(crate) fn restore<E: Env, P: TrainablePolicy>(
+    trainer: &mut Trainer<E, P>,
+    shape: &Shape,
+    robot: &str,
+    dir: &Path,
+    header: &[String],
+) -> Result<Restored> {
+    let csv = dir.join("progress.csv");
+    if !dir.join("checkpoint.json").exists() {
+        return Ok(Restored { log: CsvLog::create(&csv, header)?, time_offset: 0.0, resumed: false });
+    }
+    load_state(trainer, shape, robot, dir)?;
+    let rows = usize::try_from(trainer.iteration).map_err(|_| InputError::new("checkpoint iteration out of range"))?;
+    let (log, last) = CsvLog::resume(&csv, header, rows)?;
+    let time_col = header.iter().position(|h| h == "Time").expect("Time column");
+    let time_offset = last.and_then(|r| r.get(time_col).and_then(|t| t.parse().ok())).unwrap_or(0.0);
+    Ok(Restored { log, time_offset, resumed: true })
+}
+
+/// Puts `trainer` in the state of `dir/checkpoint.json` (parameters, baseline, iteration,
+/// counters), touching nothing in `dir`.
+pub(crate) fn load_state<E: Env, P: TrainablePolicy>(
+    trainer: &mut Trainer<E, P>,
+    shape: &Shape,
+    robot: &str,
+    dir: &Path,
+) -> Result<(), InputError> {
+    let ck = Checkpoint::load(&dir.join("checkpoint.json"), robot, shape, trainer.policy.param_count())?;
+    trainer.params = ck.params;
+    trainer.baseline = LinearFeatureBaseline::with_weights(trainer.policy.obs_dim(), ck.baseline);
+    trainer.iteration = ck.iterations_done;
+    trainer.env_steps = ck.env_steps;
+    trainer.nonfinite_updates = ck.nonfinite_updates;
+    Ok(())
+}
