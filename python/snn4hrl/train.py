@@ -157,7 +157,9 @@ def multipolicy(
             with Run(native, verbose=verbose) as run:
                 if not run.run(member):
                     return pathlib.Path(out)
-                run.finish()
+                summary = run.finish()
+                if verbose:
+                    print(summary, file=sys.stderr)
         skill_set.finish()
     finally:
         skill_set.close()

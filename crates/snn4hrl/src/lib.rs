@@ -8,7 +8,8 @@
 //!   under an observer, stopped at a safe point on request ([`stop`]).
 //! * The paper's experiments: [`experiments`] — their jobs, the plan under an output root, the
 //!   runner (local subprocesses or Slurm), the figures and the report.
-//! * Skills and what they do: [`skills`], [`skill_search`], [`visit`], [`plot`], [`curves`],
+//! * Skills and what they do: [`skills`], [`skill_search`] (on a maze: [`maze_search`]),
+//!   [`visit`], [`explore`] (the exploration figure), [`plot`], [`curves`],
 //!   [`report`], and (feature `render`) `video`: MP4s of skills and of managers.
 //! * The tasks and trained policies one at a time, for the bindings: [`api`].
 //!
@@ -50,7 +51,9 @@ pub mod config;
 pub mod curves;
 pub mod error;
 pub mod experiments;
+pub mod explore;
 pub mod lock;
+pub mod maze_search;
 pub mod plot;
 pub mod presets;
 pub mod progress;

@@ -70,6 +70,16 @@ impl FromStr for MazeId {
 }
 
 impl MazeId {
+    /// Its name, as the tasks and presets spell it (`maze0` …).
+    pub fn name(self) -> &'static str {
+        match self {
+            MazeId::Maze0 => "maze0",
+            MazeId::Maze1 => "maze1",
+            MazeId::Maze2 => "maze2",
+            MazeId::Maze3 => "maze3",
+        }
+    }
+
     /// The structure, rows from `y = 0` upwards.
     pub fn structure(self) -> &'static [&'static str] {
         match self {
