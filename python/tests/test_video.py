@@ -106,3 +106,9 @@ def test_a_multi_policy_video_films_each_member(tmp_path):
     assert int(probe(out)["nb_read_frames"]) == 6 * 2
     with pytest.raises(ValueError, match="member 6 does not exist"):
         snn4hrl.video(ROOT / "pretrained" / "swimmer-multipolicy", tmp_path / "x.mp4", latent=6)
+    # One member alone is a flat policy: latent 0 is its only one.
+    one = ROOT / "pretrained" / "swimmer-multipolicy" / "policy0"
+    out = snn4hrl.video(one, tmp_path / "member.mp4", latent=0, steps=3, width=64, height=64)
+    assert int(probe(out)["nb_read_frames"]) == 3
+    with pytest.raises(ValueError, match="flat policy: it has no latents"):
+        snn4hrl.video(one, tmp_path / "y.mp4", latent=1)

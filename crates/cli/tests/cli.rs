@@ -1074,7 +1074,7 @@ fn video_films_each_latent_of_a_shipped_snn_and_refuses_bad_input() {
         let o = run(&all_args);
         assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
         let err = stderr(&o);
-        assert!(err.lines().count() <= 2 && err.contains(says), "{err}");
+        assert!(err.lines().count() == 1 && err.contains(says), "{err}");
         assert!(!bad.exists() && !dir.join("bad.mp4.part").exists(), "nothing written");
     }
     // No EGL driver to be found (libglvnd looks for none): a clear line, exit 1, no file.

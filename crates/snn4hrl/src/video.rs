@@ -137,9 +137,10 @@ pub fn record(dir: &Path, request: &Request, out: &Path) -> Result<Video> {
                     );
                 }
                 film.gaussian(dir, 0, &format!("{} (flat policy)", params.preset))?;
-            }
-            for z in chosen(request.latent, k, "latent")? {
-                film.gaussian(dir, z, &format!("latent {z} of {k}"))?;
+            } else {
+                for z in chosen(request.latent, k, "latent")? {
+                    film.gaussian(dir, z, &format!("latent {z} of {k}"))?;
+                }
             }
         }
     }

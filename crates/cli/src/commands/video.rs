@@ -49,7 +49,6 @@ pub fn run(args: Args) -> Result<()> {
         height: args.height,
         seed: args.seed,
     };
-    eprintln!("filming {}", args.run_dir.display());
     println!("{}", record(&args.run_dir, &request, &out)?);
     Ok(())
 }
