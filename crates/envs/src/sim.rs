@@ -128,6 +128,11 @@ impl Sim {
         self.frame_skip
     }
 
+    /// Seconds of simulated time per control step (timestep × frame skip).
+    pub fn step_seconds(&self) -> f64 {
+        self.model().opt().timestep * self.frame_skip as f64
+    }
+
     /// Resets to `start_qpos + N(0, pos_noise²)`, `qvel = N(0, vel_noise²)` (rllab
     /// `MujocoEnv`); quaternions of free joints are renormalised (SPEC §2 allows it).
     pub fn reset_with_noise(&mut self, rng: &mut Rng, pos_noise: f64, vel_noise: f64) {

@@ -319,14 +319,8 @@ fn video(
 ) -> PyResult<(std::path::PathBuf, usize, f64, String)> {
     let out = out.unwrap_or_else(|| run.join("video.mp4"));
     let request = snn4hrl::video::Request { latent, steps, every, width, height, seed };
-    let made = py.detach(|| snn4hrl::video::record(&run, &request, &out));
-    match made {
-        Ok(v) => Ok((v.path.clone(), v.frames, v.fps, v.to_string())),
-        Err(e) if e.downcast_ref::<snn4hrl::error::InputError>().is_some() => {
-            Err(PyValueError::new_err(format!("{e:#}")))
-        }
-        Err(e) => Err(PyRuntimeError::new_err(format!("{e:#}"))),
-    }
+    let v = py.detach(|| snn4hrl::video::record(&run, &request, &out)).map_err(run::py_err)?;
+    Ok((v.path.clone(), v.frames, v.fps, v.to_string()))
 }
 
 /// The native module.

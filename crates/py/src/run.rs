@@ -19,7 +19,7 @@ use snn4hrl::train::{Kind, Options, Run, Spec};
 
 /// The Python exception of a library error: `ValueError` for bad input, `KeyboardInterrupt` for
 /// a stop, `RuntimeError` for the rest; the message is the command line's.
-fn py_err(e: anyhow::Error) -> PyErr {
+pub(crate) fn py_err(e: anyhow::Error) -> PyErr {
     let message = format!("{e:#}");
     if e.downcast_ref::<InputError>().is_some() {
         PyValueError::new_err(message)
@@ -67,9 +67,14 @@ impl PyRun {
         PyRun { dir: run.dir().to_path_buf(), kind: run.kind(), run: Mutex::new(Some(run)) }
     }
 
+    /// The run's slot, locked.
+    fn slot(&self) -> PyResult<std::sync::MutexGuard<'_, Option<Run>>> {
+        self.run.lock().map_err(|_| PyRuntimeError::new_err("the run's lock is poisoned"))
+    }
+
     /// Calls `f` on the open run, holding it.
     fn with<T>(&self, f: impl FnOnce(&Run) -> T) -> PyResult<T> {
-        let slot = self.run.lock().map_err(|_| PyRuntimeError::new_err("the run's lock is poisoned"))?;
+        let slot = self.slot()?;
         slot.as_ref()
             .map(f)
             .ok_or_else(|| PyValueError::new_err(format!("the run in {} is closed", self.dir.display())))
@@ -81,7 +86,7 @@ impl PyRun {
         py: Python<'_>,
         work: impl FnOnce(&mut Run) -> anyhow::Result<T> + Send + 'static,
     ) -> PyResult<T> {
-        let taken = self.run.lock().map_err(|_| PyRuntimeError::new_err("the run's lock is poisoned"))?.take();
+        let taken = self.slot()?.take();
         let mut run =
             taken.ok_or_else(|| PyValueError::new_err(format!("the run in {} is closed", self.dir.display())))?;
         let (done, mut outcome) = mpsc::channel();
@@ -108,7 +113,7 @@ impl PyRun {
             }
         };
         let stopped = run.stopped(SIGINT).to_string();
-        *self.run.lock().map_err(|_| PyRuntimeError::new_err("the run's lock is poisoned"))? = Some(run);
+        *self.slot()? = Some(run);
         let value = result.map_err(py_err)?;
         match interrupted {
             Some(e) if e.is_instance_of::<PyKeyboardInterrupt>(py) => Err(PyKeyboardInterrupt::new_err(stopped)),
@@ -192,7 +197,7 @@ impl PyRun {
 
     /// Releases the run directory (its lock); the object can do nothing more.
     fn close(&self) -> PyResult<()> {
-        self.run.lock().map_err(|_| PyRuntimeError::new_err("the run's lock is poisoned"))?.take();
+        self.slot()?.take();
         Ok(())
     }
 
@@ -257,8 +262,13 @@ pub struct PySkillSet {
 }
 
 impl PySkillSet {
+    /// The skill set's slot, locked.
+    fn slot(&self) -> PyResult<std::sync::MutexGuard<'_, Option<SkillSet>>> {
+        self.set.lock().map_err(|_| PyRuntimeError::new_err("the skill set's lock is poisoned"))
+    }
+
     fn with<T>(&self, f: impl FnOnce(&SkillSet) -> anyhow::Result<T>) -> PyResult<T> {
-        let slot = self.set.lock().map_err(|_| PyRuntimeError::new_err("the skill set's lock is poisoned"))?;
+        let slot = self.slot()?;
         let set = slot.as_ref().ok_or_else(|| PyValueError::new_err("the skill set is closed"))?;
         f(set).map_err(py_err)
     }
@@ -317,7 +327,7 @@ impl PySkillSet {
 
     /// Releases the skill set's directory (its lock).
     fn close(&self) -> PyResult<()> {
-        self.set.lock().map_err(|_| PyRuntimeError::new_err("the skill set's lock is poisoned"))?.take();
+        self.slot()?.take();
         Ok(())
     }
 }

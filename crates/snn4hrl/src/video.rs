@@ -13,9 +13,9 @@
 //! see it ([`snn4hrl_envs::Scene`]: a maze from above with its goal, Gather's apples and bombs
 //! around the robot; in pre-training the whole path from above), with the path so far drawn as a
 //! trail. A clip is
-//! rolled out first and then filmed by replaying its robot actions on a fresh copy of the bare
-//! task, bitwise the same trajectory (checked at every step). The file is written whole or not
-//! at all.
+//! rolled out first and then filmed by replaying its robot actions on the bare task it ran on,
+//! reset from the same stream: bitwise the same trajectory (checked at every step). The file is
+//! written whole or not at all.
 
 use std::fmt;
 use std::io::{Read, Write};
@@ -27,14 +27,13 @@ use plotters::prelude::*;
 use snn4hrl_algo::sampler::{LatentChoice, PathPolicy, path_rng};
 use snn4hrl_algo::trainable::TrainablePolicy;
 use snn4hrl_core::{Env, Rng};
-use snn4hrl_envs::{Marker, MarkerKind, Renderer, Scene, TaskConfig, TaskEnv, View};
+use snn4hrl_envs::{Marker, MarkerKind, Renderer, Scene, TaskEnv, View};
 
 use crate::api::Policy;
 use crate::config::RunParams;
 use crate::error::InputError;
-use crate::lock::DirLock;
 use crate::train::manager;
-use crate::visit::{directory_kind, writes_into};
+use crate::visit::lock_for_output;
 use crate::{plot, setup, skills};
 
 /// What to film.
@@ -108,10 +107,7 @@ pub fn record(dir: &Path, request: &Request, out: &Path) -> Result<Video> {
     if out.extension().is_none_or(|e| e != "mp4") {
         return Err(InputError::new(format!("{}: a video is written as .mp4", out.display())).into());
     }
-    let _lock = match directory_kind(dir) {
-        Some(what) if writes_into(out, dir) => Some(DirLock::take(dir, what)?),
-        _ => None,
-    };
+    let _lock = lock_for_output(dir, out)?;
     let mut film = Film::new(request, out);
     if let Some(members) = skills::members(dir)? {
         let chosen = chosen(request.latent, members.len(), "member")?;
@@ -217,7 +213,7 @@ impl<'a> Film<'a> {
                 break;
             }
         }
-        self.replay(dir, &resolved.task, &rollout, &|_| caption.to_string())?;
+        self.replay(dir, &mut env, &rollout, &|_| caption.to_string())?;
         self.clips.push(caption.to_string());
         Ok(())
     }
@@ -226,8 +222,7 @@ impl<'a> Film<'a> {
     fn manager(&mut self, dir: &Path, params: &RunParams) -> Result<()> {
         let (_, trainer) = manager::trained(dir, 1, |_| {})?;
         let resolved = params.config.resolve()?;
-        let recorded = params.skills.as_deref().unwrap_or("");
-        let skills_dir = skills::resolve_recorded(dir, recorded);
+        let skills_dir = manager::recorded_skills(dir, params)?;
         let mut env = manager::hier_envs(&resolved, &params.config, &skills_dir, 1)?.0.pop().expect("one env");
         let steps = self.request.steps.unwrap_or(params.config.max_path_length);
         self.every = self.request.every.unwrap_or(steps.div_ceil(750).max(1));
@@ -259,7 +254,7 @@ impl<'a> Film<'a> {
         let rollout = Rollout { start, actions, coms: trace.iter().map(|(c, _)| *c).collect() };
         let k = choice.len();
         let caption = |t: usize| format!("{} — skill {} of {k}, robot step {t}", params.preset, trace[t].1);
-        self.replay(dir, &resolved.task, &rollout, &caption)?;
+        self.replay(dir, env.inner_mut(), &rollout, &caption)?;
         let mut last = None;
         for (t, (_, skill)) in trace.iter().enumerate() {
             if last != Some(*skill) {
@@ -274,20 +269,20 @@ impl<'a> Film<'a> {
         Ok(())
     }
 
-    /// Films `rollout` by replaying its robot actions on a fresh copy of `task`: bitwise the
-    /// same trajectory, checked at every step. The path so far is drawn as a trail; on the
-    /// pre-training task the camera looks down on the whole path from above.
+    /// Films `rollout` by replaying its robot actions on `env`, the task it ran on, reset from
+    /// the same stream: bitwise the same trajectory, checked at every step. The path so far is
+    /// drawn as a trail; on the pre-training task the camera looks down on the whole path from
+    /// above.
     fn replay(
         &mut self,
         dir: &Path,
-        task: &TaskConfig,
+        env: &mut TaskEnv,
         rollout: &Rollout,
         caption: &dyn Fn(usize) -> String,
     ) -> Result<()> {
-        let mut env = setup::envs(*task, 1)?.pop().expect("one environment");
         let mut renderer =
             Renderer::new(env.sim_mut(), self.request.width, self.request.height).map_err(|e| anyhow!("{e}"))?;
-        let dt = step_seconds(&mut env);
+        let dt = env.sim_mut().step_seconds();
         let (ad, mut obs) = (env.action_dim(), vec![0.0; env.obs_dim()]);
         env.reset(&mut rollout.start.clone(), &mut obs);
         let pretraining = matches!(env, TaskEnv::Pretrain(_));
@@ -302,7 +297,7 @@ impl<'a> Film<'a> {
                 }
                 let gap = path.len().div_ceil(100).max(1);
                 scene.markers.extend(path[..=t].iter().step_by(gap).map(|&at| Marker { at, kind: MarkerKind::Trail }));
-                self.shoot(&mut renderer, &mut env, &scene, &caption(t), dt)?;
+                self.shoot(&mut renderer, env, &scene, &caption(t), dt)?;
             }
             let step = env.step(&rollout.actions[t * ad..(t + 1) * ad], &mut obs);
             if step.com != *com {
@@ -327,12 +322,6 @@ struct Rollout {
     start: Rng,
     actions: Vec<f64>,
     coms: Vec<[f64; 2]>,
-}
-
-/// Seconds of simulated time per robot step.
-fn step_seconds(env: &mut TaskEnv) -> f64 {
-    let sim = env.sim_mut();
-    sim.model().opt().timestep * sim.frame_skip() as f64
 }
 
 /// Writes `text` over the top of the RGB frame, white on a dark band.

@@ -16,6 +16,8 @@ use snn4hrl_nn::GaussianPolicy;
 
 use crate::checkpoint::{Checkpoint, Shape};
 use crate::config::RunParams;
+use crate::error::InputError;
+use crate::lock::DirLock;
 use crate::plot::{self, Arena, ColouredPath};
 use crate::{setup, skills};
 
@@ -74,7 +76,7 @@ impl fmt::Display for VisitReport {
 
 /// What `dir` is, as the lock's message names it: a run directory or a skill set; `None` for
 /// anything else (which [`analyse`] refuses, and which gets no lock file).
-pub fn directory_kind(dir: &Path) -> Option<&'static str> {
+fn directory_kind(dir: &Path) -> Option<&'static str> {
     if dir.join("skillset.json").is_file() {
         Some("skill-set directory")
     } else if dir.join("params.json").is_file() {
@@ -84,8 +86,18 @@ pub fn directory_kind(dir: &Path) -> Option<&'static str> {
     }
 }
 
+/// The lock of the run or skill set in `dir` while a file of a reader (`visit`'s plot, a
+/// video) goes to `out` inside it, as every writer of such a directory holds it; none when
+/// `out` goes elsewhere or `dir` is neither.
+pub fn lock_for_output(dir: &Path, out: &Path) -> Result<Option<DirLock>, InputError> {
+    match directory_kind(dir) {
+        Some(what) if writes_into(out, dir) => DirLock::take(dir, what).map(Some),
+        _ => Ok(None),
+    }
+}
+
 /// Whether the file `out` goes into the directory `dir` itself.
-pub fn writes_into(out: &Path, dir: &Path) -> bool {
+fn writes_into(out: &Path, dir: &Path) -> bool {
     let parent = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     match (std::fs::canonicalize(parent), std::fs::canonicalize(dir)) {
         (Ok(a), Ok(b)) => a == b,

@@ -5,9 +5,8 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 use snn4hrl::error::InputError;
-use snn4hrl::lock::DirLock;
 use snn4hrl::resources;
-use snn4hrl::visit::{analyse, directory_kind, writes_into};
+use snn4hrl::visit::{analyse, lock_for_output};
 
 /// Arguments of `snn4hrl visit`.
 #[derive(clap::Args)]
@@ -37,10 +36,7 @@ pub fn run(args: Args) -> Result<()> {
     let out = args.out.clone().unwrap_or_else(|| args.run_dir.join("visitation.png"));
     // A run or a skill set may be writing its directory: like every writer, `visit` holds the
     // directory's lock while its plot goes there (a plot written elsewhere only reads it).
-    let _lock = match directory_kind(&args.run_dir) {
-        Some(what) if writes_into(&out, &args.run_dir) => Some(DirLock::take(&args.run_dir, what)?),
-        _ => None,
-    };
+    let _lock = lock_for_output(&args.run_dir, &out)?;
     let report = analyse(&args.run_dir, args.rollouts, args.steps, resources::threads(args.threads)?, &out)?;
     print!("{report}");
     println!("visitation plot: {}", out.display());

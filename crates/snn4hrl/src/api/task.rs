@@ -182,8 +182,7 @@ impl Task {
     /// Seconds of simulated time per robot step (timestep × frame skip).
     #[cfg(feature = "render")]
     pub fn dt(&mut self) -> f64 {
-        let sim = self.env.sim_mut();
-        sim.model().opt().timestep * sim.frame_skip() as f64
+        self.env.sim_mut().step_seconds()
     }
 
     /// An offscreen renderer of `width × height` frames for this task (see [`Task::frame`]).

@@ -134,14 +134,19 @@ pub(crate) fn recorded_run(
     let mut params = RunParams::load(dir)?;
     adjust(&mut params.config);
     check(&params.config)?;
+    let skills_dir = recorded_skills(dir, &params)?;
+    let resolved = params.config.resolve()?;
+    let (trainer, shape, summary) = build(&resolved, &params.config, &skills_dir, threads)?;
+    Ok((params, trainer, shape, summary))
+}
+
+/// The skill directory the hier run in `dir` (with `params`, its params.json) recorded.
+pub(crate) fn recorded_skills(dir: &Path, params: &RunParams) -> Result<PathBuf, InputError> {
     let recorded = params
         .skills
-        .clone()
+        .as_deref()
         .ok_or_else(|| InputError::new(format!("{}: not a hier run (no skills recorded)", dir.display())))?;
-    let resolved = params.config.resolve()?;
-    let (trainer, shape, summary) =
-        build(&resolved, &params.config, &skills::resolve_recorded(dir, &recorded), threads)?;
-    Ok((params, trainer, shape, summary))
+    Ok(skills::resolve_recorded(dir, recorded))
 }
 
 /// The trainer of the hier run in `dir`, in its checkpoint's state, over the skills it recorded,
@@ -210,7 +215,7 @@ pub(crate) fn draw(
     rollouts: usize,
 ) -> Result<ManagerRollouts> {
     let run_dir = out.parent().unwrap_or(Path::new("."));
-    let skills_dir = skills::resolve_recorded(run_dir, params.skills.as_deref().unwrap_or(""));
+    let skills_dir = recorded_skills(run_dir, params)?;
     let mut env = hier_envs(resolved, &params.config, &skills_dir, 1)?.0.pop().expect("one env");
     let k = trainer.policy.choices();
     let actor = trainer.policy.actor(&trainer.params, LatentChoice::Uniform);

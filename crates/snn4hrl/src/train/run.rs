@@ -417,12 +417,7 @@ impl Run {
         let lock = run_dir::lock_existing(dir)?;
         let params = RunParams::load(dir)?;
         let skills_dir = match kind {
-            Kind::Hier => Some(skills::resolve_recorded(
-                dir,
-                params.skills.as_deref().ok_or_else(|| {
-                    InputError::new(format!("{}: not a hier run (no skills recorded)", dir.display()))
-                })?,
-            )),
+            Kind::Hier => Some(manager::recorded_skills(dir, &params)?),
             Kind::Pretrain | Kind::Train => None,
         };
         let mut built = Built::new(kind, &params, skills_dir.as_deref(), options)?;
