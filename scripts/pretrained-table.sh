@@ -16,7 +16,8 @@ for run in "$dir"/*/; do
   if [ -f "$run/skillset.json" ]; then
     preset="$(sed -n 's/.*"preset": "\(.*\)".*/\1/p' "$run/policy0/params.json" | head -1)"
     k="$(ls -d "$run"/policy* | wc -l)"
-    cmd="snn4hrl multipolicy --preset $preset --k $k --out $dir/$name"
+    first="$(sed -n 's/.*"seed": \([0-9]*\).*/\1/p' "$run/policy0/params.json" | head -1)"
+    cmd="snn4hrl multipolicy --preset $preset --k $k --seed $first --out $dir/$name"
     params="$run/policy0/params.json"
     ck="$run/policy0/checkpoint.json"
   else
@@ -28,6 +29,6 @@ for run in "$dir"/*/; do
   iterations="$(sed -n 's/.*"iterations_done":\([0-9]*\).*/\1/p' "$ck")"
   out="$("$bin" visit "$run" --out "$png" 2>/dev/null)"
   mi="$(echo "$out" | sed -n 's/^I(Z; C) grid estimate (mesh [0-9.]*): \([0-9.]*\) nats.*/\1/p')"
-  skills="$(echo "$out" | awk '$1 ~ /^[0-9]+$/ && NF >= 8 { d = $(NF-3); a = $(NF-2); sub(/°/, "", a); printf "%s%.0f° %.1f", sep, a, d; sep = " · " }')"
+  skills="$(echo "$out" | awk '$1 ~ /^[0-9]+$/ && NF >= 9 { d = $(NF-4); a = $(NF-3); sub(/°/, "", a); printf "%s%.0f° %.1f", sep, a, d; sep = " · " }')"
   echo "| \`$name\` | \`$cmd\` | $iterations | ${mi:-–} | $skills |"
 done

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Prepares a fresh Debian machine for snn4hrl: the system packages it needs (pkg-config, the
 # DejaVu font for plot labels, python3 + pip to fetch MuJoCo, EGL and Mesa for headless frames,
-# ffmpeg to encode videos), then MuJoCo 3.17.0 itself.
+# ffmpeg to encode videos, headless Chromium for the tests' check of the HTML reports), then
+# MuJoCo 3.17.0 itself.
 #
 # Usage: scripts/setup.sh [MUJOCO_PREFIX]
 #   As root the default prefix is /usr/local (found by pkg-config with no environment).
@@ -24,6 +25,8 @@ done
 # (VA-API, Vulkan and speech-recognition packages: 107 packages against 94).
 lean=()
 command -v ffmpeg >/dev/null 2>&1 && command -v ffprobe >/dev/null 2>&1 || lean+=(ffmpeg)
+# The tests' check of report.html in a real browser: headless Chromium (11 packages beside ffmpeg's).
+command -v chromium >/dev/null 2>&1 || lean+=(chromium)
 if [ ${#missing[@]} -gt 0 ] || [ ${#lean[@]} -gt 0 ]; then
     if [ "$(id -u)" = 0 ]; then
         echo "setup: installing $(echo "${missing[@]}" "${lean[@]}")"

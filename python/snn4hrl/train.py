@@ -133,19 +133,20 @@ def multipolicy(
     out=None,
     *,
     k: int = 6,
+    seed: int = 10,
     threads=None,
     visit_rollouts=None,
     callback: Callback | None = None,
     verbose: bool = True,
     **overrides,
 ):
-    """``snn4hrl multipolicy``: K flat policies trained independently, as one skill set. The same
-    call again continues a set that was stopped; ``callback`` sees every member's rows (with the
-    member's index as ``"Member"``)."""
+    """``snn4hrl multipolicy``: K flat policies trained independently, as one skill set, policy i
+    seeded ``seed + 10 i``. The same call again continues a set that was stopped; ``callback``
+    sees every member's rows (with the member's index as ``"Member"``)."""
     if out is None:
         raise ValueError("give out= (the skill set's directory)")
-    skill_set = _native.SkillSet(preset, k, overrides_of(overrides), os.fspath(out))
-    again = f"snn4hrl.multipolicy({preset!r}, {os.fspath(out)!r}, k={k}, ...) again with the same arguments"
+    skill_set = _native.SkillSet(preset, k, overrides_of(overrides), os.fspath(out), seed)
+    again = f"snn4hrl.multipolicy({preset!r}, {os.fspath(out)!r}, k={k}, seed={seed}, ...) again with the same arguments"
     try:
         for index, (name, _, seed, state) in enumerate(skill_set.members()):
             if state == "finished":

@@ -58,9 +58,15 @@ def test_hier_and_multipolicy_from_python_write_the_clis_runs(tmp_path):
     snn4hrl.hier("swimmer-gather-hier", tmp_path / "py", skills=skills, visit_rollouts=1, **opts)
     assert run_files(tmp_path / "py") == run_files(tmp_path / "cli")
     small = {"n_iterations": 1, "batch_size": 1000, "max_path_length": 100}
-    cli("multipolicy", "--k", "2", "--visit-rollouts", "2", "--out", str(tmp_path / "cli-set"), *sets(small))
-    snn4hrl.multipolicy(out=tmp_path / "py-set", k=2, visit_rollouts=2, **small)
+    cli("multipolicy", "--k", "2", "--seed", "70", "--visit-rollouts", "2", "--out", str(tmp_path / "cli-set"),
+        *sets(small))
+    snn4hrl.multipolicy(out=tmp_path / "py-set", k=2, seed=70, visit_rollouts=2, **small)
     assert run_files(tmp_path / "py-set") == run_files(tmp_path / "cli-set")
+    seeds = [json.loads((tmp_path / "py-set" / f"policy{i}" / "params.json").read_text())["config"]["seed"]
+             for i in range(2)]
+    assert seeds == [70, 80]
+    with pytest.raises(ValueError, match="was trained with seed 70, not 10"):
+        snn4hrl.multipolicy(out=tmp_path / "py-set", k=2, visit_rollouts=2, **small)
 
 
 class InterruptAfter(threading.Thread):

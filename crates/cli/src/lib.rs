@@ -29,7 +29,7 @@ enum Command {
     Pretrain(commands::pretrain::Args),
     /// Flat TRPO on any task (mazes, Gather; with `coef_inner_rew` the CoM baseline).
     Train(commands::pretrain::Args),
-    /// Train K flat policies independently (seeds 10, 20, …) as one Multi-policy skill set.
+    /// Train K flat policies independently (seeds S, S + 10, …) as one Multi-policy skill set.
     Multipolicy(commands::multipolicy::Args),
     /// Train a manager over frozen skills (an SNN run or a Multi-policy set) on a downstream task.
     Hier(commands::hier::Args),
@@ -41,6 +41,8 @@ enum Command {
     Explore(commands::explore::Args),
     /// Learning curves (mean ± std over the runs of each variant) from progress.csv files.
     Plot(commands::plot::Args),
+    /// Whether some runs do better than others: final value and area, bootstrap interval, rank test.
+    Compare(commands::compare::Args),
     /// One self-contained HTML page with every figure, the settings and the final numbers of the runs under DIR.
     Report(commands::report::Args),
     /// Whether any sequence of a skill set's skills reaches a maze's goal (a beam search).
@@ -83,6 +85,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
         Command::Explore(a) => commands::explore::run(a),
         Command::Plot(a) => commands::plot::run(a),
         Command::Report(a) => commands::report::run(a),
+        Command::Compare(a) => commands::compare::run(a),
         Command::SkillSearch(a) => commands::skill_search::run(a),
         Command::Bench(a) => commands::bench::run(a),
         Command::Experiment(a) => commands::experiment::run(a),

@@ -359,6 +359,64 @@ fn presets_lists_paper_and_code_variants() {
     assert!(s.lines().all(|l| l.contains('[')), "every preset names its source");
 }
 
+#[test]
+fn compare_decides_whether_some_runs_beat_others() {
+    let dir = scratch("compare");
+    // Four runs that reach the goal more and more, four that never do: each a progress.csv.
+    let curve = |name: &str, rates: [f64; 3]| {
+        let d = dir.join(name);
+        fs::create_dir_all(&d).unwrap();
+        let rows: String = rates.iter().enumerate().map(|(i, r)| format!("{i},{},{r}\n", 1000 * (i + 1))).collect();
+        fs::write(d.join("progress.csv"), format!("Iteration,EnvSteps,SuccessRate\n{rows}")).unwrap();
+        d
+    };
+    let good: Vec<PathBuf> = (0..4).map(|i| curve(&format!("good/{i}"), [0.0, 0.2 + 0.1 * i as f64, 0.5])).collect();
+    let bad: Vec<PathBuf> = (0..4).map(|i| curve(&format!("bad/{i}"), [0.0, 0.0, 0.01 * i as f64])).collect();
+    let args = |first: &[PathBuf], second: &[PathBuf]| {
+        let mut a: Vec<String> = vec!["compare".into()];
+        a.extend(first.iter().map(|p| p.display().to_string()));
+        a.push("--against".into());
+        a.extend(second.iter().map(|p| p.display().to_string()));
+        a.extend(["--key".into(), "SuccessRate".into()]);
+        a
+    };
+    let text = |a: Vec<String>| {
+        let o = run(&a.iter().map(String::as_str).collect::<Vec<_>>());
+        assert!(o.status.success(), "{}", stderr(&o));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let s = text(args(&good, &bad));
+    assert!(s.starts_with("SuccessRate: 4 runs against 4 runs; claim: the first is higher"), "{s}");
+    // Separated four against four: p = 2 / C(8, 4) = 0.0286 on both measures.
+    let line = |s: &str, m: &str| s.lines().find(|l| l.starts_with(m)).unwrap().to_string();
+    let fin = line(&s, "final (mean)");
+    assert!(fin.contains("0.0286") && fin.ends_with("reproduced"), "{s}");
+    assert!(line(&s, "area (mean)").ends_with("reproduced"), "{s}");
+    // The other way round it is contradicted.
+    assert!(line(&text(args(&bad, &good)), "final (mean)").ends_with("contradicted"));
+    // A directory of runs stands for its runs.
+    let s = text(args(&[dir.join("good")], &[dir.join("bad")]));
+    assert!(s.starts_with("SuccessRate: 4 runs against 4 runs") && line(&s, "final (mean)").contains("0.0286"), "{s}");
+    // Two runs a side cannot reach p < 0.05.
+    assert!(line(&text(args(&good[..2], &bad[..2])), "final (mean)").ends_with("undecided"));
+    let o = run(&["compare", good[0].to_str().unwrap(), "--against", bad[0].to_str().unwrap(), "--key", "SuccessRate"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(stderr(&o).trim(), "error: compare needs at least two runs on each side (got 1 and 1)");
+    let o = run(&[
+        "compare",
+        good[0].to_str().unwrap(),
+        good[1].to_str().unwrap(),
+        "--against",
+        bad[0].to_str().unwrap(),
+        bad[1].to_str().unwrap(),
+        "--key",
+        "Nope",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).lines().count() == 1 && stderr(&o).contains("no column `Nope`"), "{}", stderr(&o));
+    fs::remove_dir_all(&dir).unwrap();
+}
+
 /// Runs `args(out)` to completion once, then five times killed with SIGKILL at pseudo-random
 /// moments spread over the run and resumed with `resume_cmd`; every resumed run must reach the
 /// same rows and checkpoint. Returns the reference rows and checkpoint.
@@ -715,6 +773,14 @@ fn hier_trains_a_manager_over_snn_and_multi_policy_skills() {
         set.to_str().unwrap(),
     ]);
     assert!(o.status.success() && stderr(&o).contains("already trained"), "{}", stderr(&o));
+    // The set keeps its first seed: another is refused in one line, the set untouched.
+    let before = fs::read(set.join("policy0/checkpoint.json")).unwrap();
+    let o =
+        run(&["multipolicy", "--preset", "swimmer-trpo", "--k", "2", "--seed", "70", "--out", set.to_str().unwrap()]);
+    let e = stderr(&o);
+    assert!(!o.status.success() && e.lines().count() == 1, "{e}");
+    assert!(e.contains("policy0 was trained with seed 10, not 70"), "{e}");
+    assert_eq!(fs::read(set.join("policy0/checkpoint.json")).unwrap(), before);
     // The visitation plot of a skill set: every member's rollouts, a row per member.
     let png = set.join("members.png");
     let o = run(&["visit", set.to_str().unwrap(), "--rollouts", "4", "--steps", "50", "--out", png.to_str().unwrap()]);

@@ -1,7 +1,7 @@
 //! `snn4hrl experiment` end to end at tiny `--scale`: every SPEC §7 row is listed; a subset of
 //! experiments (chosen to cover every job and figure kind while the suite stays fast) runs to
 //! its figures, summary and report; a second invocation runs nothing; a run killed at a random
-//! moment resumes to the same results; bad input is refused with exit code 2. All thirteen
+//! moment resumes to the same results; bad input is refused with exit code 2. All fourteen
 //! experiments at scale 1e-6 are `make experiments-smoke` (about 3 minutes).
 
 use std::fs;
@@ -108,6 +108,40 @@ fn list_names_every_row_of_spec_section_7() {
     }
 }
 
+/// (scrollWidth, clientWidth) of the page `html` laid out by headless Chromium in a window
+/// `width` pixels wide (scripts/setup.sh installs it): a page overflows when the first is the
+/// larger.
+fn laid_out_width(html: &Path, width: u32) -> (u32, u32) {
+    let probe = html.with_extension("probe.html");
+    let page = fs::read_to_string(html).unwrap().replace(
+        "</body>",
+        "<script>addEventListener('load',()=>{const d=document.documentElement;\
+         document.body.insertAdjacentHTML('beforeend','<p>laid'+' out '+d.scrollWidth+' '+d.clientWidth+'</p>')})</script></body>",
+    );
+    fs::write(&probe, page).unwrap();
+    let o = Command::new("chromium")
+        .args(["--headless", "--no-sandbox", "--disable-gpu", &format!("--window-size={width},900"), "--dump-dom"])
+        .arg(format!("file://{}", probe.display()))
+        .output()
+        .expect("headless Chromium runs (scripts/setup.sh installs it)");
+    fs::remove_file(&probe).unwrap();
+    let dom = String::from_utf8_lossy(&o.stdout);
+    let at = dom.find("laid out ").unwrap_or_else(|| panic!("Chromium laid nothing out: {}", text(&o)));
+    let mut n = dom[at + 9..].split(|c: char| !c.is_ascii_digit()).map(|x| x.parse::<u32>().unwrap());
+    (n.next().unwrap(), n.next().unwrap())
+}
+
+#[test]
+fn the_browser_check_sees_a_page_wider_than_its_window() {
+    let dir = scratch("overflow");
+    fs::create_dir_all(&dir).unwrap();
+    let page = dir.join("wide.html");
+    fs::write(&page, format!("<!DOCTYPE html><html><body><p>{}</p></body></html>", "x".repeat(400))).unwrap();
+    let (scroll, client) = laid_out_width(&page, 800);
+    assert!(scroll > client, "{scroll} vs {client}");
+    fs::remove_dir_all(&dir).unwrap();
+}
+
 #[test]
 fn tiny_experiments_run_end_to_end_and_draw_every_figure() {
     let root = scratch("tiny");
@@ -141,6 +175,11 @@ fn tiny_experiments_run_end_to_end_and_draw_every_figure() {
         let html = fs::read_to_string(dir.join("report.html")).unwrap();
         assert_eq!(html.matches("<img").count(), figures, "{name}: the report embeds every figure");
         assert!(html.contains("Summary"), "the report carries the summary");
+        assert!(!html.contains("<pre># "), "the summary is rendered, not shown as markdown");
+        for width in [1280, 800] {
+            let (scroll, client) = laid_out_width(&dir.join("report.html"), width);
+            assert!(scroll <= client, "{name}: the report is {scroll} px wide in a {client} px window");
+        }
     }
     // Headlines from each figure kind.
     let s = fs::read_to_string(root.join("exploration/summary.md")).unwrap();
@@ -154,6 +193,17 @@ fn tiny_experiments_run_end_to_end_and_draw_every_figure() {
         assert!(s.contains(label), "{label} in {s}");
     }
     assert!(s.contains("(10 of 10 runs)") && s.contains("(5 of 5 runs)"), "5 SNNs × 2 seeds, CoM over 5 seeds: {s}");
+    // Its claim, decided over the runs on both measures, in the summary and in the report's table.
+    assert!(s.contains("## The paper's claims, decided over runs"), "{s}");
+    let rows: Vec<&str> = s.lines().filter(|l| l.starts_with("| the SNN hierarchy outperforms flat TRPO")).collect();
+    assert_eq!(rows.len(), 2, "final and area: {s}");
+    assert!(
+        rows.iter()
+            .all(|r| ["reproduced", "contradicted", "undecided"].iter().any(|v| r.contains(&format!("**{v}**")))),
+        "{rows:?}"
+    );
+    let html = fs::read_to_string(root.join("gather-benchmark/report.html")).unwrap();
+    assert!(html.contains("<td>the SNN hierarchy outperforms flat TRPO"), "the claim table is an HTML table");
 
     // The exploration experiment shares its skills with the others: a second invocation runs
     // nothing and leaves every run untouched.
@@ -163,6 +213,13 @@ fn tiny_experiments_run_end_to_end_and_draw_every_figure() {
     assert!(text(&o).contains("(11 finished); 0 robot steps to run"), "{}", text(&o));
     assert!(!text(&o).contains("starting"), "{}", text(&o));
     assert_eq!(tree(&root.join("runs"), &|_| false), before, "finished runs are not touched");
+    // --figures-only draws from what finished and runs nothing, even where jobs are missing.
+    fs::remove_dir_all(root.join("runs/explore/swimmer-gaussian")).unwrap();
+    let o = experiment("exploration", TINY, &root, &["--figures-only"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(String::from_utf8_lossy(&o.stdout).matches("visited CoM bounding box").count(), 7, "{}", text(&o));
+    assert!(text(&o).contains("explore/swimmer-gaussian: not run yet"), "{}", text(&o));
+    assert!(!root.join("runs/explore/swimmer-gaussian").exists(), "nothing ran");
     fs::remove_dir_all(&root).unwrap();
 }
 
@@ -327,9 +384,9 @@ fn shipped_skill_sets_with_the_same_settings_are_used_instead_of_trained() {
     let o = experiment("gather-benchmark", TINY, &b, &["--pretrained", shipped.to_str().unwrap()]);
     let out = text(&o);
     assert!(o.status.success(), "{out}");
-    // 5 SNNs and the Multi-policy set come from the shipped directory; nothing of them is trained.
-    assert!(out.contains(&format!("shipped skill sets: {} (6 used)", shipped.display())), "{out}");
-    assert_eq!(out.matches(" shipped ").count(), 6, "{out}");
+    // 5 SNNs and the 5 Multi-policy sets come from the shipped directory; nothing of them is trained.
+    assert!(out.contains(&format!("shipped skill sets: {} (10 used)", shipped.display())), "{out}");
+    assert_eq!(out.matches(" shipped ").count(), 10, "{out}");
     assert!(!b.join("runs/pretrain").exists(), "no skill set trained in B");
     // The downstream runs over them are bitwise those over the skills trained in A.
     let runs = |root: &Path| -> Vec<(PathBuf, String)> {

@@ -179,7 +179,7 @@ fn the_slurm_backend_makes_the_local_runs_survives_kills_and_blocks_after_a_fail
     let root = scratch("root");
     let o = cluster.snn4hrl(&root, &["--backend", "slurm"]);
     assert!(o.status.success(), "{}", text(&o));
-    assert!(text(&o).contains("37 Slurm job(s) submitted"), "36 jobs and the figures: {}", text(&o));
+    assert!(text(&o).contains("41 Slurm job(s) submitted"), "40 jobs and the figures: {}", text(&o));
     let requeued_id = "pretrain/swimmer-snn-bilinear-a0.01-s30";
     let requeued_dir = root.join("runs").join(requeued_id);
     // Between its first and its last iteration.
@@ -233,8 +233,16 @@ fn the_slurm_backend_makes_the_local_runs_survives_kills_and_blocks_after_a_fail
     // Submitting again submits only what is unfinished, and replaces the blocked jobs.
     let o = cluster.snn4hrl(&root, &["--backend", "slurm"]);
     assert!(o.status.success(), "{}", text(&o));
-    assert!(text(&o).contains("4 Slurm job(s) submitted"), "the SNN, its two hierarchies, the figures: {}", text(&o));
-    let done = cluster.wait(&root, "every job", |s| s.contains("36 jobs: 36 finished") && s.contains("completed"));
+    // What is submitted: the killed SNN, its two hierarchies and the figures, and the two
+    // hierarchies of a first candidate whose cancel landed just after its last iteration.
+    let out = text(&o);
+    let unfinished: Vec<&str> = out
+        .lines()
+        .filter(|l| l.starts_with(['p', 's']) && (l.contains(" to run ") || l.contains(" % done ")))
+        .collect();
+    assert!(unfinished.iter().any(|l| l.starts_with(killed_id)) && [3, 5].contains(&unfinished.len()), "{out}");
+    assert!(out.contains(&format!("{} Slurm job(s) submitted", unfinished.len() + 1)), "and the figures: {out}");
+    let done = cluster.wait(&root, "every job", |s| s.contains("40 jobs: 40 finished") && s.contains("completed"));
     eprintln!("--status at the end:\n{done}");
     assert_eq!(runs(&root), runs(&local), "the Slurm runs are bitwise the local ones");
     assert!(root.join("gather-benchmark/summary.md").exists() && root.join("gather-benchmark/report.html").exists());

@@ -14,7 +14,7 @@ use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use snn4hrl::error::InputError;
 use snn4hrl::stop::{SIGINT, Stopped};
-use snn4hrl::train::multipolicy::{SkillSet, State};
+use snn4hrl::train::multipolicy::{DEFAULT_FIRST_SEED, SkillSet, State};
 use snn4hrl::train::{Kind, Options, Run, Spec};
 
 /// The Python exception of a library error: `ValueError` for bad input, `KeyboardInterrupt` for
@@ -255,7 +255,7 @@ impl PyRun {
     }
 }
 
-/// A Multi-policy skill set being trained: `SkillSet(preset, k, overrides, out)`.
+/// A Multi-policy skill set being trained: `SkillSet(preset, k, overrides, out, first_seed=10)`.
 #[pyclass(name = "SkillSet", module = "snn4hrl._native")]
 pub struct PySkillSet {
     set: Mutex<Option<SkillSet>>,
@@ -277,8 +277,9 @@ impl PySkillSet {
 #[pymethods]
 impl PySkillSet {
     #[new]
-    fn new(preset: &str, k: usize, overrides: Vec<String>, out: PathBuf) -> PyResult<PySkillSet> {
-        let set = SkillSet::open(preset, k, &overrides, &out).map_err(py_err)?;
+    #[pyo3(signature = (preset, k, overrides, out, first_seed = DEFAULT_FIRST_SEED))]
+    fn new(preset: &str, k: usize, overrides: Vec<String>, out: PathBuf, first_seed: u64) -> PyResult<PySkillSet> {
+        let set = SkillSet::open(preset, k, first_seed, &overrides, &out).map_err(py_err)?;
         Ok(PySkillSet { set: Mutex::new(Some(set)) })
     }
 

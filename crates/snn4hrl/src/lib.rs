@@ -11,6 +11,8 @@
 //! * Skills and what they do: [`skills`], [`skill_search`] (on a maze: [`maze_search`]),
 //!   [`visit`], [`explore`] (the exploration figure), [`plot`], [`curves`],
 //!   [`report`], and (feature `render`) `video`: MP4s of skills and of managers.
+//! * The span of skills (what each latent does, over the SNNs of a setting): [`span`].
+//! * The statistics that decide the paper's claims: [`stats`].
 //! * The tasks and trained policies one at a time, for the bindings: [`api`].
 //!
 //! Nothing here prints or exits: errors are values ([`error::InputError`] for bad input), and
@@ -63,6 +65,8 @@ pub mod run_dir;
 pub mod setup;
 pub mod skill_search;
 pub mod skills;
+pub mod span;
+pub mod stats;
 pub mod stop;
 pub mod tensorboard;
 pub mod train;

@@ -1,4 +1,5 @@
-//! Figures: the visitation plot of paper Figure 2/3 (CoM paths coloured by latent).
+//! Figures: the visitation plot of paper Figure 2/3 (CoM paths coloured by latent), learning
+//! curves, and shares with their intervals (the span of skills).
 //!
 //! Drawn with `plotters` into `NAME.tmp.png` and renamed into place, so a figure appears whole.
 //! Text uses DejaVu Sans, loaded at run time (Debian package `fonts-dejavu-core`, which
@@ -241,4 +242,62 @@ pub fn learning_curves(
     std::fs::rename(&png_tmp, &png).with_context(|| format!("cannot write {}", png.display()))?;
     std::fs::rename(&svg_tmp, &svg).with_context(|| format!("cannot write {}", svg.display()))?;
     Ok((png, svg))
+}
+
+/// One row of [`shares_png`]: a share of `n` with its interval.
+pub struct Share {
+    /// Row label.
+    pub label: String,
+    /// The share, in [0, 1].
+    pub share: f64,
+    /// Its interval's lower end.
+    pub low: f64,
+    /// Its interval's upper end.
+    pub high: f64,
+    /// How many it is a share of.
+    pub n: usize,
+}
+
+/// Draws one row per share, a dot at the share and a bar over its interval, into `out` (a PNG
+/// written to a temporary name, then renamed).
+pub fn shares_png(out: &Path, title: &str, x_label: &str, rows: &[Share]) -> Result<()> {
+    ensure_font()?;
+    let tmp = out.with_extension("tmp.png");
+    {
+        let height = 140 + 55 * rows.len() as u32;
+        let root = BitMapBackend::new(&tmp, (1100, height)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let n = rows.len() as i32;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 22))
+            .margin(20)
+            .x_label_area_size(50)
+            .y_label_area_size(470)
+            .build_cartesian_2d(0.0..1.0f64, (0..(n - 1).max(0)).into_segmented())?;
+        chart
+            .configure_mesh()
+            .x_desc(x_label)
+            .x_label_formatter(&|v| format!("{:.0} %", 100.0 * v))
+            .y_label_formatter(&|v| match v {
+                SegmentValue::CenterOf(i) if (0..n).contains(i) => {
+                    let r = &rows[(n - 1 - i) as usize];
+                    format!("{} (n = {})", r.label, r.n)
+                }
+                _ => String::new(),
+            })
+            .label_style(("sans-serif", 15))
+            .disable_y_mesh()
+            .draw()?;
+        for (i, r) in rows.iter().enumerate() {
+            let y = SegmentValue::CenterOf(n - 1 - i as i32);
+            let colour = PALETTE[i % PALETTE.len()];
+            chart.draw_series(std::iter::once(PathElement::new(
+                vec![(r.low, y.clone()), (r.high, y.clone())],
+                colour.stroke_width(4),
+            )))?;
+            chart.draw_series(std::iter::once(Circle::new((r.share, y), 7, colour.filled())))?;
+        }
+        root.present()?;
+    }
+    std::fs::rename(&tmp, out).with_context(|| format!("cannot write {}", out.display()))
 }

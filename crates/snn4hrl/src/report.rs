@@ -39,6 +39,20 @@ pub fn base64(bytes: &[u8]) -> String {
     out
 }
 
+/// Markdown (the experiments' `summary.md`: headings, lists, tables) as HTML, any raw HTML in it
+/// shown as text; every table sits in a box that scrolls on its own, so a wide one never widens
+/// the page.
+pub fn markdown_html(markdown: &str) -> String {
+    use pulldown_cmark::{Event, Options, Parser, html};
+    let events = Parser::new_ext(markdown, Options::ENABLE_TABLES).map(|e| match e {
+        Event::Html(t) | Event::InlineHtml(t) => Event::Text(t),
+        e => e,
+    });
+    let mut out = String::new();
+    html::push_html(&mut out, events);
+    out.replace("<table>", "<div class=\"wide\"><table>").replace("</table>", "</table></div>")
+}
+
 fn escape(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
 }
@@ -142,13 +156,16 @@ pub fn render(
         html,
         "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{t}</title><style>body{{font-family:sans-serif;max-width:1100px;margin:auto}}\
          table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:4px 8px;text-align:right}}th{{background:#eee}}\
-         img{{max-width:100%;border:1px solid #ddd}}pre{{background:#f6f6f6;padding:8px;font-size:12px}}</style></head><body>\n<h1>{t}</h1>\n",
+         img{{max-width:100%;box-sizing:border-box;border:1px solid #ddd}}pre{{background:#f6f6f6;padding:8px;font-size:12px;white-space:pre-wrap;overflow-wrap:anywhere}}\
+         .wide{{overflow-x:auto}}.summary td{{text-align:left}}.summary h1{{font-size:1.3em}}.summary h2{{font-size:1.15em}}li,p{{overflow-wrap:anywhere}}</style></head><body>\n<h1>{t}</h1>\n",
         t = escape(title)
     );
     if let Some(n) = notes {
-        let _ = write!(html, "<h2>Summary</h2>\n<pre>{}</pre>\n", escape(n));
+        let _ = write!(html, "<h2>Summary</h2>\n<div class=\"summary\">\n{}</div>\n", markdown_html(n));
     }
-    html.push_str("<h2>Final numbers (mean ± std over runs)</h2>\n<table><tr><th>variant</th><th>runs</th>");
+    html.push_str(
+        "<h2>Final numbers (mean ± std over runs)</h2>\n<div class=\"wide\"><table><tr><th>variant</th><th>runs</th>",
+    );
     for k in FINAL_KEYS {
         let _ = write!(html, "<th>{k}</th>");
     }
@@ -167,7 +184,7 @@ pub fn render(
         }
         html.push_str("</tr>\n");
     }
-    html.push_str("</table>\n<h2>Figures</h2>\n");
+    html.push_str("</table></div>\n<h2>Figures</h2>\n");
     for (label, path) in figures {
         let bytes = std::fs::read(path).map_err(|e| InputError::new(format!("cannot read {}: {e}", path.display())))?;
         let _ = write!(
@@ -188,7 +205,16 @@ pub fn render(
 
 #[cfg(test)]
 mod tests {
-    use super::base64;
+    use super::{base64, markdown_html};
+
+    #[test]
+    fn a_summary_becomes_html_with_its_tables_in_scrolling_boxes() {
+        let html = markdown_html("# Title\n\n- a <b> & c\n\n| x | y |\n|---|---|\n| 1 | **2** |\n");
+        assert!(html.contains("<h1>Title</h1>"), "{html}");
+        assert!(html.contains("<li>a &lt;b&gt; &amp; c</li>"), "raw HTML is escaped: {html}");
+        assert!(html.contains("<div class=\"wide\"><table>") && html.contains("</table></div>"), "{html}");
+        assert!(html.contains("<td><strong>2</strong></td>"), "{html}");
+    }
 
     #[test]
     fn base64_known_answers() {

@@ -31,9 +31,15 @@ pub struct LatentRow {
     pub mean_final: [f64; 2],
     /// Mean distance of the final CoM from the start.
     pub mean_distance: f64,
+    /// Mean length of the CoM's path, read every [`PATH_STRIDE`] steps (so the strokes' wiggle
+    /// is not counted): what tells a skill that turns in place from one that stays still.
+    pub mean_path_length: f64,
     /// Mean true return.
     pub mean_return: f64,
 }
+
+/// Steps between the CoM readings of [`LatentRow::mean_path_length`].
+pub const PATH_STRIDE: usize = 25;
 
 /// What `visit` found.
 pub struct VisitReport {
@@ -50,14 +56,25 @@ pub struct VisitReport {
 /// The table, one line per latent, then the I(Z; C) estimate when there are several latents.
 impl fmt::Display for VisitReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        writeln!(f, "latent  rollouts  final CoM (mean)       distance  direction  mean |final|  true return")?;
+        writeln!(
+            f,
+            "latent  rollouts  final CoM (mean)       distance  direction  mean |final|  true return  CoM path"
+        )?;
         for r in &self.rows {
             let d = (r.mean_final[0].powi(2) + r.mean_final[1].powi(2)).sqrt();
             let dir = r.mean_final[1].atan2(r.mean_final[0]).to_degrees();
             writeln!(
                 f,
-                "{:>6}  {:>8}  ({:>8.3}, {:>8.3})  {:>8.3}  {:>8.1}°  {:>12.3}  {:>11.3}",
-                r.latent, r.rollouts, r.mean_final[0], r.mean_final[1], d, dir, r.mean_distance, r.mean_return
+                "{:>6}  {:>8}  ({:>8.3}, {:>8.3})  {:>8.3}  {:>8.1}°  {:>12.3}  {:>11.3}  {:>8.3}",
+                r.latent,
+                r.rollouts,
+                r.mean_final[0],
+                r.mean_final[1],
+                d,
+                dir,
+                r.mean_distance,
+                r.mean_return,
+                r.mean_path_length
             )?;
         }
         if self.num_skills > 1 {
@@ -155,17 +172,35 @@ fn rows(batch: &snn4hrl_core::Batch, skill: &[usize], k: usize) -> Vec<LatentRow
             let mine: Vec<_> = batch.paths.iter().filter(|p| skill[p.start] == z).collect();
             let n = mine.len().max(1) as f64;
             let mut mean_final = [0.0; 2];
-            let (mut dist, mut ret) = (0.0, 0.0);
+            let (mut dist, mut length, mut ret) = (0.0, 0.0, 0.0);
             for p in &mine {
                 let c = batch.com[p.end - 1];
                 mean_final[0] += c[0] / n;
                 mean_final[1] += c[1] / n;
                 dist += (c[0] * c[0] + c[1] * c[1]).sqrt() / n;
+                length += path_length(&batch.com[p.start..p.end]) / n;
                 ret += batch.rewards[p.start..p.end].iter().sum::<f64>() / n;
             }
-            LatentRow { latent: z, rollouts: mine.len(), mean_final, mean_distance: dist, mean_return: ret }
+            LatentRow {
+                latent: z,
+                rollouts: mine.len(),
+                mean_final,
+                mean_distance: dist,
+                mean_path_length: length,
+                mean_return: ret,
+            }
         })
         .collect()
+}
+
+/// Length of the polyline through every [`PATH_STRIDE`]-th point of `com` and its last.
+fn path_length(com: &[[f64; 2]]) -> f64 {
+    let Some(last) = com.last() else { return 0.0 };
+    let mut points: Vec<&[f64; 2]> = com.iter().step_by(PATH_STRIDE).collect();
+    if com.len() % PATH_STRIDE != 1 {
+        points.push(last);
+    }
+    points.windows(2).map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1])).sum()
 }
 
 /// Rolls out the policy of `run_dir` — or, for a Multi-policy skill set, `rollouts / K` rollouts
@@ -176,12 +211,12 @@ pub fn analyse(run_dir: &Path, rollouts: usize, steps: usize, threads: usize, ou
     }
     let Sampled { params, task, batch, iterations_done } = sample(run_dir, rollouts, steps, threads)?;
     let k = params.config.num_skills;
+    let report = report_of(&batch, &params);
     let paths: Vec<ColouredPath> = batch
         .paths
         .iter()
         .map(|p| ColouredPath { latent: batch.latents[p.start], points: batch.com[p.start..p.end].to_vec() })
         .collect();
-    let grid = VisitationGrid::new(&batch.com, &batch.latents, k.max(1), params.config.mesh_density);
     let bonus = if k > 0 {
         format!(" (α_H = {}, seed {})", params.config.mi_bonus_coef, params.config.seed)
     } else {
@@ -192,12 +227,25 @@ pub fn analyse(run_dir: &Path, rollouts: usize, steps: usize, threads: usize, ou
         params.preset, rollouts, steps, iterations_done
     );
     plot::visitation_png(out_png, &title, &paths, k, &task_arena(&task), "latent")?;
-    Ok(VisitReport {
-        rows: rows(&batch, &batch.latents, k),
+    Ok(report)
+}
+
+/// [`analyse`]'s table of one trained policy (not a skill set) without its plot.
+pub fn table(run_dir: &Path, rollouts: usize, steps: usize, threads: usize) -> Result<VisitReport> {
+    let Sampled { params, batch, .. } = sample(run_dir, rollouts, steps, threads)?;
+    Ok(report_of(&batch, &params))
+}
+
+/// The table of a policy's rollouts `batch`.
+fn report_of(batch: &snn4hrl_core::Batch, params: &RunParams) -> VisitReport {
+    let k = params.config.num_skills;
+    let grid = VisitationGrid::new(&batch.com, &batch.latents, k.max(1), params.config.mesh_density);
+    VisitReport {
+        rows: rows(batch, &batch.latents, k),
         mutual_information: grid.mutual_information(),
         num_skills: k,
         mesh_density: params.config.mesh_density,
-    })
+    }
 }
 
 /// [`analyse`] for a Multi-policy skill set: the members' rollouts superposed, member `i` as

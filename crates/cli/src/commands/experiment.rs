@@ -79,6 +79,11 @@ pub struct Args {
     /// robot steps done and the Slurm job) and stop.
     #[arg(long)]
     pub status: bool,
+    /// Draw the figures, `summary.md` and `report.html` from the jobs finished so far and run
+    /// nothing (it may run beside the runner of the same root, e.g. to look at a long experiment
+    /// half way).
+    #[arg(long)]
+    pub figures_only: bool,
     /// Run the one job ID of the plan (what each Slurm job does; `figures` draws the figures).
     #[arg(long, value_name = "ID", hide = true)]
     pub run_job: Option<String>,
@@ -197,6 +202,9 @@ pub fn run(args: Args) -> Result<()> {
     // the jobs of a root run side by side (each holds its run directory's lock).
     if let Some(id) = &args.run_job {
         return run_job(&experiment, &root, &options, id, threads, cores);
+    }
+    if args.figures_only {
+        return run_job(&experiment, &root, &options, slurm::FIGURES_JOB, threads, cores);
     }
     if args.status {
         return status(&experiment, &root, &options);

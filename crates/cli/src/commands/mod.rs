@@ -1,6 +1,7 @@
 //! One module per subcommand, and what the training ones share ([`training`]).
 
 pub mod bench;
+pub mod compare;
 pub mod env_trace;
 pub mod experiment;
 pub mod explore;

@@ -1,5 +1,5 @@
 //! `snn4hrl multipolicy`: the Multi-policy baseline's skills (paper §6.4): K flat policies trained
-//! independently on the pre-training task (seeds 10, 20, …, as the released code), recorded as
+//! independently on the pre-training task (seeds S, S + 10, …; `--seed 10` as the released code), recorded as
 //! one skill set (`DIR/skillset.json`) that `snn4hrl hier --skills DIR` accepts
 //! ([`snn4hrl::train::multipolicy`]). Members already finished are kept; an interrupted member
 //! is resumed.
@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 use snn4hrl::error::InputError;
 use snn4hrl::resources;
-use snn4hrl::train::multipolicy::{SkillSet, State};
+use snn4hrl::train::multipolicy::{DEFAULT_FIRST_SEED, SkillSet, State};
 
 use crate::commands::training::{announce, drive, finish, options};
 
@@ -22,6 +22,10 @@ pub struct Args {
     /// Number of policies K.
     #[arg(long, default_value_t = 6)]
     pub k: usize,
+    /// Seed of the first policy; policy i gets SEED + 10 i (the released code: 10, 20, …).
+    /// Sets with first seeds 10, 70, 130, … of six policies have disjoint seeds.
+    #[arg(long, default_value_t = DEFAULT_FIRST_SEED)]
+    pub seed: u64,
     /// Override a configuration value of every member (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
@@ -42,11 +46,16 @@ pub fn run(args: Args) -> Result<()> {
         return Err(InputError::new("--k must be ≥ 1").into());
     }
     resources::threads(args.threads)?;
-    let set = SkillSet::open(&args.preset, args.k, &args.set, &args.out)?;
+    let set = SkillSet::open(&args.preset, args.k, args.seed, &args.set, &args.out)?;
     // A member stopped by a signal is continued by running this same command again.
     let sets: String = args.set.iter().map(|s| format!(" --set {s}")).collect();
-    let again =
-        format!("snn4hrl multipolicy --preset {} --k {}{sets} --out {}", set.preset(), args.k, args.out.display());
+    let again = format!(
+        "snn4hrl multipolicy --preset {} --k {} --seed {}{sets} --out {}",
+        set.preset(),
+        args.k,
+        args.seed,
+        args.out.display()
+    );
     let mut options = options(args.threads, args.visit_rollouts);
     options.resume_hint = Some(again);
     for (i, member) in set.members().iter().enumerate() {

@@ -2,17 +2,28 @@
 //!
 //! Choices where the paper is silent (also in the README):
 //! * pre-training runs the code's 500 iterations with seeds 10, 20, 30, 40, 50;
-//! * every SNN or Multi-policy learning curve has 10 runs: 5 pre-trained SNNs × manager seeds 1, 2
-//!   (paper §7); the Multi-policy curve uses one skill set (seeds 10…60, the six-policies figure)
-//!   with manager seeds 1…10; the CoM baseline has seeds 1…5 (the seed-impact appendix);
+//! * every SNN or Multi-policy learning curve has 10 runs: 5 pre-trained SNNs or 5 Multi-policy
+//!   sets × manager seeds 1, 2 (paper §7: "2 random seeds for 5 different" pre-trained sets); the
+//!   sets' six policies have disjoint seeds (10…60, the six-policies figure's, then 70…120, …);
+//!   the CoM baseline has seeds 1…5 (the seed-impact appendix);
 //! * each Figure 5 panel (Mazes 0–3, Gather) has two SNN curves, over the bilinear SNNs
 //!   pre-trained with α_H = 0.01 and with α_H = 0 (the skill-claim's ten), which the paper's text
 //!   compares; the Gather benchmark of Appendix B has the first only;
 //! * the switch-time appendix uses T ∈ {10, 50, 100} for Gather and {100, 500, 1000} for Maze 0,
 //!   one manager seed per pre-trained SNN;
-//! * Mazes 2 + 3 aggregate 5 SNNs × 1 seed on each maze (10 runs per curve).
+//! * Mazes 2 + 3 aggregate 5 SNNs (or sets) × 1 seed on each maze (10 runs per curve);
+//! * the span of skills (`skill-span`, issue 24) pre-trains ten seeds (10…100) of each setting,
+//!   so a share of SNNs has an interval narrower than five seeds give;
+//! * each learning-curve experiment names the paper's claims about its curves, which the
+//!   summary decides over the runs ([`super::claims`]).
 
-use super::{Experiment, Figure, Job, JobKind, Variant};
+use super::{Claim, Experiment, Figure, Job, JobKind, Relation, SpanSetting, Variant};
+
+/// Labels of the Figure 5 curves, which the claims name.
+const SNN_WITH_BONUS: &str = "SNN hierarchy (α_H = 0.01)";
+const SNN_WITHOUT_BONUS: &str = "SNN hierarchy (α_H = 0)";
+const MULTI_POLICY: &str = "Multi-policy hierarchy";
+const COM_BASELINE: &str = "CoM baseline (flat TRPO + CoM reward)";
 
 /// Pre-training seeds (the released code's 10, 20, …).
 const SNN_SEEDS: [u64; 5] = [10, 20, 30, 40, 50];
@@ -40,15 +51,36 @@ fn snn(robot: &str, integration: &str, alpha: f64, seed: u64) -> Job {
     }
 }
 
-/// The six independently trained flat policies of a robot (one skill set).
-fn multipolicy(robot: &str) -> Job {
+/// An SNN pre-training job of the released code's configuration (bilinear, α_H 0.05, mesh 5,
+/// 64×64).
+fn released_snn(robot: &str, seed: u64) -> Job {
     Job {
-        id: format!("pretrain/{robot}-multipolicy"),
-        kind: JobKind::Multipolicy { k: 6 },
-        preset: format!("{robot}-trpo"),
-        seed: 10,
+        id: format!("pretrain/{robot}-snn-bilinear-code-s{seed}"),
+        kind: JobKind::Pretrain,
+        preset: format!("{robot}-snn-bilinear-mi-code"),
+        seed,
         sets: vec![],
     }
+}
+
+/// The six independently trained flat policies of a robot (one skill set), seeds 10…60.
+fn multipolicy(robot: &str) -> Job {
+    multipolicy_set(robot, MULTIPOLICY_FIRST_SEEDS[0])
+}
+
+/// First seeds of the five Multi-policy sets of a curve: six policies each, disjoint seeds
+/// (10…60, 70…120, …).
+const MULTIPOLICY_FIRST_SEEDS: [u64; 5] = [10, 70, 130, 190, 250];
+
+/// The Multi-policy set whose policies have seeds `first`, `first + 10`, …: the first one keeps
+/// the name it was shipped under.
+fn multipolicy_set(robot: &str, first: u64) -> Job {
+    let id = if first == MULTIPOLICY_FIRST_SEEDS[0] {
+        format!("pretrain/{robot}-multipolicy")
+    } else {
+        format!("pretrain/{robot}-multipolicy-s{first}")
+    };
+    Job { id, kind: JobKind::Multipolicy { k: 6 }, preset: format!("{robot}-trpo"), seed: first, sets: vec![] }
 }
 
 /// One downstream setting: where its runs go, its presets and overrides.
@@ -105,21 +137,25 @@ impl Setting {
     /// (α_H = 0.01, runs `snnSEED-seedM`) and without it (α_H = 0, runs `snnSEED-a0-seedM`).
     fn snn_curves(&self, seeds: &[u64], jobs: &mut Vec<Job>) -> [Variant; 2] {
         [
-            self.labelled_snn_curve("SNN hierarchy (α_H = 0.01)", "", &swimmer_snns(), seeds, jobs),
-            self.labelled_snn_curve("SNN hierarchy (α_H = 0)", "-a0", &swimmer_snns_without_bonus(), seeds, jobs),
+            self.labelled_snn_curve(SNN_WITH_BONUS, "", &swimmer_snns(), seeds, jobs),
+            self.labelled_snn_curve(SNN_WITHOUT_BONUS, "-a0", &swimmer_snns_without_bonus(), seeds, jobs),
         ]
     }
 
+    /// The Multi-policy hierarchy as the paper built its curves: the five sets with `seeds`
+    /// each, runs `multiFIRST-seedM`.
     fn multi_curve(&self, seeds: &[u64], jobs: &mut Vec<Job>) -> Variant {
-        let set = multipolicy(self.robot);
-        jobs.push(set.clone());
-        let runs = seeds
-            .iter()
-            .map(|&s| self.hier(&set, "multi", s))
-            .inspect(|j| jobs.push(j.clone()))
-            .map(|j| j.id)
-            .collect();
-        Variant { label: "Multi-policy hierarchy".into(), runs }
+        let mut runs = Vec::new();
+        for first in MULTIPOLICY_FIRST_SEEDS {
+            let set = multipolicy_set(self.robot, first);
+            jobs.push(set.clone());
+            for &seed in seeds {
+                let j = self.hier(&set, &format!("multi{first}"), seed);
+                runs.push(j.id.clone());
+                jobs.push(j);
+            }
+        }
+        Variant { label: MULTI_POLICY.into(), runs }
     }
 
     fn flat_curve(&self, kind: &str, label: &str, seeds: &[u64], jobs: &mut Vec<Job>) -> Variant {
@@ -163,8 +199,8 @@ fn comparison(setting: &Setting, key: &str, panel: Panel, figures_name: &str) ->
         Panel::Figure5 => setting.snn_curves(&[1, 2], &mut jobs).into(),
         Panel::Benchmark => vec![setting.snn_curve(&swimmer_snns(), &[1, 2], &mut jobs)],
     };
-    variants.push(setting.multi_curve(&seeds(10), &mut jobs));
-    variants.push(setting.flat_curve("com", "CoM baseline (flat TRPO + CoM reward)", &seeds(5), &mut jobs));
+    variants.push(setting.multi_curve(&[1, 2], &mut jobs));
+    variants.push(setting.flat_curve("com", COM_BASELINE, &seeds(5), &mut jobs));
     if panel == Panel::Benchmark {
         variants.push(setting.flat_curve("trpo", "flat TRPO", &seeds(5), &mut jobs));
     }
@@ -179,6 +215,43 @@ fn comparison(setting: &Setting, key: &str, panel: Panel, figures_name: &str) ->
         }
     }
     (jobs, figures)
+}
+
+fn claim(text: &'static str, figure: &str, a: &str, b: &str, relation: Relation) -> Claim {
+    Claim { text, figure: figure.into(), a: a.into(), b: b.into(), relation }
+}
+
+/// The claims of a Figure 5 panel (§7.3): the hierarchies learn faster than the CoM baseline;
+/// on the mazes the bilinear SNNs' hierarchy does better than the Multi-policy one; on Gather
+/// the MI bonus raises the return and lowers the spread across SNNs.
+fn figure5_claims(figure: &str, gather: bool) -> Vec<Claim> {
+    let faster = "the hierarchies learn much faster than the CoM baseline";
+    let mut out = vec![
+        claim(faster, figure, SNN_WITH_BONUS, COM_BASELINE, Relation::Higher),
+        claim(faster, figure, SNN_WITHOUT_BONUS, COM_BASELINE, Relation::Higher),
+        claim(faster, figure, MULTI_POLICY, COM_BASELINE, Relation::Higher),
+    ];
+    if gather {
+        out.push(claim(
+            "in Gather the average return increases with the MI bonus",
+            figure,
+            SNN_WITH_BONUS,
+            SNN_WITHOUT_BONUS,
+            Relation::Higher,
+        ));
+        out.push(claim(
+            "in Gather the variance is lower with the MI bonus",
+            figure,
+            SNN_WITH_BONUS,
+            SNN_WITHOUT_BONUS,
+            Relation::LowerSpread,
+        ));
+    } else {
+        let clear = "the benefit of SNNs with bilinear integration in the hierarchy is clear over most mazes";
+        out.push(claim(clear, figure, SNN_WITH_BONUS, MULTI_POLICY, Relation::Higher));
+        out.push(claim(clear, figure, SNN_WITHOUT_BONUS, MULTI_POLICY, Relation::Higher));
+    }
+    out
 }
 
 fn swimmer(task: &'static str) -> Setting {
@@ -205,6 +278,7 @@ pub fn all() -> Vec<Experiment> {
         jobs,
         figures,
         claim: "bilinear integration gives more diverse skills than concatenation; the MI bonus spreads them further",
+        claims: vec![],
     });
 
     // The 80 % / 100 % claim: five seeds of the bilinear SNN without and with the bonus.
@@ -223,7 +297,10 @@ pub fn all() -> Vec<Experiment> {
         jobs,
         figures,
         claim: "80 % of bilinear SNNs learn forward and backward skills; 100 % with the MI bonus",
+        claims: vec![],
     });
+
+    out.push(skill_span());
 
     let set = multipolicy("swimmer");
     out.push(Experiment {
@@ -232,6 +309,7 @@ pub fn all() -> Vec<Experiment> {
         figures: vec![Figure::Visit { name: "visit-six-policies".into(), run: set.id.clone() }],
         jobs: vec![set],
         claim: "without an extra incentive the visitation concentrates on the direction the robot starts in (forward/backward)",
+        claims: vec![],
     });
 
     // Exploration: 1M steps per source, in paths of the Swimmer maze's length (10,000) that
@@ -271,6 +349,7 @@ pub fn all() -> Vec<Experiment> {
         jobs,
         figures,
         claim: "Gaussian exploration stays within [−2, 2]²; random managers over skills cover a far larger area",
+        claims: vec![],
     });
 
     for (name, maze, paper) in [
@@ -287,22 +366,22 @@ pub fn all() -> Vec<Experiment> {
     ] {
         let (jobs, figures) = comparison(&swimmer(maze), "SuccessRate", Panel::Figure5, &format!("{name}-success"));
         let claim = "the SNN and Multi-policy hierarchies learn to reach the goal; the CoM baseline does not";
-        out.push(Experiment { name, paper, jobs, figures, claim });
+        let claims = figure5_claims(&format!("{name}-success"), false);
+        out.push(Experiment { name, paper, jobs, figures, claim, claims });
     }
 
     // Mazes 2 + 3: both mazes in every curve.
     let mut jobs = Vec::new();
     let mut variants = vec![
-        Variant { label: "SNN hierarchy (α_H = 0.01)".into(), runs: vec![] },
-        Variant { label: "SNN hierarchy (α_H = 0)".into(), runs: vec![] },
-        Variant { label: "Multi-policy hierarchy".into(), runs: vec![] },
-        Variant { label: "CoM baseline (flat TRPO + CoM reward)".into(), runs: vec![] },
+        Variant { label: SNN_WITH_BONUS.into(), runs: vec![] },
+        Variant { label: SNN_WITHOUT_BONUS.into(), runs: vec![] },
+        Variant { label: MULTI_POLICY.into(), runs: vec![] },
+        Variant { label: COM_BASELINE.into(), runs: vec![] },
     ];
     for maze in ["maze2", "maze3"] {
         let s = swimmer(maze);
         let [with_bonus, without] = s.snn_curves(&[1], &mut jobs);
-        let v =
-            [with_bonus, without, s.multi_curve(&seeds(5), &mut jobs), s.flat_curve("com", "", &seeds(5), &mut jobs)];
+        let v = [with_bonus, without, s.multi_curve(&[1], &mut jobs), s.flat_curve("com", "", &seeds(5), &mut jobs)];
         for (all, one) in variants.iter_mut().zip(v) {
             all.runs.extend(one.runs);
         }
@@ -313,6 +392,7 @@ pub fn all() -> Vec<Experiment> {
         jobs,
         figures: vec![Figure::Curves { name: "maze2-3-success".into(), key: "SuccessRate".into(), variants }],
         claim: "the hierarchies solve both goals of the X-maze; the CoM baseline does not",
+        claims: figure5_claims("maze2-3-success", false),
     });
 
     let (jobs, figures) = comparison(&swimmer("gather"), "TrueAverageReturn", Panel::Figure5, "gather-return");
@@ -322,6 +402,7 @@ pub fn all() -> Vec<Experiment> {
         jobs,
         figures,
         claim: "the hierarchies collect more apples than the CoM baseline",
+        claims: figure5_claims("gather-return", true),
     });
 
     let (jobs, figures) =
@@ -332,6 +413,13 @@ pub fn all() -> Vec<Experiment> {
         jobs,
         figures,
         claim: "the SNN hierarchy beats flat TRPO (benchmark ≈ 0); the CoM baseline is strong at path 500",
+        claims: vec![claim(
+            "the SNN hierarchy outperforms flat TRPO in the benchmark setting",
+            "gather-benchmark-return",
+            "SNN hierarchy",
+            "flat TRPO",
+            Relation::Higher,
+        )],
     });
 
     out.push(snake());
@@ -339,6 +427,52 @@ pub fn all() -> Vec<Experiment> {
     out.push(seed_impact());
     out.push(ant());
     out
+}
+
+/// The span of skills at full budget over ten seeds per setting: bilinear at the paper's four
+/// α_H, the released configuration, and concatenation without and with the largest bonus.
+fn skill_span() -> Experiment {
+    let seeds: Vec<u64> = (1..=10).map(|i| 10 * i).collect();
+    let bilinear0 = "bilinear, α_H = 0";
+    let concat0 = "concatenation, α_H = 0";
+    let mut settings = Vec::new();
+    for alpha in [0.0, 0.001, 0.01, 0.1] {
+        settings.push(SpanSetting {
+            label: format!("bilinear, α_H = {alpha}"),
+            runs: seeds.iter().map(|&s| snn("swimmer", "bilinear", alpha, s).id).collect(),
+            reference: (alpha > 0.0).then(|| bilinear0.to_string()),
+        });
+    }
+    settings.push(SpanSetting {
+        label: "bilinear, released code (α_H = 0.05, mesh 5, 64×64)".into(),
+        runs: seeds.iter().map(|&s| released_snn("swimmer", s).id).collect(),
+        reference: None,
+    });
+    for alpha in [0.0, 0.1] {
+        settings.push(SpanSetting {
+            label: format!("concatenation, α_H = {alpha}"),
+            runs: seeds.iter().map(|&s| snn("swimmer", "concat", alpha, s).id).collect(),
+            reference: (alpha > 0.0).then(|| concat0.to_string()),
+        });
+    }
+    let mut jobs = Vec::new();
+    for &s in &seeds {
+        for alpha in [0.0, 0.001, 0.01, 0.1] {
+            jobs.push(snn("swimmer", "bilinear", alpha, s));
+        }
+        jobs.push(released_snn("swimmer", s));
+        for alpha in [0.0, 0.1] {
+            jobs.push(snn("swimmer", "concat", alpha, s));
+        }
+    }
+    Experiment {
+        name: "skill-span",
+        paper: "§7.1 and Fig. “Span of skills”: Swimmer SNNs at full budget, 10 seeds per setting (bilinear × α_H ∈ {0, 0.001, 0.01, 0.1}, the released configuration, concatenation × α_H ∈ {0, 0.1})",
+        jobs,
+        figures: vec![Figure::Span { settings }],
+        claim: "80 % of bilinear SNNs learn forward and backward skills; 100 % by increasing α_H",
+        claims: vec![],
+    }
 }
 
 /// Snake Maze 0 (s = 7, T = 500): the SNN curve and the CoM curve.
@@ -378,7 +512,7 @@ fn snake() -> Experiment {
     ] {
         let variants = vec![
             setting.snn_curve(&snake_snns(), &[1, 2], &mut jobs),
-            setting.flat_curve("com", "CoM baseline (flat TRPO + CoM reward)", &seeds(5), &mut jobs),
+            setting.flat_curve("com", COM_BASELINE, &seeds(5), &mut jobs),
         ];
         figures.push(Figure::Curves { name: name.into(), key: key.into(), variants });
     }
@@ -388,6 +522,17 @@ fn snake() -> Experiment {
         jobs,
         figures,
         claim: "the Snake learns a span of skills as consistently as the Swimmer; the hierarchy solves Maze 0 and Gather",
+        claims: ["snake-maze0-success", "snake-gather-return"]
+            .map(|f| {
+                claim(
+                    "the Snake's hierarchy solves Maze 0 and Gather, the CoM baseline does not",
+                    f,
+                    "SNN hierarchy",
+                    COM_BASELINE,
+                    Relation::Higher,
+                )
+            })
+            .into(),
     }
 }
 
@@ -417,6 +562,7 @@ fn switch_time() -> Experiment {
         jobs,
         figures,
         claim: "T has a mild effect: important but not critical",
+        claims: vec![],
     }
 }
 
@@ -448,6 +594,7 @@ fn seed_impact() -> Experiment {
             Figure::Curves { name: "seed-impact-com".into(), key: "SuccessRate".into(), variants: per_seed },
         ],
         claim: "on Maze 0 the result depends strongly on the pre-trained SNN (one with a weak backward skill fails)",
+        claims: vec![],
     }
 }
 
@@ -475,10 +622,104 @@ fn ant() -> Experiment {
         jobs,
         figures,
         claim: "the Ant learns well differentiated skills, but switching between them makes it fall within a few switches",
+        claims: vec![],
     }
 }
 
 /// The experiment called `name`.
 pub fn find(name: &str) -> Option<Experiment> {
     all().into_iter().find(|e| e.name == name)
+}
+
+#[cfg(test)]
+mod tests {
+    use std::collections::{BTreeMap, BTreeSet};
+
+    use super::*;
+
+    fn curves(e: &Experiment) -> Vec<(&str, &Vec<Variant>)> {
+        e.figures
+            .iter()
+            .filter_map(|f| match f {
+                Figure::Curves { name, variants, .. } => Some((name.as_str(), variants)),
+                _ => None,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn figure5_builds_the_multipolicy_curve_from_five_sets_with_disjoint_seeds() {
+        for name in ["maze0", "maze1", "maze2-3", "gather", "gather-benchmark"] {
+            let e = find(name).unwrap();
+            let jobs: BTreeMap<&str, &Job> = e.jobs.iter().map(|j| (j.id.as_str(), j)).collect();
+            let (_, variants) = curves(&e)[0];
+            let multi = variants.iter().find(|v| v.label == MULTI_POLICY).unwrap();
+            assert_eq!(multi.runs.len(), 10, "{name}: 10 runs, as the paper's curves");
+            let sets: BTreeSet<&str> = multi
+                .runs
+                .iter()
+                .map(|r| match &jobs[r.as_str()].kind {
+                    JobKind::Hier { skills } => skills.as_str(),
+                    other => panic!("{r} is {other:?}"),
+                })
+                .collect();
+            assert_eq!(sets.len(), 5, "{name}: five sets: {sets:?}");
+            let mut seeds = BTreeSet::new();
+            for set in &sets {
+                let j = jobs[set];
+                let JobKind::Multipolicy { k } = j.kind else { panic!("{set} is not a Multi-policy set") };
+                for i in 0..k as u64 {
+                    assert!(seeds.insert(j.seed + 10 * i), "{name}: {set}'s seed {} repeats", j.seed + 10 * i);
+                }
+            }
+            assert_eq!(seeds.len(), 30);
+            // The first set is the one shipped (and drawn by six-policies and exploration).
+            assert!(sets.contains("pretrain/swimmer-multipolicy"), "{sets:?}");
+        }
+        assert!(find("six-policies").unwrap().jobs.iter().any(|j| j.id == "pretrain/swimmer-multipolicy"));
+    }
+
+    #[test]
+    fn every_claim_names_two_curves_of_its_figure() {
+        let mut decided = 0;
+        for e in all() {
+            for c in &e.claims {
+                let (_, variants) = curves(&e)
+                    .into_iter()
+                    .find(|(name, _)| *name == c.figure)
+                    .unwrap_or_else(|| panic!("{}: no figure {}", e.name, c.figure));
+                for label in [&c.a, &c.b] {
+                    assert!(variants.iter().any(|v| &v.label == label), "{}: no curve {label} in {}", e.name, c.figure);
+                }
+                assert_ne!(c.a, c.b);
+                decided += 1;
+            }
+        }
+        // Figure 5: 5 claims on each of the three maze panels and on Gather; the benchmark; the Snake's two.
+        assert_eq!(decided, 4 * 5 + 1 + 2);
+    }
+
+    #[test]
+    fn the_span_of_skills_has_ten_seeds_of_every_setting_each_against_its_integration_without_the_bonus() {
+        let e = find("skill-span").unwrap();
+        let [Figure::Span { settings }] = e.figures.as_slice() else { panic!("one span figure") };
+        assert_eq!(settings.len(), 7);
+        let ids: BTreeSet<&str> = e.jobs.iter().map(|j| j.id.as_str()).collect();
+        assert_eq!(ids.len(), 70);
+        for s in settings {
+            assert_eq!(s.runs.len(), 10, "{}", s.label);
+            assert!(s.runs.iter().all(|r| ids.contains(r.as_str())));
+            if let Some(r) = &s.reference {
+                let base = settings.iter().find(|b| &b.label == r).unwrap();
+                assert!(base.reference.is_none() && base.label.ends_with("α_H = 0"), "{}", s.label);
+                assert_eq!(s.label.split(',').next(), base.label.split(',').next(), "same integration");
+            }
+        }
+        // The shipped SNNs are among its runs, under the names they were shipped with.
+        for id in ["pretrain/swimmer-snn-bilinear-a0-s10", "pretrain/swimmer-snn-bilinear-a0.01-s50"] {
+            assert!(ids.contains(id), "{id}");
+        }
+        let code = e.jobs.iter().find(|j| j.id == "pretrain/swimmer-snn-bilinear-code-s30").unwrap();
+        assert_eq!((code.preset.as_str(), code.seed), ("swimmer-snn-bilinear-mi-code", 30));
+    }
 }

@@ -13,31 +13,8 @@ use crate::curves::{curve, x_column};
 use crate::plot::learning_curves;
 use crate::report;
 use crate::run_dir::write_atomic;
-use crate::visit::{self, VisitReport};
-
-/// A skill "goes forward" (backward) when its mean final CoM lies within this many degrees of
-/// the +x (−x) axis, the robot's initial heading…
-const DIRECTION_TOLERANCE_DEG: f64 = 45.0;
-/// … and at least this fraction of the farthest skill's distance away (a skill that barely moves
-/// has no direction).
-const MIN_RELATIVE_DISTANCE: f64 = 0.25;
-
-/// (forward, backward) skills of a visitation table.
-pub fn directions(report: &VisitReport) -> (usize, usize) {
-    let dist = |r: &visit::LatentRow| r.mean_final[0].hypot(r.mean_final[1]);
-    let far = report.rows.iter().map(dist).fold(0.0, f64::max);
-    let moving = report.rows.iter().filter(|r| r.rollouts > 0 && far > 0.0 && dist(r) >= MIN_RELATIVE_DISTANCE * far);
-    let (mut fwd, mut bwd) = (0, 0);
-    for r in moving {
-        let angle = r.mean_final[1].atan2(r.mean_final[0]).to_degrees().abs();
-        if angle <= DIRECTION_TOLERANCE_DEG {
-            fwd += 1;
-        } else if angle >= 180.0 - DIRECTION_TOLERANCE_DEG {
-            bwd += 1;
-        }
-    }
-    (fwd, bwd)
-}
+use crate::span::{self, directions};
+use crate::visit;
 
 /// The part of a figure name that groups runs of one setting: `visit-bilinear-a0.01-s20` →
 /// `visit-bilinear-a0.01`.
@@ -165,6 +142,40 @@ pub fn render(experiment: &Experiment, plan: &Plan, threads: usize, wall: Option
                 let _ = writeln!(s, "- {name}: {line}");
                 figures.push((name, png));
             }
+            Figure::Span { settings } => {
+                let _ = writeln!(
+                    s,
+                    "\n## The span of skills\n\nEach SNN's latents in turn, {} rollouts of a pre-training path each (sampled actions). A latent is forward or backward when its mean final CoM ends within {}° of ±x, at least {} of the farthest latent's distance away; sideways when it ends that far off both axes; turning when it ends nearer but its CoM path is that long; still otherwise.\n",
+                    visit_rollouts(plan.scale),
+                    span::DIRECTION_TOLERANCE_DEG,
+                    span::MIN_RELATIVE_DISTANCE
+                );
+                let labels: Vec<&str> = settings.iter().map(|x| x.label.as_str()).collect();
+                let mut rows = Vec::new();
+                for set in settings {
+                    let mut snns = Vec::new();
+                    for id in set.runs.iter().filter(|id| finished(id)) {
+                        let Some(p) = plan.get(id) else { continue };
+                        let steps = p.config.as_ref().map(|c| c.max_path_length).unwrap_or(500);
+                        let report = visit::table(&p.dir, visit_rollouts(p.scale), steps, threads)?;
+                        snns.push(span::Snn::new(p.job.seed, &report));
+                    }
+                    let reference = set.reference.as_deref().and_then(|r| labels.iter().position(|l| *l == r));
+                    rows.push(span::Setting { label: set.label.clone(), snns, planned: set.runs.len(), reference });
+                }
+                let _ = writeln!(s, "{}", span::tables(&rows));
+                let shares = span::shares(&rows);
+                if !shares.is_empty() {
+                    let png = out.join("span-forward-and-backward.png");
+                    crate::plot::shares_png(
+                        &png,
+                        "SNNs with both a forward and a backward skill (95 % Wilson interval)",
+                        "share of the setting's SNNs",
+                        &shares,
+                    )?;
+                    figures.push(("span-forward-and-backward".into(), png));
+                }
+            }
             Figure::Rollouts { run } => {
                 let Some(p) = plan.get(run).filter(|_| finished(run)) else {
                     let _ = writeln!(s, "- {run}: not trained yet");
@@ -202,6 +213,10 @@ pub fn render(experiment: &Experiment, plan: &Plan, threads: usize, wall: Option
         for (group, (k, n)) in &both {
             let _ = writeln!(s, "- {group}: {k} of {n} ({:.0} %)", 100.0 * *k as f64 / *n as f64);
         }
+    }
+    let claims = super::claims::table(experiment, plan)?;
+    if !claims.is_empty() {
+        let _ = writeln!(s, "\n{claims}");
     }
     let failed: Vec<&str> =
         plan.jobs.iter().filter(|p| p.status != Status::Finished).map(|p| p.job.id.as_str()).collect();

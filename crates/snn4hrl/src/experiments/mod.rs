@@ -10,12 +10,14 @@
 //! * [`throughput`]: how fast this machine runs each kind of job, measured now, for the plan's
 //!   expected times.
 //! * [`figures`]: renders the figures, the headline numbers and the HTML report.
+//! * [`claims`]: decides the paper's claims about the learning curves over the runs.
 //!
 //! Layout under the output root: `runs/ID/` one directory per job (shared between experiments,
 //! so the SNNs pre-trained for Maze 0 are reused by Maze 1, Gather, …), `logs/ID.log` the job's
 //! output, and `NAME/` the experiment's figures, `summary.md` and `report.html`.
 
 pub mod catalog;
+pub mod claims;
 pub mod figures;
 pub mod plan;
 pub mod runner;
@@ -34,7 +36,8 @@ pub enum JobKind {
         /// Job id of the skills.
         skills: String,
     },
-    /// `snn4hrl multipolicy --k K` (members policy0 … policy{K−1}, seeds 10, 20, …).
+    /// `snn4hrl multipolicy --k K --seed S` (members policy0 … policy{K−1}, seeds S, S + 10, …;
+    /// the job's seed is S).
     Multipolicy {
         /// Number of policies.
         k: usize,
@@ -114,11 +117,51 @@ pub enum Figure {
         /// Job id.
         run: String,
     },
+    /// The span-of-skills tables ([`crate::span`]) over the SNNs of several pre-training settings.
+    Span {
+        /// The settings.
+        settings: Vec<SpanSetting>,
+    },
     /// The final manager rollouts of a hierarchy run (plot and rollouts.csv).
     Rollouts {
         /// Job id.
         run: String,
     },
+}
+
+/// One setting of a [`Figure::Span`]: its SNNs, and the setting it is set against.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpanSetting {
+    /// How the tables name it.
+    pub label: String,
+    /// Job ids of its SNNs.
+    pub runs: Vec<String>,
+    /// Label of the setting it is set against (its integration without the bonus), if any.
+    pub reference: Option<String>,
+}
+
+/// What a [`Claim`] says of its first curve against its second.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Relation {
+    /// The first is higher (its runs' mean).
+    Higher,
+    /// The first varies less over its runs (their standard deviation).
+    LowerSpread,
+}
+
+/// A claim of the paper about two curves of one learning-curve figure.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Claim {
+    /// The claim, in the paper's words or near them.
+    pub text: &'static str,
+    /// The [`Figure::Curves`] it is about (its name).
+    pub figure: String,
+    /// Label of the first curve.
+    pub a: String,
+    /// Label of the second.
+    pub b: String,
+    /// What it says of the first against the second.
+    pub relation: Relation,
 }
 
 /// A named experiment.
@@ -134,4 +177,6 @@ pub struct Experiment {
     pub figures: Vec<Figure>,
     /// The paper's claim the headline is compared with.
     pub claim: &'static str,
+    /// The paper's claims about its learning curves, decided over the runs ([`claims`]).
+    pub claims: Vec<Claim>,
 }

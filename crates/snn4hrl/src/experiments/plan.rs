@@ -218,15 +218,15 @@ impl Plan {
     }
 }
 
-/// Where a Multi-policy set of `k` members like `member` (seed aside) stands in `dir`, and the
-/// robot steps its members have done.
-fn multipolicy_status(dir: &Path, member: &ExperimentConfig, k: usize) -> Result<Status, InputError> {
-    let mut member = member.clone();
+/// Where a Multi-policy set of `k` members like `first` (its first member; member `i` has seed
+/// `first.seed + 10 i`) stands in `dir`, and the robot steps its members have done.
+fn multipolicy_status(dir: &Path, first: &ExperimentConfig, k: usize) -> Result<Status, InputError> {
+    let mut member = first.clone();
     let per = (member.batch_size * member.n_iterations) as u64;
     let mut done = 0;
     let mut all = dir.join("skillset.json").exists();
     for i in 0..k {
-        member.seed = 10 * (i as u64 + 1);
+        member.seed = first.seed + 10 * i as u64;
         match run_status(&dir.join(format!("policy{i}")), &member)? {
             Status::Finished => done += per,
             Status::Partial(s) => {
@@ -278,9 +278,9 @@ fn plan_job(job: &Job, root: &Path, options: &Options) -> Result<Planned, InputE
             (None, n, if done { Status::Finished } else { Status::Fresh })
         }
         JobKind::Multipolicy { k } => {
-            let base = configure(&job.preset, 10, &sets)?;
+            let base = configure(&job.preset, job.seed, &sets)?;
             sets.extend(scale_sets(&base, scale));
-            let member = configure(&job.preset, 10, &sets)?;
+            let member = configure(&job.preset, job.seed, &sets)?;
             let steps = (member.batch_size * member.n_iterations * *k) as u64;
             if let Some(shipped) = shipped_dir(job, &member, options) {
                 return Ok(planned(shipped, sets, Some(member), steps, Status::Finished, true));

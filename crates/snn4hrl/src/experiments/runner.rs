@@ -90,7 +90,7 @@ fn args(p: &Planned, plan: &Plan, threads: usize) -> Vec<OsString> {
             }
         }
         JobKind::Multipolicy { k } => {
-            add(&mut a, ["multipolicy", "--preset", &p.job.preset, "--k", &k.to_string()]);
+            add(&mut a, ["multipolicy", "--preset", &p.job.preset, "--k", &k.to_string(), "--seed", &seed]);
             add(&mut a, ["--visit-rollouts", &visit_rollouts(scale).to_string()]);
             sets(&mut a);
             add(&mut a, [OsString::from("--out"), p.dir.clone().into(), "--threads".into(), threads.into()]);

@@ -333,9 +333,9 @@ mod tests {
         );
         assert_eq!(run(&kind("swimmer-maze0-hier", Some(SkillsKind::Snn))), "maze0/runs/swimmer-maze0/snn10-a0-seed1");
         // Gather's hierarchy is another task setting; the Swimmer's pre-training runs of
-        // pretrain-grid stand in for pre-training jobs; nothing stands in for a kind no root ran.
+        // skill-span stand in for pre-training jobs; nothing stands in for a kind no root ran.
         assert!(run(&kind("swimmer-gather-hier", Some(SkillsKind::Snn))).starts_with("gather/runs/"));
-        assert!(run(&kind("swimmer-snn-bilinear-mi", None)).starts_with("pretrain-grid/runs/"));
+        assert!(run(&kind("swimmer-snn-bilinear-mi", None)).starts_with("skill-span/runs/"));
         assert!(!tp.committed.contains_key(&kind("ant-snn-bilinear-mi", None)));
         // A directory without roots has none.
         assert!(Throughput::with_stand_ins(Path::new("/nonexistent-results"), None).unwrap().committed.is_empty());

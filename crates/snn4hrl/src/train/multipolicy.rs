@@ -1,5 +1,6 @@
 //! The Multi-policy baseline's skills (paper §6.4): K flat policies trained independently on the
-//! pre-training task (seeds 10, 20, …, as the released code), recorded as one skill set
+//! pre-training task (seeds S, S + 10, …; S = 10 gives the released code's 10, 20, …, and sets
+//! with first seeds 10, 70, 130, … have disjoint seeds), recorded as one skill set
 //! (`DIR/skillset.json`) that a hierarchy accepts as its skills. Members already finished are
 //! kept; an interrupted member is resumed.
 //!
@@ -36,9 +37,11 @@ pub enum State {
 pub struct Member {
     /// `policy0` … `policy{K−1}`, its directory under the set's.
     pub name: String,
+    /// Its place i in the set.
+    pub index: usize,
     /// Its run directory.
     pub dir: PathBuf,
-    /// Its seed: 10 (i + 1).
+    /// Its seed: the set's first seed + 10 i.
     pub seed: u64,
     /// Where it stands.
     pub state: State,
@@ -49,15 +52,20 @@ pub struct SkillSet {
     preset: String,
     robot: String,
     k: usize,
+    first_seed: u64,
     overrides: Vec<String>,
     dir: PathBuf,
     _lock: DirLock,
 }
 
+/// The first seed of the released code's set (members 10, 20, …).
+pub const DEFAULT_FIRST_SEED: u64 = 10;
+
 impl SkillSet {
-    /// The set of `k` members of the flat pre-training preset `preset` with `overrides`, in
-    /// `dir` (made if missing).
-    pub fn open(preset: &str, k: usize, overrides: &[String], dir: &Path) -> Result<SkillSet> {
+    /// The set of `k` members of the flat pre-training preset `preset` with `overrides`, member
+    /// `i` seeded `first_seed + 10 i`, in `dir` (made if missing). A member already started with
+    /// another seed is refused.
+    pub fn open(preset: &str, k: usize, first_seed: u64, overrides: &[String], dir: &Path) -> Result<SkillSet> {
         if k == 0 {
             return Err(InputError::new("k (the number of policies) must be ≥ 1").into());
         }
@@ -72,14 +80,33 @@ impl SkillSet {
         Spec::new(&found.name, None, overrides)?;
         std::fs::create_dir_all(dir).map_err(|e| InputError::new(format!("cannot create {}: {e}", dir.display())))?;
         let lock = DirLock::take(dir, "skill-set directory")?;
-        Ok(SkillSet {
+        let set = SkillSet {
             preset: found.name,
             robot: found.config.robot,
             k,
+            first_seed,
             overrides: overrides.to_vec(),
             dir: dir.to_path_buf(),
             _lock: lock,
-        })
+        };
+        for m in set.members().iter().filter(|m| m.state != State::Fresh) {
+            let had = RunParams::load(&m.dir)?.config.seed;
+            if had != m.seed {
+                return Err(InputError::new(format!(
+                    "{} was trained with seed {had}, not {}: a set keeps the first seed it was started with ({})",
+                    m.dir.display(),
+                    m.seed,
+                    had.wrapping_sub(10 * m.index as u64)
+                ))
+                .into());
+            }
+        }
+        Ok(set)
+    }
+
+    /// The seed of the first member.
+    pub fn first_seed(&self) -> u64 {
+        self.first_seed
     }
 
     /// The preset of every member.
@@ -102,7 +129,7 @@ impl SkillSet {
                     _ if dir.join("params.json").exists() => State::Partial,
                     _ => State::Fresh,
                 };
-                Member { name, dir, seed: 10 * (i as u64 + 1), state }
+                Member { name, index: i, dir, seed: self.first_seed + 10 * i as u64, state }
             })
             .collect()
     }

@@ -1,0 +1,335 @@
+//! The span of skills (paper §7.1, Figure 2): what each latent of a pre-trained SNN does, and
+//! over the SNNs of one setting, the share with both a forward and a backward skill.
+//!
+//! A latent's motion is read from its [`visit`](crate::visit) row, against the reach of the
+//! SNN's farthest latent (`far`, the largest distance of a latent's mean final CoM from the
+//! start):
+//! * it has a direction when its mean final CoM lies at least [`MIN_RELATIVE_DISTANCE`] · `far`
+//!   away: **forward** within [`DIRECTION_TOLERANCE_DEG`] of the +x axis (the robot's initial
+//!   heading), **backward** within as much of −x, **sideways** between;
+//! * otherwise it **turns** when its CoM path is still that long (it moves but comes back, or
+//!   its rollouts scatter), and it is **still** (a dead skill) when it is not.
+
+use std::fmt::Write as _;
+
+use crate::stats::{self, Interval};
+use crate::visit::VisitReport;
+
+/// A skill "goes forward" (backward) when its mean final CoM lies within this many degrees of
+/// the +x (−x) axis…
+pub const DIRECTION_TOLERANCE_DEG: f64 = 45.0;
+/// … and at least this fraction of the farthest skill's distance away (a skill that barely moves
+/// has no direction).
+pub const MIN_RELATIVE_DISTANCE: f64 = 0.25;
+
+/// What one latent does.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Motion {
+    /// Ends along +x.
+    Forward,
+    /// Ends along −x.
+    Backward,
+    /// Ends away from the start, off both axes.
+    Sideways,
+    /// Moves, but its mean final CoM stays near the start.
+    Turning,
+    /// Barely moves.
+    Still,
+}
+
+impl Motion {
+    /// Its name in the tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Motion::Forward => "forward",
+            Motion::Backward => "backward",
+            Motion::Sideways => "sideways",
+            Motion::Turning => "turning",
+            Motion::Still => "still",
+        }
+    }
+}
+
+/// The motion of every latent of `report`, in latent order.
+pub fn motions(report: &VisitReport) -> Vec<Motion> {
+    let dist = |r: &crate::visit::LatentRow| r.mean_final[0].hypot(r.mean_final[1]);
+    let far = report.rows.iter().map(dist).fold(0.0, f64::max);
+    report
+        .rows
+        .iter()
+        .map(|r| {
+            if r.rollouts == 0 || far == 0.0 {
+                return Motion::Still;
+            }
+            if dist(r) >= MIN_RELATIVE_DISTANCE * far {
+                let angle = r.mean_final[1].atan2(r.mean_final[0]).to_degrees().abs();
+                if angle <= DIRECTION_TOLERANCE_DEG {
+                    Motion::Forward
+                } else if angle >= 180.0 - DIRECTION_TOLERANCE_DEG {
+                    Motion::Backward
+                } else {
+                    Motion::Sideways
+                }
+            } else if r.mean_path_length >= MIN_RELATIVE_DISTANCE * far {
+                Motion::Turning
+            } else {
+                Motion::Still
+            }
+        })
+        .collect()
+}
+
+/// (forward, backward) skills of a visitation table.
+pub fn directions(report: &VisitReport) -> (usize, usize) {
+    let m = motions(report);
+    let count = |x: Motion| m.iter().filter(|&&y| y == x).count();
+    (count(Motion::Forward), count(Motion::Backward))
+}
+
+/// One pre-trained SNN of a setting.
+#[derive(Clone, Debug)]
+pub struct Snn {
+    /// Its pre-training seed.
+    pub seed: u64,
+    /// Each latent's motion.
+    pub motions: Vec<Motion>,
+    /// Its grid estimate of I(Z; C), nats.
+    pub mutual_information: f64,
+}
+
+impl Snn {
+    /// The SNN of `seed` whose visitation table is `report`.
+    pub fn new(seed: u64, report: &VisitReport) -> Snn {
+        Snn { seed, motions: motions(report), mutual_information: report.mutual_information }
+    }
+
+    fn has(&self, wanted: &[Motion]) -> bool {
+        self.motions.iter().any(|m| wanted.contains(m))
+    }
+
+    /// Whether it has both a forward and a backward skill (the paper's claim).
+    pub fn forward_and_backward(&self) -> bool {
+        self.has(&[Motion::Forward]) && self.has(&[Motion::Backward])
+    }
+
+    /// Whether it has a sideways or a turning skill.
+    pub fn sideways_or_turning(&self) -> bool {
+        self.has(&[Motion::Sideways, Motion::Turning])
+    }
+
+    /// Its dead (still) skills.
+    pub fn still(&self) -> usize {
+        self.motions.iter().filter(|&&m| m == Motion::Still).count()
+    }
+}
+
+/// The SNNs of one pre-training setting.
+#[derive(Clone, Debug)]
+pub struct Setting {
+    /// How the tables name it (e.g. `bilinear, α_H = 0.01`).
+    pub label: String,
+    /// Its finished SNNs, by seed.
+    pub snns: Vec<Snn>,
+    /// Of how many planned.
+    pub planned: usize,
+    /// The setting it is set against (index into the same list): its integration without the
+    /// bonus, the same seeds starting from the same networks.
+    pub reference: Option<usize>,
+}
+
+impl Setting {
+    fn indicator(&self, f: fn(&Snn) -> bool) -> Vec<f64> {
+        self.snns.iter().map(|s| f(s) as u8 as f64).collect()
+    }
+
+    fn information(&self) -> Vec<f64> {
+        self.snns.iter().map(|s| s.mutual_information).collect()
+    }
+}
+
+fn percent(x: f64) -> String {
+    format!("{:.0} %", 100.0 * x)
+}
+
+fn interval_percent(i: Interval) -> String {
+    format!("{:.0}–{:.0} %", 100.0 * i.low, 100.0 * i.high)
+}
+
+/// A difference of `a` against `b` with its bootstrap interval and rank test, for the tables.
+fn difference(a: &[f64], b: &[f64], as_percent: bool) -> String {
+    if a.is_empty() || b.is_empty() {
+        return "—".into();
+    }
+    let d = stats::mean(a) - stats::mean(b);
+    let i = stats::bootstrap_difference(a, b, stats::mean);
+    let p = stats::mann_whitney(a, b).p;
+    if as_percent {
+        format!("{:+.0} pts [{:+.0}, {:+.0}], p = {p:.2}", 100.0 * d, 100.0 * i.low, 100.0 * i.high)
+    } else {
+        format!("{d:+.3} [{:+.3}, {:+.3}], p = {p:.2}", i.low, i.high)
+    }
+}
+
+/// The share of each setting's SNNs with a forward and a backward skill, with its Wilson
+/// interval, as the rows of a [`crate::plot::shares_png`] figure (settings with no SNN yet left
+/// out).
+pub fn shares(settings: &[Setting]) -> Vec<crate::plot::Share> {
+    settings
+        .iter()
+        .filter(|s| !s.snns.is_empty())
+        .map(|s| {
+            let (k, n) = (s.snns.iter().filter(|x| x.forward_and_backward()).count(), s.snns.len());
+            let i = stats::wilson(k, n);
+            crate::plot::Share { label: s.label.clone(), share: k as f64 / n as f64, low: i.low, high: i.high, n }
+        })
+        .collect()
+}
+
+/// The span-of-skills tables of `settings`, in markdown: one row per setting, then each setting
+/// against its reference, then the latents whose motion changed against the reference's.
+pub fn tables(settings: &[Setting]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "| setting | SNNs | forward and backward | 95 % Wilson interval | sideways or turning | I(Z; C), nats (mean ± std) | still skills |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+    for set in settings {
+        let n = set.snns.len();
+        if n == 0 {
+            let _ = writeln!(s, "| {} | 0 of {} | — | — | — | — | — |", set.label, set.planned);
+            continue;
+        }
+        let both = set.snns.iter().filter(|x| x.forward_and_backward()).count();
+        let side = set.snns.iter().filter(|x| x.sideways_or_turning()).count();
+        let info = set.information();
+        let still: usize = set.snns.iter().map(Snn::still).sum();
+        let skills: usize = set.snns.iter().map(|x| x.motions.len()).sum();
+        let _ = writeln!(
+            s,
+            "| {} | {n}{} | {both} ({}) | {} | {side} ({}) | {:.3} ± {:.3} | {still} of {skills} |",
+            set.label,
+            if n < set.planned { format!(" of {}", set.planned) } else { String::new() },
+            percent(both as f64 / n as f64),
+            interval_percent(stats::wilson(both, n)),
+            percent(side as f64 / n as f64),
+            stats::mean(&info),
+            stats::std(&info),
+        );
+    }
+    let against: Vec<(&Setting, &Setting)> =
+        settings.iter().filter_map(|set| Some((set, settings.get(set.reference?)?))).collect();
+    if !against.is_empty() {
+        let _ = writeln!(
+            s,
+            "\nAgainst the same integration without the bonus (difference of means, bootstrap 95 % interval, Mann–Whitney p over SNNs):\n"
+        );
+        let _ = writeln!(s, "| setting | against | forward and backward | I(Z; C) |");
+        let _ = writeln!(s, "|---|---|---|---|");
+        for (set, base) in &against {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} |",
+                set.label,
+                base.label,
+                difference(&set.indicator(Snn::forward_and_backward), &base.indicator(Snn::forward_and_backward), true),
+                difference(&set.information(), &base.information(), false),
+            );
+        }
+        let _ = writeln!(
+            s,
+            "\nLatents whose motion changed against the setting without the bonus (same seed, same initial network):\n"
+        );
+        for (set, base) in &against {
+            let mut per_seed = Vec::new();
+            for snn in &set.snns {
+                let Some(b) = base.snns.iter().find(|b| b.seed == snn.seed) else { continue };
+                let changed: Vec<String> = snn
+                    .motions
+                    .iter()
+                    .zip(&b.motions)
+                    .enumerate()
+                    .filter(|(_, (m, o))| m != o)
+                    .map(|(z, (m, o))| format!("z{z} {}→{}", o.name(), m.name()))
+                    .collect();
+                let what = if changed.is_empty() { "none".to_string() } else { changed.join(", ") };
+                per_seed.push(format!("s{}: {what}", snn.seed));
+            }
+            let _ = writeln!(
+                s,
+                "- {}: {}",
+                set.label,
+                if per_seed.is_empty() { "no common seeds".into() } else { per_seed.join("; ") }
+            );
+        }
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::visit::LatentRow;
+
+    fn row(latent: usize, x: f64, y: f64, path: f64) -> LatentRow {
+        let d = x.hypot(y);
+        LatentRow {
+            latent,
+            rollouts: 10,
+            mean_final: [x, y],
+            mean_distance: d,
+            mean_path_length: path,
+            mean_return: 0.0,
+        }
+    }
+
+    fn report(rows: Vec<LatentRow>, mi: f64) -> VisitReport {
+        VisitReport { num_skills: rows.len(), rows, mutual_information: mi, mesh_density: 10.0 }
+    }
+
+    #[test]
+    fn each_motion_is_read_against_the_farthest_latent() {
+        let r = report(
+            vec![
+                row(0, 4.0, 0.5, 4.2),   // forward
+                row(1, -3.0, -1.0, 3.3), // backward
+                row(2, 0.2, 2.0, 2.1),   // sideways (84°)
+                row(3, 0.3, 0.1, 3.0),   // comes back: turning
+                row(4, 0.1, 0.0, 0.2),   // still
+                row(5, 2.0, 2.0, 3.0),   // 45°: forward, on the edge
+            ],
+            1.0,
+        );
+        use Motion::*;
+        assert_eq!(motions(&r), vec![Forward, Backward, Sideways, Turning, Still, Forward]);
+        assert_eq!(directions(&r), (2, 1));
+        let snn = Snn::new(10, &r);
+        assert!(snn.forward_and_backward() && snn.sideways_or_turning());
+        assert_eq!(snn.still(), 1);
+        // A policy that never moves has only still skills.
+        assert_eq!(motions(&report(vec![row(0, 0.0, 0.0, 0.0)], 0.0)), vec![Still]);
+    }
+
+    #[test]
+    fn the_tables_count_shares_with_intervals_and_list_changed_latents() {
+        use Motion::*;
+        let snn = |seed, motions: Vec<Motion>, mi| Snn { seed, motions, mutual_information: mi };
+        let base = Setting {
+            label: "bilinear, α_H = 0".into(),
+            snns: vec![snn(10, vec![Forward, Forward], 0.5), snn(20, vec![Forward, Backward], 0.7)],
+            planned: 2,
+            reference: None,
+        };
+        let bonus = Setting {
+            label: "bilinear, α_H = 0.1".into(),
+            snns: vec![snn(10, vec![Forward, Backward], 1.5), snn(20, vec![Forward, Backward], 1.3)],
+            planned: 3,
+            reference: Some(0),
+        };
+        let t = tables(&[base, bonus]);
+        assert!(t.contains("| bilinear, α_H = 0 | 2 | 1 (50 %) | 9–91 % | 0 (0 %) | 0.600 ± 0.100 | 0 of 4 |"), "{t}");
+        assert!(t.contains("| bilinear, α_H = 0.1 | 2 of 3 | 2 (100 %) | 34–100 % |"), "{t}");
+        assert!(t.contains("| bilinear, α_H = 0.1 | bilinear, α_H = 0 | +50 pts"), "{t}");
+        assert!(t.contains("- bilinear, α_H = 0.1: s10: z1 forward→backward; s20: none"), "{t}");
+    }
+}
