@@ -147,9 +147,14 @@ fn tiny_experiments_run_end_to_end_and_draw_every_figure() {
     let root = scratch("tiny");
     // (experiment, figures it draws): every job kind (pretrain, multipolicy, explore, hier, train)
     // and every figure kind (visitation, exploration, learning curves, hierarchy rollouts).
-    for (name, figures) in
-        [("pretrain-grid", 8), ("six-policies", 1), ("exploration", 8), ("ant", 4), ("gather-benchmark", 3)]
-    {
+    for (name, figures) in [
+        ("pretrain-grid", 8),
+        ("six-policies", 1),
+        ("exploration", 8),
+        ("ant", 4),
+        ("gather-benchmark", 3),
+        ("seed-impact", 2),
+    ] {
         let o = experiment(name, TINY, &root, &["--jobs", "2", "--threads", "1"]);
         let out = text(&o);
         assert!(o.status.success(), "{name}: {out}");
@@ -195,13 +200,24 @@ fn tiny_experiments_run_end_to_end_and_draw_every_figure() {
     assert!(s.contains("(10 of 10 runs)") && s.contains("(5 of 5 runs)"), "5 SNNs × 2 seeds, CoM over 5 seeds: {s}");
     // Its claim, decided over the runs on both measures, in the summary and in the report's table.
     assert!(s.contains("## The paper's claims, decided over runs"), "{s}");
-    let rows: Vec<&str> = s.lines().filter(|l| l.starts_with("| the SNN hierarchy outperforms flat TRPO")).collect();
+    let rows: Vec<&str> = s
+        .lines()
+        .filter(|l| {
+            l.starts_with(
+                "| the SNN hierarchy outperforms flat TRPO in the benchmark setting (gather-benchmark-return)",
+            )
+        })
+        .collect();
     assert_eq!(rows.len(), 2, "final and area: {s}");
     assert!(
         rows.iter()
             .all(|r| ["reproduced", "contradicted", "undecided"].iter().any(|v| r.contains(&format!("**{v}**")))),
         "{rows:?}"
     );
+    // A claim that five curves differ: a Kruskal–Wallis row on each measure.
+    let s = fs::read_to_string(root.join("seed-impact/summary.md")).unwrap();
+    assert_eq!(s.matches("(seed-impact-snn) | final (Kruskal–Wallis) | 5 curves").count(), 1, "{s}");
+    assert_eq!(s.matches("(seed-impact-snn) | area (Kruskal–Wallis) | 5 curves").count(), 1, "{s}");
     let html = fs::read_to_string(root.join("gather-benchmark/report.html")).unwrap();
     assert!(html.contains("<td>the SNN hierarchy outperforms flat TRPO"), "the claim table is an HTML table");
 

@@ -12,7 +12,7 @@
 //!   [`visit`], [`explore`] (the exploration figure), [`plot`], [`curves`],
 //!   [`report`], and (feature `render`) `video`: MP4s of skills and of managers.
 //! * The span of skills (what each latent does, over the SNNs of a setting): [`span`].
-//! * The statistics that decide the paper's claims: [`stats`].
+//! * The statistics that decide the paper's claims: [`stats`], and the verdicts: [`decide`].
 //! * The tasks and trained policies one at a time, for the bindings: [`api`].
 //!
 //! Nothing here prints or exits: errors are values ([`error::InputError`] for bad input), and
@@ -51,6 +51,7 @@ pub mod api;
 pub mod checkpoint;
 pub mod config;
 pub mod curves;
+pub mod decide;
 pub mod error;
 pub mod experiments;
 pub mod explore;

@@ -12,6 +12,7 @@
 
 use std::fmt::Write as _;
 
+use crate::decide::{Relation, decide, p_text};
 use crate::stats::{self, Interval};
 use crate::visit::VisitReport;
 
@@ -135,6 +136,8 @@ pub struct Setting {
     /// The setting it is set against (index into the same list): its integration without the
     /// bonus, the same seeds starting from the same networks.
     pub reference: Option<usize>,
+    /// The paper's claim about its share with a forward and a backward skill, and that share.
+    pub claim: Option<(&'static str, f64)>,
 }
 
 impl Setting {
@@ -155,19 +158,25 @@ fn interval_percent(i: Interval) -> String {
     format!("{:.0}–{:.0} %", 100.0 * i.low, 100.0 * i.high)
 }
 
-/// A difference of `a` against `b` with its bootstrap interval and rank test, for the tables.
+/// The claim that `a` is higher than `b`, decided ([`crate::decide`]), for the tables.
 fn difference(a: &[f64], b: &[f64], as_percent: bool) -> String {
-    if a.is_empty() || b.is_empty() {
-        return "—".into();
+    if a.len() < 2 || b.len() < 2 {
+        return "too few SNNs yet".into();
     }
-    let d = stats::mean(a) - stats::mean(b);
-    let i = stats::bootstrap_difference(a, b, stats::mean);
-    let p = stats::mann_whitney(a, b).p;
+    let d = decide(Relation::Higher, a, b);
+    let (i, p, v) = (d.interval, p_text(d.p), d.verdict.name());
     if as_percent {
-        format!("{:+.0} pts [{:+.0}, {:+.0}], p = {p:.2}", 100.0 * d, 100.0 * i.low, 100.0 * i.high)
+        format!("{:+.0} pts [{:+.0}, {:+.0}], p {p}, **{v}**", 100.0 * d.difference, 100.0 * i.low, 100.0 * i.high)
     } else {
-        format!("{d:+.3} [{:+.3}, {:+.3}], p = {p:.2}", i.low, i.high)
+        format!("{:+.3} [{:+.3}, {:+.3}], p {p}, **{v}**", d.difference, i.low, i.high)
     }
+}
+
+/// Whether a measured share `k` of `n` agrees with the paper's `share`: contradicted when its
+/// Wilson interval leaves the paper's share out, consistent when it holds it.
+pub fn share_verdict(k: usize, n: usize, share: f64) -> &'static str {
+    let i = stats::wilson(k, n);
+    if share < i.low - 1e-12 || share > i.high + 1e-12 { "contradicted" } else { "consistent" }
 }
 
 /// The share of each setting's SNNs with a forward and a backward skill, with its Wilson
@@ -185,9 +194,11 @@ pub fn shares(settings: &[Setting]) -> Vec<crate::plot::Share> {
         .collect()
 }
 
-/// The span-of-skills tables of `settings`, in markdown: one row per setting, then each setting
-/// against its reference, then the latents whose motion changed against the reference's.
-pub fn tables(settings: &[Setting]) -> String {
+/// The span-of-skills tables of `settings`, in markdown: one row per setting; the paper's
+/// shares against the measured ones; each setting against its reference and each pair of
+/// `contrasts` (first, second: the claim that the first is higher), decided; and the latents
+/// whose motion changed against the reference's.
+pub fn tables(settings: &[Setting], contrasts: &[(usize, usize)]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -217,16 +228,38 @@ pub fn tables(settings: &[Setting]) -> String {
             stats::std(&info),
         );
     }
-    let against: Vec<(&Setting, &Setting)> =
-        settings.iter().filter_map(|set| Some((set, settings.get(set.reference?)?))).collect();
-    if !against.is_empty() {
+    let claimed: Vec<&Setting> = settings.iter().filter(|x| x.claim.is_some() && !x.snns.is_empty()).collect();
+    if !claimed.is_empty() {
         let _ = writeln!(
             s,
-            "\nAgainst the same integration without the bonus (difference of means, bootstrap 95 % interval, Mann–Whitney p over SNNs):\n"
+            "\nThe paper's shares: consistent when the 95 % Wilson interval holds the paper's share, contradicted when it leaves it out.\n"
+        );
+        let _ = writeln!(s, "| claim | setting | measured | 95 % interval | verdict |");
+        let _ = writeln!(s, "|---|---|---|---|---|");
+        for set in claimed {
+            let Some((text, share)) = set.claim else { continue };
+            let (k, n) = (set.snns.iter().filter(|x| x.forward_and_backward()).count(), set.snns.len());
+            let _ = writeln!(
+                s,
+                "| {text} | {} | {k} of {n} | {} | **{}** |",
+                set.label,
+                interval_percent(stats::wilson(k, n)),
+                share_verdict(k, n, share)
+            );
+        }
+    }
+    let against: Vec<(&Setting, &Setting)> =
+        settings.iter().filter_map(|set| Some((set, settings.get(set.reference?)?))).collect();
+    let versus: Vec<(&Setting, &Setting)> =
+        contrasts.iter().filter_map(|&(a, b)| Some((settings.get(a)?, settings.get(b)?))).collect();
+    if !against.is_empty() || !versus.is_empty() {
+        let _ = writeln!(
+            s,
+            "\nThe claim that the first setting is higher than the second: the difference of means over SNNs [bootstrap 95 % interval], the Mann–Whitney p, the verdict (reproduced when the interval lies above zero and p < 0.05, contradicted when below and p < 0.05, undecided otherwise):\n"
         );
         let _ = writeln!(s, "| setting | against | forward and backward | I(Z; C) |");
         let _ = writeln!(s, "|---|---|---|---|");
-        for (set, base) in &against {
+        for (set, base) in against.iter().chain(&versus) {
             let _ = writeln!(
                 s,
                 "| {} | {} | {} | {} |",
@@ -319,17 +352,37 @@ mod tests {
             snns: vec![snn(10, vec![Forward, Forward], 0.5), snn(20, vec![Forward, Backward], 0.7)],
             planned: 2,
             reference: None,
+            claim: Some(("80 % learn both", 0.8)),
         };
         let bonus = Setting {
             label: "bilinear, α_H = 0.1".into(),
             snns: vec![snn(10, vec![Forward, Backward], 1.5), snn(20, vec![Forward, Backward], 1.3)],
             planned: 3,
             reference: Some(0),
+            claim: None,
         };
-        let t = tables(&[base, bonus]);
+        let concat = Setting {
+            label: "concatenation, α_H = 0".into(),
+            snns: vec![snn(10, vec![Forward, Sideways], 0.1), snn(20, vec![Still, Forward], 0.2)],
+            planned: 2,
+            reference: None,
+            claim: None,
+        };
+        let t = tables(&[base, bonus, concat], &[(0, 2)]);
         assert!(t.contains("| bilinear, α_H = 0 | 2 | 1 (50 %) | 9–91 % | 0 (0 %) | 0.600 ± 0.100 | 0 of 4 |"), "{t}");
         assert!(t.contains("| bilinear, α_H = 0.1 | 2 of 3 | 2 (100 %) | 34–100 % |"), "{t}");
-        assert!(t.contains("| bilinear, α_H = 0.1 | bilinear, α_H = 0 | +50 pts"), "{t}");
+        assert!(t.contains("| 80 % learn both | bilinear, α_H = 0 | 1 of 2 | 9–91 % | **consistent** |"), "{t}");
+        // Two SNNs against two cannot decide anything (the smallest p is 1/3; with the ties of a
+        // share, 1).
+        assert!(
+            t.contains("| bilinear, α_H = 0.1 | bilinear, α_H = 0 | +50 pts [+0, +100], p 1.0000, **undecided** | +0.800 [+0.600, +1.000], p 0.3333, **undecided** |"),
+            "{t}"
+        );
+        assert!(t.contains("| bilinear, α_H = 0 | concatenation, α_H = 0 | +50 pts"), "the contrast: {t}");
         assert!(t.contains("- bilinear, α_H = 0.1: s10: z1 forward→backward; s20: none"), "{t}");
+        assert!(!t.contains("- bilinear, α_H = 0: "), "a contrast lists no changed latents: {t}");
+        assert_eq!(share_verdict(3, 10, 0.8), "contradicted");
+        assert_eq!(share_verdict(10, 10, 1.0), "consistent");
+        assert_eq!(share_verdict(9, 10, 1.0), "contradicted");
     }
 }

@@ -169,6 +169,48 @@ pub fn mann_whitney(a: &[f64], b: &[f64]) -> RankTest {
     RankTest { u, p: hits as f64 / (PERMUTATIONS + 1) as f64, exact: false }
 }
 
+/// The Kruskal–Wallis test that `groups` (at least two, none empty) do not all come from one
+/// distribution.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GroupTest {
+    /// The H statistic (mid ranks; not corrected for ties, which the permutation p allows for).
+    pub h: f64,
+    /// The share of [`PERMUTATIONS`] seeded random reassignments of the values to groups of the
+    /// same sizes whose H is at least this one (the observed one counted).
+    pub p: f64,
+}
+
+/// H of the mid ranks `ranks` cut into consecutive groups of `sizes`.
+fn kruskal_h(ranks: &[f64], sizes: &[usize]) -> f64 {
+    let n = ranks.len() as f64;
+    let mut at = 0;
+    let mut sum = 0.0;
+    for &k in sizes {
+        let r: f64 = ranks[at..at + k].iter().sum();
+        sum += r * r / k as f64;
+        at += k;
+    }
+    12.0 / (n * (n + 1.0)) * sum - 3.0 * (n + 1.0)
+}
+
+/// The Kruskal–Wallis test of `groups`.
+pub fn kruskal_wallis(groups: &[Vec<f64>]) -> GroupTest {
+    assert!(groups.len() >= 2 && groups.iter().all(|g| !g.is_empty()), "Kruskal–Wallis needs two non-empty groups");
+    let all: Vec<f64> = groups.iter().flatten().copied().collect();
+    let sizes: Vec<usize> = groups.iter().map(Vec::len).collect();
+    let mut ranks = mid_ranks(&all);
+    let h = kruskal_h(&ranks, &sizes);
+    let mut rng = Rng::new(SEED);
+    let mut hits = 1;
+    for _ in 0..PERMUTATIONS {
+        for i in (1..ranks.len()).rev() {
+            ranks.swap(i, rng.below(i + 1));
+        }
+        hits += (kruskal_h(&ranks, &sizes) >= h - 1e-9) as usize;
+    }
+    GroupTest { h, p: hits as f64 / (PERMUTATIONS + 1) as f64 }
+}
+
 /// Absolute deviations of `v` from its median: the spread a rank test compares (a rank
 /// Brown–Forsythe test).
 pub fn deviations_from_median(v: &[f64]) -> Vec<f64> {
@@ -238,6 +280,22 @@ mod tests {
         assert_eq!(i.side_of_zero(), None);
         // Spreads: a has the larger.
         assert_eq!(bootstrap_difference(&a, &[1.0, 1.01, 0.99, 1.0, 1.0], std).side_of_zero(), Some(true));
+    }
+
+    #[test]
+    fn kruskal_wallis_separates_distinct_groups_and_not_one_group_cut_in_parts() {
+        // Five groups of two, fully separated: H = 12/(10·11) Σ R²/2 − 33 with rank sums
+        // 3, 7, 11, 15, 19: 8.7273; only the 5! = 120 orderings of the pairs are as extreme
+        // among the 10! / 2⁵ = 113,400 assignments, so p = 0.00106 (100,000 random ones: a
+        // standard error of 0.0001).
+        let groups: Vec<Vec<f64>> = (0..5).map(|g| vec![2.0 * g as f64, 2.0 * g as f64 + 1.0]).collect();
+        let t = kruskal_wallis(&groups);
+        assert!((t.h - 8.7273).abs() < 1e-4, "{t:?}");
+        assert!((t.p - 120.0 / 113_400.0).abs() < 4e-4, "{t:?}");
+        // The same values dealt out so every group spans the range: no difference.
+        let mixed: Vec<Vec<f64>> = (0..5).map(|g| vec![g as f64, 9.0 - g as f64]).collect();
+        let t = kruskal_wallis(&mixed);
+        assert!(t.h.abs() < 1e-9 && t.p == 1.0, "{t:?}");
     }
 
     #[test]

@@ -1,6 +1,6 @@
 //! `snn4hrl compare RUN... --against RUN... [--key K] [--spread]`: whether the first runs do
 //! better than the second (or, with `--spread`, vary less), decided as the experiments' claims
-//! are ([`snn4hrl::experiments::claims`]): on the final value and on the area under the curve,
+//! are ([`snn4hrl::experiments::claims`], [`snn4hrl::decide`]): on the final value and on the area under the curve,
 //! the difference with a bootstrap 95 % interval, the Mann–Whitney p over runs, and the verdict.
 //!
 //! Each RUN is a run directory (it holds `progress.csv`) or a directory whose subdirectories are
@@ -10,9 +10,9 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 use snn4hrl::curves::runs;
+use snn4hrl::decide::{Relation, p_text};
 use snn4hrl::error::InputError;
-use snn4hrl::experiments::Relation;
-use snn4hrl::experiments::claims::{decide_both, measures, p_text};
+use snn4hrl::experiments::claims::{decide_both, measures};
 
 /// Arguments of `snn4hrl compare`.
 #[derive(clap::Args)]

@@ -218,7 +218,7 @@ fn comparison(setting: &Setting, key: &str, panel: Panel, figures_name: &str) ->
 }
 
 fn claim(text: &'static str, figure: &str, a: &str, b: &str, relation: Relation) -> Claim {
-    Claim { text, figure: figure.into(), a: a.into(), b: b.into(), relation }
+    Claim { text, figure: figure.into(), curves: vec![a.into(), b.into()], relation: Some(relation) }
 }
 
 /// The claims of a Figure 5 panel (§7.3): the hierarchies learn faster than the CoM baseline;
@@ -435,26 +435,33 @@ fn skill_span() -> Experiment {
     let seeds: Vec<u64> = (1..=10).map(|i| 10 * i).collect();
     let bilinear0 = "bilinear, α_H = 0";
     let concat0 = "concatenation, α_H = 0";
+    // §7.1: "80 % of bilinear SNNs" learn forward and backward motion, "100 % by increasing α_H".
+    let (eighty, hundred) = ("80 % of bilinear SNNs learn forward and backward skills", "100 % by increasing α_H");
     let mut settings = Vec::new();
     for alpha in [0.0, 0.001, 0.01, 0.1] {
         settings.push(SpanSetting {
             label: format!("bilinear, α_H = {alpha}"),
             runs: seeds.iter().map(|&s| snn("swimmer", "bilinear", alpha, s).id).collect(),
             reference: (alpha > 0.0).then(|| bilinear0.to_string()),
+            claim: Some(if alpha > 0.0 { (hundred, 1.0) } else { (eighty, 0.8) }),
         });
     }
     settings.push(SpanSetting {
         label: "bilinear, released code (α_H = 0.05, mesh 5, 64×64)".into(),
         runs: seeds.iter().map(|&s| released_snn("swimmer", s).id).collect(),
         reference: None,
+        claim: Some((hundred, 1.0)),
     });
     for alpha in [0.0, 0.1] {
         settings.push(SpanSetting {
             label: format!("concatenation, α_H = {alpha}"),
             runs: seeds.iter().map(|&s| snn("swimmer", "concat", alpha, s).id).collect(),
             reference: (alpha > 0.0).then(|| concat0.to_string()),
+            claim: None,
         });
     }
+    // "Bilinear integration gives more diverse skills than concatenation", at the same α_H.
+    let contrasts = [0.0, 0.1].map(|a| (format!("bilinear, α_H = {a}"), format!("concatenation, α_H = {a}"))).into();
     let mut jobs = Vec::new();
     for &s in &seeds {
         for alpha in [0.0, 0.001, 0.01, 0.1] {
@@ -469,7 +476,7 @@ fn skill_span() -> Experiment {
         name: "skill-span",
         paper: "§7.1 and Fig. “Span of skills”: Swimmer SNNs at full budget, 10 seeds per setting (bilinear × α_H ∈ {0, 0.001, 0.01, 0.1}, the released configuration, concatenation × α_H ∈ {0, 0.1})",
         jobs,
-        figures: vec![Figure::Span { settings }],
+        figures: vec![Figure::Span { settings, contrasts }],
         claim: "80 % of bilinear SNNs learn forward and backward skills; 100 % by increasing α_H",
         claims: vec![],
     }
@@ -577,6 +584,7 @@ fn seed_impact() -> Experiment {
             v
         })
         .collect();
+    let per_snn_labels = per_snn.iter().map(|v| v.label.clone()).collect();
     let per_seed: Vec<Variant> = seeds(5)
         .iter()
         .map(|&s| {
@@ -594,7 +602,12 @@ fn seed_impact() -> Experiment {
             Figure::Curves { name: "seed-impact-com".into(), key: "SuccessRate".into(), variants: per_seed },
         ],
         claim: "on Maze 0 the result depends strongly on the pre-trained SNN (one with a weak backward skill fails)",
-        claims: vec![],
+        claims: vec![Claim {
+            text: "on Maze 0 the result depends strongly on the pre-trained SNN",
+            figure: "seed-impact-snn".into(),
+            curves: per_snn_labels,
+            relation: None,
+        }],
     }
 }
 
@@ -688,21 +701,29 @@ mod tests {
                     .into_iter()
                     .find(|(name, _)| *name == c.figure)
                     .unwrap_or_else(|| panic!("{}: no figure {}", e.name, c.figure));
-                for label in [&c.a, &c.b] {
+                for label in &c.curves {
                     assert!(variants.iter().any(|v| &v.label == label), "{}: no curve {label} in {}", e.name, c.figure);
                 }
-                assert_ne!(c.a, c.b);
+                let distinct: BTreeSet<&String> = c.curves.iter().collect();
+                assert_eq!(distinct.len(), c.curves.len(), "{}: {:?}", e.name, c.curves);
+                assert!(if c.relation.is_some() { c.curves.len() == 2 } else { c.curves.len() >= 2 });
                 decided += 1;
             }
         }
-        // Figure 5: 5 claims on each of the three maze panels and on Gather; the benchmark; the Snake's two.
-        assert_eq!(decided, 4 * 5 + 1 + 2);
+        // Figure 5: 5 claims on each of the three maze panels and on Gather; the benchmark; the
+        // Snake's two; the seed impact's one (its five per-SNN curves differ).
+        assert_eq!(decided, 4 * 5 + 1 + 2 + 1);
+        let seed_impact = find("seed-impact").unwrap();
+        assert_eq!(seed_impact.claims[0].curves.len(), 5);
     }
 
     #[test]
     fn the_span_of_skills_has_ten_seeds_of_every_setting_each_against_its_integration_without_the_bonus() {
         let e = find("skill-span").unwrap();
-        let [Figure::Span { settings }] = e.figures.as_slice() else { panic!("one span figure") };
+        let [Figure::Span { settings, contrasts }] = e.figures.as_slice() else { panic!("one span figure") };
+        for (a, b) in contrasts {
+            assert!(settings.iter().any(|s| &s.label == a) && settings.iter().any(|s| &s.label == b), "{a} / {b}");
+        }
         assert_eq!(settings.len(), 7);
         let ids: BTreeSet<&str> = e.jobs.iter().map(|j| j.id.as_str()).collect();
         assert_eq!(ids.len(), 70);

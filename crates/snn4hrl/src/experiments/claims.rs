@@ -7,80 +7,16 @@
 //! runs ([`crate::stats`]); a claim about spread compares the standard deviations instead, its
 //! rank test taken on the runs' distances from their curve's median.
 //!
-//! The verdict on a measure: **reproduced** when the interval lies wholly on the claimed side of
-//! zero and p < [`SIGNIFICANCE`]; **contradicted** when it lies wholly on the other side and
-//! p < [`SIGNIFICANCE`]; **undecided** otherwise.
+//! The verdict on a measure is [`crate::decide`]'s.
 
 use std::fmt::Write as _;
 use std::path::Path;
 
 use super::plan::{Plan, Status};
-use super::{Claim, Experiment, Figure, Relation};
+use super::{Claim, Experiment, Figure};
+use crate::decide::{Decision, Relation, SIGNIFICANCE, decide, p_text};
 use crate::progress::Table;
 use crate::stats::{self, Interval};
-
-/// The p-value under which a difference counts.
-pub const SIGNIFICANCE: f64 = 0.05;
-
-/// What the runs say of a claim on one measure.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Verdict {
-    /// The difference is on the claimed side.
-    Reproduced,
-    /// The difference is on the other side.
-    Contradicted,
-    /// Neither.
-    Undecided,
-}
-
-impl Verdict {
-    /// Its word in the tables.
-    pub fn name(self) -> &'static str {
-        match self {
-            Verdict::Reproduced => "reproduced",
-            Verdict::Contradicted => "contradicted",
-            Verdict::Undecided => "undecided",
-        }
-    }
-}
-
-/// A claim measured on one measure.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Decision {
-    /// The statistic of the first curve's runs (mean, or std for a spread claim).
-    pub a: f64,
-    /// The same of the second curve's.
-    pub b: f64,
-    /// `a − b`.
-    pub difference: f64,
-    /// Its bootstrap 95 % interval.
-    pub interval: Interval,
-    /// The Mann–Whitney p-value.
-    pub p: f64,
-    /// What it says.
-    pub verdict: Verdict,
-}
-
-/// Decides `relation` between the runs' values `a` and `b` (both non-empty).
-pub fn decide(relation: Relation, a: &[f64], b: &[f64]) -> Decision {
-    let higher = relation == Relation::Higher;
-    let statistic: fn(&[f64]) -> f64 = if higher { stats::mean } else { stats::std };
-    let test = if higher {
-        stats::mann_whitney(a, b)
-    } else {
-        stats::mann_whitney(&stats::deviations_from_median(a), &stats::deviations_from_median(b))
-    };
-    // A higher curve lies above the other; a lower spread below it.
-    let claimed_above = higher;
-    let interval = stats::bootstrap_difference(a, b, statistic);
-    let verdict = match interval.side_of_zero() {
-        Some(above) if test.p < SIGNIFICANCE && above == claimed_above => Verdict::Reproduced,
-        Some(_) if test.p < SIGNIFICANCE => Verdict::Contradicted,
-        _ => Verdict::Undecided,
-    };
-    let (sa, sb) = (statistic(a), statistic(b));
-    Decision { a: sa, b: sb, difference: sa - sb, interval, p: test.p, verdict }
-}
 
 /// (final value, mean over iterations) of `key` in a run's progress.csv (as far as its
 /// checkpoint).
@@ -116,11 +52,6 @@ pub fn decide_both(relation: Relation, a: &[(f64, f64)], b: &[(f64, f64)]) -> [(
     [("final", decide(relation, &finals(a), &finals(b))), ("area", decide(relation, &areas(a), &areas(b)))]
 }
 
-/// A p-value for the tables: four decimals, or two significant digits below 0.001.
-pub fn p_text(p: f64) -> String {
-    if p < 1e-3 { format!("{p:.1e}") } else { format!("{p:.4}") }
-}
-
 fn interval(i: Interval) -> String {
     format!("[{:+.3}, {:+.3}]", i.low, i.high)
 }
@@ -135,9 +66,21 @@ pub fn table(experiment: &Experiment, plan: &Plan) -> anyhow::Result<String> {
         s,
         "## The paper's claims, decided over runs\n\nDifference of the first curve's runs against the second's, a bootstrap 95 % interval of it and a Mann–Whitney p over runs; reproduced when the interval lies on the claimed side of zero and p < {SIGNIFICANCE}, contradicted when on the other side and p < {SIGNIFICANCE}, undecided otherwise. The area is the run's mean over its iterations.\n"
     );
+    if experiment.claims.iter().any(|c| c.relation.is_none()) {
+        let _ = writeln!(
+            s,
+            "A claim that curves differ gives the Kruskal–Wallis H over their runs and its p from {} random reassignments of the runs to the curves: reproduced when p < {SIGNIFICANCE}, undecided otherwise.\n",
+            stats::PERMUTATIONS
+        );
+    }
     let _ = writeln!(s, "| claim | measure | first | second | difference [95 % interval] | p | verdict |");
     let _ = writeln!(s, "|---|---|---|---|---|---|---|");
-    for Claim { text, figure, a, b, relation } in &experiment.claims {
+    for Claim { text, figure, curves, relation } in &experiment.claims {
+        let Some(relation) = relation else {
+            groups_row(&mut s, experiment, plan, text, figure, curves)?;
+            continue;
+        };
+        let (a, b) = (&curves[0], &curves[1]);
         let (ra, rb) = (curve_measures(experiment, plan, figure, a)?, curve_measures(experiment, plan, figure, b)?);
         if ra.is_empty() || rb.is_empty() {
             let _ = writeln!(s, "| {text} | — | {a} | {b} | no finished runs yet | — | — |");
@@ -150,7 +93,7 @@ pub fn table(experiment: &Experiment, plan: &Plan) -> anyhow::Result<String> {
         for (measure, d) in decide_both(*relation, &ra, &rb) {
             let _ = writeln!(
                 s,
-                "| {text} | {measure} ({what}) | {a}: {:.4} ({} runs) | {b}: {:.4} ({} runs) | {:+.4} {} | {} | **{}** |",
+                "| {text} ({figure}) | {measure} ({what}) | {a}: {:.4} ({} runs) | {b}: {:.4} ({} runs) | {:+.4} {} | {} | **{}** |",
                 d.a,
                 ra.len(),
                 d.b,
@@ -165,27 +108,43 @@ pub fn table(experiment: &Experiment, plan: &Plan) -> anyhow::Result<String> {
     Ok(s)
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_clear_difference_is_reproduced_or_contradicted_and_a_small_sample_is_undecided() {
-        let high = [0.8, 0.9, 1.0, 0.85, 0.95, 0.9, 0.8, 1.0, 0.9, 0.85];
-        let low = [0.1, 0.0, 0.2, 0.05, 0.15, 0.1, 0.0, 0.1, 0.2, 0.05];
-        assert_eq!(decide(Relation::Higher, &high, &low).verdict, Verdict::Reproduced);
-        assert_eq!(decide(Relation::Higher, &low, &high).verdict, Verdict::Contradicted);
-        // Two runs against two cannot reach p < 0.05 (the smallest two-sided p is 1/3).
-        let d = decide(Relation::Higher, &high[..2], &low[..2]);
-        assert_eq!(d.verdict, Verdict::Undecided);
-        assert!((d.p - 1.0 / 3.0).abs() < 1e-12, "{d:?}");
-        // Equal curves.
-        assert_eq!(decide(Relation::Higher, &high, &high).verdict, Verdict::Undecided);
-        // Spread: the tight curve is the lower.
-        let wide = [0.0, 1.0, 0.1, 0.9, 0.2, 0.8, 0.0, 1.0, 0.1, 0.9];
-        let tight = [0.5, 0.52, 0.48, 0.5, 0.51, 0.49, 0.5, 0.5, 0.52, 0.48];
-        let d = decide(Relation::LowerSpread, &tight, &wide);
-        assert_eq!(d.verdict, Verdict::Reproduced, "{d:?}");
-        assert!(d.difference < 0.0 && d.a < d.b);
+/// The rows of a claim that `curves` differ: Kruskal–Wallis over their runs, on each measure;
+/// reproduced when p < [`SIGNIFICANCE`], undecided otherwise (runs that look alike do not show
+/// that the curves are the same).
+fn groups_row(
+    s: &mut String,
+    experiment: &Experiment,
+    plan: &Plan,
+    text: &str,
+    figure: &str,
+    curves: &[String],
+) -> anyhow::Result<()> {
+    let groups: Vec<Vec<(f64, f64)>> =
+        curves.iter().map(|c| curve_measures(experiment, plan, figure, c)).collect::<anyhow::Result<_>>()?;
+    let full: Vec<&Vec<(f64, f64)>> = groups.iter().filter(|g| !g.is_empty()).collect();
+    let runs: usize = full.iter().map(|g| g.len()).sum();
+    if full.len() < 2 {
+        let _ = writeln!(
+            s,
+            "| {text} | — | {} curves | — | fewer than two curves with finished runs | — | — |",
+            curves.len()
+        );
+        return Ok(());
     }
+    for (measure, pick) in [("final", 0), ("area", 1)] {
+        let values: Vec<Vec<f64>> =
+            full.iter().map(|g| g.iter().map(|r| if pick == 0 { r.0 } else { r.1 }).collect()).collect();
+        let t = stats::kruskal_wallis(&values);
+        let means: Vec<String> = values.iter().map(|v| format!("{:.3}", stats::mean(v))).collect();
+        let verdict = if t.p < SIGNIFICANCE { "reproduced" } else { "undecided" };
+        let _ = writeln!(
+            s,
+            "| {text} ({figure}) | {measure} (Kruskal–Wallis) | {} curves, means {} | ({runs} runs) | H = {:.3} | {} | **{verdict}** |",
+            full.len(),
+            means.join(" / "),
+            t.h,
+            p_text(t.p)
+        );
+    }
+    Ok(())
 }

@@ -142,7 +142,7 @@ pub fn render(experiment: &Experiment, plan: &Plan, threads: usize, wall: Option
                 let _ = writeln!(s, "- {name}: {line}");
                 figures.push((name, png));
             }
-            Figure::Span { settings } => {
+            Figure::Span { settings, contrasts } => {
                 let _ = writeln!(
                     s,
                     "\n## The span of skills\n\nEach SNN's latents in turn, {} rollouts of a pre-training path each (sampled actions). A latent is forward or backward when its mean final CoM ends within {}° of ±x, at least {} of the farthest latent's distance away; sideways when it ends that far off both axes; turning when it ends nearer but its CoM path is that long; still otherwise.\n",
@@ -161,9 +161,18 @@ pub fn render(experiment: &Experiment, plan: &Plan, threads: usize, wall: Option
                         snns.push(span::Snn::new(p.job.seed, &report));
                     }
                     let reference = set.reference.as_deref().and_then(|r| labels.iter().position(|l| *l == r));
-                    rows.push(span::Setting { label: set.label.clone(), snns, planned: set.runs.len(), reference });
+                    rows.push(span::Setting {
+                        label: set.label.clone(),
+                        snns,
+                        planned: set.runs.len(),
+                        reference,
+                        claim: set.claim,
+                    });
                 }
-                let _ = writeln!(s, "{}", span::tables(&rows));
+                let index = |l: &str| labels.iter().position(|x| *x == l);
+                let pairs: Vec<(usize, usize)> =
+                    contrasts.iter().filter_map(|(a, b)| Some((index(a)?, index(b)?))).collect();
+                let _ = writeln!(s, "{}", span::tables(&rows, &pairs));
                 let shares = span::shares(&rows);
                 if !shares.is_empty() {
                     let png = out.join("span-forward-and-backward.png");

@@ -24,6 +24,8 @@ pub mod runner;
 pub mod slurm;
 pub mod throughput;
 
+pub use crate::decide::Relation;
+
 /// What a job runs.
 #[derive(Clone, Debug, PartialEq)]
 pub enum JobKind {
@@ -121,6 +123,9 @@ pub enum Figure {
     Span {
         /// The settings.
         settings: Vec<SpanSetting>,
+        /// Pairs of setting labels (first, second) besides each setting's reference, with the
+        /// claim that the first gives more diverse skills.
+        contrasts: Vec<(String, String)>,
     },
     /// The final manager rollouts of a hierarchy run (plot and rollouts.csv).
     Rollouts {
@@ -138,30 +143,23 @@ pub struct SpanSetting {
     pub runs: Vec<String>,
     /// Label of the setting it is set against (its integration without the bonus), if any.
     pub reference: Option<String>,
+    /// The paper's claim about its share of SNNs with a forward and a backward skill, and that
+    /// share.
+    pub claim: Option<(&'static str, f64)>,
 }
 
-/// What a [`Claim`] says of its first curve against its second.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Relation {
-    /// The first is higher (its runs' mean).
-    Higher,
-    /// The first varies less over its runs (their standard deviation).
-    LowerSpread,
-}
-
-/// A claim of the paper about two curves of one learning-curve figure.
+/// A claim of the paper about the curves of one learning-curve figure.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Claim {
     /// The claim, in the paper's words or near them.
     pub text: &'static str,
     /// The [`Figure::Curves`] it is about (its name).
     pub figure: String,
-    /// Label of the first curve.
-    pub a: String,
-    /// Label of the second.
-    pub b: String,
-    /// What it says of the first against the second.
-    pub relation: Relation,
+    /// Labels of its curves: two with a relation, two or more without.
+    pub curves: Vec<String>,
+    /// What it says of the first curve against the second; `None`: that the curves differ
+    /// (their runs do not all come from one distribution).
+    pub relation: Option<Relation>,
 }
 
 /// A named experiment.
