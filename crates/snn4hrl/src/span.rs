@@ -194,6 +194,47 @@ pub fn shares(settings: &[Setting]) -> Vec<crate::plot::Share> {
         .collect()
 }
 
+/// The rule that picks Figure 5's "SNN with the MI bonus" from the sweep, fixed before its
+/// results: among the `candidates` (indices into `settings`: the settings with a bonus), the
+/// most diverse is the one with the highest share of SNNs with both a forward and a backward
+/// skill, then the highest mean I(Z; C); it is chosen when that share beats the `default`'s
+/// (the paper's Figure 4 value) as a claim over SNNs is reproduced ([`crate::decide`]), and
+/// otherwise the sweep cannot tell and the default stays. Returns the chosen index and why, in
+/// a sentence; `None` while a candidate has fewer than two SNNs.
+pub fn choose(settings: &[Setting], candidates: &[usize], default: usize) -> Option<(usize, String)> {
+    if candidates.iter().chain([&default]).any(|&i| settings.get(i).is_none_or(|s| s.snns.len() < 2)) {
+        return None;
+    }
+    let share = |i: usize| stats::mean(&settings[i].indicator(Snn::forward_and_backward));
+    let info = |i: usize| stats::mean(&settings[i].information());
+    let best = *candidates.iter().max_by(|&&a, &&b| share(a).total_cmp(&share(b)).then(info(a).total_cmp(&info(b))))?;
+    let (b, d) = (&settings[best], &settings[default]);
+    if best == default {
+        return Some((
+            default,
+            format!("{} has the highest share of SNNs with both directions ({:.0} %)", d.label, 100.0 * share(default)),
+        ));
+    }
+    let verdict =
+        decide(Relation::Higher, &b.indicator(Snn::forward_and_backward), &d.indicator(Snn::forward_and_backward));
+    let numbers = format!(
+        "{} has the highest share ({:.0} %) against {:.0} % for {}: {:+.0} pts [{:+.0}, {:+.0}], p {}",
+        b.label,
+        100.0 * share(best),
+        100.0 * share(default),
+        d.label,
+        100.0 * verdict.difference,
+        100.0 * verdict.interval.low,
+        100.0 * verdict.interval.high,
+        p_text(verdict.p)
+    );
+    Some(if verdict.verdict == crate::decide::Verdict::Reproduced {
+        (best, format!("{numbers}, reproduced: the sweep chooses it"))
+    } else {
+        (default, format!("{numbers}, {}: the sweep cannot tell, so the paper's value stays", verdict.verdict.name()))
+    })
+}
+
 /// The span-of-skills tables of `settings`, in markdown: one row per setting; the paper's
 /// shares against the measured ones; each setting against its reference and each pair of
 /// `contrasts` (first, second: the claim that the first is higher), decided; and the latents
@@ -368,7 +409,7 @@ mod tests {
             reference: None,
             claim: None,
         };
-        let t = tables(&[base, bonus, concat], &[(0, 2)]);
+        let t = tables(&[base.clone(), bonus.clone(), concat.clone()], &[(0, 2)]);
         assert!(t.contains("| bilinear, α_H = 0 | 2 | 1 (50 %) | 9–91 % | 0 (0 %) | 0.600 ± 0.100 | 0 of 4 |"), "{t}");
         assert!(t.contains("| bilinear, α_H = 0.1 | 2 of 3 | 2 (100 %) | 34–100 % |"), "{t}");
         assert!(t.contains("| 80 % learn both | bilinear, α_H = 0 | 1 of 2 | 9–91 % | **consistent** |"), "{t}");
@@ -381,6 +422,23 @@ mod tests {
         assert!(t.contains("| bilinear, α_H = 0 | concatenation, α_H = 0 | +50 pts"), "the contrast: {t}");
         assert!(t.contains("- bilinear, α_H = 0.1: s10: z1 forward→backward; s20: none"), "{t}");
         assert!(!t.contains("- bilinear, α_H = 0: "), "a contrast lists no changed latents: {t}");
+        // Two SNNs a setting cannot decide a choice: the default stays.
+        let all = [base.clone(), bonus.clone(), concat.clone()];
+        let (chosen, why) = choose(&all, &[1], 0).unwrap();
+        assert_eq!(chosen, 0, "{why}");
+        assert!(why.contains("the sweep cannot tell"), "{why}");
+        // Ten SNNs with both directions against ten with one: chosen.
+        let many = |both: bool| Setting {
+            snns: (0..10)
+                .map(|i| snn(10 * i, if both { vec![Forward, Backward] } else { vec![Forward, Forward] }, 1.0))
+                .collect(),
+            planned: 10,
+            ..base.clone()
+        };
+        let (chosen, why) = choose(&[many(false), many(true)], &[1], 0).unwrap();
+        assert_eq!(chosen, 1, "{why}");
+        assert!(why.ends_with("reproduced: the sweep chooses it"), "{why}");
+        assert!(choose(&[many(false), Setting { snns: vec![], ..base.clone() }], &[1], 0).is_none());
         assert_eq!(share_verdict(3, 10, 0.8), "contradicted");
         assert_eq!(share_verdict(10, 10, 1.0), "consistent");
         assert_eq!(share_verdict(9, 10, 1.0), "contradicted");

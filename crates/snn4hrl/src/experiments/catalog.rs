@@ -460,6 +460,10 @@ fn skill_span() -> Experiment {
             claim: None,
         });
     }
+    // Figure 5's SNN with the bonus: the most diverse bilinear setting with one, else Figure 4's.
+    let candidates =
+        settings.iter().filter(|s| s.reference.as_deref() == Some(bilinear0) || s.label.contains("released"));
+    let choice = Some((candidates.map(|s| s.label.clone()).collect(), "bilinear, α_H = 0.01".to_string()));
     // "Bilinear integration gives more diverse skills than concatenation", at the same α_H.
     let contrasts = [0.0, 0.1].map(|a| (format!("bilinear, α_H = {a}"), format!("concatenation, α_H = {a}"))).into();
     let mut jobs = Vec::new();
@@ -476,7 +480,7 @@ fn skill_span() -> Experiment {
         name: "skill-span",
         paper: "§7.1 and Fig. “Span of skills”: Swimmer SNNs at full budget, 10 seeds per setting (bilinear × α_H ∈ {0, 0.001, 0.01, 0.1}, the released configuration, concatenation × α_H ∈ {0, 0.1})",
         jobs,
-        figures: vec![Figure::Span { settings, contrasts }],
+        figures: vec![Figure::Span { settings, contrasts, choice }],
         claim: "80 % of bilinear SNNs learn forward and backward skills; 100 % by increasing α_H",
         claims: vec![],
     }
@@ -720,7 +724,11 @@ mod tests {
     #[test]
     fn the_span_of_skills_has_ten_seeds_of_every_setting_each_against_its_integration_without_the_bonus() {
         let e = find("skill-span").unwrap();
-        let [Figure::Span { settings, contrasts }] = e.figures.as_slice() else { panic!("one span figure") };
+        let [Figure::Span { settings, contrasts, choice: Some((candidates, default)) }] = e.figures.as_slice() else {
+            panic!("one span figure, with a choice")
+        };
+        assert_eq!(candidates.len(), 4, "bilinear α_H 0.001, 0.01, 0.1 and the released configuration: {candidates:?}");
+        assert!(candidates.contains(default));
         for (a, b) in contrasts {
             assert!(settings.iter().any(|s| &s.label == a) && settings.iter().any(|s| &s.label == b), "{a} / {b}");
         }

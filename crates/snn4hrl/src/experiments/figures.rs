@@ -142,7 +142,7 @@ pub fn render(experiment: &Experiment, plan: &Plan, threads: usize, wall: Option
                 let _ = writeln!(s, "- {name}: {line}");
                 figures.push((name, png));
             }
-            Figure::Span { settings, contrasts } => {
+            Figure::Span { settings, contrasts, choice } => {
                 let _ = writeln!(
                     s,
                     "\n## The span of skills\n\nEach SNN's latents in turn, {} rollouts of a pre-training path each (sampled actions). A latent is forward or backward when its mean final CoM ends within {}° of ±x, at least {} of the farthest latent's distance away; sideways when it ends that far off both axes; turning when it ends nearer but its CoM path is that long; still otherwise.\n",
@@ -173,6 +173,17 @@ pub fn render(experiment: &Experiment, plan: &Plan, threads: usize, wall: Option
                 let pairs: Vec<(usize, usize)> =
                     contrasts.iter().filter_map(|(a, b)| Some((index(a)?, index(b)?))).collect();
                 let _ = writeln!(s, "{}", span::tables(&rows, &pairs));
+                if let Some((candidates, default)) = choice {
+                    let candidates: Vec<usize> = candidates.iter().filter_map(|c| index(c)).collect();
+                    let why = match index(default).and_then(|d| span::choose(&rows, &candidates, d)) {
+                        Some((_, why)) => why,
+                        None => "not yet: every candidate needs two finished SNNs".to_string(),
+                    };
+                    let _ = writeln!(
+                        s,
+                        "The SNN with the MI bonus for Figure 5 (the most diverse setting with a bonus: highest share with both directions, then I(Z; C); chosen over {default} only when its share beats it as a claim over SNNs is reproduced): {why}.\n"
+                    );
+                }
                 let shares = span::shares(&rows);
                 if !shares.is_empty() {
                     let png = out.join("span-forward-and-backward.png");

@@ -126,6 +126,9 @@ pub enum Figure {
         /// Pairs of setting labels (first, second) besides each setting's reference, with the
         /// claim that the first gives more diverse skills.
         contrasts: Vec<(String, String)>,
+        /// The settings Figure 5's "SNN with the MI bonus" is chosen among and the one that
+        /// stays when the sweep cannot tell ([`crate::span::choose`]).
+        choice: Option<(Vec<String>, String)>,
     },
     /// The final manager rollouts of a hierarchy run (plot and rollouts.csv).
     Rollouts {
