@@ -51,9 +51,7 @@ pub fn curve(label: &str, csvs: &[PathBuf], key: &str, x_key: &str) -> Result<Cu
     let (mut mean, mut std) = (vec![0.0; len], vec![0.0; len]);
     for i in 0..len {
         let v: Vec<f64> = ys.iter().map(|y| y[i]).collect();
-        let m = v.iter().sum::<f64>() / v.len() as f64;
-        mean[i] = m;
-        std[i] = (v.iter().map(|a| (a - m).powi(2)).sum::<f64>() / v.len() as f64).sqrt();
+        (mean[i], std[i]) = (crate::stats::mean(&v), crate::stats::std(&v));
     }
     let runs = if ys.len() == 1 { "1 run".to_string() } else { format!("{} runs", ys.len()) };
     Ok(Curve { label: format!("{label} ({runs})"), x: xs[..len].to_vec(), mean, std })

@@ -178,9 +178,7 @@ pub fn render(
                 html.push_str("<td>–</td>");
                 continue;
             }
-            let m = v.iter().sum::<f64>() / v.len() as f64;
-            let s = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / v.len() as f64).sqrt();
-            let _ = write!(html, "<td>{m:.4} ± {s:.4}</td>");
+            let _ = write!(html, "<td>{:.4} ± {:.4}</td>", crate::stats::mean(&v), crate::stats::std(&v));
         }
         html.push_str("</tr>\n");
     }

@@ -141,6 +141,11 @@ pub struct Setting {
 }
 
 impl Setting {
+    /// (SNNs with both a forward and a backward skill, SNNs).
+    fn both(&self) -> (usize, usize) {
+        (self.snns.iter().filter(|x| x.forward_and_backward()).count(), self.snns.len())
+    }
+
     fn indicator(&self, f: fn(&Snn) -> bool) -> Vec<f64> {
         self.snns.iter().map(|s| f(s) as u8 as f64).collect()
     }
@@ -187,7 +192,7 @@ pub fn shares(settings: &[Setting]) -> Vec<crate::plot::Share> {
         .iter()
         .filter(|s| !s.snns.is_empty())
         .map(|s| {
-            let (k, n) = (s.snns.iter().filter(|x| x.forward_and_backward()).count(), s.snns.len());
+            let (k, n) = s.both();
             let i = stats::wilson(k, n);
             crate::plot::Share { label: s.label.clone(), share: k as f64 / n as f64, low: i.low, high: i.high, n }
         })
@@ -252,7 +257,7 @@ pub fn tables(settings: &[Setting], contrasts: &[(usize, usize)]) -> String {
             let _ = writeln!(s, "| {} | 0 of {} | — | — | — | — | — |", set.label, set.planned);
             continue;
         }
-        let both = set.snns.iter().filter(|x| x.forward_and_backward()).count();
+        let (both, _) = set.both();
         let side = set.snns.iter().filter(|x| x.sideways_or_turning()).count();
         let info = set.information();
         let still: usize = set.snns.iter().map(Snn::still).sum();
@@ -279,7 +284,7 @@ pub fn tables(settings: &[Setting], contrasts: &[(usize, usize)]) -> String {
         let _ = writeln!(s, "|---|---|---|---|---|");
         for set in claimed {
             let Some((text, share)) = set.claim else { continue };
-            let (k, n) = (set.snns.iter().filter(|x| x.forward_and_backward()).count(), set.snns.len());
+            let (k, n) = set.both();
             let _ = writeln!(
                 s,
                 "| {text} | {} | {k} of {n} | {} | **{}** |",

@@ -20,14 +20,14 @@ use crate::stats::{self, Interval};
 
 /// (final value, mean over iterations) of `key` in a run's progress.csv (as far as its
 /// checkpoint).
-pub fn measures(csv: &Path, key: &str) -> anyhow::Result<(f64, f64)> {
+pub fn measures(csv: &Path, key: &str) -> anyhow::Result<Measures> {
     let v = Table::read(csv)?.column(key, csv)?;
     let last = *v.last().ok_or_else(|| anyhow::anyhow!("{} has no rows", csv.display()))?;
     Ok((last, stats::mean(&v)))
 }
 
 /// The finished runs' (final, area) of the curve `label` of the figure `figure`.
-fn curve_measures(experiment: &Experiment, plan: &Plan, figure: &str, label: &str) -> anyhow::Result<Vec<(f64, f64)>> {
+fn curve_measures(experiment: &Experiment, plan: &Plan, figure: &str, label: &str) -> anyhow::Result<Vec<Measures>> {
     let (key, runs) = experiment
         .figures
         .iter()
@@ -46,11 +46,19 @@ fn curve_measures(experiment: &Experiment, plan: &Plan, figure: &str, label: &st
 
 /// The claim `relation` of the runs `a` against the runs `b` on both measures (final, area),
 /// each run given by its (final, area) (see [`measures`]); both non-empty.
-pub fn decide_both(relation: Relation, a: &[(f64, f64)], b: &[(f64, f64)]) -> [(&'static str, Decision); 2] {
-    let finals = |r: &[(f64, f64)]| -> Vec<f64> { r.iter().map(|x| x.0).collect() };
-    let areas = |r: &[(f64, f64)]| -> Vec<f64> { r.iter().map(|x| x.1).collect() };
-    [("final", decide(relation, &finals(a), &finals(b))), ("area", decide(relation, &areas(a), &areas(b)))]
+pub fn decide_both(relation: Relation, a: &[Measures], b: &[Measures]) -> [(&'static str, Decision); 2] {
+    MEASURES.map(|(name, pick)| (name, decide(relation, &pick(a), &pick(b))))
 }
+
+/// A run's (final value, area under the curve).
+pub type Measures = (f64, f64);
+
+/// What picks one measure out of every run's [`Measures`].
+type Pick = fn(&[Measures]) -> Vec<f64>;
+
+/// The two measures by name.
+const MEASURES: [(&str, Pick); 2] =
+    [("final", |r| r.iter().map(|x| x.0).collect()), ("area", |r| r.iter().map(|x| x.1).collect())];
 
 fn interval(i: Interval) -> String {
     format!("[{:+.3}, {:+.3}]", i.low, i.high)
@@ -119,9 +127,9 @@ fn groups_row(
     figure: &str,
     curves: &[String],
 ) -> anyhow::Result<()> {
-    let groups: Vec<Vec<(f64, f64)>> =
+    let groups: Vec<Vec<Measures>> =
         curves.iter().map(|c| curve_measures(experiment, plan, figure, c)).collect::<anyhow::Result<_>>()?;
-    let full: Vec<&Vec<(f64, f64)>> = groups.iter().filter(|g| !g.is_empty()).collect();
+    let full: Vec<&Vec<Measures>> = groups.iter().filter(|g| !g.is_empty()).collect();
     let runs: usize = full.iter().map(|g| g.len()).sum();
     if full.len() < 2 {
         let _ = writeln!(
@@ -131,9 +139,8 @@ fn groups_row(
         );
         return Ok(());
     }
-    for (measure, pick) in [("final", 0), ("area", 1)] {
-        let values: Vec<Vec<f64>> =
-            full.iter().map(|g| g.iter().map(|r| if pick == 0 { r.0 } else { r.1 }).collect()).collect();
+    for (measure, pick) in MEASURES {
+        let values: Vec<Vec<f64>> = full.iter().map(|g| pick(g)).collect();
         let t = stats::kruskal_wallis(&values);
         let means: Vec<String> = values.iter().map(|v| format!("{:.3}", stats::mean(v))).collect();
         let verdict = if t.p < SIGNIFICANCE { "reproduced" } else { "undecided" };

@@ -26,8 +26,7 @@ fn group_of(name: &str) -> &str {
 }
 
 fn mean_std(v: &[f64]) -> (f64, f64) {
-    let m = v.iter().sum::<f64>() / v.len() as f64;
-    (m, (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / v.len() as f64).sqrt())
+    (crate::stats::mean(v), crate::stats::std(v))
 }
 
 /// Rows of the per-rollout table a hierarchy run writes.
