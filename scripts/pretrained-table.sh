@@ -14,16 +14,11 @@ for run in "$dir"/*/; do
   run="${run%/}"
   name="$(basename "$run")"
   if [ -f "$run/skillset.json" ]; then
-    preset="$(sed -n 's/.*"preset": "\(.*\)".*/\1/p' "$run/policy0/params.json" | head -1)"
     k="$(ls -d "$run"/policy* | wc -l)"
-    first="$(sed -n 's/.*"seed": \([0-9]*\).*/\1/p' "$run/policy0/params.json" | head -1)"
-    cmd="snn4hrl multipolicy --preset $preset --k $k --seed $first --out $dir/$name"
-    params="$run/policy0/params.json"
+    cmd="snn4hrl multipolicy $("$bin" presets --of "$run/policy0") --k $k --out $dir/$name"
     ck="$run/policy0/checkpoint.json"
   else
-    preset="$(sed -n 's/.*"preset": "\(.*\)".*/\1/p' "$run/params.json" | head -1)"
-    seed="$(sed -n 's/.*"seed": \([0-9]*\).*/\1/p' "$run/params.json" | head -1)"
-    cmd="snn4hrl pretrain --preset $preset --seed $seed --out $dir/$name"
+    cmd="snn4hrl pretrain $("$bin" presets --of "$run") --out $dir/$name"
     ck="$run/checkpoint.json"
   fi
   iterations="$(sed -n 's/.*"iterations_done":\([0-9]*\).*/\1/p' "$ck")"

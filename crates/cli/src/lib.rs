@@ -24,7 +24,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// List every preset with a one-line description and the source of its numbers.
-    Presets,
+    Presets(commands::presets::Args),
     /// Pre-train skills (or a flat policy) on the CoM-speed proxy reward with TRPO.
     Pretrain(commands::pretrain::Args),
     /// Flat TRPO on any task (mazes, Gather; with `coef_inner_rew` the CoM baseline).
@@ -75,7 +75,7 @@ pub fn main() {
 /// Runs one command.
 fn dispatch(command: Command) -> anyhow::Result<()> {
     match command {
-        Command::Presets => commands::presets::run(),
+        Command::Presets(a) => commands::presets::run(a),
         Command::Pretrain(a) => commands::pretrain::run(a, Kind::Pretrain),
         Command::Train(a) => commands::pretrain::run(a, Kind::Train),
         Command::Hier(a) => commands::hier::run(a),

@@ -360,6 +360,35 @@ fn presets_lists_paper_and_code_variants() {
 }
 
 #[test]
+fn presets_of_a_run_prints_the_arguments_that_configure_it_again() {
+    let dir = scratch("presets-of");
+    let first = dir.join("first");
+    assert!(tiny_pretrain(&first, "swimmer-snn-bilinear-mi", "1", &["--set", "mi_bonus_coef=0.1"]).status.success());
+    let o = run(&["presets", "--of", first.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let line = String::from_utf8(o.stdout).unwrap();
+    assert_eq!(
+        line.trim(),
+        "--preset swimmer-snn-bilinear-mi --seed 3 --set batch_size=600 --set max_path_length=100 \
+         --set mi_bonus_coef=0.1 --set n_iterations=3"
+    );
+    // Those arguments make the same configuration.
+    let again = dir.join("again");
+    let mut args = vec!["pretrain", "--threads", "1", "--visit-rollouts", "6", "--out", again.to_str().unwrap()];
+    args.extend(line.split_whitespace());
+    assert!(run(&args).status.success());
+    let config = |d: &Path| {
+        let v: serde_json::Value = serde_json::from_str(&fs::read_to_string(d.join("params.json")).unwrap()).unwrap();
+        v["config"].clone()
+    };
+    assert_eq!(config(&again), config(&first));
+    let o = run(&["presets", "--of", dir.join("none").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
+    fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn compare_decides_whether_some_runs_beat_others() {
     let dir = scratch("compare");
     // Four runs that reach the goal more and more, four that never do: each a progress.csv.

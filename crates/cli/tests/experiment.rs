@@ -70,8 +70,8 @@ fn list_names_every_row_of_spec_section_7() {
     assert!(o.status.success(), "{}", text(&o));
     let s = String::from_utf8_lossy(&o.stdout);
     // SPEC §7 / issue 5: pre-training visitation grids (+ the 80 %/100 % claim), six policies,
-    // exploration, Maze 0, Maze 1, Mazes 2+3, Gather, Gather benchmark, Snake, switch time, seed
-    // impact, Ant.
+    // exploration, Maze 0, Maze 1, Mazes 2+3, Gather, Gather benchmark, the cell size of Mazes 0
+    // and 1 (issue 24), Snake, switch time, seed impact, Ant.
     for name in [
         "pretrain-grid",
         "skill-claim",
@@ -82,6 +82,8 @@ fn list_names_every_row_of_spec_section_7() {
         "maze2-3",
         "gather",
         "gather-benchmark",
+        "cell-size-maze0",
+        "cell-size-maze1",
         "snake",
         "switch-time",
         "seed-impact",

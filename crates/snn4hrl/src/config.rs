@@ -185,6 +185,24 @@ impl ExperimentConfig {
         Ok(())
     }
 
+    /// The `key=value` overrides that [`Self::set`] applies to `base` to give this configuration,
+    /// in key order, `seed` left out (it has its own flag). Strings are written bare.
+    pub fn overrides_from(&self, base: &ExperimentConfig) -> Vec<String> {
+        let object = |c: &ExperimentConfig| match serde_json::to_value(c).expect("config serialises") {
+            serde_json::Value::Object(map) => map,
+            _ => unreachable!("config is an object"),
+        };
+        let (mine, theirs) = (object(self), object(base));
+        let mut keys: Vec<&String> = mine.keys().filter(|k| k.as_str() != "seed" && mine[*k] != theirs[*k]).collect();
+        keys.sort();
+        keys.into_iter()
+            .map(|k| match &mine[k] {
+                serde_json::Value::String(s) => format!("{k}={s}"),
+                v => format!("{k}={v}"),
+            })
+            .collect()
+    }
+
     /// Checks every value and builds the typed pieces.
     pub fn resolve(&self) -> Result<Resolved, InputError> {
         let bad = |msg: String| Err(InputError::new(msg));
@@ -356,6 +374,26 @@ mod tests {
         c.set("snn_H_bonus=0.05").unwrap();
         assert_eq!((c.batch_size, c.robot.as_str(), c.mi_bonus_coef), (1000, "snake", 0.05));
         assert_eq!(c.hidden_sizes, vec![64, 64]);
+    }
+
+    #[test]
+    fn overrides_from_a_base_rebuild_the_configuration() {
+        let base = ExperimentConfig::default();
+        assert!(base.overrides_from(&base).is_empty());
+        let mut run = base.clone();
+        for o in ["mi_bonus_coef=0.1", "robot=snake", "hidden_sizes=[64,64]", "cell_size=3", "seed=70"] {
+            run.set(o).unwrap();
+        }
+        let overrides = run.overrides_from(&base);
+        assert_eq!(overrides, ["cell_size=3.0", "hidden_sizes=[64,64]", "mi_bonus_coef=0.1", "robot=snake"]);
+        let mut rebuilt = base.clone();
+        for o in &overrides {
+            rebuilt.set(o).unwrap();
+        }
+        rebuilt.seed = run.seed;
+        assert_eq!(rebuilt, run);
+        // Back to the default: a value removed is written as null.
+        assert_eq!(base.overrides_from(&rebuilt)[0], "cell_size=null");
     }
 
     #[test]

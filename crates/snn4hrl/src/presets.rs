@@ -1,7 +1,7 @@
 //! Named configurations. Each cites where its numbers come from; the paper's values are the
 //! defaults and the released code's values are the `*-code` variants (SPEC's rule).
 
-use crate::config::{ExperimentConfig, default_physics};
+use crate::config::{ExperimentConfig, RunParams, default_physics};
 use crate::error::InputError;
 
 /// A named configuration.
@@ -230,6 +230,17 @@ pub fn configured(name: &str, overrides: &[String]) -> Result<ExperimentConfig, 
     Ok(config)
 }
 
+/// The arguments that configure a run as `params` records it: `--preset P --seed S`, then a
+/// `--set key=value` for each value that differs from the preset's.
+pub fn arguments_of(params: &RunParams) -> Result<Vec<String>, InputError> {
+    let preset = find(&params.preset)?;
+    let mut out = vec!["--preset".into(), params.preset.clone(), "--seed".into(), params.config.seed.to_string()];
+    for o in params.config.overrides_from(&preset.config) {
+        out.extend(["--set".into(), o]);
+    }
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -244,6 +255,18 @@ mod tests {
         for p in &ps {
             p.config.resolve().unwrap_or_else(|e| panic!("{}: {e}", p.name));
         }
+    }
+
+    #[test]
+    fn a_runs_arguments_name_its_preset_seed_and_overrides() {
+        let mut config = configured("swimmer-snn-bilinear-mi", &["mi_bonus_coef=0.1".into()]).unwrap();
+        config.seed = 70;
+        let params =
+            RunParams { preset: "swimmer-snn-bilinear-mi".into(), snn4hrl_version: "0".into(), config, skills: None };
+        let args = arguments_of(&params).unwrap();
+        assert_eq!(args, ["--preset", "swimmer-snn-bilinear-mi", "--seed", "70", "--set", "mi_bonus_coef=0.1"]);
+        let unknown = RunParams { preset: "swimmer-gone".into(), ..params };
+        assert!(arguments_of(&unknown).unwrap_err().to_string().contains("unknown preset `swimmer-gone`"));
     }
 
     #[test]

@@ -1,9 +1,25 @@
 //! `snn4hrl presets`.
 
-use anyhow::Result;
+use std::path::PathBuf;
 
-/// Prints every preset: name, description, source.
-pub fn run() -> Result<()> {
+use anyhow::Result;
+use snn4hrl::config::RunParams;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Print instead the arguments that configure this run (`--preset P --seed S --set k=v …`:
+    /// each value its `params.json` holds apart from the preset's)
+    #[arg(long, value_name = "RUN")]
+    of: Option<PathBuf>,
+}
+
+/// Prints every preset (name, description, source), or the arguments of one run.
+pub fn run(args: Args) -> Result<()> {
+    if let Some(dir) = args.of {
+        let params = RunParams::load(&dir)?;
+        println!("{}", snn4hrl::presets::arguments_of(&params)?.join(" "));
+        return Ok(());
+    }
     let all = snn4hrl::presets::all();
     let width = all.iter().map(|p| p.name.len()).max().unwrap_or(0);
     for p in all {

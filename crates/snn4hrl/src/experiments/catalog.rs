@@ -422,6 +422,8 @@ pub fn all() -> Vec<Experiment> {
         )],
     });
 
+    out.push(cell_size("maze0", &[(0.0, 40), (0.01, 40), (0.01, 50)]));
+    out.push(cell_size("maze1", &[(0.0, 50), (0.01, 30), (0.01, 50)]));
     out.push(snake());
     out.push(switch_time());
     out.push(seed_impact());
@@ -483,6 +485,58 @@ fn skill_span() -> Experiment {
         figures: vec![Figure::Span { settings, contrasts, choice }],
         claim: "80 % of bilinear SNNs learn forward and backward skills; 100 % by increasing α_H",
         claims: vec![],
+    }
+}
+
+/// The released code's Swimmer maze: cell size 3 with paths of 10,000 robot steps (SPEC §6.1).
+fn swimmer_maze_of_the_released_code(maze: &'static str) -> Setting {
+    Setting {
+        key: format!("swimmer-{maze}-s3"),
+        robot: "swimmer",
+        task: maze,
+        sets: vec!["cell_size=3".into(), format!("max_path_length={SWIMMER_MAZE_PATH}")],
+    }
+}
+
+/// Issue 24's item 6: the bilinear SNNs (`(α_H, seed)`) for which `snn4hrl skill-search` finds no
+/// sequence to the goal of `maze` at the paper's s = 2 (beam 16; docs/RESULTS.md), trained on at
+/// s = 2 — the runs of the Figure 5 panel, shared in one root — and at the released code's s = 3
+/// with paths of 10,000, where the search finds one for each. If the hierarchy learns at s = 3
+/// and not at s = 2, the cell size decides, not the skills.
+fn cell_size(maze: &'static str, failing: &[(f64, u64)]) -> Experiment {
+    let mut jobs = Vec::new();
+    let paper = swimmer(maze);
+    let code = swimmer_maze_of_the_released_code(maze);
+    let (at_2, at_3) = ("s = 2, paths of 10,000 (the paper's)", "s = 3, paths of 10,000 (the released code's)");
+    let mut variants = [Variant { label: at_2.into(), runs: vec![] }, Variant { label: at_3.into(), runs: vec![] }];
+    for &(alpha, seed) in failing {
+        let snn = snn("swimmer", "bilinear", alpha, seed);
+        // The Figure 5 panel's run names: `snnSEED-seedM` with the bonus, `snnSEED-a0-seedM` without.
+        let tag = if alpha == 0.0 { "-a0" } else { "" };
+        for (setting, variant) in [&paper, &code].into_iter().zip(variants.iter_mut()) {
+            let v = setting.labelled_snn_curve("", tag, std::slice::from_ref(&snn), &[1, 2], &mut jobs);
+            variant.runs.extend(v.runs);
+        }
+    }
+    let name = format!("cell-size-{maze}");
+    let figure = format!("{name}-success");
+    Experiment {
+        name: if maze == "maze0" { "cell-size-maze0" } else { "cell-size-maze1" },
+        paper: if maze == "maze0" {
+            "§6.1 and the released code: Swimmer Maze 0 at s = 2 and s = 3 over the SNNs the skill search says cannot reach the goal at s = 2"
+        } else {
+            "§6.1 and the released code: Swimmer Maze 1 at s = 2 and s = 3 over the SNNs the skill search says cannot reach the goal at s = 2"
+        },
+        jobs,
+        figures: vec![Figure::Curves { name: figure.clone(), key: "SuccessRate".into(), variants: variants.into() }],
+        claim: "none (issue 24's question: the paper uses s = 2, its released code s = 3); if these SNNs' hierarchies reach the goal at s = 3 and not at s = 2, the cell size decides, not the skills",
+        claims: vec![claim(
+            "the hierarchy does better at s = 3 than at s = 2 (the cell size decides, not the skills)",
+            &figure,
+            at_3,
+            at_2,
+            Relation::Higher,
+        )],
     }
 }
 
@@ -716,9 +770,35 @@ mod tests {
         }
         // Figure 5: 5 claims on each of the three maze panels and on Gather; the benchmark; the
         // Snake's two; the seed impact's one (its five per-SNN curves differ).
-        assert_eq!(decided, 4 * 5 + 1 + 2 + 1);
+        // The cell size's two (issue 24's question, not the paper's).
+        assert_eq!(decided, 4 * 5 + 1 + 2 + 1 + 2);
         let seed_impact = find("seed-impact").unwrap();
         assert_eq!(seed_impact.claims[0].curves.len(), 5);
+    }
+
+    #[test]
+    fn the_cell_size_runs_share_the_figure5_panels_runs_at_s2_and_run_the_released_codes_maze_at_s3() {
+        for maze in ["maze0", "maze1"] {
+            let e = find(&format!("cell-size-{maze}")).unwrap();
+            let panel: BTreeMap<String, Job> =
+                find(maze).unwrap().jobs.into_iter().map(|j| (j.id.clone(), j)).collect();
+            let jobs: BTreeMap<&str, &Job> = e.jobs.iter().map(|j| (j.id.as_str(), j)).collect();
+            let [(_, variants)] = curves(&e)[..] else { panic!("one figure") };
+            let [paper, code] = &variants[..] else { panic!("two curves") };
+            assert_eq!((paper.runs.len(), code.runs.len()), (6, 6), "three SNNs × manager seeds 1, 2");
+            for (at_2, at_3) in paper.runs.iter().zip(&code.runs) {
+                assert_eq!(Some(jobs[at_2.as_str()]), panel.get(at_2), "{at_2} is the Figure 5 panel's job");
+                let (a, b) = (jobs[at_2.as_str()], jobs[at_3.as_str()]);
+                assert_eq!(
+                    (&a.kind, &a.preset, a.seed),
+                    (&b.kind, &b.preset, b.seed),
+                    "{at_3}: the same skills and seed"
+                );
+                assert_eq!(b.sets, ["cell_size=3", "max_path_length=10000"]);
+                let JobKind::Hier { skills } = &b.kind else { panic!("{at_3} is a hierarchy") };
+                assert!(jobs.contains_key(skills.as_str()), "{skills}");
+            }
+        }
     }
 
     #[test]
