@@ -15,7 +15,9 @@
 //! * the span of skills (`skill-span`, issue 24) pre-trains ten seeds (10…100) of each setting,
 //!   so a share of SNNs has an interval narrower than five seeds give;
 //! * each learning-curve experiment names the paper's claims about its curves, which the
-//!   summary decides over the runs ([`super::claims`]).
+//!   summary decides over the runs ([`super::claims`]);
+//! * the cell-size experiments (issue 24) train the SNNs that `snn4hrl skill-search` cannot take
+//!   to a maze's goal at s = 2 again at the released code's s = 3, with its paths of 10,000.
 
 use super::{Claim, Experiment, Figure, Job, JobKind, Relation, SpanSetting, Variant};
 
@@ -422,8 +424,23 @@ pub fn all() -> Vec<Experiment> {
         )],
     });
 
-    out.push(cell_size("maze0", &[(0.0, 40), (0.01, 40), (0.01, 50)]));
-    out.push(cell_size("maze1", &[(0.0, 50), (0.01, 30), (0.01, 50)]));
+    // The SNNs without a sequence to the goal at s = 2 (`snn4hrl skill-search`, beam 16).
+    for (name, maze, failing, paper) in [
+        (
+            "cell-size-maze0",
+            "maze0",
+            [(0.0, 40), (0.01, 40), (0.01, 50)],
+            "§6.1 and the released code: Swimmer Maze 0 at s = 2 and s = 3 over the SNNs the skill search says cannot reach the goal at s = 2",
+        ),
+        (
+            "cell-size-maze1",
+            "maze1",
+            [(0.0, 50), (0.01, 30), (0.01, 50)],
+            "§6.1 and the released code: Swimmer Maze 1 at s = 2 and s = 3 over the SNNs the skill search says cannot reach the goal at s = 2",
+        ),
+    ] {
+        out.push(cell_size(name, maze, &failing, paper));
+    }
     out.push(snake());
     out.push(switch_time());
     out.push(seed_impact());
@@ -503,30 +520,25 @@ fn swimmer_maze_of_the_released_code(maze: &'static str) -> Setting {
 /// s = 2 — the runs of the Figure 5 panel, shared in one root — and at the released code's s = 3
 /// with paths of 10,000, where the search finds one for each. If the hierarchy learns at s = 3
 /// and not at s = 2, the cell size decides, not the skills.
-fn cell_size(maze: &'static str, failing: &[(f64, u64)]) -> Experiment {
+fn cell_size(name: &'static str, maze: &'static str, failing: &[(f64, u64)], paper: &'static str) -> Experiment {
     let mut jobs = Vec::new();
-    let paper = swimmer(maze);
-    let code = swimmer_maze_of_the_released_code(maze);
+    let at_paper = swimmer(maze);
+    let at_code = swimmer_maze_of_the_released_code(maze);
     let (at_2, at_3) = ("s = 2, paths of 10,000 (the paper's)", "s = 3, paths of 10,000 (the released code's)");
     let mut variants = [Variant { label: at_2.into(), runs: vec![] }, Variant { label: at_3.into(), runs: vec![] }];
     for &(alpha, seed) in failing {
         let snn = snn("swimmer", "bilinear", alpha, seed);
         // The Figure 5 panel's run names: `snnSEED-seedM` with the bonus, `snnSEED-a0-seedM` without.
         let tag = if alpha == 0.0 { "-a0" } else { "" };
-        for (setting, variant) in [&paper, &code].into_iter().zip(variants.iter_mut()) {
+        for (setting, variant) in [&at_paper, &at_code].into_iter().zip(variants.iter_mut()) {
             let v = setting.labelled_snn_curve("", tag, std::slice::from_ref(&snn), &[1, 2], &mut jobs);
             variant.runs.extend(v.runs);
         }
     }
-    let name = format!("cell-size-{maze}");
     let figure = format!("{name}-success");
     Experiment {
-        name: if maze == "maze0" { "cell-size-maze0" } else { "cell-size-maze1" },
-        paper: if maze == "maze0" {
-            "§6.1 and the released code: Swimmer Maze 0 at s = 2 and s = 3 over the SNNs the skill search says cannot reach the goal at s = 2"
-        } else {
-            "§6.1 and the released code: Swimmer Maze 1 at s = 2 and s = 3 over the SNNs the skill search says cannot reach the goal at s = 2"
-        },
+        name,
+        paper,
         jobs,
         figures: vec![Figure::Curves { name: figure.clone(), key: "SuccessRate".into(), variants: variants.into() }],
         claim: "none (issue 24's question: the paper uses s = 2, its released code s = 3); if these SNNs' hierarchies reach the goal at s = 3 and not at s = 2, the cell size decides, not the skills",
