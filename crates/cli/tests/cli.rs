@@ -382,6 +382,14 @@ fn presets_of_a_run_prints_the_arguments_that_configure_it_again() {
         v["config"].clone()
     };
     assert_eq!(config(&again), config(&first));
+    // A hierarchy's arguments name its skills too.
+    let manager = dir.join("manager");
+    assert!(tiny_hier(&manager, "swimmer-gather-hier", &first, 1).status.success());
+    let o = run(&["presets", "--of", manager.to_str().unwrap()]);
+    let line = String::from_utf8(o.stdout).unwrap();
+    let skills = line.split_whitespace().skip_while(|a| *a != "--skills").nth(1).unwrap_or_else(|| panic!("{line}"));
+    assert_eq!(Path::new(skills), fs::canonicalize(&first).unwrap(), "{line}");
+    assert!(line.starts_with("--preset swimmer-gather-hier --seed "), "{line}");
     let o = run(&["presets", "--of", dir.join("none").to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
