@@ -334,7 +334,8 @@ mod tests {
         assert_eq!(run(&kind("swimmer-maze0-hier", Some(SkillsKind::Snn))), "maze0/runs/swimmer-maze0/snn10-a0-seed1");
         // Gather's hierarchy is another task setting; the Swimmer's pre-training runs of
         // skill-span stand in for pre-training jobs; nothing stands in for a kind no root ran.
-        assert!(run(&kind("swimmer-gather-hier", Some(SkillsKind::Snn))).starts_with("gather/runs/"));
+        let gather = run(&kind("swimmer-gather-hier", Some(SkillsKind::Snn)));
+        assert!(gather.contains("/runs/swimmer-gather/snn"), "{gather}: a Gather hierarchy over an SNN, in any root");
         assert!(run(&kind("swimmer-snn-bilinear-mi", None)).starts_with("skill-span/runs/"));
         assert!(!tp.committed.contains_key(&kind("ant-snn-bilinear-mi", None)));
         // A directory without roots has none.
