@@ -279,7 +279,7 @@ pub fn all() -> Vec<Experiment> {
         paper: "Fig. “Span of skills” (c)–(d): Swimmer SNN visitation, concatenation vs bilinear × α_H ∈ {0, 0.001, 0.01, 0.1}",
         jobs,
         figures,
-        claim: "bilinear integration gives more diverse skills than concatenation; the MI bonus spreads them further",
+        claim: Some("bilinear integration gives more diverse skills than concatenation; the MI bonus spreads them further"),
         claims: vec![],
     });
 
@@ -298,7 +298,7 @@ pub fn all() -> Vec<Experiment> {
         paper: "§7.1 claim: share of bilinear SNNs (5 seeds) with both a forward and a backward skill, α_H = 0 vs 0.01",
         jobs,
         figures,
-        claim: "80 % of bilinear SNNs learn forward and backward skills; 100 % with the MI bonus",
+        claim: Some("80 % of bilinear SNNs learn forward and backward skills; 100 % with the MI bonus"),
         claims: vec![],
     });
 
@@ -310,7 +310,7 @@ pub fn all() -> Vec<Experiment> {
         paper: "Fig. “Span of skills” (a)–(b): 6 flat policies trained independently on the proxy reward, superposed (50 rollouts each)",
         figures: vec![Figure::Visit { name: "visit-six-policies".into(), run: set.id.clone() }],
         jobs: vec![set],
-        claim: "without an extra incentive the visitation concentrates on the direction the robot starts in (forward/backward)",
+        claim: Some("without an extra incentive the visitation concentrates on the direction the robot starts in (forward/backward)"),
         claims: vec![],
     });
 
@@ -350,7 +350,7 @@ pub fn all() -> Vec<Experiment> {
         paper: "Fig. “Visitation plots … one rollout of 1M steps”: Gaussian actions vs a random manager (T = 500) over Multi-policy, Bil-SNN α_H = 0, 0.01; paths of 10,000 steps from the origin and one unbroken rollout",
         jobs,
         figures,
-        claim: "Gaussian exploration stays within [−2, 2]²; random managers over skills cover a far larger area",
+        claim: Some("Gaussian exploration stays within [−2, 2]²; random managers over skills cover a far larger area"),
         claims: vec![],
     });
 
@@ -369,7 +369,7 @@ pub fn all() -> Vec<Experiment> {
         let (jobs, figures) = comparison(&swimmer(maze), "SuccessRate", Panel::Figure5, &format!("{name}-success"));
         let claim = "the SNN and Multi-policy hierarchies learn to reach the goal; the CoM baseline does not";
         let claims = figure5_claims(&format!("{name}-success"), false);
-        out.push(Experiment { name, paper, jobs, figures, claim, claims });
+        out.push(Experiment { name, paper, jobs, figures, claim: Some(claim), claims });
     }
 
     // Mazes 2 + 3: both mazes in every curve.
@@ -393,7 +393,7 @@ pub fn all() -> Vec<Experiment> {
         paper: "Fig. “Faster learning of the hierarchical architectures” (c): Mazes 2 and 3 aggregated",
         jobs,
         figures: vec![Figure::Curves { name: "maze2-3-success".into(), key: "SuccessRate".into(), variants }],
-        claim: "the hierarchies solve both goals of the X-maze; the CoM baseline does not",
+        claim: Some("the hierarchies solve both goals of the X-maze; the CoM baseline does not"),
         claims: figure5_claims("maze2-3-success", false),
     });
 
@@ -403,7 +403,7 @@ pub fn all() -> Vec<Experiment> {
         paper: "Fig. “Faster learning of the hierarchical architectures” (d): Swimmer Gather, T = 10 (return)",
         jobs,
         figures,
-        claim: "the hierarchies collect more apples than the CoM baseline",
+        claim: Some("the hierarchies collect more apples than the CoM baseline"),
         claims: figure5_claims("gather-return", true),
     });
 
@@ -414,7 +414,7 @@ pub fn all() -> Vec<Experiment> {
         paper: "Appendix B: Gather in the benchmark setting (path 500, batch 50k, sensor span π)",
         jobs,
         figures,
-        claim: "the SNN hierarchy beats flat TRPO (benchmark ≈ 0); the CoM baseline is strong at path 500",
+        claim: Some("the SNN hierarchy beats flat TRPO (benchmark ≈ 0); the CoM baseline is strong at path 500"),
         claims: vec![claim(
             "the SNN hierarchy outperforms flat TRPO in the benchmark setting",
             "gather-benchmark-return",
@@ -500,7 +500,7 @@ fn skill_span() -> Experiment {
         paper: "§7.1 and Fig. “Span of skills”: Swimmer SNNs at full budget, 10 seeds per setting (bilinear × α_H ∈ {0, 0.001, 0.01, 0.1}, the released configuration, concatenation × α_H ∈ {0, 0.1})",
         jobs,
         figures: vec![Figure::Span { settings, contrasts, choice }],
-        claim: "80 % of bilinear SNNs learn forward and backward skills; 100 % by increasing α_H",
+        claim: Some("80 % of bilinear SNNs learn forward and backward skills; 100 % by increasing α_H"),
         claims: vec![],
     }
 }
@@ -541,7 +541,8 @@ fn cell_size(name: &'static str, maze: &'static str, failing: &[(f64, u64)], pap
         paper,
         jobs,
         figures: vec![Figure::Curves { name: figure.clone(), key: "SuccessRate".into(), variants: variants.into() }],
-        claim: "none (issue 24's question: the paper uses s = 2, its released code s = 3); if these SNNs' hierarchies reach the goal at s = 3 and not at s = 2, the cell size decides, not the skills",
+        // No claim of the paper: the question is this project's (issue 24), decided by `claims` below.
+        claim: None,
         claims: vec![claim(
             "the hierarchy does better at s = 3 than at s = 2 (the cell size decides, not the skills)",
             &figure,
@@ -598,7 +599,9 @@ fn snake() -> Experiment {
         paper: "Appendix C: Snake — SNN pre-training (α_H = 0.05, seeds 10…50), Maze 0 (s = 7) and Gather (R = 10)",
         jobs,
         figures,
-        claim: "the Snake learns a span of skills as consistently as the Swimmer; the hierarchy solves Maze 0 and Gather",
+        claim: Some(
+            "the Snake learns a span of skills as consistently as the Swimmer; the hierarchy solves Maze 0 and Gather",
+        ),
         claims: ["snake-maze0-success", "snake-gather-return"]
             .map(|f| {
                 claim(
@@ -638,7 +641,7 @@ fn switch_time() -> Experiment {
         paper: "Appendix C.1: switch time T on Snake Gather (R = 10, 15) and Maze 0 (s = 7, 9)",
         jobs,
         figures,
-        claim: "T has a mild effect: important but not critical",
+        claim: Some("T has a mild effect: important but not critical"),
         claims: vec![],
     }
 }
@@ -671,7 +674,9 @@ fn seed_impact() -> Experiment {
             Figure::Curves { name: "seed-impact-snn".into(), key: "SuccessRate".into(), variants: per_snn },
             Figure::Curves { name: "seed-impact-com".into(), key: "SuccessRate".into(), variants: per_seed },
         ],
-        claim: "on Maze 0 the result depends strongly on the pre-trained SNN (one with a weak backward skill fails)",
+        claim: Some(
+            "on Maze 0 the result depends strongly on the pre-trained SNN (one with a weak backward skill fails)",
+        ),
         claims: vec![Claim {
             text: "on Maze 0 the result depends strongly on the pre-trained SNN",
             figure: "seed-impact-snn".into(),
@@ -704,7 +709,9 @@ fn ant() -> Experiment {
         paper: "Appendix D: Ant — SNN visitation for several α_H; hierarchical rollouts that end by falling",
         jobs,
         figures,
-        claim: "the Ant learns well differentiated skills, but switching between them makes it fall within a few switches",
+        claim: Some(
+            "the Ant learns well differentiated skills, but switching between them makes it fall within a few switches",
+        ),
         claims: vec![],
     }
 }
@@ -792,6 +799,7 @@ mod tests {
     fn the_cell_size_runs_share_the_figure5_panels_runs_at_s2_and_run_the_released_codes_maze_at_s3() {
         for maze in ["maze0", "maze1"] {
             let e = find(&format!("cell-size-{maze}")).unwrap();
+            assert_eq!(e.claim, None, "the paper makes no claim on the cell size");
             let panel: BTreeMap<String, Job> =
                 find(maze).unwrap().jobs.into_iter().map(|j| (j.id.clone(), j)).collect();
             let jobs: BTreeMap<&str, &Job> = e.jobs.iter().map(|j| (j.id.as_str(), j)).collect();

@@ -72,7 +72,12 @@ pub fn table(experiment: &Experiment, plan: &Plan) -> anyhow::Result<String> {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "## The paper's claims, decided over runs\n\nDifference of the first curve's runs against the second's, a bootstrap 95 % interval of it and a Mann–Whitney p over runs; reproduced when the interval lies on the claimed side of zero and p < {SIGNIFICANCE}, contradicted when on the other side and p < {SIGNIFICANCE}, undecided otherwise. The area is the run's mean over its iterations.\n"
+        "## {}, decided over runs\n\nDifference of the first curve's runs against the second's, a bootstrap 95 % interval of it and a Mann–Whitney p over runs; reproduced when the interval lies on the claimed side of zero and p < {SIGNIFICANCE}, contradicted when on the other side and p < {SIGNIFICANCE}, undecided otherwise. The area is the run's mean over its iterations.\n",
+        if experiment.claim.is_some() {
+            "The paper's claims"
+        } else {
+            "This project's questions (the paper makes no claim here)"
+        }
     );
     if experiment.claims.iter().any(|c| c.relation.is_none()) {
         let _ = writeln!(

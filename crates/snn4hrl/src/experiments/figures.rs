@@ -52,7 +52,14 @@ pub fn render(experiment: &Experiment, plan: &Plan, threads: usize, wall: Option
     let finished = |id: &str| plan.get(id).is_some_and(|p| p.status == Status::Finished);
     let mut s = String::new();
     let _ = writeln!(s, "# {} — {}\n", experiment.name, experiment.paper);
-    let _ = writeln!(s, "Paper's claim: {}.\n", experiment.claim);
+    match experiment.claim {
+        Some(claim) => writeln!(s, "Paper's claim: {claim}.\n"),
+        None => writeln!(
+            s,
+            "The paper makes no claim here: the question is this project's, stated with its verdict below.\n"
+        ),
+    }
+    .ok();
     let total: u64 = plan.jobs.iter().map(|p| p.steps).sum();
     let _ = writeln!(
         s,

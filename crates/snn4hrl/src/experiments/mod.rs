@@ -176,8 +176,9 @@ pub struct Experiment {
     pub jobs: Vec<Job>,
     /// The figures.
     pub figures: Vec<Figure>,
-    /// The paper's claim the headline is compared with.
-    pub claim: &'static str,
+    /// The paper's claim the headline is compared with; `None` where the paper makes none and the
+    /// question is this project's (its [`Claim`]s below state it).
+    pub claim: Option<&'static str>,
     /// The paper's claims about its learning curves, decided over the runs ([`claims`]).
     pub claims: Vec<Claim>,
 }
