@@ -324,22 +324,43 @@ mod tests {
                 tp.committed.get(kind).unwrap_or_else(|| panic!("no committed run of {kind}: {:?}", tp.committed));
             dir.strip_prefix(&results).unwrap().to_string_lossy().into_owned()
         };
-        // Maze 0's three kinds: the CoM baseline, and hierarchies over an SNN and over the
-        // Multi-policy set, each the first of its kind in path order.
-        assert_eq!(run(&kind("swimmer-maze0-com", None)), "maze0/runs/swimmer-maze0/com-seed1");
-        assert_eq!(
-            run(&kind("swimmer-maze0-hier", Some(SkillsKind::MultiPolicy))),
-            "maze0/runs/swimmer-maze0/multi-seed1"
-        );
-        assert_eq!(run(&kind("swimmer-maze0-hier", Some(SkillsKind::Snn))), "maze0/runs/swimmer-maze0/snn10-a0-seed1");
-        // Gather's hierarchy is another task setting; the Swimmer's pre-training runs of
-        // skill-span stand in for pre-training jobs; nothing stands in for a kind no root ran.
+        // Maze 0's three kinds: the CoM baseline, and hierarchies over an SNN and over a
+        // Multi-policy set, in whichever root comes first; Gather's hierarchy is another task
+        // setting; the Swimmer's pre-training runs of skill-span stand in for pre-training jobs;
+        // nothing stands in for a kind no root ran.
+        assert!(run(&kind("swimmer-maze0-com", None)).contains("/runs/swimmer-maze0/com-seed"));
+        assert!(run(&kind("swimmer-maze0-hier", Some(SkillsKind::MultiPolicy))).contains("/runs/swimmer-maze0/multi"));
+        assert!(run(&kind("swimmer-maze0-hier", Some(SkillsKind::Snn))).contains("/runs/swimmer-maze0/snn"));
         let gather = run(&kind("swimmer-gather-hier", Some(SkillsKind::Snn)));
         assert!(gather.contains("/runs/swimmer-gather/snn"), "{gather}: a Gather hierarchy over an SNN, in any root");
-        assert!(run(&kind("swimmer-snn-bilinear-mi", None)).starts_with("skill-span/runs/"));
+        assert!(run(&kind("swimmer-snn-bilinear-mi", None)).contains("/runs/pretrain/"));
         assert!(!tp.committed.contains_key(&kind("ant-snn-bilinear-mi", None)));
         // A directory without roots has none.
         assert!(Throughput::with_stand_ins(Path::new("/nonexistent-results"), None).unwrap().committed.is_empty());
+    }
+
+    #[test]
+    fn the_first_run_of_a_kind_in_path_order_stands_in_for_it() {
+        let committed = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../results/maze0/runs/swimmer-maze0");
+        let results = std::env::temp_dir().join(format!("snn4hrl-stand-ins-{}", std::process::id()));
+        // Two roots holding runs of one kind: the later root's under an earlier name, and the
+        // earlier root's under a later one; and a run without a checkpoint, which is none.
+        for (root, id, with_checkpoint) in
+            [("b-root", "com-seed1", true), ("a-root", "com-seed3", true), ("a-root", "com-seed2", false)]
+        {
+            let dir = results.join(root).join("runs/swimmer-maze0").join(id);
+            std::fs::create_dir_all(&dir).unwrap();
+            let files: &[&str] = if with_checkpoint { &["params.json", "checkpoint.json"] } else { &["params.json"] };
+            for file in files {
+                std::fs::copy(committed.join("com-seed1").join(file), dir.join(file)).unwrap();
+            }
+        }
+        let tp = Throughput::with_stand_ins(&results, None).unwrap();
+        let kind = committed_kind(&presets::find("swimmer-maze0-com").unwrap().config, "swimmer-maze0-com", None);
+        let first = tp.committed.get(&kind).map(|d| d.strip_prefix(&results).unwrap().to_path_buf());
+        std::fs::remove_dir_all(&results).unwrap();
+        assert_eq!(first, Some(PathBuf::from("a-root/runs/swimmer-maze0/com-seed3")));
+        assert_eq!(tp.committed.len(), 1);
     }
 
     #[test]
