@@ -333,7 +333,7 @@ mod tests {
         assert!(run(&kind("swimmer-maze0-hier", Some(SkillsKind::Snn))).contains("/runs/swimmer-maze0/snn"));
         let gather = run(&kind("swimmer-gather-hier", Some(SkillsKind::Snn)));
         assert!(gather.contains("/runs/swimmer-gather/snn"), "{gather}: a Gather hierarchy over an SNN, in any root");
-        assert!(run(&kind("swimmer-snn-bilinear-mi", None)).contains("/runs/pretrain/"));
+        assert!(run(&kind("swimmer-snn-bilinear-mi", None)).starts_with("skill-span/runs/pretrain/"));
         assert!(!tp.committed.contains_key(&kind("ant-snn-bilinear-mi", None)));
         // A directory without roots has none.
         assert!(Throughput::with_stand_ins(Path::new("/nonexistent-results"), None).unwrap().committed.is_empty());
