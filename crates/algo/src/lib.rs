@@ -3,7 +3,8 @@
 //! * [`sampler`]: parallel whole-path sampling, bitwise independent of the thread count.
 //! * [`gae`]: advantages and discounted returns; [`baseline`]: rllab's linear feature baseline.
 //! * [`cg`], [`objective`], [`trpo`]: Trust Region Policy Optimization (SPEC §5).
-//! * [`mi_bonus`]: the mutual-information bonus on a grid over the CoM (paper §4.3).
+//! * [`mi_bonus`]: the mutual-information bonus on a grid over the CoM (paper §4.3);
+//!   [`mlp_posterior`]: its posterior from an MLP classifier instead, fitted by [`lbfgs`].
 //! * [`hierarchy`]: the manager's view of a task through frozen skills (paper §4.4).
 //! * [`trainer`]: the TRPO loop (paper Algorithm 1), for any [`trainable`] policy;
 //!   [`update_split`]: where the seconds of its update go.
@@ -12,7 +13,9 @@ pub mod baseline;
 pub mod cg;
 pub mod gae;
 pub mod hierarchy;
+pub mod lbfgs;
 pub mod mi_bonus;
+pub mod mlp_posterior;
 pub mod objective;
 pub mod sampler;
 pub mod trainable;
@@ -20,6 +23,6 @@ pub mod trainer;
 pub mod trpo;
 pub mod update_split;
 
-pub use trainer::{IterationStats, Trainer, TrainerConfig};
+pub use trainer::{IterationStats, MiPosterior, Trainer, TrainerConfig};
 pub use trpo::{TrpoConfig, TrpoStats};
 pub use update_split::UpdateSplit;

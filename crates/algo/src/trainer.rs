@@ -2,7 +2,9 @@
 //! the same order: **sample → bonus → advantages → baseline fit → update → statistics**.
 //!
 //! 1. sample a batch of whole paths with the current policy (one latent per path for an SNN);
-//! 2. if `α_H > 0`, add `α_H · log p̂(z | c)` to every reward (the true return is kept apart);
+//! 2. if `α_H > 0`, add `α_H · log p̂(z | c)` to every reward (the true return is kept apart),
+//!    with `p̂` from the grid's counts or, with [`MiPosterior::Mlp`], from a classifier fitted
+//!    to the batch (fitted whatever `α_H`, for its estimate of `I(Z; C)`);
 //! 3. advantages by GAE with the baseline fitted on the previous iteration, centred and scaled;
 //! 4. fit the linear baseline on this batch's discounted returns (used next iteration);
 //! 5. one TRPO update.
@@ -15,6 +17,7 @@ use snn4hrl_nn::GaussianPolicy;
 use crate::baseline::LinearFeatureBaseline;
 use crate::gae;
 use crate::mi_bonus::add_mi_bonus;
+use crate::mlp_posterior::{MlpPosterior, MlpPosteriorConfig};
 use crate::objective::{Objective, ObjectiveBuffers};
 use crate::sampler::{LatentChoice, SampleRequest, Sampler};
 use crate::trainable::{Inputs, TrainablePolicy};
@@ -38,8 +41,20 @@ pub struct TrainerConfig {
     pub trpo: TrpoConfig,
     /// MI bonus coefficient α_H (0 disables it).
     pub mi_bonus_coef: f64,
-    /// Cells per unit length of the bonus grid.
+    /// Cells per unit length of the bonus grid (also of the grid's `I(Z; C)` logged alongside
+    /// an MLP posterior's).
     pub mesh_density: f64,
+    /// Where the bonus's posterior `p̂(z | c)` comes from.
+    pub mi_posterior: MiPosterior,
+}
+
+/// The estimate of `p̂(z | c)` in the MI bonus.
+#[derive(Clone, Debug, PartialEq)]
+pub enum MiPosterior {
+    /// Visitation counts on a grid over the CoM (paper §4.3, Eq. 3).
+    Grid,
+    /// An MLP classifier over the CoM fitted by maximum likelihood (paper §4.3's alternative).
+    Mlp(MlpPosteriorConfig),
 }
 
 /// Everything logged about one iteration (rllab names in the CSV; see `snn4hrl-cli`).
@@ -79,6 +94,9 @@ pub struct IterationStats {
     pub visited_cells: usize,
     /// Grid estimate of I(Z; C) over the batch, nats (0 for flat policies).
     pub mutual_information: f64,
+    /// The MLP posterior's lower bound `H(Z) + mean log q(z | c)` on I(Z; C), nats (`None`
+    /// unless the posterior is [`MiPosterior::Mlp`] and the policy has latents).
+    pub posterior_mutual_information: Option<f64>,
     /// Robot (low-level) steps so far, this batch included.
     pub env_steps: u64,
     /// This iteration's update was rejected because of a non-finite observation, action, reward,
@@ -109,6 +127,10 @@ pub struct Trainer<E: Env, P: TrainablePolicy = GaussianPolicy> {
     pub env_steps: u64,
     /// Iterations whose update was rejected for non-finite values, so far.
     pub nonfinite_updates: u64,
+    /// The MLP posterior's parameters, fitted on the last batch and the start of the next fit
+    /// (empty with the grid posterior or without latents).
+    pub posterior_params: Vec<f64>,
+    posterior: Option<MlpPosterior>,
     config: TrainerConfig,
     sampler: Sampler<E>,
     /// The last update's working memory and network inputs, for the next one's.
@@ -117,8 +139,8 @@ pub struct Trainer<E: Env, P: TrainablePolicy = GaussianPolicy> {
 }
 
 impl<E: Env, P: TrainablePolicy> Trainer<E, P> {
-    /// A fresh run: parameters drawn from `Rng::stream(&[seed, u64::MAX])`, one worker thread
-    /// per environment.
+    /// A fresh run: parameters drawn from `Rng::stream(&[seed, u64::MAX])` (an MLP posterior's
+    /// from `Rng::stream(&[seed, u64::MAX - 1])`), one worker thread per environment.
     pub fn new(policy: P, config: TrainerConfig, envs: Vec<E>) -> Self {
         Self::with_workers(policy, config, envs.into_iter().map(|e| vec![e]).collect())
     }
@@ -130,6 +152,16 @@ impl<E: Env, P: TrainablePolicy> Trainer<E, P> {
         let mut rng = snn4hrl_core::Rng::stream(&[config.seed, u64::MAX]);
         let params = policy.init_params(&mut rng);
         let baseline = LinearFeatureBaseline::new(policy.obs_dim());
+        let posterior = match &config.mi_posterior {
+            MiPosterior::Mlp(c) if policy.latent_dim() > 0 => {
+                Some(MlpPosterior::new(2, policy.latent_dim(), c.clone()))
+            }
+            _ => None,
+        };
+        let posterior_params = posterior
+            .as_ref()
+            .map(|p| p.init_params(&mut snn4hrl_core::Rng::stream(&[config.seed, u64::MAX - 1])))
+            .unwrap_or_default();
         Trainer {
             policy,
             params,
@@ -137,6 +169,8 @@ impl<E: Env, P: TrainablePolicy> Trainer<E, P> {
             iteration: 0,
             env_steps: 0,
             nonfinite_updates: 0,
+            posterior_params,
+            posterior,
             config,
             sampler: Sampler::with_workers(workers),
             objective_buffers: ObjectiveBuffers::default(),
@@ -186,14 +220,19 @@ impl<E: Env, P: TrainablePolicy> Trainer<E, P> {
 
         // 2. MI bonus on a copy of the rewards; the batch keeps the task rewards.
         let mut rewards = batch.rewards.clone();
-        let grid = add_mi_bonus(
-            &mut rewards,
-            &batch.com,
-            &batch.latents,
-            k.max(1),
-            cfg.mesh_density,
-            if k > 0 { cfg.mi_bonus_coef } else { 0.0 },
-        );
+        let coef = if k > 0 { cfg.mi_bonus_coef } else { 0.0 };
+        let grid_coef = if self.posterior.is_some() { 0.0 } else { coef };
+        let grid = add_mi_bonus(&mut rewards, &batch.com, &batch.latents, k.max(1), cfg.mesh_density, grid_coef);
+        let posterior_mutual_information = self.posterior.as_ref().map(|posterior| {
+            let features: Vec<f64> = batch.com.iter().flatten().copied().collect();
+            let fit = posterior.fit(&mut self.posterior_params, &features, &batch.latents);
+            if coef != 0.0 {
+                for (r, lq) in rewards.iter_mut().zip(&fit.log_posterior) {
+                    *r += coef * lq;
+                }
+            }
+            fit.mutual_information
+        });
         split.bonus = lap(&mut clock);
 
         // 3. Advantages with last iteration's baseline.
@@ -284,6 +323,7 @@ impl<E: Env, P: TrainablePolicy> Trainer<E, P> {
             latent_true_returns,
             visited_cells: grid.visited_cells(),
             mutual_information: if k > 0 { grid.mutual_information() } else { 0.0 },
+            posterior_mutual_information,
             env_steps: self.env_steps,
             nonfinite,
             nonfinite_updates: self.nonfinite_updates,

@@ -5,7 +5,7 @@
 use std::sync::Arc;
 
 use snn4hrl_algo::hierarchy::{HierarchicalEnv, HierarchyError, SkillSet};
-use snn4hrl_algo::{Trainer, TrainerConfig, TrpoConfig};
+use snn4hrl_algo::{MiPosterior, Trainer, TrainerConfig, TrpoConfig};
 use snn4hrl_core::{Env, Rng, Step};
 use snn4hrl_nn::{CategoricalPolicy, GaussianPolicy, LatentIntegration, PolicySpec};
 
@@ -240,6 +240,7 @@ fn a_manager_learns_to_pick_the_better_skill() {
         trpo: TrpoConfig::default(),
         mi_bonus_coef: 0.0,
         mesh_density: 10.0,
+        mi_posterior: MiPosterior::Grid,
     };
     let mut t = Trainer::new(manager, config, envs);
     let first = t.iterate();

@@ -1,7 +1,7 @@
 //! The training loop on a tiny, MuJoCo-free environment: it learns, it is bitwise identical for
 //! any thread count, and a non-finite reward rejects the update and keeps the parameters.
 
-use snn4hrl_algo::{Trainer, TrainerConfig, TrpoConfig};
+use snn4hrl_algo::{MiPosterior, Trainer, TrainerConfig, TrpoConfig};
 use snn4hrl_core::{Env, Rng, Step};
 use snn4hrl_nn::{GaussianPolicy, LatentIntegration, PolicySpec};
 
@@ -56,6 +56,7 @@ fn trainer(threads: usize, poison_at: Option<usize>) -> Trainer<PointEnv> {
         trpo: TrpoConfig::default(),
         mi_bonus_coef: 0.01,
         mesh_density: 10.0,
+        mi_posterior: MiPosterior::Grid,
     };
     let envs = (0..threads).map(|_| PointEnv { x: [0.0; 2], calls: 0, poison_at }).collect();
     Trainer::new(policy, config, envs)

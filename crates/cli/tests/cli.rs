@@ -70,6 +70,14 @@ fn pretrain_writes_every_output_and_visit_reads_it() {
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.contains("visitation plot:"), "{stdout}");
     assert!(stdout.contains("I(Z; C) grid estimate"), "{stdout}");
+    // Beside the grid's estimate, the bound of an MLP posterior fitted to the same rollouts: a
+    // lower bound on I(Z; C), so at most ln 6, and at least about 0 (the uniform posterior's).
+    let bound: f64 = stdout
+        .lines()
+        .find_map(|l| l.strip_prefix("I(Z; C) bound of an MLP posterior fitted to these rollouts"))
+        .and_then(|rest| rest.rsplit(": ").next()?.strip_suffix(" nats")?.parse().ok())
+        .unwrap_or_else(|| panic!("no MLP bound: {stdout}"));
+    assert!((-0.01..=6f64.ln()).contains(&bound), "{bound}");
 
     let params: serde_json::Value =
         serde_json::from_str(&fs::read_to_string(dir.join("params.json")).unwrap()).unwrap();
@@ -617,6 +625,53 @@ fn a_run_from_before_the_physics_key_resumes_on_mujoco_bitwise() {
     let ck = |d: &Path| fs::read_to_string(d.join("checkpoint.json")).unwrap();
     assert_eq!(ck(&old), ck(&reference), "the resumed iteration ran on MuJoCo");
     for d in [reference, old] {
+        fs::remove_dir_all(d).unwrap();
+    }
+}
+
+#[test]
+fn an_mlp_posterior_run_logs_both_estimates_and_resumes_bitwise() {
+    let (reference, part) = (scratch("mlp-posterior-reference"), scratch("mlp-posterior-part"));
+    let o = tiny_pretrain(&reference, "swimmer-snn-bilinear-mi-mlp", "2", &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = tiny_pretrain(&part, "swimmer-snn-bilinear-mi-mlp", "2", &["--set", "n_iterations=2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let params = fs::read_to_string(part.join("params.json")).unwrap();
+    fs::write(part.join("params.json"), params.replace("\"n_iterations\": 2", "\"n_iterations\": 3")).unwrap();
+    let o = run(&["pretrain", "--resume", part.to_str().unwrap(), "--threads", "1"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rows = csv_without_timing(&reference.join("progress.csv"));
+    assert_eq!(csv_without_timing(&part.join("progress.csv")), rows, "the classifier's fit resumed where it was");
+    let ck = |d: &Path| fs::read_to_string(d.join("checkpoint.json")).unwrap();
+    assert_eq!(ck(&part), ck(&reference));
+    let ck: serde_json::Value = serde_json::from_str(&ck(&reference)).unwrap();
+    assert_eq!(ck["posterior"].as_array().map(|p| p.len()), Some(2 * 32 + 32 + 32 * 32 + 32 + 32 * 6 + 6));
+    // Both estimates of I(Z; C) are logged, each in [0, ln 6].
+    let text = fs::read_to_string(reference.join("progress.csv")).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    for column in ["MutualInformation", "PosteriorMutualInformation"] {
+        let i = header.iter().position(|h| *h == column).unwrap_or_else(|| panic!("no {column} in {header:?}"));
+        for line in text.lines().skip(1) {
+            let v: f64 = line.split(',').nth(i).unwrap().parse().unwrap();
+            assert!((-1e-9..=6f64.ln() + 1e-9).contains(&v), "{column} {v}");
+        }
+    }
+    // A posterior it does not know: one line, exit 2, no directory.
+    let bad = scratch("mlp-posterior-bad");
+    let o = run(&[
+        "pretrain",
+        "--preset",
+        "swimmer-snn-bilinear-mi",
+        "--set",
+        "mi_posterior=knn",
+        "--out",
+        bad.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!bad.exists());
+    assert_eq!(stderr(&o).trim().lines().count(), 1, "{}", stderr(&o));
+    assert!(stderr(&o).contains("mi_posterior must be `grid` or `mlp`, got `knn`"), "{}", stderr(&o));
+    for d in [reference, part] {
         fs::remove_dir_all(d).unwrap();
     }
 }

@@ -6,7 +6,8 @@
 //!   "policy": { "kind": "gaussian", "hidden": [32, 32], "num_skills": 6, "integration": "bilinear" },
 //!   "iterations_done": 12, "env_steps": 600000, "nonfinite_updates": 0,
 //!   "params": [...],            // gaussian: MLP layers then log_std; categorical (manager): MLP layers
-//!   "baseline": [...] | null }  // linear feature baseline weights
+//!   "baseline": [...] | null,   // linear feature baseline weights
+//!   "posterior": [...] }        // only with mi_posterior = mlp: the classifier's parameters
 //! ```
 //! Floats are written with shortest round-trip formatting and parsed exactly, so a loaded policy
 //! is bit-identical to the saved one.
@@ -114,6 +115,10 @@ pub struct Checkpoint {
     pub params: Vec<f64>,
     /// Baseline weights.
     pub baseline: Option<Vec<f64>>,
+    /// The MLP posterior's parameters, the start of the next iteration's fit (absent with the
+    /// grid posterior, so those checkpoints are as before).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub posterior: Option<Vec<f64>>,
 }
 
 /// A checkpoint's counters, read without checking (or keeping) its parameters: how far a run
@@ -164,12 +169,20 @@ impl Checkpoint {
             nonfinite_updates,
             params: params.to_vec(),
             baseline: baseline.map(|b| b.to_vec()),
+            posterior: None,
         }
+    }
+
+    /// The same checkpoint holding an MLP posterior's parameters too (none if `posterior` is
+    /// empty).
+    pub fn with_posterior(mut self, posterior: &[f64]) -> Self {
+        self.posterior = (!posterior.is_empty()).then(|| posterior.to_vec());
+        self
     }
 
     /// Writes atomically. Refuses non-finite parameters (the previous checkpoint stays).
     pub fn save(&self, path: &Path) -> Result<()> {
-        if let Some(i) = self.params.iter().position(|p| !p.is_finite()) {
+        if let Some(i) = self.params.iter().chain(self.posterior.iter().flatten()).position(|p| !p.is_finite()) {
             anyhow::bail!("refusing to write a checkpoint with a non-finite parameter (index {i})");
         }
         write_atomic(path, serde_json::to_string(self)?.as_bytes())
@@ -218,7 +231,7 @@ impl Checkpoint {
         if ck.params.len() != param_count {
             return fail(format!("holds {} parameters, the architecture needs {param_count}", ck.params.len()));
         }
-        if ck.params.iter().any(|p| !p.is_finite()) {
+        if ck.params.iter().chain(ck.posterior.iter().flatten()).any(|p| !p.is_finite()) {
             return fail("holds a non-finite parameter".into());
         }
         if let Some(b) = &ck.baseline

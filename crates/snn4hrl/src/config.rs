@@ -2,7 +2,8 @@
 //! overrides and validation.
 
 use serde::{Deserialize, Serialize};
-use snn4hrl_algo::{TrainerConfig, TrpoConfig};
+use snn4hrl_algo::mlp_posterior::MlpPosteriorConfig;
+use snn4hrl_algo::{MiPosterior, TrainerConfig, TrpoConfig};
 use snn4hrl_envs::{GatherConfig, MazeConfig, MazeId, ObservationKind, Physics, PretrainConfig, Robot, TaskConfig};
 use snn4hrl_nn::{LatentIntegration, PolicySpec};
 
@@ -88,6 +89,10 @@ pub struct ExperimentConfig {
     pub mi_bonus_coef: f64,
     /// Bonus grid cells per unit length (paper: 10; code: 5). Range (0, 1000].
     pub mesh_density: f64,
+    /// The bonus's posterior `p̂(z | c)`: `grid` (visitation counts, the paper's) or `mlp` (a
+    /// 2×32 classifier over the CoM fitted by maximum likelihood each iteration, the paper's
+    /// §4.3 alternative; its bound on I(Z; C) is logged as `PosteriorMutualInformation`).
+    pub mi_posterior: String,
     /// Control cost coefficient (0.005). Range [0, 1000].
     pub ctrl_cost_coef: f64,
     /// Run seed (any 64-bit unsigned integer).
@@ -122,6 +127,7 @@ impl Default for ExperimentConfig {
             max_backtracks: 15,
             mi_bonus_coef: 0.0,
             mesh_density: 10.0,
+            mi_posterior: "grid".into(),
             ctrl_cost_coef: 0.005,
             seed: 1,
         }
@@ -288,6 +294,14 @@ impl ExperimentConfig {
                 self.max_path_length, self.switch_time
             ));
         }
+        let mi_posterior = match self.mi_posterior.as_str() {
+            "grid" => MiPosterior::Grid,
+            "mlp" if self.num_skills == 0 => {
+                return bad("mi_posterior = mlp needs a latent (num_skills ≥ 1)".into());
+            }
+            "mlp" => MiPosterior::Mlp(MlpPosteriorConfig::default()),
+            other => return bad(format!("mi_posterior must be `grid` or `mlp`, got `{other}`")),
+        };
         if self.mi_bonus_coef > 0.0 && self.num_skills == 0 {
             return bad("mi_bonus_coef > 0 needs a latent (num_skills ≥ 1)".into());
         }
@@ -356,6 +370,7 @@ impl ExperimentConfig {
             },
             mi_bonus_coef: self.mi_bonus_coef,
             mesh_density: self.mesh_density,
+            mi_posterior,
         };
         Ok(Resolved { robot, task, policy, trainer })
     }

@@ -21,6 +21,7 @@ const CODE: &str = "released code florensacc/snn4hrl (64×64, mesh 5, α_H 0.05)
 const MAZE: &str = "paper §5.2/§6.3 (batch 1M, max path 10k for s = 2, scaled with s) + code for the CoM baseline (coef_inner_rew 1, goal 1e6; SPEC §6.4); iterations: not stated, 200";
 const MAZE_CODE: &str = "released code (Swimmer s = 3) + SPEC §6.4 CoM baseline; iterations: not stated, 200";
 const GATHER: &str = "paper §5.2/§6.3 (batch 100k, max path 5k) + code for the CoM baseline (coef_inner_rew 1e-4 of the code's 1e-4…1e-3); iterations: not stated, 200";
+const MLP_POSTERIOR: &str = "paper §4.3's alternative posterior, an MLP fitted by maximum likelihood (not in its experiments), 2×32 tanh like every network of the paper; otherwise as *-snn-bilinear-mi";
 const GATHER_BENCH: &str = "paper appendix / Duan et al. 2016 benchmark (path 500, batch 50k, sensor span π, range 6)";
 
 /// Every preset, in display order.
@@ -77,6 +78,20 @@ pub fn all() -> Vec<Preset> {
                 config: code,
             });
         }
+        out.push(Preset {
+            name: format!("{robot}-snn-bilinear-mi-mlp"),
+            description: format!(
+                "SNN, bilinear integration, MI bonus α_H = {paper_alpha} with an MLP posterior over the CoM ({robot})"
+            ),
+            source: MLP_POSTERIOR,
+            config: ExperimentConfig {
+                robot: robot.into(),
+                physics: default_physics(robot),
+                mi_bonus_coef: paper_alpha,
+                mi_posterior: "mlp".into(),
+                ..ExperimentConfig::default()
+            },
+        });
     }
     out.extend(downstream());
     out.push(Preset {
@@ -267,6 +282,16 @@ mod tests {
         assert_eq!(args, ["--preset", "swimmer-snn-bilinear-mi", "--seed", "70", "--set", "mi_bonus_coef=0.1"]);
         let unknown = RunParams { preset: "swimmer-gone".into(), ..params };
         assert!(arguments_of(&unknown).unwrap_err().to_string().contains("unknown preset `swimmer-gone`"));
+    }
+
+    #[test]
+    fn the_mlp_posterior_presets_change_only_the_posterior() {
+        for robot in ["swimmer", "snake", "ant"] {
+            let mlp = find(&format!("{robot}-snn-bilinear-mi-mlp")).unwrap().config;
+            let grid = find(&format!("{robot}-snn-bilinear-mi")).unwrap().config;
+            assert_eq!((grid.mi_posterior.as_str(), mlp.mi_posterior.as_str()), ("grid", "mlp"));
+            assert_eq!(mlp.overrides_from(&grid), ["mi_posterior=mlp"], "{robot}");
+        }
     }
 
     #[test]

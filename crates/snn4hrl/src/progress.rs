@@ -16,26 +16,28 @@ pub struct Columns {
     pub latents: usize,
     /// `AverageApples` and `AverageBombs` (Gather).
     pub objects: bool,
+    /// `PosteriorMutualInformation`, the MLP posterior's bound on I(Z; C).
+    pub posterior: bool,
 }
 
 impl Columns {
     /// The columns of a run of `config` training a policy with `latents` latents.
     pub fn new(config: &ExperimentConfig, latents: usize) -> Self {
-        Columns { latents, objects: config.task == "gather" }
+        Columns { latents, objects: config.task == "gather", posterior: latents > 0 && config.mi_posterior == "mlp" }
     }
 
     /// The header.
     pub fn header(&self) -> Vec<String> {
-        header(self.latents, self.objects)
+        header(self.latents, self.objects, self.posterior)
     }
 
     /// The row of one iteration; `elapsed` is wall-clock seconds since the run started.
     pub fn row(&self, s: &IterationStats, elapsed: f64) -> Vec<String> {
-        row(s, elapsed, self.objects)
+        row(s, elapsed, self.objects, self.posterior)
     }
 }
 
-fn header(num_skills: usize, objects: bool) -> Vec<String> {
+fn header(num_skills: usize, objects: bool, posterior: bool) -> Vec<String> {
     let mut h: Vec<String> = [
         "Iteration",
         "AverageReturn",
@@ -62,6 +64,9 @@ fn header(num_skills: usize, objects: bool) -> Vec<String> {
     .iter()
     .map(|s| s.to_string())
     .collect();
+    if posterior {
+        h.push("PosteriorMutualInformation".into());
+    }
     h.extend((0..num_skills).map(|z| format!("TrueAverageReturn_latent{z}")));
     if objects {
         h.extend(["AverageApples", "AverageBombs"].iter().map(|s| s.to_string()));
@@ -70,7 +75,7 @@ fn header(num_skills: usize, objects: bool) -> Vec<String> {
     h
 }
 
-fn row(s: &IterationStats, elapsed: f64, objects: bool) -> Vec<String> {
+fn row(s: &IterationStats, elapsed: f64, objects: bool, posterior: bool) -> Vec<String> {
     let f = |x: f64| format!("{x}");
     let mut r = vec![
         s.iteration.to_string(),
@@ -95,6 +100,9 @@ fn row(s: &IterationStats, elapsed: f64, objects: bool) -> Vec<String> {
         f(s.mutual_information),
         s.nonfinite_updates.to_string(),
     ];
+    if posterior {
+        r.push(f(s.posterior_mutual_information.unwrap_or(f64::NAN)));
+    }
     r.extend(s.latent_true_returns.iter().map(|x| f(*x)));
     if objects {
         r.extend(s.average_caught.iter().map(|x| f(*x)));

@@ -96,12 +96,19 @@ pub struct Snn {
     pub motions: Vec<Motion>,
     /// Its grid estimate of I(Z; C), nats.
     pub mutual_information: f64,
+    /// The bound on I(Z; C) of an MLP posterior fitted to its rollouts, nats.
+    pub posterior_information: Option<f64>,
 }
 
 impl Snn {
     /// The SNN of `seed` whose visitation table is `report`.
     pub fn new(seed: u64, report: &VisitReport) -> Snn {
-        Snn { seed, motions: motions(report), mutual_information: report.mutual_information }
+        Snn {
+            seed,
+            motions: motions(report),
+            mutual_information: report.mutual_information,
+            posterior_information: report.posterior_information,
+        }
     }
 
     fn has(&self, wanted: &[Motion]) -> bool {
@@ -152,6 +159,11 @@ impl Setting {
 
     fn information(&self) -> Vec<f64> {
         self.snns.iter().map(|s| s.mutual_information).collect()
+    }
+
+    /// The MLP posterior's bounds, of the SNNs that have one.
+    fn posterior_information(&self) -> Vec<f64> {
+        self.snns.iter().filter_map(|s| s.posterior_information).collect()
     }
 }
 
@@ -248,23 +260,29 @@ pub fn tables(settings: &[Setting], contrasts: &[(usize, usize)]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "| setting | SNNs | forward and backward | 95 % Wilson interval | sideways or turning | I(Z; C), nats (mean ± std) | still skills |"
+        "| setting | SNNs | forward and backward | 95 % Wilson interval | sideways or turning | I(Z; C), grid, nats (mean ± std) | I(Z; C), MLP bound | still skills |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
     for set in settings {
         let n = set.snns.len();
         if n == 0 {
-            let _ = writeln!(s, "| {} | 0 of {} | — | — | — | — | — |", set.label, set.planned);
+            let _ = writeln!(s, "| {} | 0 of {} | — | — | — | — | — | — |", set.label, set.planned);
             continue;
         }
         let (both, _) = set.both();
         let side = set.snns.iter().filter(|x| x.sideways_or_turning()).count();
         let info = set.information();
+        let bound = set.posterior_information();
+        let bound = if bound.is_empty() {
+            "—".to_string()
+        } else {
+            format!("{:.3} ± {:.3}", stats::mean(&bound), stats::std(&bound))
+        };
         let still: usize = set.snns.iter().map(Snn::still).sum();
         let skills: usize = set.snns.iter().map(|x| x.motions.len()).sum();
         let _ = writeln!(
             s,
-            "| {} | {n}{} | {both} ({}) | {} | {side} ({}) | {:.3} ± {:.3} | {still} of {skills} |",
+            "| {} | {n}{} | {both} ({}) | {} | {side} ({}) | {:.3} ± {:.3} | {bound} | {still} of {skills} |",
             set.label,
             if n < set.planned { format!(" of {}", set.planned) } else { String::new() },
             percent(both as f64 / n as f64),
@@ -303,16 +321,17 @@ pub fn tables(settings: &[Setting], contrasts: &[(usize, usize)]) -> String {
             s,
             "\nThe claim that the first setting is higher than the second: the difference of means over SNNs [bootstrap 95 % interval], the Mann–Whitney p, the verdict (reproduced when the interval lies above zero and p < 0.05, contradicted when below and p < 0.05, undecided otherwise):\n"
         );
-        let _ = writeln!(s, "| setting | against | forward and backward | I(Z; C) |");
-        let _ = writeln!(s, "|---|---|---|---|");
+        let _ = writeln!(s, "| setting | against | forward and backward | I(Z; C), grid | I(Z; C), MLP bound |");
+        let _ = writeln!(s, "|---|---|---|---|---|");
         for (set, base) in against.iter().chain(&versus) {
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {} |",
+                "| {} | {} | {} | {} | {} |",
                 set.label,
                 base.label,
                 difference(&set.indicator(Snn::forward_and_backward), &base.indicator(Snn::forward_and_backward), true),
                 difference(&set.information(), &base.information(), false),
+                difference(&set.posterior_information(), &base.posterior_information(), false),
             );
         }
         let _ = writeln!(
@@ -363,7 +382,13 @@ mod tests {
     }
 
     fn report(rows: Vec<LatentRow>, mi: f64) -> VisitReport {
-        VisitReport { num_skills: rows.len(), rows, mutual_information: mi, mesh_density: 10.0 }
+        VisitReport {
+            num_skills: rows.len(),
+            rows,
+            mutual_information: mi,
+            posterior_information: Some(mi / 2.0),
+            mesh_density: 10.0,
+        }
     }
 
     #[test]
@@ -392,7 +417,12 @@ mod tests {
     #[test]
     fn the_tables_count_shares_with_intervals_and_list_changed_latents() {
         use Motion::*;
-        let snn = |seed, motions: Vec<Motion>, mi| Snn { seed, motions, mutual_information: mi };
+        let snn = |seed, motions: Vec<Motion>, mi| Snn {
+            seed,
+            motions,
+            mutual_information: mi,
+            posterior_information: Some(mi - 0.1),
+        };
         let base = Setting {
             label: "bilinear, α_H = 0".into(),
             snns: vec![snn(10, vec![Forward, Forward], 0.5), snn(20, vec![Forward, Backward], 0.7)],
@@ -415,13 +445,18 @@ mod tests {
             claim: None,
         };
         let t = tables(&[base.clone(), bonus.clone(), concat.clone()], &[(0, 2)]);
-        assert!(t.contains("| bilinear, α_H = 0 | 2 | 1 (50 %) | 9–91 % | 0 (0 %) | 0.600 ± 0.100 | 0 of 4 |"), "{t}");
+        assert!(
+            t.contains(
+                "| bilinear, α_H = 0 | 2 | 1 (50 %) | 9–91 % | 0 (0 %) | 0.600 ± 0.100 | 0.500 ± 0.100 | 0 of 4 |"
+            ),
+            "{t}"
+        );
         assert!(t.contains("| bilinear, α_H = 0.1 | 2 of 3 | 2 (100 %) | 34–100 % |"), "{t}");
         assert!(t.contains("| 80 % learn both | bilinear, α_H = 0 | 1 of 2 | 9–91 % | **consistent** |"), "{t}");
         // Two SNNs against two cannot decide anything (the smallest p is 1/3; with the ties of a
         // share, 1).
         assert!(
-            t.contains("| bilinear, α_H = 0.1 | bilinear, α_H = 0 | +50 pts [+0, +100], p 1.0000, **undecided** | +0.800 [+0.600, +1.000], p 0.3333, **undecided** |"),
+            t.contains("| bilinear, α_H = 0.1 | bilinear, α_H = 0 | +50 pts [+0, +100], p 1.0000, **undecided** | +0.800 [+0.600, +1.000], p 0.3333, **undecided** | +0.800 [+0.600, +1.000], p 0.3333, **undecided** |"),
             "{t}"
         );
         assert!(t.contains("| bilinear, α_H = 0 | concatenation, α_H = 0 | +50 pts"), "the contrast: {t}");

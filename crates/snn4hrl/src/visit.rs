@@ -3,13 +3,15 @@
 //! Rollouts start at the origin (the usual reset noise), rollout `r` runs latent `r mod K`, and
 //! actions are sampled from the policy. The table gives, per latent, the mean final CoM
 //! displacement (distance of the mean final position and its direction, and the mean distance),
-//! the mean true return, and the grid estimate of I(Z; C) over all rollouts (max ln K).
+//! the mean true return, and two estimates of I(Z; C) over all rollouts (max ln K): the grid's
+//! and the bound of an MLP posterior fitted to them (paper §4.3's two ways).
 
 use std::fmt;
 use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 use snn4hrl_algo::mi_bonus::VisitationGrid;
+use snn4hrl_algo::mlp_posterior;
 use snn4hrl_algo::sampler::{GaussianActor, LatentChoice, SampleRequest, Sampler};
 use snn4hrl_envs::{MazeLayout, TaskConfig};
 use snn4hrl_nn::GaussianPolicy;
@@ -47,6 +49,9 @@ pub struct VisitReport {
     pub rows: Vec<LatentRow>,
     /// Grid estimate of I(Z; C), nats.
     pub mutual_information: f64,
+    /// The bound `H(Z) + mean log q(z | c)` on I(Z; C) of an MLP posterior fitted to the
+    /// rollouts' CoM, nats (`None` with one latent).
+    pub posterior_information: Option<f64>,
     /// Number of latents K.
     pub num_skills: usize,
     /// Mesh density of the grid.
@@ -85,6 +90,13 @@ impl fmt::Display for VisitReport {
                 self.mutual_information,
                 self.num_skills,
                 (self.num_skills as f64).ln()
+            )?;
+        }
+        if let Some(mlp) = self.posterior_information {
+            writeln!(
+                f,
+                "I(Z; C) bound of an MLP posterior fitted to these rollouts (2×32, {} L-BFGS steps): {mlp:.3} nats",
+                mlp_posterior::FRESH_FIT_STEPS
             )?;
         }
         Ok(())
@@ -243,9 +255,17 @@ fn report_of(batch: &snn4hrl_core::Batch, params: &RunParams) -> VisitReport {
     VisitReport {
         rows: rows(batch, &batch.latents, k),
         mutual_information: grid.mutual_information(),
+        posterior_information: posterior_information(&batch.com, &batch.latents, k),
         num_skills: k,
         mesh_density: params.config.mesh_density,
     }
+}
+
+/// The MLP posterior's bound on I(Z; C) over the CoM `com` of latents `latents` (of `k`), for
+/// several latents.
+fn posterior_information(com: &[[f64; 2]], latents: &[usize], k: usize) -> Option<f64> {
+    let features: Vec<f64> = com.iter().flatten().copied().collect();
+    (k > 1 && !latents.is_empty()).then(|| mlp_posterior::fitted_information(2, k, &features, latents))
 }
 
 /// [`analyse`] for a Multi-policy skill set: the members' rollouts superposed, member `i` as
@@ -284,6 +304,7 @@ fn analyse_set(
     Ok(VisitReport {
         rows: rows(&all, &skill, k),
         mutual_information: grid.mutual_information(),
+        posterior_information: posterior_information(&all.com, &skill, k),
         num_skills: k,
         mesh_density: mesh,
     })

@@ -16,6 +16,9 @@
 //!   so a share of SNNs has an interval narrower than five seeds give;
 //! * each learning-curve experiment names the paper's claims about its curves, which the
 //!   summary decides over the runs ([`super::claims`]);
+//! * the MLP posterior (`mi-posterior`, issue 26) pre-trains the bilinear SNN at Figure 4's
+//!   α_H = 0.01 with the MLP posterior over the ten seeds of `skill-span`, and reads it beside
+//!   that experiment's grid-posterior SNNs of the same seeds, which it shares (same job ids);
 //! * the cell-size experiments (issue 24) train the SNNs that `snn4hrl skill-search` cannot take
 //!   to a maze's goal at s = 2 again at the released code's s = 3, with its paths of 10,000.
 
@@ -60,6 +63,18 @@ fn released_snn(robot: &str, seed: u64) -> Job {
         id: format!("pretrain/{robot}-snn-bilinear-code-s{seed}"),
         kind: JobKind::Pretrain,
         preset: format!("{robot}-snn-bilinear-mi-code"),
+        seed,
+        sets: vec![],
+    }
+}
+
+/// A bilinear SNN pre-training job with the MLP posterior in the MI bonus (issue 26).
+fn mlp_posterior_snn(robot: &str, seed: u64) -> Job {
+    let paper_alpha = if robot == "swimmer" { 0.01 } else { 0.05 };
+    Job {
+        id: format!("pretrain/{robot}-snn-bilinear-mlp-a{paper_alpha}-s{seed}"),
+        kind: JobKind::Pretrain,
+        preset: format!("{robot}-snn-bilinear-mi-mlp"),
         seed,
         sets: vec![],
     }
@@ -303,6 +318,7 @@ pub fn all() -> Vec<Experiment> {
     });
 
     out.push(skill_span());
+    out.push(mlp_posterior());
 
     let set = multipolicy("swimmer");
     out.push(Experiment {
@@ -501,6 +517,52 @@ fn skill_span() -> Experiment {
         jobs,
         figures: vec![Figure::Span { settings, contrasts, choice }],
         claim: Some("80 % of bilinear SNNs learn forward and backward skills; 100 % by increasing α_H"),
+        claims: vec![],
+    }
+}
+
+/// Issue 26's first item: the span of skills with the MI bonus's posterior from an MLP
+/// classifier instead of the grid, over the ten seeds of `skill-span`, at Figure 4's α_H = 0.01
+/// (the catalogue's Figure 5 SNNs); the grid's SNNs and those without the bonus are
+/// `skill-span`'s own jobs, so a shared root trains only the MLP ones.
+fn mlp_posterior() -> Experiment {
+    let seeds: Vec<u64> = (1..=10).map(|i| 10 * i).collect();
+    let without = "bilinear, α_H = 0";
+    let grid = "bilinear, α_H = 0.01, grid posterior (the paper's)";
+    let mlp = "bilinear, α_H = 0.01, MLP posterior";
+    let settings = vec![
+        SpanSetting {
+            label: without.into(),
+            runs: seeds.iter().map(|&s| snn("swimmer", "bilinear", 0.0, s).id).collect(),
+            reference: None,
+            claim: None,
+        },
+        SpanSetting {
+            label: grid.into(),
+            runs: seeds.iter().map(|&s| snn("swimmer", "bilinear", 0.01, s).id).collect(),
+            reference: Some(without.into()),
+            claim: None,
+        },
+        SpanSetting {
+            label: mlp.into(),
+            runs: seeds.iter().map(|&s| mlp_posterior_snn("swimmer", s).id).collect(),
+            reference: Some(without.into()),
+            claim: None,
+        },
+    ];
+    let mut jobs = Vec::new();
+    for &s in &seeds {
+        jobs.push(snn("swimmer", "bilinear", 0.0, s));
+        jobs.push(snn("swimmer", "bilinear", 0.01, s));
+        jobs.push(mlp_posterior_snn("swimmer", s));
+    }
+    Experiment {
+        name: "mi-posterior",
+        paper: "§4.3's alternative posterior (beyond the paper's experiments): Swimmer bilinear SNNs at α_H = 0.01 with the MI bonus's p̂(z | c) from an MLP classifier fitted by maximum likelihood, against the grid's, 10 seeds each",
+        jobs,
+        figures: vec![Figure::Span { settings, contrasts: vec![(mlp.into(), grid.into())], choice: None }],
+        // The paper names the option and does not run it: the question is this project's.
+        claim: None,
         claims: vec![],
     }
 }
@@ -850,5 +912,33 @@ mod tests {
         }
         let code = e.jobs.iter().find(|j| j.id == "pretrain/swimmer-snn-bilinear-code-s30").unwrap();
         assert_eq!((code.preset.as_str(), code.seed), ("swimmer-snn-bilinear-mi-code", 30));
+    }
+
+    #[test]
+    fn the_mlp_posterior_is_set_against_skill_spans_grid_snns_of_the_same_seeds() {
+        let e = find("mi-posterior").unwrap();
+        let span: BTreeMap<String, Job> =
+            find("skill-span").unwrap().jobs.into_iter().map(|j| (j.id.clone(), j)).collect();
+        let [Figure::Span { settings, contrasts, choice: None }] = e.figures.as_slice() else {
+            panic!("one span figure, no choice")
+        };
+        let [without, grid, mlp] = &settings[..] else { panic!("three settings") };
+        for (set, shared) in [(without, true), (grid, true), (mlp, false)] {
+            assert_eq!(set.runs.len(), 10, "{}", set.label);
+            for (run, seed) in set.runs.iter().zip((1..=10).map(|i| 10 * i)) {
+                let job = e.jobs.iter().find(|j| &j.id == run).unwrap();
+                assert_eq!(job.seed, seed, "{run}");
+                // The grid's SNNs are skill-span's jobs (one root trains them once); the MLP's
+                // differ from the grid's only in the preset that sets the posterior.
+                assert_eq!(span.get(run) == Some(job), shared, "{run}");
+                if !shared {
+                    assert_eq!((job.preset.as_str(), job.sets.len()), ("swimmer-snn-bilinear-mi-mlp", 0));
+                }
+            }
+        }
+        assert_eq!(grid.reference.as_deref(), Some(without.label.as_str()));
+        assert_eq!(mlp.reference.as_deref(), Some(without.label.as_str()));
+        assert_eq!(contrasts, &[(mlp.label.clone(), grid.label.clone())]);
+        assert_eq!(e.jobs.len(), 30);
     }
 }

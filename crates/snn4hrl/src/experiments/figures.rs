@@ -93,8 +93,9 @@ pub fn render(experiment: &Experiment, plan: &Plan, threads: usize, wall: Option
                 e.1 += 1;
                 let _ = writeln!(
                     s,
-                    "- {name}: I(Z;C) = {:.3} nats (max ln {} = {:.3}); {fwd} forward and {bwd} backward skill(s) ({rollouts} rollouts × {steps} steps)",
+                    "- {name}: I(Z;C) = {:.3} nats by the grid{} (max ln {} = {:.3}); {fwd} forward and {bwd} backward skill(s) ({rollouts} rollouts × {steps} steps)",
                     r.mutual_information,
+                    r.posterior_information.map(|b| format!(", {b:.3} by an MLP posterior")).unwrap_or_default(),
                     r.num_skills,
                     (r.num_skills.max(1) as f64).ln()
                 );

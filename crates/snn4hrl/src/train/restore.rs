@@ -45,8 +45,8 @@ pub(crate) fn restore<E: Env, P: TrainablePolicy>(
     Ok(Restored { log, time_offset, resumed: true })
 }
 
-/// Puts `trainer` in the state of `dir/checkpoint.json` (parameters, baseline, iteration,
-/// counters), touching nothing in `dir`.
+/// Puts `trainer` in the state of `dir/checkpoint.json` (parameters, baseline, MLP posterior,
+/// iteration, counters), touching nothing in `dir`.
 pub(crate) fn load_state<E: Env, P: TrainablePolicy>(
     trainer: &mut Trainer<E, P>,
     shape: &Shape,
@@ -54,6 +54,18 @@ pub(crate) fn load_state<E: Env, P: TrainablePolicy>(
     dir: &Path,
 ) -> Result<(), InputError> {
     let ck = Checkpoint::load(&dir.join("checkpoint.json"), robot, shape, trainer.policy.param_count())?;
+    let wanted = trainer.posterior_params.len();
+    match ck.posterior {
+        Some(p) if p.len() == wanted => trainer.posterior_params = p,
+        None if wanted == 0 => {}
+        held => {
+            return Err(InputError::new(format!(
+                "checkpoint {}: holds {} MLP-posterior parameters, the run's posterior needs {wanted}",
+                dir.join("checkpoint.json").display(),
+                held.map_or(0, |p| p.len())
+            )));
+        }
+    }
     trainer.params = ck.params;
     trainer.baseline = LinearFeatureBaseline::with_weights(trainer.policy.obs_dim(), ck.baseline);
     trainer.iteration = ck.iterations_done;

@@ -279,6 +279,7 @@ where
             &self.params,
             self.baseline.weights(),
         )
+        .with_posterior(&self.posterior_params)
     }
 
     fn restore(&mut self, shape: &Shape, robot: &str, dir: &Path, header: &[String]) -> Result<Restored> {
@@ -597,7 +598,10 @@ impl Run {
         let task = match ended_label(&self.params.config.task, &self.params.config.robot) {
             _ if self.columns.objects => format!("apples {:.2} bombs {:.2}", s.average_caught[0], s.average_caught[1]),
             Some(label) => format!("{label} {:.2}", s.success_rate),
-            None => format!("I(Z;C) {:.3}", s.mutual_information),
+            None => match s.posterior_mutual_information {
+                Some(mlp) => format!("I(Z;C) grid {:.3} MLP {mlp:.3}", s.mutual_information),
+                None => format!("I(Z;C) {:.3}", s.mutual_information),
+            },
         };
         format!(
             "{:.0} steps/s | TrueAvgReturn {:.3} | AvgReturn {:.3} | KL {:.4} | {task}",
