@@ -331,9 +331,15 @@ fn pretraining(args: &Args, counts: &[usize], repeats: usize) -> Result<()> {
     for &t in counts {
         let (_, mut trainer) = part2_trainer(args, last, t)?;
         let batch = trainer.sample(trainer.iteration);
-        let state = (trainer.params.clone(), trainer.baseline.clone(), trainer.iteration, trainer.env_steps);
+        let state = (
+            trainer.params.clone(),
+            trainer.baseline.clone(),
+            trainer.posterior_params.clone(),
+            trainer.iteration,
+            trainer.env_steps,
+        );
         let restore = |tr: &mut Trainer<TaskEnv>| {
-            (tr.params, tr.baseline, tr.iteration, tr.env_steps) = state.clone();
+            (tr.params, tr.baseline, tr.posterior_params, tr.iteration, tr.env_steps) = state.clone();
         };
         let mut best: Option<UpdateSplit> = None;
         for _ in 0..repeats {
