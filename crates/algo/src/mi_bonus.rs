@@ -63,9 +63,14 @@ impl VisitationGrid {
                 }
             }
         }
-        let h_z: f64 = pz.iter().filter(|&&v| v > 0.0).map(|&v| -(v / n) * (v / n).ln()).sum();
-        h_z - h_z_given_c
+        entropy_of_counts(&pz, n) - h_z_given_c
     }
+}
+
+/// Entropy, nats, of the frequencies `counts` of `n` draws (a zero count adds nothing): `H(Z)`
+/// of the grid's estimate and of the MLP posterior's bound.
+pub(crate) fn entropy_of_counts(counts: &[f64], n: f64) -> f64 {
+    counts.iter().filter(|&&v| v > 0.0).map(|&v| -(v / n) * (v / n).ln()).sum()
 }
 
 /// Adds `coef · log p̂(z_t | c_t)` to every reward (paper Algorithm 1); returns the grid.

@@ -16,7 +16,10 @@
 use snn4hrl_core::Rng;
 use snn4hrl_nn::{Input, Mlp, MlpCache, MlpScratch, log_softmax};
 
+use std::borrow::Cow;
+
 use crate::lbfgs::{self, LbfgsOutcome};
+use crate::mi_bonus::entropy_of_counts;
 
 /// How the classifier is shaped and fitted.
 #[derive(Clone, Debug, PartialEq)]
@@ -84,8 +87,8 @@ impl MlpPosterior {
         assert!(n > 0, "a posterior needs at least one pair");
         let x = standardised(features, d);
         let stride = n.div_ceil(self.config.max_fit_rows);
-        let (fit_x, fit_z): (Vec<f64>, Vec<usize>) = if stride == 1 {
-            (x.clone(), latents.to_vec())
+        let (fit_x, fit_z): (Cow<[f64]>, Cow<[usize]>) = if stride == 1 {
+            (Cow::Borrowed(&x), Cow::Borrowed(latents))
         } else {
             let rows: Vec<usize> = (0..n).step_by(stride).collect();
             (
@@ -189,12 +192,11 @@ fn standardised(features: &[f64], d: usize) -> Vec<f64> {
 
 /// Entropy of the latents' frequencies, nats.
 fn entropy(latents: &[usize], k: usize) -> f64 {
-    let mut counts = vec![0usize; k];
+    let mut counts = vec![0.0; k];
     for &z in latents {
-        counts[z] += 1;
+        counts[z] += 1.0;
     }
-    let n = latents.len() as f64;
-    counts.iter().filter(|&&c| c > 0).map(|&c| -(c as f64 / n) * (c as f64 / n).ln()).sum()
+    entropy_of_counts(&counts, latents.len() as f64)
 }
 
 fn mean(v: &[f64]) -> f64 {

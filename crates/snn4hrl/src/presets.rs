@@ -24,13 +24,18 @@ const GATHER: &str = "paper §5.2/§6.3 (batch 100k, max path 5k) + code for the
 const MLP_POSTERIOR: &str = "paper §4.3's alternative posterior, an MLP fitted by maximum likelihood (not in its experiments), 2×32 tanh like every network of the paper; otherwise as *-snn-bilinear-mi";
 const GATHER_BENCH: &str = "paper appendix / Duan et al. 2016 benchmark (path 500, batch 50k, sensor span π, range 6)";
 
+/// The MI bonus coefficient of a robot's `*-snn-bilinear-mi` presets. Paper: Swimmer figures use
+/// α_H = 0.01; the Snake appendix pre-trains with α_H = 0.05; the Ant appendix tries several,
+/// so the code's 0.05 is the default.
+pub fn paper_alpha(robot: &str) -> f64 {
+    if robot == "swimmer" { 0.01 } else { 0.05 }
+}
+
 /// Every preset, in display order.
 pub fn all() -> Vec<Preset> {
     let mut out = Vec::new();
     for robot in ["swimmer", "snake", "ant"] {
-        // Paper: Swimmer figures use α_H = 0.01; the Snake appendix pre-trains with α_H = 0.05;
-        // the Ant appendix tries several, so the code's 0.05 is the default.
-        let paper_alpha = if robot == "swimmer" { 0.01 } else { 0.05 };
+        let paper_alpha = paper_alpha(robot);
         let variants: [(&str, &str, usize, f64, String); 4] = [
             ("trpo", "none", 0, 0.0, format!("flat Gaussian policy trained with TRPO on the {robot} speed reward")),
             (

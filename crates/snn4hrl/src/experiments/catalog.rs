@@ -39,7 +39,7 @@ const SWIMMER_MAZE_PATH: usize = 10_000;
 
 /// An SNN pre-training job.
 fn snn(robot: &str, integration: &str, alpha: f64, seed: u64) -> Job {
-    let paper_alpha = if robot == "swimmer" { 0.01 } else { 0.05 };
+    let paper_alpha = crate::presets::paper_alpha(robot);
     let (preset, sets) = match integration {
         "bilinear" if alpha == 0.0 => (format!("{robot}-snn-bilinear"), vec![]),
         "bilinear" if alpha == paper_alpha => (format!("{robot}-snn-bilinear-mi"), vec![]),
@@ -70,7 +70,7 @@ fn released_snn(robot: &str, seed: u64) -> Job {
 
 /// A bilinear SNN pre-training job with the MLP posterior in the MI bonus (issue 26).
 fn mlp_posterior_snn(robot: &str, seed: u64) -> Job {
-    let paper_alpha = if robot == "swimmer" { 0.01 } else { 0.05 };
+    let paper_alpha = crate::presets::paper_alpha(robot);
     Job {
         id: format!("pretrain/{robot}-snn-bilinear-mlp-a{paper_alpha}-s{seed}"),
         kind: JobKind::Pretrain,
