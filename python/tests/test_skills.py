@@ -48,6 +48,8 @@ def test_bad_skill_input_is_a_value_error():
         snn4hrl.SkillEnv("snn4hrl/SwimmerPretrain-v0", skills=SNN)
     with pytest.raises(ValueError, match="trained for robot `swimmer`"):
         snn4hrl.SkillEnv("snn4hrl/SnakeGather-v0", skills=SNN)
+    with pytest.raises(ValueError, match="switch_time_max .* is not offered here yet"):
+        snn4hrl.SkillEnv("snn4hrl/SwimmerGather-v0", skills=SNN, switch_time=5, switch_time_max=15)
     env = snn4hrl.SkillEnv("snn4hrl/SwimmerGather-v0", skills=SNN)
     env.reset(seed=0)
     with pytest.raises(ValueError, match="skill 6 is out of range"):

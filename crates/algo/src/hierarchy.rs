@@ -1,5 +1,5 @@
 //! The hierarchy of paper §4.4 (SPEC §6.3): a manager picks one of K frozen skills, which then
-//! runs for T robot steps.
+//! runs for T robot steps ([`SwitchTime`]: the paper's fixed T, or one drawn per decision).
 //!
 //! [`HierarchicalEnv`] wraps any task environment and is itself an [`Env`] whose action is a
 //! one-hot choice of skill (the categorical manager's sample) and whose step is a whole chunk:
@@ -55,9 +55,39 @@ pub enum HierarchyError {
         /// Task action length.
         task: usize,
     },
-    /// T = 0.
-    #[error("the switch time must be ≥ 1")]
+    /// T = 0, a random T's range empty, or its path shorter than one robot step.
+    #[error("the switch time must be ≥ 1, and a random one's range T_min ≤ T_max with a path of ≥ 1 robot step")]
     SwitchTime,
+}
+
+/// How long a chosen skill runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SwitchTime {
+    /// Exactly T robot steps every decision (the paper's). The path's length is the sampler's
+    /// cap on decisions.
+    Fixed(usize),
+    /// T drawn per decision uniformly from `min..=max` (HiPPO's random time commitment), from the
+    /// path's stream. The path is cut after `path_length` robot steps, however many decisions
+    /// that takes: the decision that reaches it is shortened to fit, and then
+    /// [`Env::path_spent`] reports it.
+    Uniform {
+        /// T_min ≥ 1.
+        min: usize,
+        /// T_max ≥ T_min.
+        max: usize,
+        /// Robot steps per path.
+        path_length: usize,
+    },
+}
+
+impl SwitchTime {
+    fn validate(self) -> Result<(), HierarchyError> {
+        match self {
+            SwitchTime::Fixed(t) if t >= 1 => Ok(()),
+            SwitchTime::Uniform { min, max, path_length } if min >= 1 && min <= max && path_length >= 1 => Ok(()),
+            _ => Err(HierarchyError::SwitchTime),
+        }
+    }
 }
 
 /// Frozen low-level skills.
@@ -143,7 +173,9 @@ impl SkillSet {
 pub struct HierarchicalEnv<E: Env> {
     inner: E,
     skills: Arc<SkillSet>,
-    switch_time: usize,
+    switch_time: SwitchTime,
+    /// Robot steps since the last reset (what a [`SwitchTime::Uniform`] path counts).
+    path_steps: usize,
     rng: Rng,
     obs: Vec<f64>,
     next: Vec<f64>,
@@ -160,12 +192,10 @@ impl<E: Env> HierarchicalEnv<E> {
         inner: E,
         robot_obs_dim: usize,
         skills: Arc<SkillSet>,
-        switch_time: usize,
+        switch_time: SwitchTime,
     ) -> Result<Self, HierarchyError> {
         skills.validate()?;
-        if switch_time == 0 {
-            return Err(HierarchyError::SwitchTime);
-        }
+        switch_time.validate()?;
         if skills.obs_dim() != robot_obs_dim {
             return Err(HierarchyError::ObsDim { skill: skills.obs_dim(), task: robot_obs_dim });
         }
@@ -177,6 +207,7 @@ impl<E: Env> HierarchicalEnv<E> {
             inner,
             skills,
             switch_time,
+            path_steps: 0,
             rng: Rng::new(0),
             obs: vec![0.0; od],
             next: vec![0.0; od],
@@ -217,6 +248,18 @@ impl<E: Env> HierarchicalEnv<E> {
     pub fn take_trace(&mut self) -> Vec<([f64; 2], usize)> {
         self.trace.as_mut().map(std::mem::take).unwrap_or_default()
     }
+
+    /// The robot steps the next decision's skill runs for (unless the episode ends first): T, or
+    /// a fresh draw cut to what is left of the path.
+    fn next_chunk_length(&mut self) -> usize {
+        match self.switch_time {
+            SwitchTime::Fixed(t) => t,
+            SwitchTime::Uniform { min, max, path_length } => {
+                let t = min + self.rng.below(max - min + 1);
+                t.min(path_length.saturating_sub(self.path_steps))
+            }
+        }
+    }
 }
 
 /// The skill a manager's one-hot action picks (the first of equal largest entries).
@@ -247,6 +290,7 @@ impl<E: Env> Env for HierarchicalEnv<E> {
         self.inner.reset(rng, &mut self.obs);
         obs.copy_from_slice(&self.obs);
         self.last_cost = 0;
+        self.path_steps = 0;
     }
 
     fn step(&mut self, action: &[f64], obs: &mut [f64]) -> Step {
@@ -261,16 +305,17 @@ impl<E: Env> Env for HierarchicalEnv<E> {
     fn step_all(envs: &mut [&mut Self], actions: &[f64], obs: &mut [f64], steps: &mut [Step]) {
         let Some(first) = envs.first() else { return };
         let (k_dim, od, ad) = (first.action_dim(), first.obs_dim(), first.inner.action_dim());
-        let (d, switch_time) = (first.skills.obs_dim(), first.switch_time);
+        let d = first.skills.obs_dim();
         let n = envs.len();
         let skill: Vec<usize> = (0..n).map(|i| chosen_skill(&actions[i * k_dim..(i + 1) * k_dim])).collect();
+        let length: Vec<usize> = envs.iter_mut().map(|e| e.next_chunk_length()).collect();
         let mut chunk: Vec<Chunk> = envs.iter().map(|e| Chunk { com: e.inner.com(), ..Chunk::default() }).collect();
         let (mut robot_actions, mut next) = (vec![0.0; n * ad], vec![0.0; n * od]);
         let mut robot_steps = vec![Step { reward: 0.0, done: false, com: [0.0; 2] }; n];
         let mut running: Vec<usize> = Vec::with_capacity(n);
         loop {
             running.clear();
-            running.extend((0..n).filter(|&i| chunk[i].cost < switch_time && !chunk[i].done));
+            running.extend((0..n).filter(|&i| chunk[i].cost < length[i] && !chunk[i].done));
             if running.is_empty() {
                 break;
             }
@@ -283,8 +328,8 @@ impl<E: Env> Env for HierarchicalEnv<E> {
             {
                 let mut inners: Vec<&mut E> = envs
                     .iter_mut()
-                    .zip(&chunk)
-                    .filter(|(_, c)| c.cost < switch_time && !c.done)
+                    .zip(chunk.iter().zip(&length))
+                    .filter(|(_, (c, l))| c.cost < **l && !c.done)
                     .map(|(e, _)| &mut e.inner)
                     .collect();
                 E::step_unsensed_all(&mut inners, &robot_actions[..m * ad], &mut next[..m * od], &mut robot_steps[..m]);
@@ -309,6 +354,7 @@ impl<E: Env> Env for HierarchicalEnv<E> {
             e.inner.sense(&mut e.obs);
             obs[i * od..(i + 1) * od].copy_from_slice(&e.obs);
             e.last_cost = chunk[i].cost;
+            e.path_steps += chunk[i].cost;
             steps[i] = Step { reward: chunk[i].reward, done: chunk[i].done, com: chunk[i].com };
         }
     }
@@ -319,6 +365,10 @@ impl<E: Env> Env for HierarchicalEnv<E> {
 
     fn last_step_cost(&self) -> usize {
         self.last_cost
+    }
+
+    fn path_spent(&self) -> bool {
+        matches!(self.switch_time, SwitchTime::Uniform { path_length, .. } if self.path_steps >= path_length)
     }
 
     fn caught(&self) -> [usize; 2] {

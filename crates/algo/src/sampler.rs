@@ -6,7 +6,8 @@
 //! `0, 1, …` whose lengths sum to at least `batch_size` (rllab: whole paths until the batch is
 //! full). A worker stops claiming once the finished paths plus the paths under way could fill the
 //! batch; paths sampled past the prefix are dropped. Hence any number of threads gives the same
-//! batch, bit for bit.
+//! batch, bit for bit. Lengths are the policy's steps, or the robot steps behind them
+//! ([`BatchCount`]) for a hierarchy whose decisions last a random number of robot steps.
 //!
 //! A worker may hold several environments and run one path on each in lock step, so that an
 //! environment can step them together ([`Env::step_all`]: the planar simulations in vector
@@ -119,10 +120,45 @@ pub struct SampleRequest {
     pub seed: u64,
     /// Iteration (part of each path's stream name).
     pub iteration: u64,
-    /// Minimum number of steps in the batch.
+    /// Minimum number of steps in the batch, counted as `count` says.
     pub batch_size: usize,
     /// Paths are cut after this many steps.
     pub max_path_length: usize,
+    /// What `batch_size` counts.
+    pub count: BatchCount,
+}
+
+/// What a batch's size counts.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum BatchCount {
+    /// The policy's steps (for a hierarchy with the paper's fixed T, its decisions).
+    #[default]
+    Steps,
+    /// The robot steps behind them ([`Env::last_step_cost`]): a hierarchy whose decisions last a
+    /// random number of robot steps. Its environment cuts each path after `path_length` robot
+    /// steps ([`Env::path_spent`]); `max_path_length` then only bounds the decisions.
+    RobotSteps {
+        /// Robot steps per path, at most.
+        path_length: usize,
+    },
+}
+
+impl BatchCount {
+    /// A path's (or batch's) length as counted.
+    fn of(self, b: &Batch) -> usize {
+        match self {
+            BatchCount::Steps => b.len(),
+            BatchCount::RobotSteps { .. } => b.low_level_steps,
+        }
+    }
+
+    /// The most a path under way can add to the count.
+    fn path_bound(self, max_path_length: usize) -> usize {
+        match self {
+            BatchCount::Steps => max_path_length,
+            BatchCount::RobotSteps { path_length } => path_length,
+        }
+    }
 }
 
 #[derive(Default)]
@@ -176,7 +212,7 @@ impl<E: Env> Sampler<E> {
                 c.finished_steps += len;
                 c.in_progress -= 1;
             }
-            if c.finished_steps + c.in_progress * req.max_path_length >= req.batch_size {
+            if c.finished_steps + c.in_progress * req.count.path_bound(req.max_path_length) >= req.batch_size {
                 return None;
             }
             c.in_progress += 1;
@@ -196,7 +232,7 @@ impl<E: Env> Sampler<E> {
         paths.sort_by_key(|(p, _)| *p);
         let mut batch = Batch::new(obs_dim, action_dim);
         for (_, path) in &paths {
-            if batch.len() >= req.batch_size {
+            if req.count.of(&batch) >= req.batch_size {
                 break;
             }
             batch.append(path);
@@ -282,12 +318,13 @@ fn sample_in_lock_step<E: Env, P: PathPolicy>(
             b.latents.push(r.latent);
             b.time.push(t);
             obs[l * od..(l + 1) * od].copy_from_slice(&next[j * od..(j + 1) * od]);
-            if step.done || b.len() == cap {
+            if step.done || b.len() == cap || env.path_spent() {
                 let end = b.len();
                 b.paths.push(PathSlice { start: 0, end, terminated: step.done, caught: env.caught() });
                 let done = running[l].take().expect("a live lane");
+                let counted = req.count.of(&done.path);
                 results.lock().expect("sampler lock").push((done.p, done.path));
-                running[l] = claim(Some(end)).map(|p| start(env, p, &mut obs[l * od..(l + 1) * od]));
+                running[l] = claim(Some(counted)).map(|p| start(env, p, &mut obs[l * od..(l + 1) * od]));
             }
         }
     }

@@ -19,7 +19,7 @@ use crate::gae;
 use crate::mi_bonus::add_mi_bonus;
 use crate::mlp_posterior::{MlpPosterior, MlpPosteriorConfig};
 use crate::objective::{Objective, ObjectiveBuffers};
-use crate::sampler::{LatentChoice, SampleRequest, Sampler};
+use crate::sampler::{BatchCount, LatentChoice, SampleRequest, Sampler};
 use crate::trainable::{Inputs, TrainablePolicy};
 use crate::trpo::{TrpoConfig, TrpoStats, trpo_step};
 use crate::update_split::{UpdateSplit, lap};
@@ -29,10 +29,13 @@ use crate::update_split::{UpdateSplit, lap};
 pub struct TrainerConfig {
     /// Run seed: parameters are initialised from it and every path's stream is derived from it.
     pub seed: u64,
-    /// Minimum steps per batch (paper: 50,000).
+    /// Minimum steps per batch (paper: 50,000), counted as `batch_count` says.
     pub batch_size: usize,
     /// Maximum path length (paper: 500).
     pub max_path_length: usize,
+    /// What `batch_size` counts: the policy's steps, or the robot steps behind a hierarchy's
+    /// decisions when those last a random number of them.
+    pub batch_count: BatchCount,
     /// Discount γ (0.99).
     pub discount: f64,
     /// GAE λ (1.0).
@@ -196,6 +199,7 @@ impl<E: Env, P: TrainablePolicy> Trainer<E, P> {
             iteration,
             batch_size: self.config.batch_size,
             max_path_length: self.config.max_path_length,
+            count: self.config.batch_count,
         };
         self.sampler.sample(&actor, req)
     }

@@ -4,7 +4,8 @@
 
 use std::sync::Arc;
 
-use snn4hrl_algo::hierarchy::{HierarchicalEnv, HierarchyError, SkillSet};
+use snn4hrl_algo::hierarchy::{HierarchicalEnv, HierarchyError, SkillSet, SwitchTime};
+use snn4hrl_algo::sampler::BatchCount;
 use snn4hrl_algo::{MiPosterior, Trainer, TrainerConfig, TrpoConfig};
 use snn4hrl_core::{Env, Rng, Step};
 use snn4hrl_nn::{CategoricalPolicy, GaussianPolicy, LatentIntegration, PolicySpec};
@@ -64,8 +65,13 @@ fn two_skills() -> Arc<SkillSet> {
 
 #[test]
 fn a_manager_step_runs_t_robot_steps_and_sums_their_rewards() {
-    let mut h =
-        HierarchicalEnv::new(Counter { t: 0, done_at: 100, x: 0.0, last_action: 0.0 }, 2, two_skills(), 5).unwrap();
+    let mut h = HierarchicalEnv::new(
+        Counter { t: 0, done_at: 100, x: 0.0, last_action: 0.0 },
+        2,
+        two_skills(),
+        SwitchTime::Fixed(5),
+    )
+    .unwrap();
     assert_eq!((h.obs_dim(), h.action_dim()), (3, 2));
     let mut obs = [0.0; 3];
     h.reset(&mut Rng::new(1), &mut obs);
@@ -87,8 +93,13 @@ fn a_manager_step_runs_t_robot_steps_and_sums_their_rewards() {
 
 #[test]
 fn an_episode_ending_inside_a_chunk_ends_the_manager_episode() {
-    let mut h =
-        HierarchicalEnv::new(Counter { t: 0, done_at: 7, x: 0.0, last_action: 0.0 }, 2, two_skills(), 5).unwrap();
+    let mut h = HierarchicalEnv::new(
+        Counter { t: 0, done_at: 7, x: 0.0, last_action: 0.0 },
+        2,
+        two_skills(),
+        SwitchTime::Fixed(5),
+    )
+    .unwrap();
     let mut obs = [0.0; 3];
     h.reset(&mut Rng::new(1), &mut obs);
     assert!(!h.step(&[1.0, 0.0], &mut obs).done);
@@ -132,9 +143,13 @@ impl Env for Sensing {
 
 #[test]
 fn the_manager_observes_the_sensors_after_each_chunk() {
-    let mut h =
-        HierarchicalEnv::new(Sensing(Counter { t: 0, done_at: 8, x: 0.0, last_action: 0.0 }), 2, two_skills(), 5)
-            .unwrap();
+    let mut h = HierarchicalEnv::new(
+        Sensing(Counter { t: 0, done_at: 8, x: 0.0, last_action: 0.0 }),
+        2,
+        two_skills(),
+        SwitchTime::Fixed(5),
+    )
+    .unwrap();
     let mut obs = [0.0; 3];
     h.reset(&mut Rng::new(1), &mut obs);
     assert_eq!(obs[2], 0.0);
@@ -149,10 +164,13 @@ fn the_manager_observes_the_sensors_after_each_chunk() {
 fn mismatched_skill_sets_are_refused_with_a_reason() {
     let counter = || Counter { t: 0, done_at: 9, x: 0.0, last_action: 0.0 };
     // The skills observe 2 numbers; a task whose robot observation has 3 does not fit.
-    let e = HierarchicalEnv::new(counter(), 3, two_skills(), 5).err().unwrap();
+    let e = HierarchicalEnv::new(counter(), 3, two_skills(), SwitchTime::Fixed(5)).err().unwrap();
     assert_eq!(e, HierarchyError::ObsDim { skill: 2, task: 3 });
     assert!(e.to_string().contains("observe 2 numbers"));
-    assert_eq!(HierarchicalEnv::new(counter(), 2, two_skills(), 0).err().unwrap(), HierarchyError::SwitchTime);
+    assert_eq!(
+        HierarchicalEnv::new(counter(), 2, two_skills(), SwitchTime::Fixed(0)).err().unwrap(),
+        HierarchyError::SwitchTime
+    );
     // Members of different shapes, an empty set, a flat "SNN".
     let wide = GaussianPolicy::new(PolicySpec {
         obs_dim: 4,
@@ -186,8 +204,13 @@ fn an_snn_skill_set_runs_the_chosen_latent() {
     let skills = Arc::new(SkillSet::Snn { policy: snn, params });
     let mut actions = Vec::new();
     for k in 0..2 {
-        let mut h = HierarchicalEnv::new(Counter { t: 0, done_at: 99, x: 0.0, last_action: 0.0 }, 2, skills.clone(), 1)
-            .unwrap();
+        let mut h = HierarchicalEnv::new(
+            Counter { t: 0, done_at: 99, x: 0.0, last_action: 0.0 },
+            2,
+            skills.clone(),
+            SwitchTime::Fixed(1),
+        )
+        .unwrap();
         let mut obs = [0.0; 3];
         h.reset(&mut Rng::new(1), &mut obs);
         let mut onehot = [0.0; 2];
@@ -196,6 +219,22 @@ fn an_snn_skill_set_runs_the_chosen_latent() {
         actions.push(h.inner().last_action);
     }
     assert!((actions[0] - actions[1]).abs() > 1e-3, "{actions:?}");
+}
+
+/// A manager's trainer settings: the paper's TRPO, no MI bonus.
+fn manager_config(seed: u64, batch_size: usize, max_path_length: usize, batch_count: BatchCount) -> TrainerConfig {
+    TrainerConfig {
+        seed,
+        batch_size,
+        max_path_length,
+        batch_count,
+        discount: 0.99,
+        gae_lambda: 1.0,
+        trpo: TrpoConfig::default(),
+        mi_bonus_coef: 0.0,
+        mesh_density: 10.0,
+        mi_posterior: MiPosterior::Grid,
+    }
 }
 
 #[test]
@@ -226,22 +265,17 @@ fn a_manager_learns_to_pick_the_better_skill() {
     }
     let envs = (0..2)
         .map(|_| {
-            HierarchicalEnv::new(Pay(Counter { t: 0, done_at: 1000, x: 0.0, last_action: 0.0 }), 2, two_skills(), 10)
-                .unwrap()
+            HierarchicalEnv::new(
+                Pay(Counter { t: 0, done_at: 1000, x: 0.0, last_action: 0.0 }),
+                2,
+                two_skills(),
+                SwitchTime::Fixed(10),
+            )
+            .unwrap()
         })
         .collect();
     let manager = CategoricalPolicy::new(3, &[8, 8], 2);
-    let config = TrainerConfig {
-        seed: 2,
-        batch_size: 200,
-        max_path_length: 20,
-        discount: 0.99,
-        gae_lambda: 1.0,
-        trpo: TrpoConfig::default(),
-        mi_bonus_coef: 0.0,
-        mesh_density: 10.0,
-        mi_posterior: MiPosterior::Grid,
-    };
+    let config = manager_config(2, 200, 20, BatchCount::Steps);
     let mut t = Trainer::new(manager, config, envs);
     let first = t.iterate();
     assert_eq!(first.env_steps, 200 * 10, "robot steps are T per manager step");
@@ -259,4 +293,105 @@ fn a_manager_learns_to_pick_the_better_skill() {
         last.true_average_return
     );
     assert!(last.entropy < first.entropy);
+}
+
+/// The robot steps of each decision of one path of `h` under skill 1, until its budget is spent.
+fn decision_lengths(h: &mut HierarchicalEnv<Counter>, seed: u64) -> (Vec<usize>, f64) {
+    let mut obs = [0.0; 3];
+    h.reset(&mut Rng::new(seed), &mut obs);
+    let (mut lengths, mut reward) = (Vec::new(), 0.0);
+    while !h.path_spent() {
+        assert!(lengths.len() < 100_000, "the path never ends");
+        reward += h.step(&[0.0, 1.0], &mut obs).reward;
+        lengths.push(h.last_step_cost());
+    }
+    (lengths, reward)
+}
+
+#[test]
+fn a_random_switch_time_draws_each_decisions_t_and_cuts_the_path_at_its_robot_steps() {
+    let uniform = SwitchTime::Uniform { min: 3, max: 7, path_length: 10_000 };
+    let mut h =
+        HierarchicalEnv::new(Counter { t: 0, done_at: 100_000, x: 0.0, last_action: 0.0 }, 2, two_skills(), uniform)
+            .unwrap();
+    let (mut seen, mut all) = ([0usize; 8], Vec::new());
+    for seed in 0..40 {
+        let (lengths, reward) = decision_lengths(&mut h, seed);
+        // Exactly 10,000 robot steps, paying 1 + 2 + … + 10,000.
+        assert_eq!(lengths.iter().sum::<usize>(), 10_000, "seed {seed}");
+        assert_eq!(reward, 50_005_000.0);
+        let (last, drawn) = lengths.split_last().unwrap();
+        assert!((1..=7).contains(last), "the last decision is cut to what is left: {last}");
+        for &t in drawn {
+            assert!((3..=7).contains(&t), "seed {seed}: T = {t}");
+            seen[t] += 1;
+        }
+        all.extend_from_slice(drawn);
+        if seed < 2 {
+            assert_eq!(decision_lengths(&mut h, seed).0, lengths, "a path's T's come from its stream");
+        }
+    }
+    // Uniform on 3…7 over about 80,000 draws: each value a fifth of them (σ ≈ 0.0014), mean 5
+    // (σ ≈ 0.005).
+    let n = all.len() as f64;
+    for (t, &count) in seen.iter().enumerate().skip(3) {
+        assert!((count as f64 / n - 0.2).abs() < 0.01, "T = {t}: {count} of {n}");
+    }
+    let mean = all.iter().sum::<usize>() as f64 / n;
+    assert!((mean - 5.0).abs() < 0.03, "mean T {mean}");
+    assert_ne!(decision_lengths(&mut h, 0).0, decision_lengths(&mut h, 1).0, "different streams, different T's");
+}
+
+#[test]
+fn a_random_switch_time_still_ends_at_the_tasks_end_and_its_range_is_checked() {
+    let uniform = SwitchTime::Uniform { min: 4, max: 4, path_length: 100 };
+    let mut h =
+        HierarchicalEnv::new(Counter { t: 0, done_at: 6, x: 0.0, last_action: 0.0 }, 2, two_skills(), uniform).unwrap();
+    let mut obs = [0.0; 3];
+    h.reset(&mut Rng::new(1), &mut obs);
+    assert!(!h.step(&[1.0, 0.0], &mut obs).done);
+    let s = h.step(&[1.0, 0.0], &mut obs);
+    assert_eq!((s.reward, s.done, h.last_step_cost(), h.path_spent()), (11.0, true, 2, false));
+    for bad in [
+        SwitchTime::Uniform { min: 0, max: 4, path_length: 100 },
+        SwitchTime::Uniform { min: 5, max: 4, path_length: 100 },
+        SwitchTime::Uniform { min: 1, max: 4, path_length: 0 },
+    ] {
+        let e = HierarchicalEnv::new(Counter { t: 0, done_at: 6, x: 0.0, last_action: 0.0 }, 2, two_skills(), bad);
+        assert_eq!(e.err().unwrap(), HierarchyError::SwitchTime, "{bad:?}");
+    }
+    // A fixed T never spends a path: its length is the sampler's cap on decisions.
+    let mut f = HierarchicalEnv::new(
+        Counter { t: 0, done_at: 99, x: 0.0, last_action: 0.0 },
+        2,
+        two_skills(),
+        SwitchTime::Fixed(50),
+    )
+    .unwrap();
+    f.reset(&mut Rng::new(1), &mut obs);
+    f.step(&[1.0, 0.0], &mut obs);
+    f.step(&[1.0, 0.0], &mut obs);
+    assert!(!f.path_spent());
+}
+
+#[test]
+fn a_batch_of_random_switch_paths_counts_robot_steps() {
+    let uniform = SwitchTime::Uniform { min: 5, max: 15, path_length: 200 };
+    let envs: Vec<_> = (0..3)
+        .map(|_| {
+            HierarchicalEnv::new(Counter { t: 0, done_at: 1000, x: 0.0, last_action: 0.0 }, 2, two_skills(), uniform)
+                .unwrap()
+        })
+        .collect();
+    let manager = CategoricalPolicy::new(3, &[4], 2);
+    let config = manager_config(4, 1500, 40, BatchCount::RobotSteps { path_length: 200 });
+    let mut t = Trainer::new(manager, config, envs);
+    let batch = t.sample(0);
+    // The shortest prefix of whole 200-step paths that reaches 1500 robot steps: 8 of them.
+    assert_eq!((batch.paths.len(), batch.low_level_steps), (8, 1600));
+    assert!(batch.paths.iter().all(|p| !p.terminated), "a spent path is cut, not ended by the task");
+    let decisions = batch.len() as f64 / 8.0;
+    assert!((decisions - 200.0 / 10.0).abs() < 4.0, "about 200 / E[T] = 20 decisions per path: {decisions}");
+    let stats = t.iterate();
+    assert_eq!((stats.env_steps, stats.success_rate), (1600, 0.0));
 }

@@ -5,8 +5,8 @@
 
 use std::sync::Arc;
 
-use snn4hrl_algo::hierarchy::{HierarchicalEnv, SkillSet};
-use snn4hrl_algo::sampler::{GaussianActor, LatentChoice, SampleRequest, Sampler};
+use snn4hrl_algo::hierarchy::{HierarchicalEnv, SkillSet, SwitchTime};
+use snn4hrl_algo::sampler::{BatchCount, GaussianActor, LatentChoice, SampleRequest, Sampler};
 use snn4hrl_algo::trainable::TrainablePolicy;
 use snn4hrl_core::{Env, Rng, Step};
 use snn4hrl_envs::{GatherConfig, MazeConfig, MazeId, ObservationKind, PretrainConfig, Robot, TaskConfig, TaskEnv};
@@ -56,7 +56,8 @@ fn pre_training_batches_do_not_depend_on_the_lanes() {
     for robot in [Robot::Swimmer, Robot::Snake] {
         let (policy, params) = snn(robot);
         let actor = GaussianActor { policy: &policy, params: &params, latents: LatentChoice::Uniform };
-        let req = SampleRequest { seed: 3, iteration: 2, batch_size: 1500, max_path_length: 120 };
+        let req =
+            SampleRequest { seed: 3, iteration: 2, batch_size: 1500, max_path_length: 120, count: BatchCount::Steps };
         let task = TaskConfig::Pretrain(PretrainConfig::new(robot));
         same_batches(robot.name(), |n| task_envs(task, n), &actor, req);
     }
@@ -67,9 +68,28 @@ fn hierarchy_batches_do_not_depend_on_the_lanes() {
     let robot = Robot::Swimmer;
     let (policy, params) = snn(robot);
     let skills = Arc::new(SkillSet::Snn { policy, params });
-    for (task, switch_time) in [
-        (TaskConfig::Maze(MazeConfig::paper(robot, MazeId::Maze0)), 50),
-        (TaskConfig::Gather(GatherConfig::paper(robot)), 10),
+    let fixed = |batch_size, max_path_length| SampleRequest {
+        seed: 1,
+        iteration: 0,
+        batch_size,
+        max_path_length,
+        count: BatchCount::Steps,
+    };
+    // A random T: lanes finish their decisions, and their paths, at different robot steps.
+    let random = SampleRequest {
+        batch_size: 2000,
+        max_path_length: 40,
+        count: BatchCount::RobotSteps { path_length: 200 },
+        ..fixed(0, 0)
+    };
+    for (task, switch_time, req) in [
+        (TaskConfig::Maze(MazeConfig::paper(robot, MazeId::Maze0)), SwitchTime::Fixed(50), fixed(120, 12)),
+        (TaskConfig::Gather(GatherConfig::paper(robot)), SwitchTime::Fixed(10), fixed(120, 12)),
+        (
+            TaskConfig::Gather(GatherConfig::paper(robot)),
+            SwitchTime::Uniform { min: 5, max: 15, path_length: 200 },
+            random,
+        ),
     ] {
         let ego = robot.obs_dim(ObservationKind::Ego);
         let make = |n: usize| -> Vec<HierarchicalEnv<TaskEnv>> {
@@ -81,7 +101,6 @@ fn hierarchy_batches_do_not_depend_on_the_lanes() {
         let manager = CategoricalPolicy::new(task.obs_dim(), &[8], 6);
         let manager_params = manager.init_params(&mut Rng::new(9));
         let actor = manager.actor(&manager_params, LatentChoice::Uniform);
-        let req = SampleRequest { seed: 1, iteration: 0, batch_size: 120, max_path_length: 12 };
         same_batches(task.kind(), make, &actor, req);
     }
 }
@@ -125,7 +144,7 @@ fn paths_of_every_length_hand_their_lanes_on() {
     });
     let params = policy.init_params(&mut Rng::new(2));
     let actor = GaussianActor { policy: &policy, params: &params, latents: LatentChoice::Uniform };
-    let req = SampleRequest { seed: 8, iteration: 5, batch_size: 3000, max_path_length: 30 };
+    let req = SampleRequest { seed: 8, iteration: 5, batch_size: 3000, max_path_length: 30, count: BatchCount::Steps };
     let make = |n: usize| (0..n).map(|_| Escape { x: [0.0; 2] }).collect::<Vec<_>>();
     let reference = Sampler::new(make(1)).sample(&actor, req);
     let lengths: Vec<usize> = reference.paths.iter().map(|p| p.end - p.start).collect();

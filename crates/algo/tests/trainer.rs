@@ -1,6 +1,7 @@
 //! The training loop on a tiny, MuJoCo-free environment: it learns, it is bitwise identical for
 //! any thread count, and a non-finite reward rejects the update and keeps the parameters.
 
+use snn4hrl_algo::sampler::BatchCount;
 use snn4hrl_algo::{MiPosterior, Trainer, TrainerConfig, TrpoConfig};
 use snn4hrl_core::{Env, Rng, Step};
 use snn4hrl_nn::{GaussianPolicy, LatentIntegration, PolicySpec};
@@ -51,6 +52,7 @@ fn trainer(threads: usize, poison_at: Option<usize>) -> Trainer<PointEnv> {
         seed: 5,
         batch_size: 2000,
         max_path_length: 40,
+        batch_count: BatchCount::Steps,
         discount: 0.99,
         gae_lambda: 1.0,
         trpo: TrpoConfig::default(),

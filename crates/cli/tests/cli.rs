@@ -759,7 +759,13 @@ fn tiny_skills(name: &str, preset: &str) -> PathBuf {
 }
 
 fn tiny_hier(out: &Path, preset: &str, skills: &Path, iterations: usize) -> Output {
-    run(&[
+    tiny_hier_with(out, preset, skills, iterations, &[])
+}
+
+/// [`tiny_hier`] with `extra` arguments after its own.
+fn tiny_hier_with(out: &Path, preset: &str, skills: &Path, iterations: usize, extra: &[&str]) -> Output {
+    let iterations = format!("n_iterations={iterations}");
+    let mut args = vec![
         "hier",
         "--preset",
         preset,
@@ -774,12 +780,14 @@ fn tiny_hier(out: &Path, preset: &str, skills: &Path, iterations: usize) -> Outp
         "--set",
         "switch_time=20",
         "--set",
-        &format!("n_iterations={iterations}"),
+        &iterations,
         "--visit-rollouts",
         "2",
         "--out",
         out.to_str().unwrap(),
-    ])
+    ];
+    args.extend_from_slice(extra);
+    run(&args)
 }
 
 #[test]
@@ -940,6 +948,49 @@ fn hier_resumes_bitwise() {
         fs::read_to_string(full.join("checkpoint.json")).unwrap()
     );
     for d in [snn, full, cut] {
+        fs::remove_dir_all(d).unwrap();
+    }
+}
+
+#[test]
+fn hier_with_a_random_switch_time_counts_robot_steps_and_resumes_bitwise() {
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../pretrained/swimmer-snn-bilinear-a0.01-s10");
+    let hier = |out: &Path, iterations: usize, switch_time_max: &str| {
+        let extra = ["--set", switch_time_max, "--threads", "2"];
+        tiny_hier_with(out, "swimmer-gather-hier-random-switch", &shipped, iterations, &extra)
+    };
+    let (full, cut) = (scratch("hier-random-full"), scratch("hier-random-cut"));
+    let o = hier(&full, 3, "switch_time_max=40");
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("T uniform in 20..=40, manager batch 400 robot steps"), "{}", stderr(&o));
+    // Every batch holds whole paths of 200 robot steps until 400: two paths, 400 robot steps.
+    let text = fs::read_to_string(full.join("progress.csv")).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let column = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let rows: Vec<Vec<&str>> = text.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    let steps: Vec<&str> = rows.iter().map(|r| r[column("EnvSteps")]).collect();
+    assert_eq!(steps, ["400", "800", "1200"]);
+    assert!(rows.iter().all(|r| r[column("NumTrajs")] == "2"), "{text}");
+    // Stopped after 2 iterations, then resumed to 3: the same run.
+    assert!(hier(&cut, 2, "switch_time_max=40").status.success());
+    let p = fs::read_to_string(cut.join("params.json")).unwrap();
+    assert!(p.contains("\"switch_time_max\": 40"), "{p}");
+    fs::write(cut.join("params.json"), p.replace("\"n_iterations\": 2", "\"n_iterations\": 3")).unwrap();
+    let o = run(&["hier", "--resume", cut.to_str().unwrap(), "--threads", "1"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(csv_without_timing(&cut.join("progress.csv")), csv_without_timing(&full.join("progress.csv")));
+    assert_eq!(
+        fs::read_to_string(cut.join("checkpoint.json")).unwrap(),
+        fs::read_to_string(full.join("checkpoint.json")).unwrap()
+    );
+    // A range that ends below its start: one line, exit 2, no directory.
+    let bad = scratch("hier-random-bad");
+    let o = hier(&bad, 1, "switch_time_max=10");
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(stderr(&o).trim().lines().count(), 1, "{}", stderr(&o));
+    assert!(stderr(&o).contains("switch_time_max must be 0 or in switch_time..=max_path_length"), "{}", stderr(&o));
+    assert!(!bad.exists());
+    for d in [full, cut] {
         fs::remove_dir_all(d).unwrap();
     }
 }

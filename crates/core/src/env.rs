@@ -48,6 +48,13 @@ pub trait Env: Send {
     fn last_step_cost(&self) -> usize {
         1
     }
+    /// Whether the episode's budget of robot steps is spent, so that the sampler cuts the path
+    /// here as at its length cap (not as [`Step::done`]): a hierarchy whose skills run a random
+    /// number of robot steps counts its path in robot steps. Default: never (the sampler's cap
+    /// on steps is the only cut).
+    fn path_spent(&self) -> bool {
+        false
+    }
     /// Objects caught so far in this episode as (rewarding, penalising): Gather's apples and
     /// bombs; `[0, 0]` for tasks without objects.
     fn caught(&self) -> [usize; 2] {

@@ -2,7 +2,9 @@
 //! overrides and validation.
 
 use serde::{Deserialize, Serialize};
+use snn4hrl_algo::hierarchy::SwitchTime;
 use snn4hrl_algo::mlp_posterior::MlpPosteriorConfig;
+use snn4hrl_algo::sampler::BatchCount;
 use snn4hrl_algo::{MiPosterior, TrainerConfig, TrpoConfig};
 use snn4hrl_envs::{GatherConfig, MazeConfig, MazeId, ObservationKind, Physics, PretrainConfig, Robot, TaskConfig};
 use snn4hrl_nn::{LatentIntegration, PolicySpec};
@@ -51,8 +53,13 @@ pub struct ExperimentConfig {
     pub coef_inner_rew: f64,
     /// Switch time T of the hierarchy: robot steps per manager decision (0: no hierarchy;
     /// paper: 500 for mazes, 10 for Gather). With T > 0, `batch_size` and `max_path_length` still
-    /// count robot steps. Range 0 to `max_path_length`.
+    /// count robot steps. Range 0 to `max_path_length`. With `switch_time_max`, T_min.
     pub switch_time: usize,
+    /// With a hierarchy, 0 (the paper's fixed T) or T_max: each decision's T is then drawn
+    /// uniformly from `switch_time..=switch_time_max` (HiPPO's random time commitment), a batch
+    /// counts robot steps, and a path is cut after `max_path_length` robot steps however many
+    /// decisions it took. Range 0, or `switch_time` to `max_path_length`.
+    pub switch_time_max: usize,
     /// Observation: `ego` (`qpos[2:], qvel`; default) or `full` (`qpos, qvel, com`).
     pub observation: String,
     /// Latent integration: `none` (flat Gaussian policy), `concat` or `bilinear`.
@@ -111,6 +118,7 @@ impl Default for ExperimentConfig {
             goal_reward: 1.0,
             coef_inner_rew: 0.0,
             switch_time: 0,
+            switch_time_max: 0,
             observation: "ego".into(),
             integration: "bilinear".into(),
             num_skills: 6,
@@ -209,6 +217,24 @@ impl ExperimentConfig {
             .collect()
     }
 
+    /// How long a hierarchy's skills run: the fixed `switch_time`, or with `switch_time_max` a T
+    /// drawn per decision in a path of `max_path_length` robot steps.
+    pub fn switch(&self) -> SwitchTime {
+        match self.switch_time_max {
+            0 => SwitchTime::Fixed(self.switch_time),
+            max => SwitchTime::Uniform { min: self.switch_time, max, path_length: self.max_path_length },
+        }
+    }
+
+    /// Robot steps per manager decision on average (T, or (T_min + T_max) / 2); 1 without a
+    /// hierarchy.
+    pub fn mean_switch_time(&self) -> f64 {
+        match self.switch() {
+            SwitchTime::Fixed(t) => t.max(1) as f64,
+            SwitchTime::Uniform { min, max, .. } => (min + max) as f64 / 2.0,
+        }
+    }
+
     /// Checks every value and builds the typed pieces.
     pub fn resolve(&self) -> Result<Resolved, InputError> {
         let bad = |msg: String| Err(InputError::new(msg));
@@ -294,6 +320,14 @@ impl ExperimentConfig {
                 self.max_path_length, self.switch_time
             ));
         }
+        if self.switch_time_max != 0
+            && (self.switch_time == 0 || !(self.switch_time..=self.max_path_length).contains(&self.switch_time_max))
+        {
+            return bad(format!(
+                "switch_time_max must be 0 or in switch_time..=max_path_length ({}..={}) with switch_time ≥ 1, got {}",
+                self.switch_time, self.max_path_length, self.switch_time_max
+            ));
+        }
         let mi_posterior = match self.mi_posterior.as_str() {
             "grid" => MiPosterior::Grid,
             "mlp" if self.num_skills == 0 => {
@@ -358,6 +392,7 @@ impl ExperimentConfig {
             seed: self.seed,
             batch_size: self.batch_size,
             max_path_length: self.max_path_length,
+            batch_count: BatchCount::Steps,
             discount: self.discount,
             gae_lambda: self.gae_lambda,
             trpo: TrpoConfig {

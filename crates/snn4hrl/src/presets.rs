@@ -22,6 +22,7 @@ const MAZE: &str = "paper §5.2/§6.3 (batch 1M, max path 10k for s = 2, scaled 
 const MAZE_CODE: &str = "released code (Swimmer s = 3) + SPEC §6.4 CoM baseline; iterations: not stated, 200";
 const GATHER: &str = "paper §5.2/§6.3 (batch 100k, max path 5k) + code for the CoM baseline (coef_inner_rew 1e-4 of the code's 1e-4…1e-3); iterations: not stated, 200";
 const MLP_POSTERIOR: &str = "paper §4.3's alternative posterior, an MLP fitted by maximum likelihood (not in its experiments), 2×32 tanh like every network of the paper; otherwise as *-snn-bilinear-mi";
+const RANDOM_SWITCH: &str = "HiPPO (Li et al. 2020)'s random time commitment, beyond the paper: T uniform in [T/2, 3T/2] around the paper's T, so the mean is the paper's; otherwise as *-hier";
 const GATHER_BENCH: &str = "paper appendix / Duan et al. 2016 benchmark (path 500, batch 50k, sensor span π, range 6)";
 
 /// The MI bonus coefficient of a robot's `*-snn-bilinear-mi` presets. Paper: Swimmer figures use
@@ -119,6 +120,20 @@ pub fn all() -> Vec<Preset> {
     out
 }
 
+/// The `NAME-random-switch` preset of the hierarchy preset `name` (paper's T = `t` on `task`):
+/// each decision's T drawn uniformly from `t/2..=3t/2`.
+fn random_switch(name: &str, task: &str, t: usize, base: &ExperimentConfig) -> Preset {
+    let (min, max) = (t / 2, 3 * t / 2);
+    Preset {
+        name: format!("{name}-random-switch"),
+        description: format!(
+            "manager over frozen skills (--skills) on {task}, T drawn per decision uniformly from {min}…{max}"
+        ),
+        source: RANDOM_SWITCH,
+        config: ExperimentConfig { switch_time: min, switch_time_max: max, ..base.clone() },
+    }
+}
+
 /// Flat-policy presets on the downstream tasks: plain TRPO and the CoM baseline.
 fn downstream() -> Vec<Preset> {
     let mut out = Vec::new();
@@ -147,6 +162,12 @@ fn downstream() -> Vec<Preset> {
                 source: MAZE,
                 config: ExperimentConfig { switch_time: 500, ..base.clone() },
             });
+            out.push(random_switch(
+                &format!("{robot}-{task}-hier"),
+                &format!("Maze {maze} ({robot}, s = {s})"),
+                500,
+                &base,
+            ));
             out.push(Preset {
                 name: format!("{robot}-{task}-trpo"),
                 description: format!("flat TRPO on Maze {maze} ({robot}, s = {s}), sparse goal reward only"),
@@ -181,6 +202,7 @@ fn downstream() -> Vec<Preset> {
             source: GATHER,
             config: ExperimentConfig { switch_time: 10, ..gather.clone() },
         });
+        out.push(random_switch(&format!("{robot}-gather-hier"), &format!("Gather ({robot})"), 10, &gather));
         out.push(Preset {
             name: format!("{robot}-gather-trpo"),
             description: format!("flat TRPO on Gather ({robot}), apples +1, bombs −1"),
@@ -296,6 +318,18 @@ mod tests {
             let grid = find(&format!("{robot}-snn-bilinear-mi")).unwrap().config;
             assert_eq!((grid.mi_posterior.as_str(), mlp.mi_posterior.as_str()), ("grid", "mlp"));
             assert_eq!(mlp.overrides_from(&grid), ["mi_posterior=mlp"], "{robot}");
+        }
+    }
+
+    #[test]
+    fn the_random_switch_presets_draw_t_around_the_papers() {
+        for (name, t) in [("swimmer-maze0-hier", 500), ("snake-maze3-hier", 500), ("snake-gather-hier", 10)] {
+            let fixed = find(name).unwrap().config;
+            let random = find(&format!("{name}-random-switch")).unwrap().config;
+            let expected = [format!("switch_time={}", t / 2), format!("switch_time_max={}", 3 * t / 2)];
+            assert_eq!(random.overrides_from(&fixed), expected, "{name}");
+            assert_eq!((fixed.mean_switch_time(), random.mean_switch_time()), (t as f64, t as f64), "{name}");
+            random.resolve().unwrap();
         }
     }
 

@@ -248,6 +248,10 @@ impl<'a> Film<'a> {
                 ended = trace.len() <= steps;
                 break;
             }
+            // A random T's path ends at max_path_length robot steps, however long the film.
+            if env.path_spent() {
+                break;
+            }
         }
         trace.truncate(steps);
         actions.truncate(steps * env.inner().action_dim());

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Result;
 use snn4hrl_algo::mi_bonus::VisitationGrid;
 use snn4hrl_algo::mlp_posterior;
-use snn4hrl_algo::sampler::{GaussianActor, LatentChoice, SampleRequest, Sampler};
+use snn4hrl_algo::sampler::{BatchCount, GaussianActor, LatentChoice, SampleRequest, Sampler};
 use snn4hrl_envs::{MazeLayout, TaskConfig};
 use snn4hrl_nn::GaussianPolicy;
 
@@ -172,6 +172,7 @@ fn sample(run_dir: &Path, rollouts: usize, steps: usize, threads: usize) -> Resu
         iteration: u64::MAX - 1,
         batch_size: rollouts * steps,
         max_path_length: steps,
+        count: BatchCount::Steps,
     };
     let batch = sampler.sample(&actor, req);
     Ok(Sampled { params, task: resolved.task, batch, iterations_done: ck.iterations_done })

@@ -34,7 +34,7 @@ use std::time::Instant;
 use anyhow::Result;
 use std::sync::Arc;
 
-use snn4hrl_algo::hierarchy::{HierarchicalEnv, SkillSet};
+use snn4hrl_algo::hierarchy::{HierarchicalEnv, SkillSet, SwitchTime};
 use snn4hrl_algo::sampler::{LatentChoice, PathPolicy, path_rng};
 use snn4hrl_algo::trainable::TrainablePolicy;
 use snn4hrl_algo::{IterationStats, Trainer, UpdateSplit};
@@ -697,7 +697,10 @@ fn downstream(
         .map(|_| {
             setup::envs(resolved.task, lanes)?
                 .into_iter()
-                .map(|e| HierarchicalEnv::new(e, ego, skills.clone(), t).map_err(|e| anyhow::anyhow!("{e}")))
+                .map(|e| {
+                    HierarchicalEnv::new(e, ego, skills.clone(), SwitchTime::Fixed(t))
+                        .map_err(|e| anyhow::anyhow!("{e}"))
+                })
                 .collect::<Result<Vec<_>>>()
         })
         .collect::<Result<_>>()?;

@@ -105,6 +105,9 @@ impl Task {
                 if config.switch_time == 0 || config.task == "pretrain" {
                     return Err("skills need a downstream task (maze0…maze3, gather) and switch_time ≥ 1".into());
                 }
+                if config.switch_time_max != 0 {
+                    return Err("switch_time_max (a random T per decision) is not offered here yet; train such a manager with `snn4hrl hier`".into());
+                }
                 let (envs, _) = hier_envs(&resolved, &config, dir, n).map_err(message)?;
                 envs.into_iter().map(Inner::Skills).collect()
             }

@@ -459,6 +459,7 @@ pub fn all() -> Vec<Experiment> {
     }
     out.push(snake());
     out.push(switch_time());
+    out.push(random_switch());
     out.push(seed_impact());
     out.push(ant());
     out
@@ -708,6 +709,61 @@ fn switch_time() -> Experiment {
     }
 }
 
+/// `setting` with each decision's T drawn uniformly from `min..=max` instead (runs under
+/// `KEY-random`, e.g. `snake-maze0-s7-T500-random`).
+fn random_t(setting: &Setting, min: usize, max: usize) -> Setting {
+    let mut sets: Vec<String> = setting.sets.iter().filter(|s| !s.starts_with("switch_time=")).cloned().collect();
+    sets.extend([format!("switch_time={min}"), format!("switch_time_max={max}")]);
+    Setting { key: format!("{}-random", setting.key), sets, ..*setting }
+}
+
+/// Issue 26 item 3: a random T per decision, uniform in [T/2, 3T/2] around the paper's, against
+/// the paper's fixed T (the `snake` experiment's runs: 5 SNNs × 2 manager seeds) and Appendix
+/// C.1's other fixed T (the `switch-time` experiment's runs: 5 SNNs × 1 seed), on Snake Maze 0
+/// (s = 7) and Gather (R = 10).
+fn random_switch() -> Experiment {
+    let mut jobs = Vec::new();
+    let mut figures = Vec::new();
+    let mut claims = Vec::new();
+    for (name, key, paper_t, others) in [
+        ("random-switch-maze0-s7", "SuccessRate", 500, [100, 1000]),
+        ("random-switch-gather-r10", "TrueAverageReturn", 10, [50, 100]),
+    ] {
+        let setting = |t| if key == "SuccessRate" { snake_maze(7, t) } else { snake_gather(10, t) };
+        let (min, max) = (paper_t / 2, 3 * paper_t / 2);
+        let random_label = format!("T uniform in {min}…{max}");
+        let fixed_label = format!("T = {paper_t} (the paper's)");
+        // The random runs first: the fixed-T ones may be finished in a shared root already.
+        let mut random = random_t(&setting(paper_t), min, max).snn_curve(&snake_snns(), &[1, 2], &mut jobs);
+        random.label = random_label.clone();
+        let mut fixed = setting(paper_t).snn_curve(&snake_snns(), &[1, 2], &mut jobs);
+        fixed.label = fixed_label.clone();
+        let mut variants = vec![random, fixed];
+        for t in others {
+            let mut v = setting(t).snn_curve(&snake_snns(), &[1], &mut jobs);
+            v.label = format!("T = {t}");
+            variants.push(v);
+        }
+        figures.push(Figure::Curves { name: name.into(), key: key.into(), variants });
+        claims.push(claim(
+            "a random T around the paper's does better than the paper's fixed T (HiPPO's random time commitment)",
+            name,
+            &random_label,
+            &fixed_label,
+            Relation::Higher,
+        ));
+    }
+    Experiment {
+        name: "random-switch",
+        paper: "the Discussion's fixed switch time (beyond the paper's experiments): a random T per decision, uniform in [T/2, 3T/2], against Appendix C.1's fixed T on Snake Maze 0 (s = 7) and Gather (R = 10)",
+        jobs,
+        figures,
+        // The paper names the limit and does not try this: the question is this project's.
+        claim: None,
+        claims,
+    }
+}
+
 fn seed_impact() -> Experiment {
     let mut jobs = Vec::new();
     let setting = snake_maze(7, 500);
@@ -788,6 +844,7 @@ mod tests {
     use std::collections::{BTreeMap, BTreeSet};
 
     use super::*;
+    use crate::presets;
 
     fn curves(e: &Experiment) -> Vec<(&str, &Vec<Variant>)> {
         e.figures
@@ -851,8 +908,9 @@ mod tests {
         }
         // Figure 5: 5 claims on each of the three maze panels and on Gather; the benchmark; the
         // Snake's two; the seed impact's one (its five per-SNN curves differ).
-        // The cell size's two (issue 24's question, not the paper's).
-        assert_eq!(decided, 4 * 5 + 1 + 2 + 1 + 2);
+        // The cell size's two (issue 24's question, not the paper's); the random switch time's
+        // two (issue 26's).
+        assert_eq!(decided, 4 * 5 + 1 + 2 + 1 + 2 + 2);
         let seed_impact = find("seed-impact").unwrap();
         assert_eq!(seed_impact.claims[0].curves.len(), 5);
     }
@@ -940,5 +998,49 @@ mod tests {
         assert_eq!(mlp.reference.as_deref(), Some(without.label.as_str()));
         assert_eq!(contrasts, &[(mlp.label.clone(), grid.label.clone())]);
         assert_eq!(e.jobs.len(), 30);
+    }
+
+    #[test]
+    fn the_random_switch_time_is_set_against_the_snake_and_switch_time_runs_of_the_same_snns() {
+        let e = find("random-switch").unwrap();
+        let shared: BTreeMap<String, Job> = ["snake", "switch-time"]
+            .into_iter()
+            .flat_map(|n| find(n).unwrap().jobs)
+            .map(|j| (j.id.clone(), j))
+            .collect();
+        let by_id: BTreeMap<&str, &Job> = e.jobs.iter().map(|j| (j.id.as_str(), j)).collect();
+        let figures = curves(&e);
+        assert_eq!(figures.len(), 2);
+        for ((name, variants), (paper_t, others)) in figures.into_iter().zip([(500, [100, 1000]), (10, [50, 100])]) {
+            let [random, fixed, first, second] = &variants[..] else { panic!("{name}: four curves") };
+            assert_eq!(fixed.label, format!("T = {paper_t} (the paper's)"));
+            assert_eq!(
+                (first.label.clone(), second.label.clone()),
+                (format!("T = {}", others[0]), format!("T = {}", others[1]))
+            );
+            // Every fixed-T run is another experiment's, so one root trains it once.
+            for v in [fixed, first, second] {
+                assert!(v.runs.iter().all(|r| shared.get(r) == by_id.get(r.as_str()).copied()), "{name}: {}", v.label);
+            }
+            assert_eq!((random.runs.len(), fixed.runs.len(), first.runs.len()), (10, 10, 5), "{name}");
+            // The random runs are the fixed ones' jobs (the same SNNs, seeds and preset) with T
+            // drawn from [T/2, 3T/2].
+            for (r, f) in random.runs.iter().zip(&fixed.runs) {
+                let (r, f) = (by_id[r.as_str()], by_id[f.as_str()]);
+                assert!(!shared.contains_key(&r.id), "{}", r.id);
+                assert_eq!((&r.kind, &r.preset, r.seed), (&f.kind, &f.preset, f.seed));
+                let mut config = presets::find(&r.preset).unwrap().config;
+                for set in &r.sets {
+                    config.set(set).unwrap();
+                }
+                assert_eq!((config.switch_time, config.switch_time_max), (paper_t / 2, 3 * paper_t / 2), "{}", r.id);
+                assert_eq!(config.mean_switch_time(), paper_t as f64);
+                config.resolve().unwrap();
+            }
+            let [c] = &e.claims.iter().filter(|c| c.figure == name).collect::<Vec<_>>()[..] else {
+                panic!("one claim")
+            };
+            assert_eq!(c.curves, [random.label.clone(), fixed.label.clone()]);
+        }
     }
 }

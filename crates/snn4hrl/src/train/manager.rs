@@ -3,15 +3,17 @@
 //!
 //! The manager (a categorical MLP over the task observation) picks a skill every
 //! `switch_time` robot steps; `batch_size` and `max_path_length` count robot steps (paper:
-//! mazes 1M / 10k, Gather 100k / 5k) and are divided by T for the manager's batch.
+//! mazes 1M / 10k, Gather 100k / 5k) and are divided by T for the manager's batch. With
+//! `switch_time_max` each decision's T is drawn instead, and the batch and the paths count robot
+//! steps themselves ([`BatchCount::RobotSteps`]).
 
 use std::fmt;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use anyhow::Result;
-use snn4hrl_algo::hierarchy::{HierarchicalEnv, SkillSet};
-use snn4hrl_algo::sampler::{LatentChoice, PathPolicy, path_rng};
+use snn4hrl_algo::hierarchy::{HierarchicalEnv, SkillSet, SwitchTime};
+use snn4hrl_algo::sampler::{BatchCount, LatentChoice, PathPolicy, path_rng};
 use snn4hrl_algo::trainable::TrainablePolicy;
 use snn4hrl_algo::{Trainer, TrainerConfig};
 use snn4hrl_core::Env;
@@ -75,7 +77,7 @@ pub fn hier_envs(
     let robot_obs = resolved.robot.obs_dim(ObservationKind::Ego);
     let envs = setup::envs(resolved.task, threads)?
         .into_iter()
-        .map(|e| HierarchicalEnv::new(e, robot_obs, set.clone(), config.switch_time))
+        .map(|e| HierarchicalEnv::new(e, robot_obs, set.clone(), config.switch()))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| InputError::new(format!("skills in {}: {e}", skills_dir.display())))?;
     Ok((envs, loaded.kind))
@@ -93,15 +95,36 @@ pub(crate) fn build(
     let k = workers[0][0].action_dim();
     let obs_dim = resolved.task.obs_dim();
     let manager = CategoricalPolicy::new(obs_dim, &config.hidden_sizes, k);
-    let t = config.switch_time;
-    let trainer_config = TrainerConfig {
-        batch_size: config.batch_size.div_ceil(t),
-        max_path_length: config.max_path_length.div_ceil(t),
-        mi_bonus_coef: 0.0,
-        ..resolved.trainer.clone()
+    let (t, length) = (config.switch_time, config.max_path_length);
+    let (trainer_config, switching) = match config.switch() {
+        SwitchTime::Fixed(_) => (
+            TrainerConfig {
+                batch_size: config.batch_size.div_ceil(t),
+                max_path_length: length.div_ceil(t),
+                ..resolved.trainer.clone()
+            },
+            format!("T = {t}"),
+        ),
+        // A path is at most ⌈L / T_min⌉ decisions; the env cuts it at L robot steps.
+        SwitchTime::Uniform { min, max, path_length } => (
+            TrainerConfig {
+                batch_size: config.batch_size,
+                max_path_length: path_length.div_ceil(min),
+                batch_count: BatchCount::RobotSteps { path_length },
+                ..resolved.trainer.clone()
+            },
+            format!("T uniform in {min}..={max}"),
+        ),
+    };
+    let trainer_config = TrainerConfig { mi_bonus_coef: 0.0, ..trainer_config };
+    // The decisions a batch can hold: a fixed T's, or at most a batch of T_min-long ones and
+    // the path that overfills it.
+    let decisions = match trainer_config.batch_count {
+        BatchCount::Steps => trainer_config.batch_size,
+        BatchCount::RobotSteps { .. } => config.batch_size.div_ceil(t) + trainer_config.max_path_length,
     };
     BatchShape {
-        batch_steps: trainer_config.batch_size,
+        batch_steps: decisions,
         max_path: trainer_config.max_path_length,
         threads,
         lanes: resolved.task.lanes(),
@@ -113,11 +136,14 @@ pub(crate) fn build(
     }
     .check()?;
     let summary = format!(
-        "hier: {} skills ({}) from {}, T = {t}, manager batch {} decisions, path ≤ {} decisions",
+        "hier: {} skills ({}) from {}, {switching}, manager batch {}, path ≤ {} decisions",
         k,
         kind,
         skills_dir.display(),
-        trainer_config.batch_size,
+        match trainer_config.batch_count {
+            BatchCount::Steps => format!("{} decisions", trainer_config.batch_size),
+            BatchCount::RobotSteps { .. } => format!("{} robot steps", trainer_config.batch_size),
+        },
         trainer_config.max_path_length
     );
     let shape = Shape::manager(obs_dim, k, &config.hidden_sizes);
@@ -226,6 +252,7 @@ pub(crate) fn draw(
     let mut table = String::from("Rollout,Decisions,SkillChanges,EndedByTask,Return,Apples,Bombs\n");
     let (mut ended_total, mut changes_when_ended) = (0, Vec::new());
     let max_decisions = params.config.max_path_length.div_ceil(params.config.switch_time);
+    // (With a random T the env cuts the path at max_path_length robot steps first.)
     env.record_trace();
     for r in 0..rollouts {
         let mut rng = path_rng(params.config.seed, u64::MAX - 2, r as u64);
@@ -252,6 +279,9 @@ pub(crate) fn draw(
             }
             if s.done {
                 ended = true;
+                break;
+            }
+            if env.path_spent() {
                 break;
             }
         }
