@@ -120,7 +120,7 @@ class TaskEnv(gymnasium.Env):
 
     def step(self, action):
         action = np.ascontiguousarray(action, dtype=np.float64).reshape(-1)
-        obs, reward, done, com, caught, _ = self._task.step(action)
+        obs, reward, done, com, caught, _, _ = self._task.step(action)
         self._steps += 1
         truncated = not done and self._steps >= self.max_path_length
         return obs, float(reward), bool(done), truncated, self._info(com, caught)

@@ -6,11 +6,14 @@ library can train the manager of the paper's hierarchy:
 =================  ==========================================================================
 Observation        The task's (``snn4hrl.TaskEnv``): the robot's coordinates and the sensors.
 Action             ``Discrete(K)``: skill ``k`` (the SNN's latent ``k``, or the ``k``-th policy
-                   of a Multi-policy set) runs for ``switch_time`` robot steps, its actions
-                   sampled from its Gaussian, or until the task ends.
+                   of a Multi-policy set) runs for ``switch_time`` robot steps (with
+                   ``switch_time_max``, a number drawn uniformly from
+                   ``switch_time…switch_time_max`` each decision), its actions sampled from
+                   its Gaussian, or until the task ends.
 Reward             The task's rewards summed over those robot steps.
 Termination        The task's own end. Truncation: ``⌈max_path_length / switch_time⌉``
-                   decisions, the paths ``snn4hrl hier`` samples.
+                   decisions, the paths ``snn4hrl hier`` samples; with ``switch_time_max``,
+                   ``max_path_length`` robot steps (the last decision cut to fit).
 ``info``           ``com``, ``robot_steps`` (of this decision) and, in Gather, ``apples`` and
                    ``bombs``.
 =================  ==========================================================================
@@ -62,10 +65,11 @@ class SkillEnv(gymnasium.Env):
         self.preset = hier_preset(env_id)
         overrides = [_override(k, v) for k, v in options.items()]
         self._task = _native.Task(self.preset, overrides, os.fspath(skills))
-        self.num_skills, self.switch_time = self._task.skills
+        self.num_skills, self.switch_time, self.switch_time_max = self._task.skills
         self.max_path_length = self._task.max_path_length
-        # One frame per decision: the state at the end of its T robot steps.
-        self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / (self._task.dt * self.switch_time)))}
+        # One frame per decision: the state at the end of its T robot steps (on average).
+        mean_t = (self.switch_time + self.switch_time_max) / 2 if self.switch_time_max else self.switch_time
+        self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / (self._task.dt * mean_t)))}
         self.observation_space = observation_box(self._task.obs_dim, self._task.sensor_dim)
         self.action_space = spaces.Discrete(self.num_skills)
         self._steps, self._started = 0, False
@@ -84,9 +88,9 @@ class SkillEnv(gymnasium.Env):
             raise ValueError(f"skill {k} is out of range: the set has {self.num_skills}")
         choice = np.zeros(self.num_skills)
         choice[k] = 1.0
-        obs, reward, done, com, caught, robot_steps = self._task.step(choice)
+        obs, reward, done, com, caught, robot_steps, spent = self._task.step(choice)
         self._steps += 1
-        truncated = not done and self._steps >= self.max_path_length
+        truncated = not done and (self._steps >= self.max_path_length or spent)
         return obs, float(reward), bool(done), truncated, self._info(com, caught, robot_steps)
 
     def render(self):

@@ -34,6 +34,25 @@ def test_skill_choices_give_the_hierarchys_trajectory(env_id, options):
         assert info["robot_steps"] == env.switch_time or terminated
 
 
+def test_a_random_switch_time_gives_the_hierarchys_trajectory_and_cuts_the_path_at_its_robot_steps():
+    options = {"switch_time": 5, "switch_time_max": 15, "max_path_length": 100}
+    env = snn4hrl.SkillEnv("snn4hrl/SwimmerGather-v0", skills=SNN, **options)
+    assert (env.switch_time, env.switch_time_max) == (5, 15)
+    trace = rust_trace(env.preset, 9, 100, options, skills=SNN)
+    obs, _ = env.reset(seed=9)
+    assert obs.tolist() == trace[0]["obs"]
+    lengths = []
+    for t, rust in enumerate(trace[1:]):
+        obs, reward, terminated, truncated, info = env.step(t % env.action_space.n)
+        assert obs.tolist() == rust["obs"], f"decision {t}"
+        assert (reward, terminated, info["robot_steps"]) == (rust["reward"], rust["done"], rust["robot_steps"])
+        lengths.append(info["robot_steps"])
+        # Cut once its 100 robot steps are spent, and not before.
+        assert truncated == (sum(lengths) == 100), f"decision {t}: {lengths}"
+    assert sum(lengths) == 100 and not terminated
+    assert all(5 <= n <= 15 for n in lengths[:-1]) and len(set(lengths[:-1])) > 1, lengths
+
+
 def test_a_path_is_the_hierarchys_number_of_decisions():
     # max_path_length 25 robot steps at T = 10: ⌈25 / 10⌉ = 3 decisions, as `hier` samples.
     env = snn4hrl.SkillEnv("snn4hrl/SwimmerGather-v0", skills=SNN, max_path_length=25)
@@ -48,8 +67,6 @@ def test_bad_skill_input_is_a_value_error():
         snn4hrl.SkillEnv("snn4hrl/SwimmerPretrain-v0", skills=SNN)
     with pytest.raises(ValueError, match="trained for robot `swimmer`"):
         snn4hrl.SkillEnv("snn4hrl/SnakeGather-v0", skills=SNN)
-    with pytest.raises(ValueError, match="switch_time_max .* is not offered here yet"):
-        snn4hrl.SkillEnv("snn4hrl/SwimmerGather-v0", skills=SNN, switch_time=5, switch_time_max=15)
     env = snn4hrl.SkillEnv("snn4hrl/SwimmerGather-v0", skills=SNN)
     env.reset(seed=0)
     with pytest.raises(ValueError, match="skill 6 is out of range"):

@@ -52,9 +52,11 @@ impl PyTask {
         PyArray1::from_vec(py, frame).reshape([height, width, 3])
     }
 
-    /// `(number of skills, switch time)` over skills, else `None`.
+    /// `(number of skills, switch time, switch_time_max)` over skills (`switch_time_max` 0: T
+    /// fixed; otherwise T is drawn per decision from `switch_time..=switch_time_max`), else
+    /// `None`.
     #[getter]
-    fn skills(&self) -> Option<(usize, usize)> {
+    fn skills(&self) -> Option<(usize, usize, usize)> {
         self.task.skills()
     }
 
@@ -105,15 +107,17 @@ impl PyTask {
     }
 
     /// Applies `action` (float64, length `action_dim`; over skills the largest entry picks the
-    /// skill): `(obs, reward, done, com, caught, robot_steps)`, with `done` the task's own end
-    /// (not the path-length cut), `com` the robot's centre of mass `(x, y)`, `caught` Gather's
-    /// `(apples, bombs)` of the episode so far and `robot_steps` the robot steps taken.
+    /// skill): `(obs, reward, done, com, caught, robot_steps, path_spent)`, with `done` the
+    /// task's own end (not the path-length cut), `com` the robot's centre of mass `(x, y)`,
+    /// `caught` Gather's `(apples, bombs)` of the episode so far, `robot_steps` the robot steps
+    /// taken and `path_spent` whether a random switch time's path has spent its robot steps
+    /// (a cut, as at the path length).
     #[allow(clippy::type_complexity)]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
         action: PyReadonlyArray1<'py, f64>,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, f64, bool, (f64, f64), (usize, usize), usize)> {
+    ) -> PyResult<(Bound<'py, PyArray1<f64>>, f64, bool, (f64, f64), (usize, usize), usize, bool)> {
         let action = action.as_slice().map_err(|e| PyValueError::new_err(format!("action: {e}")))?;
         if action.len() != self.task.action_dim() {
             return Err(PyValueError::new_err(format!(
@@ -128,7 +132,7 @@ impl PyTask {
         let mut obs = vec![0.0; self.task.obs_dim()];
         let s = self.task.step(action, &mut obs);
         let obs = PyArray1::from_vec(py, obs);
-        Ok((obs, s.reward, s.done, (s.com[0], s.com[1]), (s.caught[0], s.caught[1]), s.robot_steps))
+        Ok((obs, s.reward, s.done, (s.com[0], s.com[1]), (s.caught[0], s.caught[1]), s.robot_steps, s.path_spent))
     }
 }
 

@@ -6,7 +6,8 @@
 //! builds its environments) it chooses skill `t mod K`; with `--policy DIR` it is that run's
 //! policy's mean action under `--latent` (or, with `--sample-seed S`, its sample from the stream
 //! `Rng::new(S)`). The first line is the reset's observation; each further line is one step's
-//! action, observation, reward, end flag and CoM.
+//! action, observation, reward, end flag, CoM and robot steps (over skills with a random switch
+//! time the trace stops where the path's robot steps are spent).
 
 use std::path::PathBuf;
 
@@ -84,9 +85,16 @@ pub fn run(args: Args) -> Result<()> {
             _ => action(t, n),
         };
         let s = env.step(&a, &mut obs);
-        let line = serde_json::json!({ "action": a, "obs": obs, "reward": s.reward, "done": s.done, "com": s.com });
+        let line = serde_json::json!({
+            "action": a,
+            "obs": obs,
+            "reward": s.reward,
+            "done": s.done,
+            "com": s.com,
+            "robot_steps": env.last_step_cost(),
+        });
         println!("{line}");
-        if s.done {
+        if s.done || env.path_spent() {
             break;
         }
     }

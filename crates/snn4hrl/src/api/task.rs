@@ -52,8 +52,8 @@ pub struct Task {
     env: Inner,
     config: TaskConfig,
     max_path_length: usize,
-    /// Skills and switch time when the actions choose skills.
-    skills: Option<(usize, usize)>,
+    /// Skills, switch time and `switch_time_max` when the actions choose skills.
+    skills: Option<(usize, usize, usize)>,
     rng: Rng,
 }
 
@@ -71,6 +71,9 @@ pub struct TaskStep {
     pub caught: [usize; 2],
     /// Robot steps the step took: 1, or up to the switch time over skills.
     pub robot_steps: usize,
+    /// Over skills with a random switch time, the path's `max_path_length` robot steps are
+    /// spent: the path is cut here (a truncation, not the task's end).
+    pub path_spent: bool,
 }
 
 impl Task {
@@ -105,18 +108,16 @@ impl Task {
                 if config.switch_time == 0 || config.task == "pretrain" {
                     return Err("skills need a downstream task (maze0…maze3, gather) and switch_time ≥ 1".into());
                 }
-                if config.switch_time_max != 0 {
-                    return Err("switch_time_max (a random T per decision) is not offered here yet; train such a manager with `snn4hrl hier`".into());
-                }
                 let (envs, _) = hier_envs(&resolved, &config, dir, n).map_err(message)?;
                 envs.into_iter().map(Inner::Skills).collect()
             }
         };
-        let skills = skills.map(|_| (envs[0].env().action_dim(), config.switch_time));
-        // Over skills a path is ⌈L / T⌉ manager decisions, as `hier` samples it.
+        let skills = skills.map(|_| (envs[0].env().action_dim(), config.switch_time, config.switch_time_max));
+        // Over skills a path is ⌈L / T⌉ manager decisions, as `hier` samples it (with a random
+        // T at most ⌈L / T_min⌉: the path is cut at L robot steps first, `path_spent`).
         let max_path_length = match skills {
             None => resolved.trainer.max_path_length,
-            Some((_, t)) => resolved.trainer.max_path_length.div_ceil(t),
+            Some((_, t, _)) => resolved.trainer.max_path_length.div_ceil(t),
         };
         Ok(envs
             .into_iter()
@@ -124,8 +125,9 @@ impl Task {
             .collect())
     }
 
-    /// Number of skills and the switch time, when the actions choose skills.
-    pub fn skills(&self) -> Option<(usize, usize)> {
+    /// Number of skills, the switch time (T_min with a random T) and `switch_time_max` (0: T is
+    /// fixed), when the actions choose skills.
+    pub fn skills(&self) -> Option<(usize, usize, usize)> {
         self.skills
     }
 
@@ -179,7 +181,14 @@ impl Task {
     pub fn step(&mut self, action: &[f64], obs: &mut [f64]) -> TaskStep {
         let env = self.env.env_mut();
         let s = env.step(action, obs);
-        TaskStep { reward: s.reward, done: s.done, com: s.com, caught: env.caught(), robot_steps: env.last_step_cost() }
+        TaskStep {
+            reward: s.reward,
+            done: s.done,
+            com: s.com,
+            caught: env.caught(),
+            robot_steps: env.last_step_cost(),
+            path_spent: env.path_spent(),
+        }
     }
 
     /// Seconds of simulated time per robot step (timestep × frame skip).

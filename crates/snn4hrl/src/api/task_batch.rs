@@ -115,7 +115,7 @@ impl Group {
             } else {
                 let s = slot.task.step(action, &mut obs);
                 slot.steps += 1;
-                let truncated = !s.done && slot.steps >= slot.task.max_path_length();
+                let truncated = !s.done && (slot.steps >= slot.task.max_path_length() || s.path_spent);
                 slot.ended = s.done || truncated;
                 (s.reward, s.done, truncated, s.com, s.caught)
             };
