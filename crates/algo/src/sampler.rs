@@ -25,6 +25,16 @@ pub trait PathPolicy: Sync {
     type Scratch: Default + Send;
     /// Draws the latent of path number `path` (0 for policies without one).
     fn begin_path(&self, path: u64, rng: &mut Rng) -> usize;
+    /// Steps between fresh latents within a path, if the latent switches (the released code's
+    /// `switch_lat_every`). Default: one latent a path.
+    fn switch_every(&self) -> Option<usize> {
+        None
+    }
+    /// The latent of the next stretch of a path that switches, from the path's stream.
+    fn switch_latent(&self, rng: &mut Rng) -> usize {
+        let _ = rng;
+        0
+    }
     /// Samples an action for `obs` under `latent`.
     fn act(&self, obs: &[f64], latent: usize, rng: &mut Rng, scratch: &mut Self::Scratch, action: &mut [f64]);
     /// Samples an action for each of several paths at once: row `j` of `obs` under
@@ -53,6 +63,14 @@ pub enum LatentChoice {
     Uniform,
     /// Path `p` uses latent `p mod K` (visitation plots: equal rollouts per skill).
     RoundRobin,
+    /// Uniform at the start of a path and drawn uniformly afresh every `every` steps within it
+    /// (the released code's `switch_lat_every`, with its `virtual_reset`): the sampler records
+    /// each step's CoM in the frame of the robot where its stretch began, at the origin and
+    /// facing +x, so that the MI bonus sees every stretch as if it started a path.
+    Switching {
+        /// Steps per latent, ≥ 1.
+        every: usize,
+    },
 }
 
 /// A [`GaussianPolicy`] with its parameters.
@@ -80,9 +98,20 @@ impl PathPolicy for GaussianActor<'_> {
         let k = self.policy.spec().latent_dim;
         match self.latents {
             _ if k == 0 => 0,
-            LatentChoice::Uniform => rng.below(k),
+            LatentChoice::Uniform | LatentChoice::Switching { .. } => rng.below(k),
             LatentChoice::RoundRobin => (path % k as u64) as usize,
         }
+    }
+
+    fn switch_every(&self) -> Option<usize> {
+        match self.latents {
+            LatentChoice::Switching { every } if self.policy.spec().latent_dim > 0 => Some(every.max(1)),
+            _ => None,
+        }
+    }
+
+    fn switch_latent(&self, rng: &mut Rng) -> usize {
+        rng.below(self.policy.spec().latent_dim.max(1))
     }
 
     fn act(&self, obs: &[f64], latent: usize, rng: &mut Rng, s: &mut GaussianScratch, action: &mut [f64]) {
@@ -252,6 +281,16 @@ struct Running {
     rng: Rng,
     latent: usize,
     path: Batch,
+    /// With a latent that switches, where its stretch began: CoM and heading.
+    origin: Option<([f64; 2], f64)>,
+}
+
+/// `com` in the frame of a robot at `origin` (its CoM and heading): that CoM at (0, 0), facing +x.
+fn in_frame(origin: ([f64; 2], f64), com: [f64; 2]) -> [f64; 2] {
+    let ([x0, y0], theta) = origin;
+    let (dx, dy) = (com[0] - x0, com[1] - y0);
+    let (sin, cos) = theta.sin_cos();
+    [cos * dx + sin * dy, -sin * dx + cos * dy]
 }
 
 /// Runs one path on each environment of `envs` in lock step, path `p` from its own stream
@@ -275,8 +314,9 @@ fn sample_in_lock_step<E: Env, P: PathPolicy>(
         path.obs.reserve(cap * od);
         path.actions.reserve(cap * ad);
         env.reset(&mut rng, obs);
-        Running { p, rng, latent, path }
+        Running { p, rng, latent, path, origin: None }
     };
+    let switch_every = policy.switch_every();
     let (mut obs, mut next, mut actions) = (vec![0.0; w * od], vec![0.0; w * od], vec![0.0; w * ad]);
     let mut steps = vec![Step { reward: 0.0, done: false, com: [0.0; 2] }; w];
     let mut running: Vec<Option<Running>> = Vec::with_capacity(w);
@@ -290,6 +330,18 @@ fn sample_in_lock_step<E: Env, P: PathPolicy>(
         live.extend((0..w).filter(|&l| running[l].is_some()));
         if live.is_empty() {
             return;
+        }
+        if let Some(every) = switch_every {
+            for &l in &live {
+                let r = running[l].as_mut().expect("a live lane");
+                let t = r.path.len();
+                if t.is_multiple_of(every) {
+                    if t > 0 {
+                        r.latent = policy.switch_latent(&mut r.rng);
+                    }
+                    r.origin = Some((envs[l].com(), envs[l].heading()));
+                }
+            }
         }
         let n = live.len();
         live_obs.clear();
@@ -314,7 +366,7 @@ fn sample_in_lock_step<E: Env, P: PathPolicy>(
             b.obs.extend_from_slice(&obs[l * od..(l + 1) * od]);
             b.actions.extend_from_slice(&actions[j * ad..(j + 1) * ad]);
             b.rewards.push(step.reward);
-            b.com.push(step.com);
+            b.com.push(r.origin.map_or(step.com, |o| in_frame(o, step.com)));
             b.latents.push(r.latent);
             b.time.push(t);
             obs[l * od..(l + 1) * od].copy_from_slice(&next[j * od..(j + 1) * od]);

@@ -49,6 +49,9 @@ pub struct TrainerConfig {
     pub mesh_density: f64,
     /// Where the bonus's posterior `p̂(z | c)` comes from.
     pub mi_posterior: MiPosterior,
+    /// 0 (one latent a path, the paper's) or N: a fresh latent every N steps within a path, each
+    /// stretch's CoM seen from where it began ([`LatentChoice::Switching`]).
+    pub switch_latent_every: usize,
 }
 
 /// The estimate of `p̂(z | c)` in the MI bonus.
@@ -193,7 +196,11 @@ impl<E: Env, P: TrainablePolicy> Trainer<E, P> {
 
     /// Samples one batch with the current policy (no update).
     pub fn sample(&mut self, iteration: u64) -> Batch {
-        let actor = self.policy.actor(&self.params, LatentChoice::Uniform);
+        let latents = match self.config.switch_latent_every {
+            0 => LatentChoice::Uniform,
+            every => LatentChoice::Switching { every },
+        };
+        let actor = self.policy.actor(&self.params, latents);
         let req = SampleRequest {
             seed: self.config.seed,
             iteration,

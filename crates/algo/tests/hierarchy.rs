@@ -234,6 +234,7 @@ fn manager_config(seed: u64, batch_size: usize, max_path_length: usize, batch_co
         mi_bonus_coef: 0.0,
         mesh_density: 10.0,
         mi_posterior: MiPosterior::Grid,
+        switch_latent_every: 0,
     }
 }
 

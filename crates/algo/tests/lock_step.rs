@@ -1,6 +1,6 @@
 //! Workers that run several paths in lock step (the planar simulations in vector lanes) give
 //! bitwise the batches of workers that run one path at a time: on the pre-training task with
-//! an SNN, on Maze 0 and Gather through a hierarchy of skills, and on an environment whose
+//! an SNN (one latent a path, or one that switches within it), on Maze 0 and Gather through a hierarchy of skills, and on an environment whose
 //! paths end at different times, for any number of lanes and threads.
 
 use std::sync::Arc;
@@ -60,6 +60,9 @@ fn pre_training_batches_do_not_depend_on_the_lanes() {
             SampleRequest { seed: 3, iteration: 2, batch_size: 1500, max_path_length: 120, count: BatchCount::Steps };
         let task = TaskConfig::Pretrain(PretrainConfig::new(robot));
         same_batches(robot.name(), |n| task_envs(task, n), &actor, req);
+        // A latent drawn afresh every 25 steps, each stretch's CoM in its own frame.
+        let switching = GaussianActor { latents: LatentChoice::Switching { every: 25 }, ..actor };
+        same_batches(robot.name(), |n| task_envs(task, n), &switching, req);
     }
 }
 

@@ -630,6 +630,46 @@ fn a_run_from_before_the_physics_key_resumes_on_mujoco_bitwise() {
 }
 
 #[test]
+fn a_run_whose_latent_switches_within_a_rollout_resumes_bitwise_and_differs_from_one_latent_a_rollout() {
+    let (reference, part, once) =
+        (scratch("switching-reference"), scratch("switching-part"), scratch("switching-once"));
+    // The released code's name for the key works too.
+    let every = ["--set", "switch_lat_every=25"];
+    let o = tiny_pretrain(&reference, "swimmer-snn-bilinear-mi-switching", "2", &every);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = tiny_pretrain(
+        &part,
+        "swimmer-snn-bilinear-mi-switching",
+        "1",
+        &[&every[..], &["--set", "n_iterations=2"]].concat(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let params = fs::read_to_string(part.join("params.json")).unwrap();
+    assert!(params.contains("\"switch_latent_every\": 25"), "{params}");
+    fs::write(part.join("params.json"), params.replace("\"n_iterations\": 2", "\"n_iterations\": 3")).unwrap();
+    let o = run(&["pretrain", "--resume", part.to_str().unwrap(), "--threads", "2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rows = csv_without_timing(&reference.join("progress.csv"));
+    assert_eq!(csv_without_timing(&part.join("progress.csv")), rows);
+    let ck = |d: &Path| fs::read_to_string(d.join("checkpoint.json")).unwrap();
+    assert_eq!(ck(&part), ck(&reference));
+    // The same seed with one latent a rollout learns from other batches.
+    let o = tiny_pretrain(&once, "swimmer-snn-bilinear-mi", "2", &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_ne!(csv_without_timing(&once.join("progress.csv")), rows);
+    // A flat policy has no latent to switch: one line, exit 2, no directory.
+    let bad = scratch("switching-bad");
+    let o = tiny_pretrain(&bad, "swimmer-trpo", "1", &every);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(stderr(&o).trim().lines().count(), 1, "{}", stderr(&o));
+    assert!(stderr(&o).contains("switch_latent_every > 0 needs a latent"), "{}", stderr(&o));
+    assert!(!bad.exists());
+    for d in [reference, part, once] {
+        fs::remove_dir_all(d).unwrap();
+    }
+}
+
+#[test]
 fn an_mlp_posterior_run_logs_both_estimates_and_resumes_bitwise() {
     let (reference, part) = (scratch("mlp-posterior-reference"), scratch("mlp-posterior-part"));
     let o = tiny_pretrain(&reference, "swimmer-snn-bilinear-mi-mlp", "2", &[]);

@@ -43,6 +43,11 @@ pub trait Env: Send {
     }
     /// Centre of mass (x, y) of the robot in the current state.
     fn com(&self) -> [f64; 2];
+    /// The robot's heading in the plane (radians, counter-clockwise from +x): where a sampler
+    /// that switches latents within a path puts the frame of the next stretch. Default: 0.
+    fn heading(&self) -> f64 {
+        0.0
+    }
     /// Robot (low-level) steps the last [`Env::step`] took: 1 for plain tasks, up to the switch
     /// time for a hierarchy whose one step runs a skill for T robot steps.
     fn last_step_cost(&self) -> usize {

@@ -162,6 +162,9 @@ impl Env for TaskEnv {
     fn last_step_cost(&self) -> usize {
         dispatch!(self, e => e.last_step_cost())
     }
+    fn heading(&self) -> f64 {
+        dispatch!(self, e => e.heading())
+    }
     fn caught(&self) -> [usize; 2] {
         dispatch!(self, e => e.caught())
     }

@@ -100,6 +100,12 @@ pub struct ExperimentConfig {
     /// 2×32 classifier over the CoM fitted by maximum likelihood each iteration, the paper's
     /// §4.3 alternative; its bound on I(Z; C) is logged as `PosteriorMutualInformation`).
     pub mi_posterior: String,
+    /// Pre-training: 0 (one latent a path, the paper's) or N, a fresh latent drawn every N steps
+    /// within a path (the released code's `switch_lat_every`, with its virtual reset: the MI
+    /// bonus sees each stretch's CoM from where the robot was, and faced, when it began). Needs
+    /// a latent. Range 0 to `max_path_length`.
+    #[serde(alias = "switch_lat_every")]
+    pub switch_latent_every: usize,
     /// Control cost coefficient (0.005). Range [0, 1000].
     pub ctrl_cost_coef: f64,
     /// Run seed (any 64-bit unsigned integer).
@@ -136,6 +142,7 @@ impl Default for ExperimentConfig {
             mi_bonus_coef: 0.0,
             mesh_density: 10.0,
             mi_posterior: "grid".into(),
+            switch_latent_every: 0,
             ctrl_cost_coef: 0.005,
             seed: 1,
         }
@@ -184,6 +191,7 @@ impl ExperimentConfig {
             "latent_dim" => "num_skills",
             "step_size" => "max_kl",
             "snn_H_bonus" => "mi_bonus_coef",
+            "switch_lat_every" => "switch_latent_every",
             k => k,
         };
         if !map.contains_key(canonical) {
@@ -336,6 +344,17 @@ impl ExperimentConfig {
             "mlp" => MiPosterior::Mlp(MlpPosteriorConfig::default()),
             other => return bad(format!("mi_posterior must be `grid` or `mlp`, got `{other}`")),
         };
+        if self.switch_latent_every > self.max_path_length {
+            return bad(format!(
+                "switch_latent_every must be in 0..=max_path_length ({}), got {}",
+                self.max_path_length, self.switch_latent_every
+            ));
+        }
+        if self.switch_latent_every > 0 && (self.num_skills == 0 || self.switch_time > 0) {
+            return bad(
+                "switch_latent_every > 0 needs a latent (num_skills ≥ 1) and no hierarchy (switch_time = 0)".into()
+            );
+        }
         if self.mi_bonus_coef > 0.0 && self.num_skills == 0 {
             return bad("mi_bonus_coef > 0 needs a latent (num_skills ≥ 1)".into());
         }
@@ -406,6 +425,7 @@ impl ExperimentConfig {
             mi_bonus_coef: self.mi_bonus_coef,
             mesh_density: self.mesh_density,
             mi_posterior,
+            switch_latent_every: self.switch_latent_every,
         };
         Ok(Resolved { robot, task, policy, trainer })
     }

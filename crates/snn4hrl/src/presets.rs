@@ -22,6 +22,7 @@ const MAZE: &str = "paper §5.2/§6.3 (batch 1M, max path 10k for s = 2, scaled 
 const MAZE_CODE: &str = "released code (Swimmer s = 3) + SPEC §6.4 CoM baseline; iterations: not stated, 200";
 const GATHER: &str = "paper §5.2/§6.3 (batch 100k, max path 5k) + code for the CoM baseline (coef_inner_rew 1e-4 of the code's 1e-4…1e-3); iterations: not stated, 200";
 const MLP_POSTERIOR: &str = "paper §4.3's alternative posterior, an MLP fitted by maximum likelihood (not in its experiments), 2×32 tanh like every network of the paper; otherwise as *-snn-bilinear-mi";
+const SWITCHING: &str = "released code's switch_lat_every = 100 with virtual_reset (\"extra arguments, not used in the paper\"), Appendix D's suggestion to integrate switching in the pre-training task; otherwise as *-snn-bilinear-mi";
 const RANDOM_SWITCH: &str = "HiPPO (Li et al. 2020)'s random time commitment, beyond the paper: T uniform in [T/2, 3T/2] around the paper's T, so the mean is the paper's; otherwise as *-hier";
 const GATHER_BENCH: &str = "paper appendix / Duan et al. 2016 benchmark (path 500, batch 50k, sensor span π, range 6)";
 
@@ -95,6 +96,20 @@ pub fn all() -> Vec<Preset> {
                 physics: default_physics(robot),
                 mi_bonus_coef: paper_alpha,
                 mi_posterior: "mlp".into(),
+                ..ExperimentConfig::default()
+            },
+        });
+        out.push(Preset {
+            name: format!("{robot}-snn-bilinear-mi-switching"),
+            description: format!(
+                "SNN, bilinear integration, MI bonus α_H = {paper_alpha}, a fresh latent every 100 steps of a rollout ({robot})"
+            ),
+            source: SWITCHING,
+            config: ExperimentConfig {
+                robot: robot.into(),
+                physics: default_physics(robot),
+                mi_bonus_coef: paper_alpha,
+                switch_latent_every: 100,
                 ..ExperimentConfig::default()
             },
         });
@@ -318,6 +333,16 @@ mod tests {
             let grid = find(&format!("{robot}-snn-bilinear-mi")).unwrap().config;
             assert_eq!((grid.mi_posterior.as_str(), mlp.mi_posterior.as_str()), ("grid", "mlp"));
             assert_eq!(mlp.overrides_from(&grid), ["mi_posterior=mlp"], "{robot}");
+        }
+    }
+
+    #[test]
+    fn the_switching_presets_change_only_the_latents_schedule() {
+        for robot in ["swimmer", "snake", "ant"] {
+            let switching = find(&format!("{robot}-snn-bilinear-mi-switching")).unwrap().config;
+            let once = find(&format!("{robot}-snn-bilinear-mi")).unwrap().config;
+            assert_eq!(switching.overrides_from(&once), ["switch_latent_every=100"], "{robot}");
+            assert_eq!(switching.resolve().unwrap().trainer.switch_latent_every, 100);
         }
     }
 

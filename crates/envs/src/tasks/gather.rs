@@ -228,6 +228,10 @@ impl Env for GatherEnv {
         [c[0], c[1]]
     }
 
+    fn heading(&self) -> f64 {
+        self.config.robot.heading(&self.sim)
+    }
+
     fn sense(&self, obs: &mut [f64]) {
         self.write_readings(obs);
     }

@@ -206,6 +206,10 @@ impl Env for MazeEnv {
         let c = self.sim.com();
         [c[0], c[1]]
     }
+
+    fn heading(&self) -> f64 {
+        self.config.robot.heading(&self.sim)
+    }
 }
 
 impl MazeEnv {

@@ -462,6 +462,7 @@ pub fn all() -> Vec<Experiment> {
     out.push(random_switch());
     out.push(seed_impact());
     out.push(ant());
+    out.push(ant_switching());
     out
 }
 
@@ -834,6 +835,51 @@ fn ant() -> Experiment {
     }
 }
 
+/// The Ant hierarchy on Gather over the `ant` experiment's SNN (α_H = 0.05, seed 10) and over
+/// one pre-trained the same way but with a fresh latent every 100 steps of a rollout.
+fn ant_gather_hier(label: &str, skills: &Job) -> Job {
+    Job {
+        id: format!("ant-gather/{label}-seed1"),
+        kind: JobKind::Hier { skills: skills.id.clone() },
+        preset: "ant-gather-hier".into(),
+        seed: 1,
+        sets: vec![],
+    }
+}
+
+/// Issue 26 item 5, its second way: switching during pre-training (the released code's
+/// `switch_lat_every`), against the `ant` experiment's SNN and hierarchy (the same jobs).
+fn ant_switching() -> Experiment {
+    let once = snn("ant", "bilinear", 0.05, 10);
+    let switching = Job {
+        id: "pretrain/ant-snn-bilinear-switching-a0.05-s10".into(),
+        kind: JobKind::Pretrain,
+        preset: "ant-snn-bilinear-mi-switching".into(),
+        seed: 10,
+        sets: vec![],
+    };
+    let (h_once, h_switching) = (ant_gather_hier("snn10", &once), ant_gather_hier("snn10-switching", &switching));
+    let variants = vec![
+        Variant { label: "SNN with one latent a rollout (the paper's)".into(), runs: vec![h_once.id.clone()] },
+        Variant { label: "SNN with a fresh latent every 100 steps".into(), runs: vec![h_switching.id.clone()] },
+    ];
+    let figures = vec![
+        Figure::Visit { name: "visit-ant-switching".into(), run: switching.id.clone() },
+        Figure::Curves { name: "ant-switching-gather-return".into(), key: "TrueAverageReturn".into(), variants },
+        Figure::Rollouts { run: h_once.id.clone() },
+        Figure::Rollouts { run: h_switching.id.clone() },
+    ];
+    Experiment {
+        name: "ant-switching",
+        paper: "Appendix D's suggestion (beyond the paper's experiments): an Ant SNN pre-trained with a fresh latent every 100 steps of a rollout (the released code's switch_lat_every), its Gather hierarchy against the paper's; how many switches the Ant survives, and the return",
+        jobs: vec![once, switching, h_once, h_switching],
+        figures,
+        // The paper suggests this and does not run it: the question is this project's.
+        claim: None,
+        claims: vec![],
+    }
+}
+
 /// The experiment called `name`.
 pub fn find(name: &str) -> Option<Experiment> {
     all().into_iter().find(|e| e.name == name)
@@ -1042,5 +1088,27 @@ mod tests {
             };
             assert_eq!(c.curves, [random.label.clone(), fixed.label.clone()]);
         }
+    }
+
+    #[test]
+    fn the_switching_ant_is_set_against_the_ant_experiments_snn_and_hierarchy() {
+        let e = find("ant-switching").unwrap();
+        let ant: BTreeMap<String, Job> = find("ant").unwrap().jobs.into_iter().map(|j| (j.id.clone(), j)).collect();
+        let [once, switching, h_once, h_switching] = &e.jobs[..] else { panic!("four jobs") };
+        // The paper's SNN and its hierarchy are the `ant` experiment's own jobs.
+        for j in [once, h_once] {
+            assert_eq!(ant.get(&j.id), Some(j), "{}", j.id);
+        }
+        // The switching SNN differs from it only in its preset, which only switches the latent.
+        assert_eq!((switching.seed, &switching.sets, &switching.kind), (once.seed, &once.sets, &once.kind));
+        let config = presets::find(&switching.preset).unwrap().config;
+        assert_eq!(config.overrides_from(&presets::find(&once.preset).unwrap().config), ["switch_latent_every=100"]);
+        assert_eq!(h_switching.kind, JobKind::Hier { skills: switching.id.clone() });
+        assert_eq!((&h_switching.preset, h_switching.seed), (&h_once.preset, h_once.seed));
+        let [(_, variants)] = curves(&e)[..] else { panic!("one curve figure") };
+        assert_eq!(
+            variants.iter().map(|v| v.runs.clone()).collect::<Vec<_>>(),
+            [vec![h_once.id.clone()], vec![h_switching.id.clone()]]
+        );
     }
 }
