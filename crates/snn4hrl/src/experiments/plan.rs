@@ -89,14 +89,15 @@ impl Options {
 }
 
 /// The overrides that shrink a configuration's budget by `scale`: iterations and batch each by
-/// √scale (at least one iteration; a hierarchy's batch at least one switch), paths cut only when
-/// a batch would be shorter than one path. Nothing at scale 1.
+/// √scale (at least one iteration; a hierarchy's batch at least one switch, and a pre-training
+/// batch whose latent switches at least one stretch), paths cut only when a batch would be
+/// shorter than one path. Nothing at scale 1.
 pub fn scale_sets(config: &ExperimentConfig, scale: f64) -> Vec<String> {
     if scale == 1.0 {
         return Vec::new();
     }
     let r = scale.sqrt();
-    let t = config.switch_time.max(1);
+    let t = config.switch_time.max(config.switch_latent_every).max(1);
     let iterations = ((config.n_iterations as f64 * r).round() as usize).max(1);
     let batch = ((config.batch_size as f64 * r).round() as usize).max(t);
     let path = config.max_path_length.min(batch).max(t.min(config.max_path_length));
@@ -450,6 +451,9 @@ mod tests {
         // A hierarchy keeps at least one switch per batch and per path.
         let h = presets::find("swimmer-maze0-hier").unwrap().config;
         assert_eq!(scale_sets(&h, 1e-8), ["n_iterations=1", "batch_size=500", "max_path_length=500"]);
+        // A latent that switches every 100 steps keeps at least one stretch per batch and path.
+        let s = presets::find("ant-snn-bilinear-mi-switching").unwrap().config;
+        assert_eq!(scale_sets(&s, 1e-6), ["n_iterations=1", "batch_size=100", "max_path_length=100"]);
         assert_eq!(explore_steps(1_000_000, 500, 1e-6), 500);
         assert_eq!(explore_steps(1_000_000, 500, 0.01), 10_000);
     }
