@@ -135,10 +135,16 @@ pub fn all() -> Vec<Preset> {
     out
 }
 
+/// The range a `*-random-switch` preset draws T from around the paper's `t`: `t/2..=3t/2`, whose
+/// mean is `t`.
+pub fn random_switch_range(t: usize) -> (usize, usize) {
+    (t / 2, 3 * t / 2)
+}
+
 /// The `NAME-random-switch` preset of the hierarchy preset `name` (paper's T = `t` on `task`):
-/// each decision's T drawn uniformly from `t/2..=3t/2`.
+/// each decision's T drawn uniformly from [`random_switch_range`].
 fn random_switch(name: &str, task: &str, t: usize, base: &ExperimentConfig) -> Preset {
-    let (min, max) = (t / 2, 3 * t / 2);
+    let (min, max) = random_switch_range(t);
     Preset {
         name: format!("{name}-random-switch"),
         description: format!(

@@ -731,7 +731,7 @@ fn random_switch() -> Experiment {
         ("random-switch-gather-r10", "TrueAverageReturn", 10, [50, 100]),
     ] {
         let setting = |t| if key == "SuccessRate" { snake_maze(7, t) } else { snake_gather(10, t) };
-        let (min, max) = (paper_t / 2, 3 * paper_t / 2);
+        let (min, max) = crate::presets::random_switch_range(paper_t);
         let random_label = format!("T uniform in {min}…{max}");
         let fixed_label = format!("T = {paper_t} (the paper's)");
         // The random runs first: the fixed-T ones may be finished in a shared root already.

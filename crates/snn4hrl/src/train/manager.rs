@@ -96,33 +96,28 @@ pub(crate) fn build(
     let obs_dim = resolved.task.obs_dim();
     let manager = CategoricalPolicy::new(obs_dim, &config.hidden_sizes, k);
     let (t, length) = (config.switch_time, config.max_path_length);
-    let (trainer_config, switching) = match config.switch() {
-        SwitchTime::Fixed(_) => (
-            TrainerConfig {
-                batch_size: config.batch_size.div_ceil(t),
-                max_path_length: length.div_ceil(t),
-                ..resolved.trainer.clone()
-            },
-            format!("T = {t}"),
-        ),
+    // Also the decisions a batch can hold: a fixed T's batch, or at most a batch of T_min-long
+    // ones and the path that overfills it.
+    let (trainer_config, switching, decisions) = match config.switch() {
+        SwitchTime::Fixed(_) => {
+            let batch = config.batch_size.div_ceil(t);
+            let c =
+                TrainerConfig { batch_size: batch, max_path_length: length.div_ceil(t), ..resolved.trainer.clone() };
+            (c, format!("T = {t}"), batch)
+        }
         // A path is at most ⌈L / T_min⌉ decisions; the env cuts it at L robot steps.
-        SwitchTime::Uniform { min, max, path_length } => (
-            TrainerConfig {
+        SwitchTime::Uniform { min, max, path_length } => {
+            let c = TrainerConfig {
                 batch_size: config.batch_size,
                 max_path_length: path_length.div_ceil(min),
                 batch_count: BatchCount::RobotSteps { path_length },
                 ..resolved.trainer.clone()
-            },
-            format!("T uniform in {min}..={max}"),
-        ),
+            };
+            let decisions = config.batch_size.div_ceil(min) + c.max_path_length;
+            (c, format!("T uniform in {min}..={max}"), decisions)
+        }
     };
     let trainer_config = TrainerConfig { mi_bonus_coef: 0.0, ..trainer_config };
-    // The decisions a batch can hold: a fixed T's, or at most a batch of T_min-long ones and
-    // the path that overfills it.
-    let decisions = match trainer_config.batch_count {
-        BatchCount::Steps => trainer_config.batch_size,
-        BatchCount::RobotSteps { .. } => config.batch_size.div_ceil(t) + trainer_config.max_path_length,
-    };
     BatchShape {
         batch_steps: decisions,
         max_path: trainer_config.max_path_length,
