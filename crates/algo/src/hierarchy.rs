@@ -1,5 +1,6 @@
 //! The hierarchy of paper §4.4 (SPEC §6.3): a manager picks one of K frozen skills, which then
-//! runs for T robot steps ([`SwitchTime`]: the paper's fixed T, or one drawn per decision).
+//! runs for T robot steps ([`SwitchTime`]: the paper's fixed T, or one drawn per decision), or
+//! until the manager, deciding at every robot step, ends it ([`SwitchTime::Learned`]).
 //!
 //! [`HierarchicalEnv`] wraps any task environment and is itself an [`Env`] whose action is a
 //! one-hot choice of skill (the categorical manager's sample) and whose step is a whole chunk:
@@ -78,6 +79,13 @@ pub enum SwitchTime {
         /// Robot steps per path.
         path_length: usize,
     },
+    /// A learned termination (the option-critic formulation, beyond the paper): the manager
+    /// decides at every robot step. Its action has K + 1 choices: `k < K` (re)starts skill `k`
+    /// (a switch, which the trainer may charge for), `K` lets the running skill go on; its
+    /// observation ends with a one-hot of the running skill. A path's first skill is drawn
+    /// uniformly at reset (from a stream of the path's own), so that "go on" means something
+    /// from the first step. Every step is one robot step.
+    Learned,
 }
 
 impl SwitchTime {
@@ -85,6 +93,7 @@ impl SwitchTime {
         match self {
             SwitchTime::Fixed(t) if t >= 1 => Ok(()),
             SwitchTime::Uniform { min, max, path_length } if min >= 1 && min <= max && path_length >= 1 => Ok(()),
+            SwitchTime::Learned => Ok(()),
             _ => Err(HierarchyError::SwitchTime),
         }
     }
@@ -182,6 +191,8 @@ pub struct HierarchicalEnv<E: Env> {
     action: Vec<f64>,
     scratch: GaussianScratch,
     last_cost: usize,
+    /// The skill under way ([`SwitchTime::Learned`]: what "go on" continues).
+    running: usize,
     trace: Option<Vec<([f64; 2], usize)>>,
     action_trace: Option<Vec<f64>>,
 }
@@ -214,6 +225,7 @@ impl<E: Env> HierarchicalEnv<E> {
             action: vec![0.0; ad],
             scratch: GaussianScratch::default(),
             last_cost: 0,
+            running: 0,
             trace: None,
             action_trace: None,
         })
@@ -249,10 +261,48 @@ impl<E: Env> HierarchicalEnv<E> {
         self.trace.as_mut().map(std::mem::take).unwrap_or_default()
     }
 
+    /// Number of skills K (the manager's choices, less "go on" with a learned termination).
+    pub fn num_skills(&self) -> usize {
+        self.skills.num_skills()
+    }
+
+    /// The skill under way: the last one chosen, or with a learned termination the one drawn at
+    /// reset until the manager picks one.
+    pub fn running_skill(&self) -> usize {
+        self.running
+    }
+
+    /// Whether the manager decides at every robot step ([`SwitchTime::Learned`]).
+    fn learned(&self) -> bool {
+        self.switch_time == SwitchTime::Learned
+    }
+
+    /// The skill that a manager's one-hot `action` runs: the chosen one, or with a learned
+    /// termination the running one when the choice is "go on" (the last).
+    fn skill_for(&self, action: &[f64]) -> usize {
+        match chosen_skill(action) {
+            c if self.learned() && c == self.skills.num_skills() => self.running,
+            c => c,
+        }
+    }
+
+    /// The manager's observation: the task's, then with a learned termination a one-hot of the
+    /// running skill.
+    fn write_obs(&self, out: &mut [f64]) {
+        let od = self.inner.obs_dim();
+        out[..od].copy_from_slice(&self.obs);
+        if self.learned() {
+            let one_hot = &mut out[od..];
+            one_hot.fill(0.0);
+            one_hot[self.running] = 1.0;
+        }
+    }
+
     /// The robot steps the next decision's skill runs for (unless the episode ends first): T, or
-    /// a fresh draw cut to what is left of the path.
+    /// a fresh draw cut to what is left of the path (one with a learned termination).
     fn next_chunk_length(&mut self) -> usize {
         match self.switch_time {
+            SwitchTime::Learned => 1,
             SwitchTime::Fixed(t) => t,
             SwitchTime::Uniform { min, max, path_length } => {
                 let t = min + self.rng.below(max - min + 1);
@@ -278,17 +328,20 @@ struct Chunk {
 
 impl<E: Env> Env for HierarchicalEnv<E> {
     fn obs_dim(&self) -> usize {
-        self.inner.obs_dim()
+        self.inner.obs_dim() + if self.learned() { self.skills.num_skills() } else { 0 }
     }
 
     fn action_dim(&self) -> usize {
-        self.skills.num_skills()
+        self.skills.num_skills() + usize::from(self.learned())
     }
 
     fn reset(&mut self, rng: &mut Rng, obs: &mut [f64]) {
-        self.rng = Rng::new(rng.next_u64());
+        let seed = rng.next_u64();
+        self.rng = Rng::new(seed);
         self.inner.reset(rng, &mut self.obs);
-        obs.copy_from_slice(&self.obs);
+        // From a stream of its own, so that the skills' actions draw what a fixed T's would.
+        self.running = if self.learned() { Rng::stream(&[seed, 1]).below(self.skills.num_skills()) } else { 0 };
+        self.write_obs(obs);
         self.last_cost = 0;
         self.path_steps = 0;
     }
@@ -304,10 +357,11 @@ impl<E: Env> Env for HierarchicalEnv<E> {
     /// skills run; a hierarchy whose chunk ends drops out. Bitwise [`Env::step`] of each.
     fn step_all(envs: &mut [&mut Self], actions: &[f64], obs: &mut [f64], steps: &mut [Step]) {
         let Some(first) = envs.first() else { return };
-        let (k_dim, od, ad) = (first.action_dim(), first.obs_dim(), first.inner.action_dim());
+        let (k_dim, out_od) = (first.action_dim(), first.obs_dim());
+        let (od, ad) = (first.inner.obs_dim(), first.inner.action_dim());
         let d = first.skills.obs_dim();
         let n = envs.len();
-        let skill: Vec<usize> = (0..n).map(|i| chosen_skill(&actions[i * k_dim..(i + 1) * k_dim])).collect();
+        let skill: Vec<usize> = (0..n).map(|i| envs[i].skill_for(&actions[i * k_dim..(i + 1) * k_dim])).collect();
         let length: Vec<usize> = envs.iter_mut().map(|e| e.next_chunk_length()).collect();
         let mut chunk: Vec<Chunk> = envs.iter().map(|e| Chunk { com: e.inner.com(), ..Chunk::default() }).collect();
         let (mut robot_actions, mut next) = (vec![0.0; n * ad], vec![0.0; n * od]);
@@ -352,7 +406,8 @@ impl<E: Env> Env for HierarchicalEnv<E> {
         }
         for (i, e) in envs.iter_mut().enumerate() {
             e.inner.sense(&mut e.obs);
-            obs[i * od..(i + 1) * od].copy_from_slice(&e.obs);
+            e.running = skill[i];
+            e.write_obs(&mut obs[i * out_od..(i + 1) * out_od]);
             e.last_cost = chunk[i].cost;
             e.path_steps += chunk[i].cost;
             steps[i] = Step { reward: chunk[i].reward, done: chunk[i].done, com: chunk[i].com };

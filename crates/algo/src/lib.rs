@@ -23,6 +23,6 @@ pub mod trainer;
 pub mod trpo;
 pub mod update_split;
 
-pub use trainer::{IterationStats, MiPosterior, Trainer, TrainerConfig};
+pub use trainer::{IterationStats, MiPosterior, SwitchCost, Trainer, TrainerConfig};
 pub use trpo::{TrpoConfig, TrpoStats};
 pub use update_split::UpdateSplit;

@@ -4,7 +4,9 @@
 //! 1. sample a batch of whole paths with the current policy (one latent per path for an SNN);
 //! 2. if `α_H > 0`, add `α_H · log p̂(z | c)` to every reward (the true return is kept apart),
 //!    with `p̂` from the grid's counts or, with [`MiPosterior::Mlp`], from a classifier fitted
-//!    to the batch (fitted whatever `α_H`, for its estimate of `I(Z; C)`);
+//!    to the batch (fitted whatever `α_H`, for its estimate of `I(Z; C)`); with a
+//!    [`SwitchCost`], take its cost from the reward of every step that switches skills (kept
+//!    apart the same way);
 //! 3. advantages by GAE with the baseline fitted on the previous iteration, centred and scaled;
 //! 4. fit the linear baseline on this batch's discounted returns (used next iteration);
 //! 5. one TRPO update.
@@ -52,6 +54,27 @@ pub struct TrainerConfig {
     /// 0 (one latent a path, the paper's) or N: a fresh latent every N steps within a path, each
     /// stretch's CoM seen from where it began ([`LatentChoice::Switching`]).
     pub switch_latent_every: usize,
+    /// A manager with a learned termination: the cost of each step whose choice is not "go on"
+    /// (`None`: no choice is charged; the paper's managers have no such choice).
+    pub switch_cost: Option<SwitchCost>,
+}
+
+/// What a learned termination pays per switch (the option-critic's deliberation cost): every
+/// step of the batch whose one-hot action is not `keep_action` loses `per_switch` from its
+/// reward for the advantages. The task's return (`true_average_return`) does not include it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SwitchCost {
+    /// Cost per switch (≥ 0).
+    pub per_switch: f64,
+    /// The action index that lets the running skill go on.
+    pub keep_action: usize,
+}
+
+impl SwitchCost {
+    /// Whether step `t` of `batch` switches (its one-hot action is not the keep action).
+    fn switches(&self, batch: &Batch, t: usize) -> bool {
+        batch.action_row(t)[self.keep_action] != 1.0
+    }
 }
 
 /// The estimate of `p̂(z | c)` in the MI bonus.
@@ -103,6 +126,9 @@ pub struct IterationStats {
     /// The MLP posterior's lower bound `H(Z) + mean log q(z | c)` on I(Z; C), nats (`None`
     /// unless the posterior is [`MiPosterior::Mlp`] and the policy has latents).
     pub posterior_mutual_information: Option<f64>,
+    /// With a [`SwitchCost`], the share of the batch's steps that switch skills (`None`
+    /// otherwise).
+    pub switch_rate: Option<f64>,
     /// Robot (low-level) steps so far, this batch included.
     pub env_steps: u64,
     /// This iteration's update was rejected because of a non-finite observation, action, reward,
@@ -244,6 +270,16 @@ impl<E: Env, P: TrainablePolicy> Trainer<E, P> {
             }
             fit.mutual_information
         });
+        let switch_rate = cfg.switch_cost.map(|cost| {
+            let mut switches = 0;
+            for (t, r) in rewards.iter_mut().enumerate() {
+                if cost.switches(batch, t) {
+                    *r -= cost.per_switch;
+                    switches += 1;
+                }
+            }
+            switches as f64 / n.max(1) as f64
+        });
         split.bonus = lap(&mut clock);
 
         // 3. Advantages with last iteration's baseline.
@@ -335,6 +371,7 @@ impl<E: Env, P: TrainablePolicy> Trainer<E, P> {
             visited_cells: grid.visited_cells(),
             mutual_information: if k > 0 { grid.mutual_information() } else { 0.0 },
             posterior_mutual_information,
+            switch_rate,
             env_steps: self.env_steps,
             nonfinite,
             nonfinite_updates: self.nonfinite_updates,

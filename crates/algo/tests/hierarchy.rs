@@ -1,12 +1,12 @@
 //! The hierarchy wrapper on a tiny counting environment: chunking, reward sums, early
 //! termination inside a chunk, sensing once per chunk, which skill runs, the checks on skill sets, and a manager
-//! trained by TRPO over it.
+//! trained by TRPO over it; a random switch time; a learned termination and its cost per switch.
 
 use std::sync::Arc;
 
 use snn4hrl_algo::hierarchy::{HierarchicalEnv, HierarchyError, SkillSet, SwitchTime};
 use snn4hrl_algo::sampler::BatchCount;
-use snn4hrl_algo::{MiPosterior, Trainer, TrainerConfig, TrpoConfig};
+use snn4hrl_algo::{MiPosterior, SwitchCost, Trainer, TrainerConfig, TrpoConfig};
 use snn4hrl_core::{Env, Rng, Step};
 use snn4hrl_nn::{CategoricalPolicy, GaussianPolicy, LatentIntegration, PolicySpec};
 
@@ -235,6 +235,7 @@ fn manager_config(seed: u64, batch_size: usize, max_path_length: usize, batch_co
         mesh_density: 10.0,
         mi_posterior: MiPosterior::Grid,
         switch_latent_every: 0,
+        switch_cost: None,
     }
 }
 
@@ -395,4 +396,107 @@ fn a_batch_of_random_switch_paths_counts_robot_steps() {
     assert!((decisions - 200.0 / 10.0).abs() < 4.0, "about 200 / E[T] = 20 decisions per path: {decisions}");
     let stats = t.iterate();
     assert_eq!((stats.env_steps, stats.success_rate), (1600, 0.0));
+}
+
+/// A hierarchy over [`two_skills`] on a counter that ends after `done_at` robot steps.
+fn over_counter(done_at: usize, switch: SwitchTime) -> HierarchicalEnv<Counter> {
+    HierarchicalEnv::new(Counter { t: 0, done_at, x: 0.0, last_action: 0.0 }, 2, two_skills(), switch).unwrap()
+}
+
+/// The learned termination's "go on" over [`two_skills`].
+const GO_ON: [f64; 3] = [0.0, 0.0, 1.0];
+
+#[test]
+fn a_learned_termination_decides_every_robot_step_and_goes_on_with_the_running_skill() {
+    let mut h = over_counter(1000, SwitchTime::Learned);
+    assert_eq!((h.obs_dim(), h.action_dim(), h.num_skills()), (3 + 2, 2 + 1, 2));
+    let mut obs = [0.0; 5];
+    // The first skill is drawn at reset, uniformly: each about half of 400 resets (σ = 0.025).
+    let mut first = [0usize; 2];
+    for seed in 0..400 {
+        h.reset(&mut Rng::new(seed), &mut obs);
+        let r = h.running_skill();
+        first[r] += 1;
+        let mut expected = [0.0, 0.0, 7.0, 0.0, 0.0];
+        expected[3 + r] = 1.0;
+        assert_eq!(obs, expected, "the task's observation, then the running skill's one-hot");
+    }
+    assert!(first.iter().all(|&c| (c as f64 / 400.0 - 0.5).abs() < 0.1), "{first:?}");
+    h.reset(&mut Rng::new(3), &mut obs);
+    let running = h.running_skill();
+    let action_of = |k: usize| if k == 0 { -0.5 } else { 0.5 };
+    for t in 1..=3 {
+        let s = h.step(&GO_ON, &mut obs);
+        assert_eq!((s.reward, h.last_step_cost(), h.running_skill()), (t as f64, 1, running));
+        assert_eq!((obs[0], obs[3 + running]), (t as f64, 1.0));
+        assert!((obs[1] - action_of(running)).abs() < 1e-4, "the running skill acted: {}", obs[1]);
+    }
+    // Picking the other skill runs it from this robot step on, and it goes on from there.
+    let other = 1 - running;
+    let mut pick = [0.0; 3];
+    pick[other] = 1.0;
+    for (t, action) in [(4, pick), (5, GO_ON)] {
+        let s = h.step(&action, &mut obs);
+        assert_eq!((s.reward, h.last_step_cost(), h.running_skill()), (t as f64, 1, other));
+        assert_eq!((obs[3 + other], obs[3 + running]), (1.0, 0.0));
+        assert!((obs[1] - action_of(other)).abs() < 1e-4, "{}", obs[1]);
+    }
+    // Picking the running skill again keeps it; the task still ends the episode.
+    let mut short = over_counter(2, SwitchTime::Learned);
+    short.reset(&mut Rng::new(3), &mut obs);
+    let mut again = [0.0; 3];
+    again[short.running_skill()] = 1.0;
+    assert!(!short.step(&again, &mut obs).done);
+    assert!(short.step(&GO_ON, &mut obs).done);
+    assert!(!short.path_spent(), "a learned termination's path is the sampler's cap on its steps");
+}
+
+#[test]
+fn going_on_for_t_robot_steps_is_a_fixed_chunk_of_t_bitwise() {
+    // The skills' actions are sampled (σ = 1e-6 here): the two walk the same stream.
+    for seed in 0..6 {
+        let mut learned = over_counter(1000, SwitchTime::Learned);
+        let mut fixed = over_counter(1000, SwitchTime::Fixed(10));
+        learned.record_trace();
+        fixed.record_trace();
+        let (mut lo, mut fo) = ([0.0; 5], [0.0; 3]);
+        learned.reset(&mut Rng::new(seed), &mut lo);
+        fixed.reset(&mut Rng::new(seed), &mut fo);
+        let k = learned.running_skill();
+        let mut reward = 0.0;
+        for _ in 0..10 {
+            reward += learned.step(&GO_ON, &mut lo).reward;
+        }
+        let mut choice = [0.0; 2];
+        choice[k] = 1.0;
+        let chunk = fixed.step(&choice, &mut fo);
+        assert_eq!(reward, chunk.reward);
+        assert_eq!(learned.take_trace(), fixed.take_trace(), "seed {seed}");
+        assert_eq!(lo[..3], fo, "seed {seed}");
+    }
+}
+
+#[test]
+fn a_learned_terminations_switch_cost_comes_off_the_return_and_not_off_the_tasks() {
+    let cost = 0.25;
+    let trainer = |switch_cost| {
+        let envs = (0..2).map(|_| over_counter(1000, SwitchTime::Learned)).collect();
+        let config = TrainerConfig { switch_cost, ..manager_config(5, 400, 40, BatchCount::Steps) };
+        Trainer::new(CategoricalPolicy::new(5, &[4], 3), config, envs)
+    };
+    let charged = Some(SwitchCost { per_switch: cost, keep_action: 2 });
+    let batch = trainer(charged).sample(0);
+    let switches = (0..batch.len()).filter(|&t| batch.action_row(t)[2] != 1.0).count();
+    // The untrained manager is near uniform over 3 choices: about 2 in 3 steps switch.
+    assert!(switches > batch.len() / 3 && switches < batch.len(), "{switches} of {}", batch.len());
+    let s = trainer(charged).iterate();
+    assert_eq!(s.env_steps, batch.len() as u64, "one robot step per manager step");
+    assert_eq!(s.switch_rate, Some(switches as f64 / batch.len() as f64));
+    let paths = batch.paths.len() as f64;
+    let taken = s.true_average_return - s.average_return;
+    assert!((taken - cost * switches as f64 / paths).abs() < 1e-9, "{taken} per path");
+    // Without a cost nothing is taken and no rate is kept; the task's return is the same.
+    let free = trainer(None).iterate();
+    assert_eq!((free.switch_rate, free.average_return), (None, free.true_average_return));
+    assert_eq!(free.true_average_return, s.true_average_return);
 }

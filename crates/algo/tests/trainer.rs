@@ -60,6 +60,7 @@ fn trainer(threads: usize, poison_at: Option<usize>) -> Trainer<PointEnv> {
         mesh_density: 10.0,
         mi_posterior: MiPosterior::Grid,
         switch_latent_every: 0,
+        switch_cost: None,
     };
     let envs = (0..threads).map(|_| PointEnv { x: [0.0; 2], calls: 0, poison_at }).collect();
     Trainer::new(policy, config, envs)

@@ -992,6 +992,22 @@ fn hier_resumes_bitwise() {
     }
 }
 
+/// Raises the hier run in `cut`, stopped after 2 iterations, to 3 by `--resume` on one thread,
+/// and checks that it is then bitwise the run in `full`, which went to 3 straight (timing
+/// columns aside). Returns `cut`'s params.json as it was stopped.
+fn assert_resumed_hier_is_the_straight_one(cut: &Path, full: &Path) -> String {
+    let p = fs::read_to_string(cut.join("params.json")).unwrap();
+    fs::write(cut.join("params.json"), p.replace("\"n_iterations\": 2", "\"n_iterations\": 3")).unwrap();
+    let o = run(&["hier", "--resume", cut.to_str().unwrap(), "--threads", "1"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(csv_without_timing(&cut.join("progress.csv")), csv_without_timing(&full.join("progress.csv")));
+    assert_eq!(
+        fs::read_to_string(cut.join("checkpoint.json")).unwrap(),
+        fs::read_to_string(full.join("checkpoint.json")).unwrap()
+    );
+    p
+}
+
 #[test]
 fn hier_with_a_random_switch_time_counts_robot_steps_and_resumes_bitwise() {
     let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../pretrained/swimmer-snn-bilinear-a0.01-s10");
@@ -1013,22 +1029,56 @@ fn hier_with_a_random_switch_time_counts_robot_steps_and_resumes_bitwise() {
     assert!(rows.iter().all(|r| r[column("NumTrajs")] == "2"), "{text}");
     // Stopped after 2 iterations, then resumed to 3: the same run.
     assert!(hier(&cut, 2, "switch_time_max=40").status.success());
-    let p = fs::read_to_string(cut.join("params.json")).unwrap();
+    let p = assert_resumed_hier_is_the_straight_one(&cut, &full);
     assert!(p.contains("\"switch_time_max\": 40"), "{p}");
-    fs::write(cut.join("params.json"), p.replace("\"n_iterations\": 2", "\"n_iterations\": 3")).unwrap();
-    let o = run(&["hier", "--resume", cut.to_str().unwrap(), "--threads", "1"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    assert_eq!(csv_without_timing(&cut.join("progress.csv")), csv_without_timing(&full.join("progress.csv")));
-    assert_eq!(
-        fs::read_to_string(cut.join("checkpoint.json")).unwrap(),
-        fs::read_to_string(full.join("checkpoint.json")).unwrap()
-    );
     // A range that ends below its start: one line, exit 2, no directory.
     let bad = scratch("hier-random-bad");
     let o = hier(&bad, 1, "switch_time_max=10");
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert_eq!(stderr(&o).trim().lines().count(), 1, "{}", stderr(&o));
     assert!(stderr(&o).contains("switch_time_max must be 0 or in switch_time..=max_path_length"), "{}", stderr(&o));
+    assert!(!bad.exists());
+    for d in [full, cut] {
+        fs::remove_dir_all(d).unwrap();
+    }
+}
+
+#[test]
+fn hier_with_a_learned_termination_decides_every_robot_step_logs_its_switches_and_resumes_bitwise() {
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../pretrained/swimmer-snn-bilinear-a0.01-s10");
+    let hier = |out: &Path, iterations: usize, extra: &[&str]| {
+        let mut all = vec!["--threads", "2"];
+        all.extend_from_slice(extra);
+        tiny_hier_with(out, "swimmer-gather-hier-learned-switch", &shipped, iterations, &all)
+    };
+    let (full, cut) = (scratch("hier-learned-full"), scratch("hier-learned-cut"));
+    let o = hier(&full, 3, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("learned termination (mean T = 20 at the start, 0.0002 per switch"), "{}", stderr(&o));
+    // 400 manager steps a batch, each one robot step; the switches are logged, and they cost.
+    let text = fs::read_to_string(full.join("progress.csv")).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let column = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let rows: Vec<Vec<&str>> = text.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    let steps: Vec<&str> = rows.iter().map(|r| r[column("EnvSteps")]).collect();
+    assert_eq!(steps, ["400", "800", "1200"]);
+    for r in &rows {
+        let number = |name: &str| r[column(name)].parse::<f64>().unwrap();
+        let rate = number("SwitchRate");
+        assert!(rate > 0.0 && rate < 0.5, "a fresh manager switches about every 20 steps: {rate}");
+        let taken = (number("TrueAverageReturn") - number("AverageReturn")) * number("NumTrajs");
+        assert!((taken - 0.0002 * rate * 400.0).abs() < 1e-9, "{taken}");
+    }
+    // Stopped after 2 iterations, then resumed to 3: the same run.
+    assert!(hier(&cut, 2, &[]).status.success());
+    let p = assert_resumed_hier_is_the_straight_one(&cut, &full);
+    assert!(p.contains("\"termination\": \"learned\""), "{p}");
+    // With a random T as well: one line, exit 2, no directory.
+    let bad = scratch("hier-learned-bad");
+    let o = hier(&bad, 1, &["--set", "switch_time_max=40"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(stderr(&o).trim().lines().count(), 1, "{}", stderr(&o));
+    assert!(stderr(&o).contains("termination = learned needs switch_time ≥ 2"), "{}", stderr(&o));
     assert!(!bad.exists());
     for d in [full, cut] {
         fs::remove_dir_all(d).unwrap();

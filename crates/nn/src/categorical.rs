@@ -50,6 +50,12 @@ impl CategoricalPolicy {
         p
     }
 
+    /// Sets choice `k`'s logit bias in `params` to `value` (a prior on that choice: e.g. a
+    /// learned termination's "go on").
+    pub fn set_output_bias(&self, params: &mut [f64], k: usize, value: f64) {
+        self.mlp.output_bias_mut(params)[k] = value;
+    }
+
     /// Samples a choice for one input; `logits` is a work buffer of length K.
     pub fn sample(
         &self,

@@ -119,6 +119,14 @@ impl Mlp {
         (&params[o..o + din * dout], &params[o + din * dout..o + din * dout + dout])
     }
 
+    /// The output layer's bias, within flat `params`.
+    pub fn output_bias_mut<'p>(&self, params: &'p mut [f64]) -> &'p mut [f64] {
+        let l = self.layers() - 1;
+        let (din, dout) = (self.sizes[l], self.sizes[l + 1]);
+        let o = self.offsets[l] + din * dout;
+        &mut params[o..o + dout]
+    }
+
     /// Glorot-uniform weights `U(±√(6/(fan_in+fan_out)))`, zero biases (SPEC §3).
     pub fn init(&self, rng: &mut Rng, params: &mut [f64]) {
         assert_eq!(params.len(), self.n_params);

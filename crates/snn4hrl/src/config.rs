@@ -60,6 +60,19 @@ pub struct ExperimentConfig {
     /// counts robot steps, and a path is cut after `max_path_length` robot steps however many
     /// decisions it took. Range 0, or `switch_time` to `max_path_length`.
     pub switch_time_max: usize,
+    /// How a hierarchy's skills end: `fixed` (after `switch_time` robot steps, or a random
+    /// number with `switch_time_max`; the paper's) or `learned` (beyond the paper, the
+    /// option-critic formulation): the manager decides at every robot step whether the running
+    /// skill goes on or which skill starts, and sees which one runs. `switch_time` is then the
+    /// mean skill duration of the fresh manager, and the reference that turns `discount` and
+    /// `gae_lambda`, per decision of T robot steps, into per-step values (γ^(1/T), λ^(1/T)); a
+    /// path is `max_path_length` manager steps. Needs `switch_time` ≥ 2 and no `switch_time_max`.
+    pub termination: String,
+    /// With `termination = learned`, the cost taken from the manager's reward at each switch (a
+    /// step that picks a skill instead of letting the running one go on; the option-critic's
+    /// deliberation cost). Not in `TrueAverageReturn`. Range [0, 1000]; 0 without a learned
+    /// termination.
+    pub switch_cost: f64,
     /// Observation: `ego` (`qpos[2:], qvel`; default) or `full` (`qpos, qvel, com`).
     pub observation: String,
     /// Latent integration: `none` (flat Gaussian policy), `concat` or `bilinear`.
@@ -125,6 +138,8 @@ impl Default for ExperimentConfig {
             coef_inner_rew: 0.0,
             switch_time: 0,
             switch_time_max: 0,
+            termination: "fixed".into(),
+            switch_cost: 0.0,
             observation: "ego".into(),
             integration: "bilinear".into(),
             num_skills: 6,
@@ -225,21 +240,46 @@ impl ExperimentConfig {
             .collect()
     }
 
-    /// How long a hierarchy's skills run: the fixed `switch_time`, or with `switch_time_max` a T
-    /// drawn per decision in a path of `max_path_length` robot steps.
+    /// How long a hierarchy's skills run: the fixed `switch_time`, with `switch_time_max` a T
+    /// drawn per decision in a path of `max_path_length` robot steps, or until a learned
+    /// termination ends them.
     pub fn switch(&self) -> SwitchTime {
-        match self.switch_time_max {
-            0 => SwitchTime::Fixed(self.switch_time),
-            max => SwitchTime::Uniform { min: self.switch_time, max, path_length: self.max_path_length },
+        match (self.termination.as_str(), self.switch_time_max) {
+            ("learned", _) => SwitchTime::Learned,
+            (_, 0) => SwitchTime::Fixed(self.switch_time),
+            (_, max) => SwitchTime::Uniform { min: self.switch_time, max, path_length: self.max_path_length },
         }
     }
 
-    /// Robot steps per manager decision on average (T, or (T_min + T_max) / 2); 1 without a
-    /// hierarchy.
+    /// Robot steps per manager step on average (T, or (T_min + T_max) / 2); 1 without a
+    /// hierarchy, and with a learned termination, whose manager decides at every robot step.
     pub fn mean_switch_time(&self) -> f64 {
         match self.switch() {
             SwitchTime::Fixed(t) => t.max(1) as f64,
             SwitchTime::Uniform { min, max, .. } => (min + max) as f64 / 2.0,
+            SwitchTime::Learned => 1.0,
+        }
+    }
+
+    /// How a hierarchy's skills end, as a suffix for a reader (the plan's kinds of job): empty
+    /// for the paper's fixed T (and without a hierarchy), `, T random` or `, learned
+    /// termination`.
+    pub fn switching_label(&self) -> &'static str {
+        match self.switch() {
+            SwitchTime::Fixed(_) => "",
+            SwitchTime::Uniform { .. } => ", T random",
+            SwitchTime::Learned => ", learned termination",
+        }
+    }
+
+    /// The most manager steps a hierarchy's path takes: `⌈max_path_length / T⌉` decisions
+    /// (with a random T, `⌈max_path_length / T_min⌉`, though the path is cut at
+    /// `max_path_length` robot steps first), or `max_path_length` with a learned termination.
+    pub fn manager_path_length(&self) -> usize {
+        match self.switch() {
+            SwitchTime::Fixed(t) => self.max_path_length.div_ceil(t.max(1)),
+            SwitchTime::Uniform { min, .. } => self.max_path_length.div_ceil(min),
+            SwitchTime::Learned => self.max_path_length,
         }
     }
 
@@ -336,6 +376,23 @@ impl ExperimentConfig {
                 self.switch_time, self.max_path_length, self.switch_time_max
             ));
         }
+        match self.termination.as_str() {
+            "fixed" if self.switch_cost != 0.0 => {
+                return bad(format!(
+                    "switch_cost is the cost of a learned termination's switch: set termination=learned, or switch_cost=0 (got {})",
+                    number(self.switch_cost)
+                ));
+            }
+            "fixed" => {}
+            "learned" if self.switch_time < 2 || self.switch_time_max != 0 => {
+                return bad(format!(
+                    "termination = learned needs switch_time ≥ 2 (the fresh manager's mean skill duration) and switch_time_max = 0, got {} and {}",
+                    self.switch_time, self.switch_time_max
+                ));
+            }
+            "learned" => within("switch_cost", self.switch_cost, 0.0, false, 1e3)?,
+            other => return bad(format!("termination must be `fixed` or `learned`, got `{other}`")),
+        }
         let mi_posterior = match self.mi_posterior.as_str() {
             "grid" => MiPosterior::Grid,
             "mlp" if self.num_skills == 0 => {
@@ -426,6 +483,7 @@ impl ExperimentConfig {
             mesh_density: self.mesh_density,
             mi_posterior,
             switch_latent_every: self.switch_latent_every,
+            switch_cost: None,
         };
         Ok(Resolved { robot, task, policy, trainer })
     }
@@ -494,6 +552,36 @@ mod tests {
             assert!(c.resolve().is_err(), "{k}={v} must be rejected");
         }
         assert!(ExperimentConfig::default().resolve().is_ok());
+    }
+
+    #[test]
+    fn a_learned_termination_needs_a_hierarchy_and_a_fixed_start_and_its_cost_needs_it() {
+        let maze = |sets: &[&str]| {
+            let mut c = ExperimentConfig { task: "maze0".into(), max_path_length: 1000, ..ExperimentConfig::default() };
+            for s in ["switch_time=50"].iter().chain(sets) {
+                c.set(s).unwrap();
+            }
+            c
+        };
+        let learned = maze(&["termination=learned", "switch_cost=0.01"]);
+        assert!(learned.resolve().is_ok());
+        assert_eq!(
+            (learned.switch(), learned.mean_switch_time(), learned.manager_path_length()),
+            (SwitchTime::Learned, 1.0, 1000)
+        );
+        let fixed = maze(&[]);
+        assert_eq!((fixed.switch(), fixed.manager_path_length()), (SwitchTime::Fixed(50), 20));
+        for (sets, message) in [
+            (&["termination=sometimes"][..], "termination must be `fixed` or `learned`, got `sometimes`"),
+            (&["switch_cost=0.01"][..], "switch_cost is the cost of a learned termination's switch"),
+            (&["termination=learned", "switch_time=1"][..], "termination = learned needs switch_time ≥ 2"),
+            (&["termination=learned", "switch_time=0"][..], "termination = learned needs switch_time ≥ 2"),
+            (&["termination=learned", "switch_time_max=80"][..], "and switch_time_max = 0, got 50 and 80"),
+            (&["termination=learned", "switch_cost=-1"][..], "switch_cost must be in [0, 1000], got -1"),
+        ] {
+            let e = maze(sets).resolve().err().unwrap_or_else(|| panic!("{sets:?} must be refused")).to_string();
+            assert!(e.contains(message), "{sets:?}: {e}");
+        }
     }
 
     proptest::proptest! {

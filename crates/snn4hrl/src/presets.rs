@@ -24,6 +24,7 @@ const GATHER: &str = "paper §5.2/§6.3 (batch 100k, max path 5k) + code for the
 const MLP_POSTERIOR: &str = "paper §4.3's alternative posterior, an MLP fitted by maximum likelihood (not in its experiments), 2×32 tanh like every network of the paper; otherwise as *-snn-bilinear-mi";
 const SWITCHING: &str = "released code's switch_lat_every = 100 with virtual_reset (\"extra arguments, not used in the paper\"), Appendix D's suggestion to integrate switching in the pre-training task; otherwise as *-snn-bilinear-mi";
 const RANDOM_SWITCH: &str = "HiPPO (Li et al. 2020)'s random time commitment, beyond the paper: T uniform in [T/2, 3T/2] around the paper's T, so the mean is the paper's; otherwise as *-hier";
+const LEARNED_SWITCH: &str = "the paper's Discussion (\"a termination policy\") in the option-critic formulation, beyond the paper: the manager decides at every robot step, starts with a mean skill duration of the paper's T, and pays 0.1 T / max path per switch, so that switching at the paper's rate costs a tenth of a unit reward per path; otherwise as *-hier";
 const GATHER_BENCH: &str = "paper appendix / Duan et al. 2016 benchmark (path 500, batch 50k, sensor span π, range 6)";
 
 /// The MI bonus coefficient of a robot's `*-snn-bilinear-mi` presets. Paper: Swimmer figures use
@@ -155,6 +156,28 @@ fn random_switch(name: &str, task: &str, t: usize, base: &ExperimentConfig) -> P
     }
 }
 
+/// The cost per switch of a `*-learned-switch` preset with the paper's `t` over paths of
+/// `path_length` robot steps: `0.1 t / path_length`, so that a path that switches every `t`
+/// steps (the paper's rate) pays 0.1 in all, a tenth of a maze goal or of one Gather apple.
+pub fn learned_switch_cost(t: usize, path_length: usize) -> f64 {
+    0.1 * t as f64 / path_length as f64
+}
+
+/// The `NAME-learned-switch` preset of the hierarchy preset `name` (paper's T = `t` on `task`):
+/// a learned termination whose fresh manager runs a skill `t` steps on average, with
+/// [`learned_switch_cost`].
+fn learned_switch(name: &str, task: &str, t: usize, base: &ExperimentConfig) -> Preset {
+    let cost = learned_switch_cost(t, base.max_path_length);
+    Preset {
+        name: format!("{name}-learned-switch"),
+        description: format!(
+            "manager over frozen skills (--skills) on {task} deciding every robot step when to switch (mean T = {t} at the start, {cost:.2e} per switch)"
+        ),
+        source: LEARNED_SWITCH,
+        config: ExperimentConfig { switch_time: t, termination: "learned".into(), switch_cost: cost, ..base.clone() },
+    }
+}
+
 /// Flat-policy presets on the downstream tasks: plain TRPO and the CoM baseline.
 fn downstream() -> Vec<Preset> {
     let mut out = Vec::new();
@@ -184,6 +207,12 @@ fn downstream() -> Vec<Preset> {
                 config: ExperimentConfig { switch_time: 500, ..base.clone() },
             });
             out.push(random_switch(
+                &format!("{robot}-{task}-hier"),
+                &format!("Maze {maze} ({robot}, s = {s})"),
+                500,
+                &base,
+            ));
+            out.push(learned_switch(
                 &format!("{robot}-{task}-hier"),
                 &format!("Maze {maze} ({robot}, s = {s})"),
                 500,
@@ -224,6 +253,7 @@ fn downstream() -> Vec<Preset> {
             config: ExperimentConfig { switch_time: 10, ..gather.clone() },
         });
         out.push(random_switch(&format!("{robot}-gather-hier"), &format!("Gather ({robot})"), 10, &gather));
+        out.push(learned_switch(&format!("{robot}-gather-hier"), &format!("Gather ({robot})"), 10, &gather));
         out.push(Preset {
             name: format!("{robot}-gather-trpo"),
             description: format!("flat TRPO on Gather ({robot}), apples +1, bombs −1"),
@@ -361,6 +391,22 @@ mod tests {
             assert_eq!(random.overrides_from(&fixed), expected, "{name}");
             assert_eq!((fixed.mean_switch_time(), random.mean_switch_time()), (t as f64, t as f64), "{name}");
             random.resolve().unwrap();
+        }
+    }
+
+    #[test]
+    fn the_learned_switch_presets_start_at_the_papers_t_and_pay_a_tenth_per_path_at_its_rate() {
+        for (name, t, path, cost) in [
+            ("swimmer-maze0-hier", 500, 10_000, 0.005),
+            ("snake-maze0-hier", 500, 35_000, 0.1 / 70.0),
+            ("snake-gather-hier", 10, 5000, 0.0002),
+        ] {
+            let fixed = find(name).unwrap().config;
+            let learned = find(&format!("{name}-learned-switch")).unwrap().config;
+            assert_eq!((learned.switch_time, learned.max_path_length), (t, path), "{name}");
+            assert_eq!(learned.overrides_from(&fixed), [format!("switch_cost={cost}"), "termination=learned".into()]);
+            assert!((learned.switch_cost * (path / t) as f64 - 0.1).abs() < 1e-12, "{name}");
+            learned.resolve().unwrap();
         }
     }
 

@@ -18,26 +18,33 @@ pub struct Columns {
     pub objects: bool,
     /// `PosteriorMutualInformation`, the MLP posterior's bound on I(Z; C).
     pub posterior: bool,
+    /// `SwitchRate`, the share of a learned termination's manager steps that switch skills.
+    pub switches: bool,
 }
 
 impl Columns {
     /// The columns of a run of `config` training a policy with `latents` latents.
     pub fn new(config: &ExperimentConfig, latents: usize) -> Self {
-        Columns { latents, objects: config.task == "gather", posterior: latents > 0 && config.mi_posterior == "mlp" }
+        Columns {
+            latents,
+            objects: config.task == "gather",
+            posterior: latents > 0 && config.mi_posterior == "mlp",
+            switches: config.termination == "learned",
+        }
     }
 
     /// The header.
     pub fn header(&self) -> Vec<String> {
-        header(self.latents, self.objects, self.posterior)
+        header(self)
     }
 
     /// The row of one iteration; `elapsed` is wall-clock seconds since the run started.
     pub fn row(&self, s: &IterationStats, elapsed: f64) -> Vec<String> {
-        row(s, elapsed, self.objects, self.posterior)
+        row(self, s, elapsed)
     }
 }
 
-fn header(num_skills: usize, objects: bool, posterior: bool) -> Vec<String> {
+fn header(c: &Columns) -> Vec<String> {
     let mut h: Vec<String> = [
         "Iteration",
         "AverageReturn",
@@ -64,18 +71,21 @@ fn header(num_skills: usize, objects: bool, posterior: bool) -> Vec<String> {
     .iter()
     .map(|s| s.to_string())
     .collect();
-    if posterior {
+    if c.posterior {
         h.push("PosteriorMutualInformation".into());
     }
-    h.extend((0..num_skills).map(|z| format!("TrueAverageReturn_latent{z}")));
-    if objects {
+    h.extend((0..c.latents).map(|z| format!("TrueAverageReturn_latent{z}")));
+    if c.objects {
         h.extend(["AverageApples", "AverageBombs"].iter().map(|s| s.to_string()));
+    }
+    if c.switches {
+        h.push("SwitchRate".into());
     }
     h.extend(["EnvSteps", "SampleTime", "UpdateTime", "Time"].iter().map(|s| s.to_string()));
     h
 }
 
-fn row(s: &IterationStats, elapsed: f64, objects: bool, posterior: bool) -> Vec<String> {
+fn row(c: &Columns, s: &IterationStats, elapsed: f64) -> Vec<String> {
     let f = |x: f64| format!("{x}");
     let mut r = vec![
         s.iteration.to_string(),
@@ -100,12 +110,15 @@ fn row(s: &IterationStats, elapsed: f64, objects: bool, posterior: bool) -> Vec<
         f(s.mutual_information),
         s.nonfinite_updates.to_string(),
     ];
-    if posterior {
+    if c.posterior {
         r.push(f(s.posterior_mutual_information.unwrap_or(f64::NAN)));
     }
     r.extend(s.latent_true_returns.iter().map(|x| f(*x)));
-    if objects {
+    if c.objects {
         r.extend(s.average_caught.iter().map(|x| f(*x)));
+    }
+    if c.switches {
+        r.push(f(s.switch_rate.unwrap_or(f64::NAN)));
     }
     r.extend([
         s.env_steps.to_string(),

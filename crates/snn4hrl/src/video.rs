@@ -256,7 +256,7 @@ impl<'a> Film<'a> {
         trace.truncate(steps);
         actions.truncate(steps * env.inner().action_dim());
         let rollout = Rollout { start, actions, coms: trace.iter().map(|(c, _)| *c).collect() };
-        let k = choice.len();
+        let k = env.num_skills();
         let caption = |t: usize| format!("{} — skill {} of {k}, robot step {t}", params.preset, trace[t].1);
         self.replay(dir, env.inner_mut(), &rollout, &caption)?;
         let mut last = None;

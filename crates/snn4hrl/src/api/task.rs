@@ -108,6 +108,9 @@ impl Task {
                 if config.switch_time == 0 || config.task == "pretrain" {
                     return Err("skills need a downstream task (maze0…maze3, gather) and switch_time ≥ 1".into());
                 }
+                if config.termination != "fixed" {
+                    return Err("termination = learned is trained with `snn4hrl hier`; SkillEnv offers a fixed or random switch time only".into());
+                }
                 let (envs, _) = hier_envs(&resolved, &config, dir, n).map_err(message)?;
                 envs.into_iter().map(Inner::Skills).collect()
             }
@@ -117,7 +120,7 @@ impl Task {
         // T at most ⌈L / T_min⌉: the path is cut at L robot steps first, `path_spent`).
         let max_path_length = match skills {
             None => resolved.trainer.max_path_length,
-            Some((_, t, _)) => resolved.trainer.max_path_length.div_ceil(t),
+            Some(_) => config.manager_path_length(),
         };
         Ok(envs
             .into_iter()

@@ -460,6 +460,7 @@ pub fn all() -> Vec<Experiment> {
     out.push(snake());
     out.push(switch_time());
     out.push(random_switch());
+    out.push(learned_switch());
     out.push(seed_impact());
     out.push(ant());
     out.push(ant_switching());
@@ -718,41 +719,72 @@ fn random_t(setting: &Setting, min: usize, max: usize) -> Setting {
     Setting { key: format!("{}-random", setting.key), sets, ..*setting }
 }
 
+/// Snake Maze 0 (s = 7) when `key` is the success rate, else Snake Gather (R = 10), at switch
+/// time `t`.
+fn snake_switch_setting(key: &str, t: usize) -> Setting {
+    if key == "SuccessRate" { snake_maze(7, t) } else { snake_gather(10, t) }
+}
+
+/// One figure of a switch-time comparison and its claim: the `tried` curves (label, setting; 5
+/// SNNs × 2 manager seeds each), the first of them against the paper's fixed `paper_t` (5 × 2,
+/// right after it), and Appendix C.1's `others` (5 SNNs × seed 1). The tried runs come first in
+/// the jobs: the fixed-T ones may be finished in a shared root already.
+fn switch_comparison(
+    (name, key, paper_t, others): (&str, &str, usize, [usize; 2]),
+    tried: Vec<(String, Setting)>,
+    text: &'static str,
+    jobs: &mut Vec<Job>,
+) -> (Figure, Claim) {
+    let curve = |label: String, setting: &Setting, seeds: &[u64], jobs: &mut Vec<Job>| {
+        let mut v = setting.snn_curve(&snake_snns(), seeds, jobs);
+        v.label = label;
+        v
+    };
+    let fixed_label = format!("T = {paper_t} (the paper's)");
+    let mut tried = tried.into_iter();
+    let (first_label, first) = tried.next().expect("a tried curve");
+    let mut variants = vec![
+        curve(first_label.clone(), &first, &[1, 2], jobs),
+        curve(fixed_label.clone(), &snake_switch_setting(key, paper_t), &[1, 2], jobs),
+    ];
+    variants.extend(tried.map(|(label, setting)| curve(label, &setting, &[1, 2], jobs)).collect::<Vec<_>>());
+    for t in others {
+        variants.push(curve(format!("T = {t}"), &snake_switch_setting(key, t), &[1], jobs));
+    }
+    let figure = Figure::Curves { name: name.into(), key: key.into(), variants };
+    (figure, claim(text, name, &first_label, &fixed_label, Relation::Higher))
+}
+
+/// The Snake comparisons of a switch time that is not fixed: Maze 0 (s = 7) and Gather (R = 10),
+/// each with the paper's T and Appendix C.1's other two; `name_prefix` names the figures.
+fn switch_blocks(name_prefix: &str) -> [(String, &'static str, usize, [usize; 2]); 2] {
+    [
+        (format!("{name_prefix}-maze0-s7"), "SuccessRate", 500, [100, 1000]),
+        (format!("{name_prefix}-gather-r10"), "TrueAverageReturn", 10, [50, 100]),
+    ]
+}
+
+/// The random-T curve of a comparison: T uniform in [T/2, 3T/2] around the paper's `paper_t`.
+fn random_curve(key: &str, paper_t: usize) -> (String, Setting) {
+    let (min, max) = crate::presets::random_switch_range(paper_t);
+    (format!("T uniform in {min}…{max}"), random_t(&snake_switch_setting(key, paper_t), min, max))
+}
+
 /// Issue 26 item 3: a random T per decision, uniform in [T/2, 3T/2] around the paper's, against
 /// the paper's fixed T (the `snake` experiment's runs: 5 SNNs × 2 manager seeds) and Appendix
 /// C.1's other fixed T (the `switch-time` experiment's runs: 5 SNNs × 1 seed), on Snake Maze 0
 /// (s = 7) and Gather (R = 10).
 fn random_switch() -> Experiment {
-    let mut jobs = Vec::new();
-    let mut figures = Vec::new();
-    let mut claims = Vec::new();
-    for (name, key, paper_t, others) in [
-        ("random-switch-maze0-s7", "SuccessRate", 500, [100, 1000]),
-        ("random-switch-gather-r10", "TrueAverageReturn", 10, [50, 100]),
-    ] {
-        let setting = |t| if key == "SuccessRate" { snake_maze(7, t) } else { snake_gather(10, t) };
-        let (min, max) = crate::presets::random_switch_range(paper_t);
-        let random_label = format!("T uniform in {min}…{max}");
-        let fixed_label = format!("T = {paper_t} (the paper's)");
-        // The random runs first: the fixed-T ones may be finished in a shared root already.
-        let mut random = random_t(&setting(paper_t), min, max).snn_curve(&snake_snns(), &[1, 2], &mut jobs);
-        random.label = random_label.clone();
-        let mut fixed = setting(paper_t).snn_curve(&snake_snns(), &[1, 2], &mut jobs);
-        fixed.label = fixed_label.clone();
-        let mut variants = vec![random, fixed];
-        for t in others {
-            let mut v = setting(t).snn_curve(&snake_snns(), &[1], &mut jobs);
-            v.label = format!("T = {t}");
-            variants.push(v);
-        }
-        figures.push(Figure::Curves { name: name.into(), key: key.into(), variants });
-        claims.push(claim(
+    let (mut jobs, mut figures, mut claims) = (Vec::new(), Vec::new(), Vec::new());
+    for (name, key, paper_t, others) in switch_blocks("random-switch") {
+        let (figure, claim) = switch_comparison(
+            (&name, key, paper_t, others),
+            vec![random_curve(key, paper_t)],
             "a random T around the paper's does better than the paper's fixed T (HiPPO's random time commitment)",
-            name,
-            &random_label,
-            &fixed_label,
-            Relation::Higher,
-        ));
+            &mut jobs,
+        );
+        figures.push(figure);
+        claims.push(claim);
     }
     Experiment {
         name: "random-switch",
@@ -760,6 +792,49 @@ fn random_switch() -> Experiment {
         jobs,
         figures,
         // The paper names the limit and does not try this: the question is this project's.
+        claim: None,
+        claims,
+    }
+}
+
+/// `setting` with a learned termination instead: the fresh manager's mean skill duration the
+/// setting's T, and [`crate::presets::learned_switch_cost`] over the setting's path (runs under
+/// `KEY-learned`, e.g. `snake-maze0-s7-T500-learned`).
+fn learned_t(setting: &Setting) -> Setting {
+    let config = crate::presets::configured(&format!("{}-{}-hier", setting.robot, setting.task), &setting.sets)
+        .expect("the catalogue's settings configure");
+    let mut sets = setting.sets.clone();
+    let cost = crate::presets::learned_switch_cost(config.switch_time, config.max_path_length);
+    sets.extend(["termination=learned".to_string(), format!("switch_cost={cost}")]);
+    Setting { key: format!("{}-learned", setting.key), sets, ..*setting }
+}
+
+/// Issue 26 item 3, second half: a learned termination (the manager decides at every robot step
+/// whether the running skill goes on, with a cost per switch) against the paper's fixed T (the
+/// `snake` experiment's runs) and the random T of `random-switch`, each 5 SNNs × 2 manager
+/// seeds, with Appendix C.1's other fixed T (5 SNNs × 1 seed), on Snake Maze 0 (s = 7) and
+/// Gather (R = 10).
+fn learned_switch() -> Experiment {
+    let (mut jobs, mut figures, mut claims) = (Vec::new(), Vec::new(), Vec::new());
+    // Gather first: its runs are the cheaper ones.
+    for (name, key, paper_t, others) in switch_blocks("learned-switch").into_iter().rev() {
+        let learned = ("learned termination".to_string(), learned_t(&snake_switch_setting(key, paper_t)));
+        let (figure, claim) = switch_comparison(
+            (&name, key, paper_t, others),
+            vec![learned, random_curve(key, paper_t)],
+            "a learned termination does better than the paper's fixed T (the Discussion's termination policy)",
+            &mut jobs,
+        );
+        figures.push(figure);
+        claims.push(claim);
+    }
+    Experiment {
+        name: "learned-switch",
+        paper: "the Discussion's fixed switch time (beyond the paper's experiments): a learned termination, the manager deciding at every robot step with a cost per switch, against the paper's fixed T, a random T and Appendix C.1's fixed T on Snake Maze 0 (s = 7) and Gather (R = 10)",
+        jobs,
+        figures,
+        // The paper suggests a termination policy and does not try one: the question is this
+        // project's.
         claim: None,
         claims,
     }
@@ -955,8 +1030,8 @@ mod tests {
         // Figure 5: 5 claims on each of the three maze panels and on Gather; the benchmark; the
         // Snake's two; the seed impact's one (its five per-SNN curves differ).
         // The cell size's two (issue 24's question, not the paper's); the random switch time's
-        // two (issue 26's).
-        assert_eq!(decided, 4 * 5 + 1 + 2 + 1 + 2 + 2);
+        // two and the learned termination's two (issue 26's).
+        assert_eq!(decided, 4 * 5 + 1 + 2 + 1 + 2 + 2 + 2);
         let seed_impact = find("seed-impact").unwrap();
         assert_eq!(seed_impact.claims[0].curves.len(), 5);
     }
@@ -1046,14 +1121,15 @@ mod tests {
         assert_eq!(e.jobs.len(), 30);
     }
 
+    /// The jobs of the experiments `names`, by id.
+    fn jobs_by_id(names: &[&str]) -> BTreeMap<String, Job> {
+        names.iter().flat_map(|n| find(n).unwrap().jobs).map(|j| (j.id.clone(), j)).collect()
+    }
+
     #[test]
     fn the_random_switch_time_is_set_against_the_snake_and_switch_time_runs_of_the_same_snns() {
         let e = find("random-switch").unwrap();
-        let shared: BTreeMap<String, Job> = ["snake", "switch-time"]
-            .into_iter()
-            .flat_map(|n| find(n).unwrap().jobs)
-            .map(|j| (j.id.clone(), j))
-            .collect();
+        let shared = jobs_by_id(&["snake", "switch-time"]);
         let by_id: BTreeMap<&str, &Job> = e.jobs.iter().map(|j| (j.id.as_str(), j)).collect();
         let figures = curves(&e);
         assert_eq!(figures.len(), 2);
@@ -1087,6 +1163,47 @@ mod tests {
                 panic!("one claim")
             };
             assert_eq!(c.curves, [random.label.clone(), fixed.label.clone()]);
+        }
+    }
+
+    #[test]
+    fn the_learned_termination_is_set_against_the_fixed_and_random_t_runs_of_the_same_snns() {
+        let e = find("learned-switch").unwrap();
+        let shared = jobs_by_id(&["snake", "switch-time", "random-switch"]);
+        let by_id: BTreeMap<&str, &Job> = e.jobs.iter().map(|j| (j.id.as_str(), j)).collect();
+        let figures = curves(&e);
+        for ((name, variants), (paper_t, path)) in figures.into_iter().zip([(10, 5000), (500, 35_000)]) {
+            let [learned, fixed, random, _, _] = &variants[..] else { panic!("{name}: five curves") };
+            assert_eq!(
+                (learned.label.as_str(), fixed.label.clone()),
+                ("learned termination", format!("T = {paper_t} (the paper's)"))
+            );
+            // Every other curve is another experiment's runs, so one root trains them once.
+            for v in &variants[1..] {
+                assert!(v.runs.iter().all(|r| shared.get(r) == by_id.get(r.as_str()).copied()), "{name}: {}", v.label);
+            }
+            assert_eq!((learned.runs.len(), random.runs.len()), (10, 10), "{name}");
+            // The learned runs are the fixed ones' jobs with a learned termination that starts at
+            // the paper's T and pays 0.1 T / path per switch.
+            for (l, f) in learned.runs.iter().zip(&fixed.runs) {
+                let (l, f) = (by_id[l.as_str()], by_id[f.as_str()]);
+                assert!(!shared.contains_key(&l.id) && l.id.contains("-learned/"), "{}", l.id);
+                assert_eq!((&l.kind, &l.preset, l.seed), (&f.kind, &f.preset, f.seed));
+                let mut config = presets::find(&l.preset).unwrap().config;
+                for set in &l.sets {
+                    config.set(set).unwrap();
+                }
+                assert_eq!(
+                    (config.termination.as_str(), config.switch_time, config.max_path_length),
+                    ("learned", paper_t, path)
+                );
+                assert_eq!(config.switch_cost, presets::learned_switch_cost(paper_t, path), "{}", l.id);
+                config.resolve().unwrap();
+            }
+            let [c] = &e.claims.iter().filter(|c| c.figure == name).collect::<Vec<_>>()[..] else {
+                panic!("one claim")
+            };
+            assert_eq!(c.curves, [learned.label.clone(), fixed.label.clone()]);
         }
     }
 

@@ -5,7 +5,12 @@
 //! `switch_time` robot steps; `batch_size` and `max_path_length` count robot steps (paper:
 //! mazes 1M / 10k, Gather 100k / 5k) and are divided by T for the manager's batch. With
 //! `switch_time_max` each decision's T is drawn instead, and the batch and the paths count robot
-//! steps themselves ([`BatchCount::RobotSteps`]).
+//! steps themselves ([`BatchCount::RobotSteps`]). With `termination = learned` the manager
+//! decides at every robot step ([`SwitchTime::Learned`]): K + 1 choices ("go on" last), the
+//! running skill's one-hot in its observation, a cost per switch ([`SwitchCost`]), the discount
+//! and GAE λ per decision of T turned into per-step values, and a fresh manager whose "go on"
+//! logit starts at `ln(K (T − 1))`, so that with the other logits at 0 a skill runs T steps on
+//! average, as the paper's fixed T.
 
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -15,7 +20,7 @@ use anyhow::Result;
 use snn4hrl_algo::hierarchy::{HierarchicalEnv, SkillSet, SwitchTime};
 use snn4hrl_algo::sampler::{BatchCount, LatentChoice, PathPolicy, path_rng};
 use snn4hrl_algo::trainable::TrainablePolicy;
-use snn4hrl_algo::{Trainer, TrainerConfig};
+use snn4hrl_algo::{SwitchCost, Trainer, TrainerConfig};
 use snn4hrl_core::Env;
 use snn4hrl_envs::{ObservationKind, TaskEnv};
 use snn4hrl_nn::{CategoricalPolicy, DiffPolicy};
@@ -92,29 +97,43 @@ pub(crate) fn build(
     threads: usize,
 ) -> Result<(HierTrainer, Shape, String)> {
     let (workers, kind) = hier_workers(resolved, config, skills_dir, threads)?;
-    let k = workers[0][0].action_dim();
-    let obs_dim = resolved.task.obs_dim();
-    let manager = CategoricalPolicy::new(obs_dim, &config.hidden_sizes, k);
-    let (t, length) = (config.switch_time, config.max_path_length);
+    let (choices, obs_dim, k) = (workers[0][0].action_dim(), workers[0][0].obs_dim(), workers[0][0].num_skills());
+    let manager = CategoricalPolicy::new(obs_dim, &config.hidden_sizes, choices);
+    let t = config.switch_time;
+    let path = config.manager_path_length();
     // Also the decisions a batch can hold: a fixed T's batch, or at most a batch of T_min-long
     // ones and the path that overfills it.
     let (trainer_config, switching, decisions) = match config.switch() {
         SwitchTime::Fixed(_) => {
             let batch = config.batch_size.div_ceil(t);
-            let c =
-                TrainerConfig { batch_size: batch, max_path_length: length.div_ceil(t), ..resolved.trainer.clone() };
+            let c = TrainerConfig { batch_size: batch, max_path_length: path, ..resolved.trainer.clone() };
             (c, format!("T = {t}"), batch)
         }
         // A path is at most ⌈L / T_min⌉ decisions; the env cuts it at L robot steps.
         SwitchTime::Uniform { min, max, path_length } => {
             let c = TrainerConfig {
                 batch_size: config.batch_size,
-                max_path_length: path_length.div_ceil(min),
+                max_path_length: path,
                 batch_count: BatchCount::RobotSteps { path_length },
                 ..resolved.trainer.clone()
             };
             let decisions = config.batch_size.div_ceil(min) + c.max_path_length;
             (c, format!("T uniform in {min}..={max}"), decisions)
+        }
+        SwitchTime::Learned => {
+            let per_step = |per_decision: f64| per_decision.powf(1.0 / t as f64);
+            let c = TrainerConfig {
+                max_path_length: path,
+                discount: per_step(resolved.trainer.discount),
+                gae_lambda: per_step(resolved.trainer.gae_lambda),
+                switch_cost: Some(SwitchCost { per_switch: config.switch_cost, keep_action: k }),
+                ..resolved.trainer.clone()
+            };
+            let what = format!(
+                "learned termination (mean T = {t} at the start, {} per switch, γ = {:.6} per step)",
+                config.switch_cost, c.discount
+            );
+            (c, what, config.batch_size)
         }
     };
     let trainer_config = TrainerConfig { mi_bonus_coef: 0.0, ..trainer_config };
@@ -141,8 +160,13 @@ pub(crate) fn build(
         },
         trainer_config.max_path_length
     );
-    let shape = Shape::manager(obs_dim, k, &config.hidden_sizes);
-    Ok((Trainer::with_workers(manager, trainer_config, workers), shape, summary))
+    let shape = Shape::manager(obs_dim, choices, &config.hidden_sizes);
+    let mut trainer = Trainer::with_workers(manager, trainer_config, workers);
+    if config.switch() == SwitchTime::Learned {
+        let go_on = (k as f64 * (t as f64 - 1.0)).ln();
+        trainer.policy.set_output_bias(&mut trainer.params, k, go_on);
+    }
+    Ok((trainer, shape, summary))
 }
 
 /// A fresh trainer for the hier run in `dir` (its params.json, with the configuration changed by
@@ -238,16 +262,16 @@ pub(crate) fn draw(
     let run_dir = out.parent().unwrap_or(Path::new("."));
     let skills_dir = recorded_skills(run_dir, params)?;
     let mut env = hier_envs(resolved, &params.config, &skills_dir, 1)?.0.pop().expect("one env");
-    let k = trainer.policy.choices();
+    let (k, choices) = (env.num_skills(), trainer.policy.choices());
     let actor = trainer.policy.actor(&trainer.params, LatentChoice::Uniform);
     let mut scratch = Default::default();
-    let (mut obs, mut next, mut action) = (vec![0.0; env.obs_dim()], vec![0.0; env.obs_dim()], vec![0.0; k]);
+    let (mut obs, mut next, mut action) = (vec![0.0; env.obs_dim()], vec![0.0; env.obs_dim()], vec![0.0; choices]);
     let mut segments: Vec<ColouredPath> = Vec::new();
     let mut uses = vec![0usize; k];
     let mut table = String::from("Rollout,Decisions,SkillChanges,EndedByTask,Return,Apples,Bombs\n");
     let (mut ended_total, mut changes_when_ended) = (0, Vec::new());
-    let max_decisions = params.config.max_path_length.div_ceil(params.config.switch_time);
     // (With a random T the env cuts the path at max_path_length robot steps first.)
+    let max_decisions = params.config.manager_path_length();
     env.record_trace();
     for r in 0..rollouts {
         let mut rng = path_rng(params.config.seed, u64::MAX - 2, r as u64);
@@ -267,10 +291,19 @@ pub(crate) fn draw(
                     changes += 1;
                 }
                 previous = Some(*skill);
-                let mut points = vec![last];
-                points.extend(trace.iter().map(|(c, _)| *c));
-                last = *points.last().expect("non-empty");
-                segments.push(ColouredPath { latent: *skill, points });
+                // A skill that goes on (a learned termination's one-step decisions) extends
+                // its segment.
+                match segments.last_mut() {
+                    Some(s) if s.latent == *skill && s.points.last() == Some(&last) => {
+                        s.points.extend(trace.iter().map(|(c, _)| *c))
+                    }
+                    _ => {
+                        let mut points = vec![last];
+                        points.extend(trace.iter().map(|(c, _)| *c));
+                        segments.push(ColouredPath { latent: *skill, points });
+                    }
+                }
+                last = trace.last().expect("non-empty").0;
             }
             if s.done {
                 ended = true;
@@ -300,4 +333,42 @@ pub(crate) fn draw(
     let sim = env.inner_mut().sim_mut();
     let physics = format!("physics {}: {}", sim.physics().name(), sim.substep_counts().summary());
     Ok(ManagerRollouts { rollouts, ended: ended_total, ending, changes_when_ended, choices: uses, physics, table: csv })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::presets;
+
+    #[test]
+    fn a_fresh_learned_termination_runs_a_skill_the_papers_t_on_average_with_per_step_discounting() {
+        let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../pretrained/swimmer-snn-bilinear-a0.01-s10");
+        let sets = ["batch_size=300", "max_path_length=100", "switch_time=20"].map(String::from);
+        let config = presets::configured("swimmer-maze0-hier-learned-switch", &sets).unwrap();
+        let resolved = config.resolve().unwrap();
+        let (trainer, _, summary) = build(&resolved, &config, &shipped, 1).unwrap();
+        let (k, t) = (6, 20.0);
+        assert_eq!((trainer.policy.choices(), trainer.policy.mlp().input_dim()), (k + 1, resolved.task.obs_dim() + k));
+        let c = trainer.config();
+        assert_eq!((c.batch_size, c.max_path_length, c.batch_count), (300, 100, BatchCount::Steps));
+        assert_eq!(c.switch_cost, Some(SwitchCost { per_switch: config.switch_cost, keep_action: k }));
+        // γ and λ per decision of T robot steps, per robot step: γ^T is the paper's 0.99.
+        assert!((c.discount.powf(t) - 0.99).abs() < 1e-14 && c.gae_lambda == 1.0, "{}", c.discount);
+        // The output biases: 0 but "go on"'s, ln(K (T − 1)); with the logits at their biases,
+        // "go on" has probability (T − 1) / T, and a skill runs T robot steps on average.
+        let mut params = trainer.params.clone();
+        let bias = trainer.policy.mlp().output_bias_mut(&mut params).to_vec();
+        assert!(bias[..k].iter().all(|&b| b == 0.0), "{bias:?}");
+        assert_eq!(bias[k], (k as f64 * (t - 1.0)).ln());
+        let z: f64 = bias.iter().map(|b| b.exp()).sum();
+        assert!((bias[k].exp() / z - (t - 1.0) / t).abs() < 1e-12);
+        assert!(summary.contains("learned termination (mean T = 20 at the start"), "{summary}");
+        // The paper's fixed T has K choices and no cost.
+        let fixed = presets::configured("swimmer-maze0-hier", &sets).unwrap();
+        let (trainer, _, _) = build(&fixed.resolve().unwrap(), &fixed, &shipped, 1).unwrap();
+        assert_eq!(
+            (trainer.policy.choices(), trainer.config().switch_cost, trainer.config().discount),
+            (k, None, 0.99)
+        );
+    }
 }
