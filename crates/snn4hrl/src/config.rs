@@ -96,6 +96,12 @@ pub struct ExperimentConfig {
     /// KL trust region δ (0.01). Range (0, 1].
     #[serde(alias = "step_size")]
     pub max_kl: f64,
+    /// What `max_kl` bounds: `step` (the mean KL per policy step, as in every TRPO run; for a
+    /// hierarchy with a fixed or random T, per decision) or `decision`, with a learned
+    /// termination only: `max_kl / switch_time` per manager step, which is a robot step, so that
+    /// an update may change a path as much as it may change the paper's manager, which decides
+    /// every T robot steps (the KL of a path is the sum of its steps').
+    pub max_kl_per: String,
     /// Conjugate-gradient iterations (10). Range 1 to 1000.
     pub cg_iters: usize,
     /// Fisher damping (1e-5). Range [0, 1e6].
@@ -150,6 +156,7 @@ impl Default for ExperimentConfig {
             discount: 0.99,
             gae_lambda: 1.0,
             max_kl: 0.01,
+            max_kl_per: "step".into(),
             cg_iters: 10,
             cg_damping: 1e-5,
             backtrack_ratio: 0.8,
@@ -393,6 +400,14 @@ impl ExperimentConfig {
             "learned" => within("switch_cost", self.switch_cost, 0.0, false, 1e3)?,
             other => return bad(format!("termination must be `fixed` or `learned`, got `{other}`")),
         }
+        match self.max_kl_per.as_str() {
+            "step" => {}
+            "decision" if self.termination == "learned" => {}
+            "decision" => {
+                return bad("max_kl_per = decision is for a learned termination (termination=learned); a fixed or random T's manager step is its decision".into());
+            }
+            other => return bad(format!("max_kl_per must be `step` or `decision`, got `{other}`")),
+        }
         let mi_posterior = match self.mi_posterior.as_str() {
             "grid" => MiPosterior::Grid,
             "mlp" if self.num_skills == 0 => {
@@ -565,6 +580,7 @@ mod tests {
         };
         let learned = maze(&["termination=learned", "switch_cost=0.01"]);
         assert!(learned.resolve().is_ok());
+        assert!(maze(&["termination=learned", "max_kl_per=decision"]).resolve().is_ok());
         assert_eq!(
             (learned.switch(), learned.mean_switch_time(), learned.manager_path_length()),
             (SwitchTime::Learned, 1.0, 1000)
@@ -578,6 +594,8 @@ mod tests {
             (&["termination=learned", "switch_time=0"][..], "termination = learned needs switch_time ≥ 2"),
             (&["termination=learned", "switch_time_max=80"][..], "and switch_time_max = 0, got 50 and 80"),
             (&["termination=learned", "switch_cost=-1"][..], "switch_cost must be in [0, 1000], got -1"),
+            (&["max_kl_per=decision"][..], "max_kl_per = decision is for a learned termination"),
+            (&["termination=learned", "max_kl_per=path"][..], "max_kl_per must be `step` or `decision`, got `path`"),
         ] {
             let e = maze(sets).resolve().err().unwrap_or_else(|| panic!("{sets:?} must be refused")).to_string();
             assert!(e.contains(message), "{sets:?}: {e}");

@@ -799,15 +799,25 @@ fn random_switch() -> Experiment {
 
 /// `setting` with a learned termination instead: the fresh manager's mean skill duration the
 /// setting's T, and [`crate::presets::learned_switch_cost`] over the setting's path (runs under
-/// `KEY-learned`, e.g. `snake-maze0-s7-T500-learned`).
-fn learned_t(setting: &Setting) -> Setting {
+/// `KEY-learned`, e.g. `snake-maze0-s7-T500-learned`); with `per_decision`, `max_kl / T` per
+/// robot step (runs under `KEY-learned-kl`).
+fn learned_t(setting: &Setting, per_decision: bool) -> Setting {
     let config = crate::presets::configured(&format!("{}-{}-hier", setting.robot, setting.task), &setting.sets)
         .expect("the catalogue's settings configure");
     let mut sets = setting.sets.clone();
     let cost = crate::presets::learned_switch_cost(config.switch_time, config.max_path_length);
     sets.extend(["termination=learned".to_string(), format!("switch_cost={cost}")]);
-    Setting { key: format!("{}-learned", setting.key), sets, ..*setting }
+    let mut key = format!("{}-learned", setting.key);
+    if per_decision {
+        sets.push("max_kl_per=decision".into());
+        key.push_str("-kl");
+    }
+    Setting { key, sets, ..*setting }
 }
+
+/// The learned termination's curve whose trust region is the paper's manager's per path
+/// (`max_kl_per = decision`).
+const PER_DECISION_KL: &str = "learned termination, δ / T per step";
 
 /// Issue 26 item 3, second half: a learned termination (the manager decides at every robot step
 /// whether the running skill goes on, with a cost per switch) against the paper's fixed T (the
@@ -818,15 +828,20 @@ fn learned_switch() -> Experiment {
     let (mut jobs, mut figures, mut claims) = (Vec::new(), Vec::new(), Vec::new());
     // Gather first: its runs are the cheaper ones.
     for (name, key, paper_t, others) in switch_blocks("learned-switch").into_iter().rev() {
-        let learned = ("learned termination".to_string(), learned_t(&snake_switch_setting(key, paper_t)));
+        let setting = snake_switch_setting(key, paper_t);
+        let learned = ("learned termination".to_string(), learned_t(&setting, false));
+        let per_decision = (PER_DECISION_KL.to_string(), learned_t(&setting, true));
         let (figure, claim) = switch_comparison(
             (&name, key, paper_t, others),
-            vec![learned, random_curve(key, paper_t)],
+            vec![learned, random_curve(key, paper_t), per_decision],
             "a learned termination does better than the paper's fixed T (the Discussion's termination policy)",
             &mut jobs,
         );
+        let mut second = claim.clone();
+        second.text = "with the trust region of the paper's manager per path, a learned termination does better than the paper's fixed T";
+        second.curves[0] = PER_DECISION_KL.to_string();
         figures.push(figure);
-        claims.push(claim);
+        claims.extend([claim, second]);
     }
     Experiment {
         name: "learned-switch",
@@ -1030,8 +1045,8 @@ mod tests {
         // Figure 5: 5 claims on each of the three maze panels and on Gather; the benchmark; the
         // Snake's two; the seed impact's one (its five per-SNN curves differ).
         // The cell size's two (issue 24's question, not the paper's); the random switch time's
-        // two and the learned termination's two (issue 26's).
-        assert_eq!(decided, 4 * 5 + 1 + 2 + 1 + 2 + 2 + 2);
+        // two and the learned termination's four (issue 26's).
+        assert_eq!(decided, 4 * 5 + 1 + 2 + 1 + 2 + 2 + 4);
         let seed_impact = find("seed-impact").unwrap();
         assert_eq!(seed_impact.claims[0].curves.len(), 5);
     }
@@ -1173,21 +1188,25 @@ mod tests {
         let by_id: BTreeMap<&str, &Job> = e.jobs.iter().map(|j| (j.id.as_str(), j)).collect();
         let figures = curves(&e);
         for ((name, variants), (paper_t, path)) in figures.into_iter().zip([(10, 5000), (500, 35_000)]) {
-            let [learned, fixed, random, _, _] = &variants[..] else { panic!("{name}: five curves") };
+            let [learned, fixed, random, per_decision, _, _] = &variants[..] else { panic!("{name}: six curves") };
             assert_eq!(
                 (learned.label.as_str(), fixed.label.clone()),
                 ("learned termination", format!("T = {paper_t} (the paper's)"))
             );
             // Every other curve is another experiment's runs, so one root trains them once.
-            for v in &variants[1..] {
+            for v in [&variants[1], &variants[2], &variants[4], &variants[5]] {
                 assert!(v.runs.iter().all(|r| shared.get(r) == by_id.get(r.as_str()).copied()), "{name}: {}", v.label);
             }
             assert_eq!((learned.runs.len(), random.runs.len()), (10, 10), "{name}");
             // The learned runs are the fixed ones' jobs with a learned termination that starts at
-            // the paper's T and pays 0.1 T / path per switch.
-            for (l, f) in learned.runs.iter().zip(&fixed.runs) {
+            // the paper's T and pays 0.1 T / path per switch; the per-decision ones bound the
+            // KL by max_kl / T per step.
+            let both =
+                learned.runs.iter().map(|r| (r, "step")).chain(per_decision.runs.iter().map(|r| (r, "decision")));
+            for ((l, kl_per), f) in both.zip(fixed.runs.iter().chain(&fixed.runs)) {
                 let (l, f) = (by_id[l.as_str()], by_id[f.as_str()]);
-                assert!(!shared.contains_key(&l.id) && l.id.contains("-learned/"), "{}", l.id);
+                let suffix = if kl_per == "step" { "-learned/" } else { "-learned-kl/" };
+                assert!(!shared.contains_key(&l.id) && l.id.contains(suffix), "{}", l.id);
                 assert_eq!((&l.kind, &l.preset, l.seed), (&f.kind, &f.preset, f.seed));
                 let mut config = presets::find(&l.preset).unwrap().config;
                 for set in &l.sets {
@@ -1198,12 +1217,15 @@ mod tests {
                     ("learned", paper_t, path)
                 );
                 assert_eq!(config.switch_cost, presets::learned_switch_cost(paper_t, path), "{}", l.id);
+                assert_eq!(config.max_kl_per, kl_per, "{}", l.id);
                 config.resolve().unwrap();
             }
-            let [c] = &e.claims.iter().filter(|c| c.figure == name).collect::<Vec<_>>()[..] else {
-                panic!("one claim")
+            let [c, d] = &e.claims.iter().filter(|c| c.figure == name).collect::<Vec<_>>()[..] else {
+                panic!("two claims")
             };
             assert_eq!(c.curves, [learned.label.clone(), fixed.label.clone()]);
+            assert_eq!(d.curves, [per_decision.label.clone(), fixed.label.clone()]);
+            assert_eq!(per_decision.runs.len(), 10);
         }
     }
 

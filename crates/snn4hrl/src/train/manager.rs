@@ -8,9 +8,9 @@
 //! steps themselves ([`BatchCount::RobotSteps`]). With `termination = learned` the manager
 //! decides at every robot step ([`SwitchTime::Learned`]): K + 1 choices ("go on" last), the
 //! running skill's one-hot in its observation, a cost per switch ([`SwitchCost`]), the discount
-//! and GAE λ per decision of T turned into per-step values, and a fresh manager whose "go on"
-//! logit starts at `ln(K (T − 1))`, so that with the other logits at 0 a skill runs T steps on
-//! average, as the paper's fixed T.
+//! and GAE λ per decision of T turned into per-step values (with `max_kl_per = decision` the
+//! trust region too), and a fresh manager whose "go on" logit starts at `ln(K (T − 1))`, so that
+//! with the other logits at 0 a skill runs T steps on average, as the paper's fixed T.
 
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -122,16 +122,21 @@ pub(crate) fn build(
         }
         SwitchTime::Learned => {
             let per_step = |per_decision: f64| per_decision.powf(1.0 / t as f64);
+            let mut trpo = resolved.trainer.trpo;
+            if config.max_kl_per == "decision" {
+                trpo.max_kl /= t as f64;
+            }
             let c = TrainerConfig {
                 max_path_length: path,
                 discount: per_step(resolved.trainer.discount),
                 gae_lambda: per_step(resolved.trainer.gae_lambda),
                 switch_cost: Some(SwitchCost { per_switch: config.switch_cost, keep_action: k }),
+                trpo,
                 ..resolved.trainer.clone()
             };
             let what = format!(
-                "learned termination (mean T = {t} at the start, {} per switch, γ = {:.6} per step)",
-                config.switch_cost, c.discount
+                "learned termination (mean T = {t} at the start, {} per switch, γ = {:.6} and δ = {} per step)",
+                config.switch_cost, c.discount, c.trpo.max_kl
             );
             (c, what, config.batch_size)
         }
@@ -363,6 +368,12 @@ mod tests {
         let z: f64 = bias.iter().map(|b| b.exp()).sum();
         assert!((bias[k].exp() / z - (t - 1.0) / t).abs() < 1e-12);
         assert!(summary.contains("learned termination (mean T = 20 at the start"), "{summary}");
+        assert_eq!(c.trpo.max_kl, 0.01, "max_kl_per = step: δ per manager step");
+        let mut per_decision = config.clone();
+        per_decision.max_kl_per = "decision".into();
+        let (trainer, _, summary) = build(&per_decision.resolve().unwrap(), &per_decision, &shipped, 1).unwrap();
+        assert_eq!(trainer.config().trpo.max_kl, 0.01 / t, "δ / T per robot step");
+        assert!(summary.contains("δ = 0.0005 per step"), "{summary}");
         // The paper's fixed T has K choices and no cost.
         let fixed = presets::configured("swimmer-maze0-hier", &sets).unwrap();
         let (trainer, _, _) = build(&fixed.resolve().unwrap(), &fixed, &shipped, 1).unwrap();
