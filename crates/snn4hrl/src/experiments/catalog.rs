@@ -728,7 +728,8 @@ fn snake_switch_setting(key: &str, t: usize) -> Setting {
 /// One figure of a switch-time comparison and its claim: the `tried` curves (label, setting; 5
 /// SNNs × 2 manager seeds each), the first of them against the paper's fixed `paper_t` (5 × 2,
 /// right after it), and Appendix C.1's `others` (5 SNNs × seed 1). The tried runs come first in
-/// the jobs: the fixed-T ones may be finished in a shared root already.
+/// the jobs, in turn run by run (a runner stopped part way has some of each), since the fixed-T
+/// ones may be finished in a shared root already.
 fn switch_comparison(
     (name, key, paper_t, others): (&str, &str, usize, [usize; 2]),
     tried: Vec<(String, Setting)>,
@@ -740,14 +741,25 @@ fn switch_comparison(
         v.label = label;
         v
     };
+    let mut tried_jobs: Vec<Vec<Job>> = Vec::new();
+    let mut tried: Vec<Variant> = tried
+        .into_iter()
+        .map(|(label, setting)| {
+            let mut own = Vec::new();
+            let v = curve(label, &setting, &[1, 2], &mut own);
+            tried_jobs.push(own);
+            v
+        })
+        .collect();
+    // Every tried curve has the same SNNs and seeds, so its jobs line up with the others'.
+    for i in 0..tried_jobs[0].len() {
+        jobs.extend(tried_jobs.iter().map(|own| own[i].clone()));
+    }
     let fixed_label = format!("T = {paper_t} (the paper's)");
-    let mut tried = tried.into_iter();
-    let (first_label, first) = tried.next().expect("a tried curve");
-    let mut variants = vec![
-        curve(first_label.clone(), &first, &[1, 2], jobs),
-        curve(fixed_label.clone(), &snake_switch_setting(key, paper_t), &[1, 2], jobs),
-    ];
-    variants.extend(tried.map(|(label, setting)| curve(label, &setting, &[1, 2], jobs)).collect::<Vec<_>>());
+    let first = tried.remove(0);
+    let first_label = first.label.clone();
+    let mut variants = vec![first, curve(fixed_label.clone(), &snake_switch_setting(key, paper_t), &[1, 2], jobs)];
+    variants.extend(tried);
     for t in others {
         variants.push(curve(format!("T = {t}"), &snake_switch_setting(key, t), &[1], jobs));
     }
