@@ -1128,6 +1128,13 @@ fn bench_runs_every_case_on_a_tiny_budget() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("/nonexistent is not a run directory") && stderr(&o).contains("--run DIR"));
     assert!(o.stdout.is_empty());
+    // So does a manager run, whose checkpoint is not a Gaussian policy.
+    let hier = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../results/snake/runs/snake-maze0-s7-T500/snn10-seed1");
+    let o = run(&["bench", "--parts", "2", "--run", hier.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(stderr(&o).trim().lines().count(), 1, "{}", stderr(&o));
+    assert!(stderr(&o).contains("is a manager run (hier); --run takes a pre-training run"), "{}", stderr(&o));
+    assert!(o.stdout.is_empty());
 }
 
 #[test]

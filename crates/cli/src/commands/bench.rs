@@ -158,6 +158,13 @@ pub fn run(args: Args) -> Result<()> {
     // Check every input before the first measurement, so a typo fails at once.
     if !args.untrained && args.parts.iter().any(|p| [2, 3].contains(p)) {
         existing(&args.run, "--run DIR (or --untrained)")?;
+        if snn4hrl::config::RunParams::load(&args.run)?.config.switch_time > 0 {
+            return Err(InputError::new(format!(
+                "bench: --run {} is a manager run (hier); --run takes a pre-training run (part 4 continues the committed hierarchies of --results)",
+                args.run.display()
+            ))
+            .into());
+        }
     }
     if args.parts.contains(&4) {
         for (_, job) in JOBS {

@@ -24,6 +24,13 @@ pub fn trained(
     adjust: impl FnOnce(&mut ExperimentConfig),
 ) -> Result<(RunParams, Trainer<TaskEnv>)> {
     let mut params = RunParams::load(dir)?;
+    if params.config.switch_time > 0 {
+        return Err(InputError::new(format!(
+            "{} is a manager run (hier), not a pre-training or flat run: give the run of its skills",
+            dir.display()
+        ))
+        .into());
+    }
     adjust(&mut params.config);
     let resolved = params.config.resolve()?;
     let mut trainer = setup::trainer(&resolved, threads)?;
