@@ -4,6 +4,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use snn4hrl_algo::IterationStats;
+use snn4hrl_algo::hierarchy::SwitchTime;
 
 use crate::checkpoint::Counters;
 use crate::config::ExperimentConfig;
@@ -29,7 +30,7 @@ impl Columns {
             latents,
             objects: config.task == "gather",
             posterior: latents > 0 && config.mi_posterior == "mlp",
-            switches: config.termination == "learned",
+            switches: config.switch() == SwitchTime::Learned,
         }
     }
 

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use snn4hrl_algo::hierarchy::HierarchicalEnv;
+use snn4hrl_algo::hierarchy::{HierarchicalEnv, SwitchTime};
 use snn4hrl_core::{Env, Rng};
 use snn4hrl_envs::{TaskConfig, TaskEnv};
 
@@ -108,7 +108,7 @@ impl Task {
                 if config.switch_time == 0 || config.task == "pretrain" {
                     return Err("skills need a downstream task (maze0…maze3, gather) and switch_time ≥ 1".into());
                 }
-                if config.termination != "fixed" {
+                if config.switch() == SwitchTime::Learned {
                     return Err("termination = learned is trained with `snn4hrl hier`; SkillEnv offers a fixed or random switch time only".into());
                 }
                 let (envs, _) = hier_envs(&resolved, &config, dir, n).map_err(message)?;
