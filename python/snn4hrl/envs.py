@@ -82,11 +82,13 @@ def check_render_mode(render_mode: str | None) -> None:
         raise ValueError(f"render_mode {render_mode!r} is not supported (supported: 'rgb_array')")
 
 
-def observation_box(obs_dim: int, sensor_dim: int) -> spaces.Box:
-    """The robot's own coordinates unbounded, then ``sensor_dim`` readings in ``[0, 1]``."""
-    low = np.concatenate([np.full(obs_dim - sensor_dim, -np.inf), np.zeros(sensor_dim)])
-    high = np.concatenate([np.full(obs_dim - sensor_dim, np.inf), np.ones(sensor_dim)])
-    return spaces.Box(low, high, dtype=np.float64)
+def observation_box(obs_dim: int, sensor_dim: int, window: int = 1) -> spaces.Box:
+    """The robot's own coordinates unbounded, then ``sensor_dim`` readings in ``[0, 1]``; with a
+    ``window``, that many task observations of ``obs_dim // window`` numbers, one after another."""
+    one = obs_dim // window
+    low = np.concatenate([np.full(one - sensor_dim, -np.inf), np.zeros(sensor_dim)])
+    high = np.concatenate([np.full(one - sensor_dim, np.inf), np.ones(sensor_dim)])
+    return spaces.Box(np.tile(low, window), np.tile(high, window), dtype=np.float64)
 
 
 class TaskEnv(gymnasium.Env):

@@ -5,6 +5,9 @@ library can train the manager of the paper's hierarchy:
 
 =================  ==========================================================================
 Observation        The task's (``snn4hrl.TaskEnv``): the robot's coordinates and the sensors.
+                   With ``manager_network="gru"`` (and one hidden width, ``hidden_sizes=[32]``),
+                   a recurrent manager's input: the task observations after each of the last
+                   ``switch_time`` robot steps, oldest first (at reset, the first one repeated).
 Action             ``Discrete(K)``: skill ``k`` (the SNN's latent ``k``, or the ``k``-th policy
                    of a Multi-policy set) runs for ``switch_time`` robot steps (with
                    ``switch_time_max``, a number drawn uniformly from
@@ -70,7 +73,7 @@ class SkillEnv(gymnasium.Env):
         # One frame per decision: the state at the end of its T robot steps (on average).
         mean_t = (self.switch_time + self.switch_time_max) / 2 if self.switch_time_max else self.switch_time
         self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / (self._task.dt * mean_t)))}
-        self.observation_space = observation_box(self._task.obs_dim, self._task.sensor_dim)
+        self.observation_space = observation_box(self._task.obs_dim, self._task.sensor_dim, self._task.window)
         self.action_space = spaces.Discrete(self.num_skills)
         self._steps, self._started = 0, False
 

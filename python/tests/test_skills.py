@@ -53,6 +53,24 @@ def test_a_random_switch_time_gives_the_hierarchys_trajectory_and_cuts_the_path_
     assert all(5 <= n <= 15 for n in lengths[:-1]) and len(set(lengths[:-1])) > 1, lengths
 
 
+def test_a_gru_managers_window_is_the_hierarchys_last_task_observations():
+    options = {"manager_network": "gru", "hidden_sizes": [32]}
+    env = snn4hrl.SkillEnv("snn4hrl/SwimmerGather-v0", skills=SNN, **options)
+    plain = snn4hrl.SkillEnv("snn4hrl/SwimmerGather-v0", skills=SNN)
+    one = plain.observation_space.shape[0]
+    assert (env._task.window, env.observation_space.shape) == (10, (10 * one,))
+    check_env(env, skip_render_check=True)
+    trace = rust_trace(env.preset, 9, 5, options, skills=SNN)
+    obs, _ = env.reset(seed=9)
+    assert obs.tolist() == trace[0]["obs"] and obs.tolist() == plain.reset(seed=9)[0].tolist() * 10
+    for t, rust in enumerate(trace[1:]):
+        obs, *_ = env.step(t % env.action_space.n)
+        newest, _, *_ = plain.step(t % env.action_space.n)
+        assert obs.tolist() == rust["obs"], f"decision {t}"
+        # The newest task observation of the window is the plain hierarchy's, bitwise.
+        assert obs[-one:].tolist() == newest.tolist(), f"decision {t}"
+
+
 def test_a_path_is_the_hierarchys_number_of_decisions():
     # max_path_length 25 robot steps at T = 10: ⌈25 / 10⌉ = 3 decisions, as `hier` samples.
     env = snn4hrl.SkillEnv("snn4hrl/SwimmerGather-v0", skills=SNN, max_path_length=25)

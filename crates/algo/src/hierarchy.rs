@@ -5,7 +5,9 @@
 //! [`HierarchicalEnv`] wraps any task environment and is itself an [`Env`] whose action is a
 //! one-hot choice of skill (the categorical manager's sample) and whose step is a whole chunk:
 //! * the skill sees only the robot's ego observation, the first `skill.obs_dim()` entries of the
-//!   task observation `[ego obs, sensors]`; the manager sees all of it;
+//!   task observation `[ego obs, sensors]`; the manager sees all of it, or with a window
+//!   ([`HierarchicalEnv::with_window`], a recurrent manager's input) the task observations after
+//!   each of the last W robot steps, oldest first;
 //! * the skill's actions are sampled (the skills are frozen, not deterministic), from a random
 //!   stream the path's stream seeds at reset;
 //! * the manager's reward is the sum of the T task rewards; an episode that ends inside a chunk
@@ -59,6 +61,9 @@ pub enum HierarchyError {
     /// T = 0, a random T's range empty, or its path shorter than one robot step.
     #[error("the switch time must be ≥ 1, and a random one's range T_min ≤ T_max with a path of ≥ 1 robot step")]
     SwitchTime,
+    /// An observation window of 0, or one with a learned termination.
+    #[error("an observation window must be ≥ 1 robot step, with a fixed or random switch time (not a learned one)")]
+    Window,
 }
 
 /// How long a chosen skill runs.
@@ -193,6 +198,11 @@ pub struct HierarchicalEnv<E: Env> {
     last_cost: usize,
     /// The skill under way ([`SwitchTime::Learned`]: what "go on" continues).
     running: usize,
+    /// Task observations the manager sees: the last `window` (1: the current one).
+    window: usize,
+    /// With a window of W > 1: the task observations after the last W robot steps, oldest first
+    /// (at reset, the first one W times).
+    history: Vec<f64>,
     trace: Option<Vec<([f64; 2], usize)>>,
     action_trace: Option<Vec<f64>>,
 }
@@ -226,9 +236,30 @@ impl<E: Env> HierarchicalEnv<E> {
             scratch: GaussianScratch::default(),
             last_cost: 0,
             running: 0,
+            window: 1,
+            history: Vec::new(),
             trace: None,
             action_trace: None,
         })
+    }
+
+    /// The manager sees the task observations after each of the last `window` robot steps,
+    /// oldest first (`window × task obs` wide; a recurrent manager's input): at a decision, those
+    /// of the skill that just ran for a window of T. A path's first decision sees its first
+    /// observation `window` times. Each robot step is then sensed (Gather's sensors), not only
+    /// the last of a chunk. A window of 1 is the plain observation.
+    pub fn with_window(mut self, window: usize) -> Result<Self, HierarchyError> {
+        if window == 0 || (window > 1 && self.learned()) {
+            return Err(HierarchyError::Window);
+        }
+        self.window = window;
+        self.history = vec![0.0; if window > 1 { window * self.inner.obs_dim() } else { 0 }];
+        Ok(self)
+    }
+
+    /// Task observations the manager sees at a decision (1: the current one).
+    pub fn window(&self) -> usize {
+        self.window
     }
 
     /// The wrapped task.
@@ -286,15 +317,30 @@ impl<E: Env> HierarchicalEnv<E> {
         }
     }
 
-    /// The manager's observation: the task's, then with a learned termination a one-hot of the
-    /// running skill.
+    /// The manager's observation: the task's (with a window, its last ones), then with a
+    /// learned termination a one-hot of the running skill.
     fn write_obs(&self, out: &mut [f64]) {
+        if self.window > 1 {
+            out.copy_from_slice(&self.history);
+            return;
+        }
         let od = self.inner.obs_dim();
         out[..od].copy_from_slice(&self.obs);
         if self.learned() {
             let one_hot = &mut out[od..];
             one_hot.fill(0.0);
             one_hot[self.running] = 1.0;
+        }
+    }
+
+    /// With a window: the current task observation, sensed, becomes the newest of the window.
+    fn remember_obs(&mut self) {
+        if self.window > 1 {
+            self.inner.sense(&mut self.obs);
+            let od = self.obs.len();
+            self.history.copy_within(od.., 0);
+            let newest = self.history.len() - od;
+            self.history[newest..].copy_from_slice(&self.obs);
         }
     }
 
@@ -328,7 +374,7 @@ struct Chunk {
 
 impl<E: Env> Env for HierarchicalEnv<E> {
     fn obs_dim(&self) -> usize {
-        self.inner.obs_dim() + if self.learned() { self.skills.num_skills() } else { 0 }
+        self.window * self.inner.obs_dim() + if self.learned() { self.skills.num_skills() } else { 0 }
     }
 
     fn action_dim(&self) -> usize {
@@ -339,6 +385,9 @@ impl<E: Env> Env for HierarchicalEnv<E> {
         let seed = rng.next_u64();
         self.rng = Rng::new(seed);
         self.inner.reset(rng, &mut self.obs);
+        for past in self.history.chunks_exact_mut(self.obs.len()) {
+            past.copy_from_slice(&self.obs);
+        }
         // From a stream of its own, so that the skills' actions draw what a fixed T's would.
         self.running = if self.learned() { Rng::stream(&[seed, 1]).below(self.skills.num_skills()) } else { 0 };
         self.write_obs(obs);
@@ -396,6 +445,7 @@ impl<E: Env> Env for HierarchicalEnv<E> {
                 c.done = s.done;
                 c.com = s.com;
                 c.cost += 1;
+                e.remember_obs();
                 if let Some(t) = &mut e.trace {
                     t.push((c.com, skill[i]));
                 }

@@ -1,12 +1,12 @@
 //! TRPO's surrogate objective over one batch, for any [`DiffPolicy`] (Gaussian skills, the
 //! categorical manager), evaluated in parallel.
 //!
-//! With old parameters `θ₀`, MLP inputs `x_n`, sampled actions `a_n` and advantages `Â_n`:
+//! With old parameters `θ₀`, network inputs `x_n`, sampled actions `a_n` and advantages `Â_n`:
 //! * surrogate loss `L(θ) = −(1/N) Σ_n exp(log π_θ(a_n|x_n) − log π_θ₀(a_n|x_n)) Â_n`
 //! * constraint `KL̄(θ) = (1/N) Σ_n KL(π_θ₀(·|x_n) ‖ π_θ(·|x_n))`
 //! * gradient at `θ₀`: the policy gives `∂L/∂y_n` per output row (Gaussian:
-//!   `−Â_n (a_n − μ_n)/(Nσ²)`, and `−(1/N) Σ_n Â_n (z_n² − 1)` for `log σ`); the MLP part by a
-//!   vector-Jacobian product.
+//!   `−Â_n (a_n − μ_n)/(Nσ²)`, and `−(1/N) Σ_n Â_n (z_n² − 1)` for `log σ`); the
+//!   network part by a vector-Jacobian product.
 //! * Fisher-vector product (Hessian of `KL̄` at `θ₀`), exactly `Jᵀ M J v`: one Jacobian-vector
 //!   product, the policy's `M` per row (Gaussian: `diag(1/σ²)`; categorical:
 //!   `diag(p) − ppᵀ`), one vector-Jacobian product; plus the extra block (Gaussian `log σ`: 2I).
@@ -14,7 +14,7 @@
 //! Rows are cut into chunks of a fixed size ([`CHUNK_ROWS`]) and partial sums are reduced in
 //! chunk order, so every number is the same whatever the thread count.
 
-use snn4hrl_nn::{DiffPolicy, Input, MlpCache, MlpScratch};
+use snn4hrl_nn::{DiffPolicy, Input, Network};
 
 /// Rows per chunk of parallel work (fixed so results do not depend on the thread count).
 pub const CHUNK_ROWS: usize = 2048;
@@ -23,12 +23,16 @@ pub const CHUNK_ROWS: usize = 2048;
 /// which the weight gradients sum, so that blocking leaves every number as it was.
 const FISHER_BLOCK_ROWS: usize = 512;
 
-struct Chunk {
+/// A network's forward-pass memory and work buffers.
+type CacheOf<P> = <<P as DiffPolicy>::Net as Network>::Cache;
+type ScratchOf<P> = <<P as DiffPolicy>::Net as Network>::Scratch;
+
+struct Chunk<N: Network> {
     start: usize,
     end: usize,
-    old: MlpCache,
-    eval: MlpCache,
-    scratch: MlpScratch,
+    old: N::Cache,
+    eval: N::Cache,
+    scratch: N::Scratch,
     d_out: Vec<f64>,
     grad: Vec<f64>,
 }
@@ -37,9 +41,14 @@ struct Chunk {
 /// ([`Objective::new_in`], [`Objective::into_buffers`]): each update's forward passes and
 /// products then write into memory the process already holds instead of tens of megabytes of
 /// fresh pages, which the kernel would zero first.
-#[derive(Default)]
-pub struct ObjectiveBuffers {
-    chunks: Vec<Chunk>,
+pub struct ObjectiveBuffers<N: Network> {
+    chunks: Vec<Chunk<N>>,
+}
+
+impl<N: Network> Default for ObjectiveBuffers<N> {
+    fn default() -> Self {
+        ObjectiveBuffers { chunks: Vec::new() }
+    }
 }
 
 /// The surrogate objective of one TRPO update.
@@ -51,7 +60,7 @@ pub struct Objective<'a, P: DiffPolicy> {
     old_params: Vec<f64>,
     old_extra: Vec<f64>,
     old_logp: Vec<f64>,
-    chunks: Vec<Chunk>,
+    chunks: Vec<Chunk<P::Net>>,
     threads: usize,
 }
 
@@ -73,7 +82,7 @@ impl<'a, P: DiffPolicy> Objective<'a, P> {
 
     /// [`Self::new`] in the memory of an earlier objective (the numbers do not depend on it).
     pub fn new_in(
-        buffers: ObjectiveBuffers,
+        buffers: ObjectiveBuffers<P::Net>,
         policy: &'a P,
         old_params: &[f64],
         inputs: Input<'a>,
@@ -82,18 +91,18 @@ impl<'a, P: DiffPolicy> Objective<'a, P> {
         threads: usize,
     ) -> Self {
         let n = advantages.len();
-        let w = policy.mlp().input_dim();
+        let w = policy.net().input_dim();
         let ad = policy.action_width();
-        let od = policy.mlp().output_dim();
+        let od = policy.net().output_dim();
         assert_eq!(inputs.len(w), n, "objective input rows");
         assert_eq!(actions.len(), n * ad, "objective actions shape");
         let mut chunks = buffers.chunks;
         chunks.resize_with(n.div_ceil(CHUNK_ROWS), || Chunk {
             start: 0,
             end: 0,
-            old: MlpCache::default(),
-            eval: MlpCache::default(),
-            scratch: MlpScratch::default(),
+            old: CacheOf::<P>::default(),
+            eval: CacheOf::<P>::default(),
+            scratch: ScratchOf::<P>::default(),
             d_out: Vec::new(),
             grad: Vec::new(),
         });
@@ -112,12 +121,12 @@ impl<'a, P: DiffPolicy> Objective<'a, P> {
             chunks,
             threads: threads.max(1),
         };
-        let net = &old_params[..policy.mlp().param_count()];
+        let net = &old_params[..policy.net().param_count()];
         let (inputs, actions, e) = (obj.inputs, obj.actions, obj.old_extra.clone());
         let logps = par_map(&mut obj.chunks, obj.threads, |c| {
             let rows = c.end - c.start;
-            policy.mlp().forward(net, inputs.rows(c.start, c.end, w), rows, &mut c.old);
-            let y = c.old.output();
+            policy.net().forward(net, inputs.rows(c.start, c.end, w), rows, &mut c.old);
+            let y = P::Net::output(&c.old);
             (0..rows)
                 .map(|r| policy.log_likelihood(&y[r * od..][..od], &e, &actions[(c.start + r) * ad..][..ad]))
                 .collect::<Vec<f64>>()
@@ -127,7 +136,7 @@ impl<'a, P: DiffPolicy> Objective<'a, P> {
     }
 
     /// The memory, for the next update's [`Self::new_in`].
-    pub fn into_buffers(self) -> ObjectiveBuffers {
+    pub fn into_buffers(self) -> ObjectiveBuffers<P::Net> {
         ObjectiveBuffers { chunks: self.chunks }
     }
 
@@ -138,7 +147,7 @@ impl<'a, P: DiffPolicy> Objective<'a, P> {
 
     /// Mean entropy of the old policy over the batch.
     pub fn old_entropy(&self) -> f64 {
-        let outputs: Vec<f64> = self.chunks.iter().flat_map(|c| c.old.output().iter().copied()).collect();
+        let outputs: Vec<f64> = self.chunks.iter().flat_map(|c| P::Net::output(&c.old).iter().copied()).collect();
         self.policy.mean_entropy(&outputs, self.rows(), &self.old_extra)
     }
 
@@ -162,14 +171,14 @@ impl<'a, P: DiffPolicy> Objective<'a, P> {
     /// `(L(θ), KL̄(θ))`.
     pub fn loss_and_kl(&mut self, params: &[f64]) -> (f64, f64) {
         let (policy, inputs, actions, adv) = (self.policy, self.inputs, self.actions, self.advantages);
-        let (w, ad, od) = (policy.mlp().input_dim(), policy.action_width(), policy.mlp().output_dim());
-        let net = &params[..policy.mlp().param_count()];
+        let (w, ad, od) = (policy.net().input_dim(), policy.action_width(), policy.net().output_dim());
+        let net = &params[..policy.net().param_count()];
         let e = policy.extra(params);
         let (old_e, old_logp) = (&self.old_extra, &self.old_logp);
         let parts = par_map(&mut self.chunks, self.threads, |c| {
             let rows = c.end - c.start;
-            policy.mlp().forward(net, inputs.rows(c.start, c.end, w), rows, &mut c.eval);
-            let (y, old_y) = (c.eval.output(), c.old.output());
+            policy.net().forward(net, inputs.rows(c.start, c.end, w), rows, &mut c.eval);
+            let (y, old_y) = (P::Net::output(&c.eval), P::Net::output(&c.old));
             let (mut loss, mut kl) = (0.0, 0.0);
             for r in 0..rows {
                 let t = c.start + r;
@@ -188,7 +197,7 @@ impl<'a, P: DiffPolicy> Objective<'a, P> {
     /// Sums per-chunk (MLP gradient, extra gradient) pairs in chunk order into one flat vector;
     /// inactive extra parameters get 0.
     fn reduce(&self, parts: Vec<(Vec<f64>, Vec<f64>)>, active: &[bool]) -> Vec<f64> {
-        let n_net = self.policy.mlp().param_count();
+        let n_net = self.policy.net().param_count();
         let mut g = vec![0.0; self.policy.param_count()];
         for (g_net, g_e) in parts {
             for (a, b) in g[..n_net].iter_mut().zip(&g_net) {
@@ -209,14 +218,14 @@ impl<'a, P: DiffPolicy> Objective<'a, P> {
     /// `∇L(θ₀)`.
     pub fn gradient(&mut self) -> Vec<f64> {
         let (policy, inputs, actions, adv) = (self.policy, self.inputs, self.actions, self.advantages);
-        let (w, ad, od) = (policy.mlp().input_dim(), policy.action_width(), policy.mlp().output_dim());
+        let (w, ad, od) = (policy.net().input_dim(), policy.action_width(), policy.net().output_dim());
         let n = self.rows() as f64;
-        let n_net = policy.mlp().param_count();
+        let n_net = policy.net().param_count();
         let net = &self.old_params[..n_net];
         let (e, ne) = (&self.old_extra, policy.extra_count());
         let parts = par_map(&mut self.chunks, self.threads, |c| {
             let rows = c.end - c.start;
-            let y = c.old.output();
+            let y = P::Net::output(&c.old);
             c.d_out.resize(rows * od, 0.0);
             let mut g_e = vec![0.0; ne];
             for r in 0..rows {
@@ -233,7 +242,7 @@ impl<'a, P: DiffPolicy> Objective<'a, P> {
             }
             c.grad.clear();
             c.grad.resize(n_net, 0.0);
-            policy.mlp().vjp(net, inputs.rows(c.start, c.end, w), &c.old, &c.d_out, &mut c.grad, &mut c.scratch);
+            policy.net().vjp(net, inputs.rows(c.start, c.end, w), &c.old, &c.d_out, &mut c.grad, &mut c.scratch);
             (std::mem::take(&mut c.grad), g_e)
         });
         self.reduce(parts, &policy.extra_active(&self.old_params))
@@ -242,9 +251,9 @@ impl<'a, P: DiffPolicy> Objective<'a, P> {
     /// `out = (F + damping·I) v`, `F` the Fisher matrix (Hessian of `KL̄`) at `θ₀`.
     pub fn fisher_vector_product(&mut self, v: &[f64], damping: f64, out: &mut [f64]) {
         let (policy, inputs) = (self.policy, self.inputs);
-        let (w, od) = (policy.mlp().input_dim(), policy.mlp().output_dim());
+        let (w, od) = (policy.net().input_dim(), policy.net().output_dim());
         let n = self.rows() as f64;
-        let n_net = policy.mlp().param_count();
+        let n_net = policy.net().param_count();
         let net = &self.old_params[..n_net];
         let e = &self.old_extra;
         let v_net = &v[..n_net];
@@ -257,9 +266,9 @@ impl<'a, P: DiffPolicy> Objective<'a, P> {
                 let rows = start..(start + FISHER_BLOCK_ROWS).min(c.end - c.start);
                 let x = inputs.rows(c.start + rows.start, c.start + rows.end, w);
                 c.d_out.resize(rows.len() * od, 0.0);
-                policy.mlp().jvp_rows(net, x, &c.old, rows.clone(), v_net, &mut c.d_out, &mut c.scratch);
-                policy.fisher_out_rows(&c.old.output()[rows.start * od..rows.end * od], e, n, &mut c.d_out);
-                policy.mlp().vjp_rows(net, x, &c.old, rows, &c.d_out, &mut c.grad, &mut c.scratch);
+                policy.net().jvp_rows(net, x, &c.old, rows.clone(), v_net, &mut c.d_out, &mut c.scratch);
+                policy.fisher_out_rows(&P::Net::output(&c.old)[rows.start * od..rows.end * od], e, n, &mut c.d_out);
+                policy.net().vjp_rows(net, x, &c.old, rows, &c.d_out, &mut c.grad, &mut c.scratch);
             }
             std::mem::take(&mut c.grad)
         });
@@ -287,17 +296,17 @@ impl<'a, P: DiffPolicy> Objective<'a, P> {
     /// `∇_θ KL̄(θ)` at any `θ` (used to check the Fisher-vector product by finite differences).
     pub fn kl_gradient(&mut self, params: &[f64]) -> Vec<f64> {
         let (policy, inputs) = (self.policy, self.inputs);
-        let (w, od) = (policy.mlp().input_dim(), policy.mlp().output_dim());
+        let (w, od) = (policy.net().input_dim(), policy.net().output_dim());
         let n = self.rows() as f64;
-        let n_net = policy.mlp().param_count();
+        let n_net = policy.net().param_count();
         let net = &params[..n_net];
         let e = policy.extra(params);
         let (old_e, ne) = (&self.old_extra, policy.extra_count());
         let parts = par_map(&mut self.chunks, self.threads, |c| {
             let rows = c.end - c.start;
             let x = inputs.rows(c.start, c.end, w);
-            policy.mlp().forward(net, x, rows, &mut c.eval);
-            let (y, old_y) = (c.eval.output(), c.old.output());
+            policy.net().forward(net, x, rows, &mut c.eval);
+            let (y, old_y) = (P::Net::output(&c.eval), P::Net::output(&c.old));
             c.d_out.resize(rows * od, 0.0);
             let mut g_e = vec![0.0; ne];
             for r in 0..rows {
@@ -312,7 +321,7 @@ impl<'a, P: DiffPolicy> Objective<'a, P> {
                 );
             }
             let mut g = vec![0.0; n_net];
-            policy.mlp().vjp(net, x, &c.eval, &c.d_out, &mut g, &mut c.scratch);
+            policy.net().vjp(net, x, &c.eval, &c.d_out, &mut g, &mut c.scratch);
             (g, g_e)
         });
         self.reduce(parts, &vec![true; ne])
@@ -357,7 +366,7 @@ mod tests {
         });
         let mut rng = Rng::new(21);
         let mut params = policy.init_params(&mut rng);
-        let m = policy.mlp().param_count();
+        let m = policy.net().param_count();
         params[m] = -0.3;
         params[m + 1] = 0.2;
         let obs: Vec<f64> = (0..n * 3).map(|_| rng.normal()).collect();
@@ -423,20 +432,27 @@ mod tests {
     #[test]
     fn categorical_gradient_and_fisher_match_finite_differences() {
         use snn4hrl_nn::CategoricalPolicy;
-        let policy = CategoricalPolicy::new(4, &[6, 5], 3);
+        // The paper's MLP manager, and a GRU manager over windows of 3 observations of 4.
+        for (policy, n) in [(CategoricalPolicy::new(4, &[6, 5], 3), 60), (CategoricalPolicy::recurrent(4, 3, 5, 3), 60)]
+        {
+            categorical_matches_finite_differences(&policy, n);
+        }
+    }
+
+    fn categorical_matches_finite_differences(policy: &snn4hrl_nn::CategoricalPolicy, n: usize) {
+        let width = policy.input_dim();
         let mut rng = Rng::new(31);
         let mut params = policy.init_params(&mut rng);
         for p in params.iter_mut() {
             *p += 0.3 * rng.normal();
         }
-        let n = 60;
-        let inputs: Vec<f64> = (0..n * 4).map(|_| rng.normal()).collect();
+        let inputs: Vec<f64> = (0..n * width).map(|_| rng.normal()).collect();
         let mut actions = vec![0.0; n * 3];
         for t in 0..n {
             actions[t * 3 + rng.below(3)] = 1.0;
         }
         let adv: Vec<f64> = (0..n).map(|_| rng.normal()).collect();
-        let mut obj = Objective::new(&policy, &params, Input::Dense(&inputs), &actions, &adv, 2);
+        let mut obj = Objective::new(policy, &params, Input::Dense(&inputs), &actions, &adv, 2);
         let v: Vec<f64> = (0..params.len()).map(|_| rng.normal()).collect();
         let eps = 1e-5;
         let plus: Vec<f64> = params.iter().zip(&v).map(|(a, b)| a + eps * b).collect();
@@ -454,6 +470,26 @@ mod tests {
         assert!(dot(&v, &fv) > 0.0);
         // Entropy of the old policy lies in [0, ln 3].
         assert!((0.0..=3f64.ln()).contains(&obj.old_entropy()));
+    }
+
+    #[test]
+    fn a_gru_managers_numbers_do_not_depend_on_the_thread_count() {
+        // 5000 rows = 3 chunks of windows; 1 and 3 threads agree bit for bit.
+        let policy = snn4hrl_nn::CategoricalPolicy::recurrent(3, 4, 6, 2);
+        let mut rng = Rng::new(5);
+        let params = policy.init_params(&mut rng);
+        let n = 5000;
+        let inputs: Vec<f64> = (0..n * policy.input_dim()).map(|_| rng.normal()).collect();
+        let actions: Vec<f64> = (0..n).flat_map(|t| if t % 3 == 0 { [1.0, 0.0] } else { [0.0, 1.0] }).collect();
+        let adv: Vec<f64> = (0..n).map(|_| rng.normal()).collect();
+        let mut a = Objective::new(&policy, &params, Input::Dense(&inputs), &actions, &adv, 1);
+        let mut b = Objective::new(&policy, &params, Input::Dense(&inputs), &actions, &adv, 3);
+        let g = a.gradient();
+        assert_eq!(g, b.gradient());
+        let (mut fa, mut fb) = (vec![0.0; g.len()], vec![0.0; g.len()]);
+        a.fisher_vector_product(&g, 1e-5, &mut fa);
+        b.fisher_vector_product(&g, 1e-5, &mut fb);
+        assert_eq!(fa, fb);
     }
 
     #[test]

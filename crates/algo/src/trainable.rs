@@ -4,10 +4,10 @@
 //! | policy | actor | inputs | latent |
 //! |---|---|---|---|
 //! | [`GaussianPolicy`] (flat or SNN) | [`GaussianActor`] | sparse `[o, z, o ⊗ z]` rows | K of the SNN (0 flat) |
-//! | [`CategoricalPolicy`] (manager) | [`CategoricalActor`] | dense observations | none |
+//! | [`CategoricalPolicy`] (manager) | [`CategoricalActor`] | dense observations (a GRU's: windows) | none |
 
 use snn4hrl_core::{Batch, Rng};
-use snn4hrl_nn::{CategoricalPolicy, DiffPolicy, GaussianPolicy, Input, MlpScratch, SparseRows};
+use snn4hrl_nn::{CategoricalPolicy, DiffPolicy, GaussianPolicy, Input, ManagerScratch, SparseRows};
 
 use crate::sampler::{GaussianActor, LatentChoice, PathPolicy};
 
@@ -84,7 +84,7 @@ pub struct CategoricalActor<'a> {
 #[derive(Default)]
 pub struct CategoricalScratch {
     logits: Vec<f64>,
-    mlp: MlpScratch,
+    net: ManagerScratch,
 }
 
 impl PathPolicy for CategoricalActor<'_> {
@@ -94,7 +94,7 @@ impl PathPolicy for CategoricalActor<'_> {
     }
     fn act(&self, obs: &[f64], _latent: usize, rng: &mut Rng, s: &mut CategoricalScratch, action: &mut [f64]) {
         s.logits.resize(self.policy.choices(), 0.0);
-        let k = self.policy.sample(self.params, obs, rng, &mut s.mlp, &mut s.logits);
+        let k = self.policy.sample(self.params, obs, rng, &mut s.net, &mut s.logits);
         action.fill(0.0);
         action[k] = 1.0;
     }
@@ -103,7 +103,7 @@ impl PathPolicy for CategoricalActor<'_> {
 impl TrainablePolicy for CategoricalPolicy {
     type Actor<'a> = CategoricalActor<'a>;
     fn obs_dim(&self) -> usize {
-        self.mlp().input_dim()
+        self.input_dim()
     }
     fn latent_dim(&self) -> usize {
         0

@@ -166,7 +166,7 @@ pub struct Trainer<E: Env, P: TrainablePolicy = GaussianPolicy> {
     config: TrainerConfig,
     sampler: Sampler<E>,
     /// The last update's working memory and network inputs, for the next one's.
-    objective_buffers: ObjectiveBuffers,
+    objective_buffers: ObjectiveBuffers<P::Net>,
     inputs: Option<Inputs>,
 }
 

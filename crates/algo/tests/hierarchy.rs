@@ -1,5 +1,5 @@
 //! The hierarchy wrapper on a tiny counting environment: chunking, reward sums, early
-//! termination inside a chunk, sensing once per chunk, which skill runs, the checks on skill sets, and a manager
+//! termination inside a chunk, sensing once per chunk, a window of past observations, which skill runs, the checks on skill sets, and a manager
 //! trained by TRPO over it; a random switch time; a learned termination and its cost per switch.
 
 use std::sync::Arc;
@@ -158,6 +158,42 @@ fn the_manager_observes_the_sensors_after_each_chunk() {
     // The episode ends inside the next chunk, after robot step 8: sensed there.
     assert!(h.step(&[1.0, 0.0], &mut obs).done);
     assert_eq!((obs[0], obs[2]), (8.0, 80.0), "sensed after an early end: {obs:?}");
+}
+
+#[test]
+fn a_window_holds_the_sensed_observations_of_the_last_robot_steps_oldest_first() {
+    let sensing = |done_at| Sensing(Counter { t: 0, done_at, x: 0.0, last_action: 0.0 });
+    let mut h =
+        HierarchicalEnv::new(sensing(5), 2, two_skills(), SwitchTime::Fixed(3)).unwrap().with_window(3).unwrap();
+    assert_eq!((h.obs_dim(), h.window()), (9, 3));
+    let mut obs = [f64::NAN; 9];
+    h.reset(&mut Rng::new(1), &mut obs);
+    assert_eq!(obs, [0.0; 9], "a path's first decision sees its first observation three times");
+    let close = |got: &[f64], want: &[f64]| got.iter().zip(want).all(|(g, w)| (g - w).abs() < 1e-4);
+    // Skill 1 (action +0.5) runs robot steps 1, 2, 3; each one is sensed (obs[2] = 10·t).
+    h.step(&[0.0, 1.0], &mut obs);
+    let want = [1.0, 0.5, 10.0, 2.0, 0.5, 20.0, 3.0, 0.5, 30.0];
+    assert!(close(&obs, &want), "{obs:?}");
+    // Skill 0 (−0.5): the episode ends after robot steps 4 and 5; the window keeps step 3.
+    assert!(h.step(&[1.0, 0.0], &mut obs).done);
+    let want = [3.0, 0.5, 30.0, 4.0, -0.5, 40.0, 5.0, -0.5, 50.0];
+    assert!(close(&obs, &want), "{obs:?}");
+    // A window of 1 is the plain observation, bitwise.
+    let mut plain = HierarchicalEnv::new(sensing(5), 2, two_skills(), SwitchTime::Fixed(3)).unwrap();
+    let mut one =
+        HierarchicalEnv::new(sensing(5), 2, two_skills(), SwitchTime::Fixed(3)).unwrap().with_window(1).unwrap();
+    let (mut a, mut b) = ([0.0; 3], [0.0; 3]);
+    plain.reset(&mut Rng::new(4), &mut a);
+    one.reset(&mut Rng::new(4), &mut b);
+    for action in [[0.0, 1.0], [1.0, 0.0]] {
+        let (sa, sb) = (plain.step(&action, &mut a), one.step(&action, &mut b));
+        assert_eq!((a.map(f64::to_bits), sa.reward.to_bits()), (b.map(f64::to_bits), sb.reward.to_bits()));
+    }
+    // No window of 0, and none beside a learned termination (its manager sees the running skill).
+    let refused =
+        |window, switch| HierarchicalEnv::new(sensing(5), 2, two_skills(), switch).unwrap().with_window(window).err();
+    assert_eq!(refused(0, SwitchTime::Fixed(3)), Some(HierarchyError::Window));
+    assert_eq!(refused(3, SwitchTime::Learned), Some(HierarchyError::Window));
 }
 
 #[test]

@@ -1086,6 +1086,37 @@ fn hier_with_a_learned_termination_decides_every_robot_step_logs_its_switches_an
 }
 
 #[test]
+fn hier_with_a_gru_manager_reads_the_last_skills_steps_resumes_bitwise_and_refuses_an_mlp_resume() {
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../pretrained/swimmer-snn-bilinear-a0.01-s10");
+    let hier = |out: &Path, iterations: usize| {
+        tiny_hier_with(out, "swimmer-gather-hier-gru", &shipped, iterations, &["--threads", "2"])
+    };
+    let (full, cut) = (scratch("hier-gru-full"), scratch("hier-gru-cut"));
+    let o = hier(&full, 3);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("a GRU manager over the last 20 robot steps"), "{}", stderr(&o));
+    let checkpoint = fs::read_to_string(full.join("checkpoint.json")).unwrap();
+    assert!(checkpoint.contains("\"kind\":\"categorical-gru\""), "{}", &checkpoint[..400.min(checkpoint.len())]);
+    // Stopped after 2 iterations, then resumed to 3: the same run.
+    assert!(hier(&cut, 2).status.success());
+    let p = assert_resumed_hier_is_the_straight_one(&cut, &full);
+    assert!(p.contains("\"manager_network\": \"gru\""), "{p}");
+    // The GRU's checkpoint under an MLP manager: one line, a failure, the run left as it was.
+    let params = fs::read_to_string(cut.join("params.json")).unwrap();
+    fs::write(cut.join("params.json"), params.replace("\"manager_network\": \"gru\"", "\"manager_network\": \"mlp\""))
+        .unwrap();
+    let before = fs::read_to_string(cut.join("checkpoint.json")).unwrap();
+    let o = run(&["hier", "--resume", cut.to_str().unwrap(), "--threads", "1"]);
+    assert!(!o.status.success());
+    assert_eq!(stderr(&o).trim().lines().count(), 1, "{}", stderr(&o));
+    assert!(stderr(&o).contains("obs 560 / action 6 do not match the run's obs 28"), "{}", stderr(&o));
+    assert_eq!(fs::read_to_string(cut.join("checkpoint.json")).unwrap(), before);
+    for d in [full, cut] {
+        fs::remove_dir_all(d).unwrap();
+    }
+}
+
+#[test]
 fn bench_runs_every_case_on_a_tiny_budget() {
     // Only that it runs and reports every case (its replays must reproduce the sampled
     // trajectories or it fails); the numbers are measured in benchmarks, not tests.

@@ -1,6 +1,7 @@
 //! Categorical MLP policy: the manager network of the hierarchy (paper §4.4, SPEC §3).
 //!
-//! `π(k | x) = softmax(y)_k` with logits `y = MLP(x)` (2×32 tanh in the paper). Actions are
+//! `π(k | x) = softmax(y)_k` with logits `y = MLP(x)` (2×32 tanh in the paper), or with the
+//! logits of a GRU over a window of observations ([`CategoricalPolicy::recurrent`]). Actions are
 //! stored as one-hot rows of width K. With `p = softmax(y)`:
 //! * `log π(a) = Σ_k a_k log p_k`; `∂/∂y log π(a) = a − p`
 //! * `KL(p0 ‖ p1) = Σ_k p0_k (log p0_k − log p1_k)`; `∂KL/∂y1 = p1 − p0`
@@ -8,12 +9,12 @@
 
 use snn4hrl_core::Rng;
 
-use crate::{DiffPolicy, Mlp, MlpScratch};
+use crate::{DiffPolicy, Gru, ManagerNetwork, ManagerScratch, Mlp, Network};
 
 /// A softmax-over-K policy.
 #[derive(Clone, Debug)]
 pub struct CategoricalPolicy {
-    mlp: Mlp,
+    net: ManagerNetwork,
 }
 
 /// `log softmax(y)` into `out`.
@@ -35,25 +36,37 @@ impl CategoricalPolicy {
     /// A policy over `k` choices from inputs of width `input_dim`.
     pub fn new(input_dim: usize, hidden: &[usize], k: usize) -> Self {
         assert!(k > 0, "a categorical policy needs at least one choice");
-        CategoricalPolicy { mlp: Mlp::new(input_dim, hidden, k) }
+        CategoricalPolicy { net: ManagerNetwork::Mlp(Mlp::new(input_dim, hidden, k)) }
+    }
+
+    /// A policy over `k` choices from a GRU of `hidden` units that reads windows of `steps`
+    /// observations of width `obs_dim` (inputs `steps · obs_dim` wide, oldest first).
+    pub fn recurrent(obs_dim: usize, steps: usize, hidden: usize, k: usize) -> Self {
+        assert!(k > 0, "a categorical policy needs at least one choice");
+        CategoricalPolicy { net: ManagerNetwork::Gru(Gru::new(obs_dim, steps, hidden, k)) }
     }
 
     /// Number of choices K.
     pub fn choices(&self) -> usize {
-        self.mlp.output_dim()
+        self.net.output_dim()
     }
 
-    /// Fresh parameters (Glorot MLP).
+    /// Input width (a GRU's: the whole window).
+    pub fn input_dim(&self) -> usize {
+        self.net.input_dim()
+    }
+
+    /// Fresh parameters (Glorot weights, zero biases).
     pub fn init_params(&self, rng: &mut Rng) -> Vec<f64> {
-        let mut p = vec![0.0; self.mlp.param_count()];
-        self.mlp.init(rng, &mut p);
+        let mut p = vec![0.0; self.net.param_count()];
+        self.net.init(rng, &mut p);
         p
     }
 
     /// Sets choice `k`'s logit bias in `params` to `value` (a prior on that choice: e.g. a
     /// learned termination's "go on").
     pub fn set_output_bias(&self, params: &mut [f64], k: usize, value: f64) {
-        self.mlp.output_bias_mut(params)[k] = value;
+        self.net.output_bias_mut(params)[k] = value;
     }
 
     /// Samples a choice for one input; `logits` is a work buffer of length K.
@@ -62,17 +75,18 @@ impl CategoricalPolicy {
         params: &[f64],
         input: &[f64],
         rng: &mut Rng,
-        scratch: &mut MlpScratch,
+        scratch: &mut ManagerScratch,
         logits: &mut [f64],
     ) -> usize {
-        self.mlp.forward_one(params, input, scratch, logits);
+        self.net.forward_one(params, input, scratch, logits);
         rng.categorical(&probabilities(logits))
     }
 }
 
 impl DiffPolicy for CategoricalPolicy {
-    fn mlp(&self) -> &Mlp {
-        &self.mlp
+    type Net = ManagerNetwork;
+    fn net(&self) -> &ManagerNetwork {
+        &self.net
     }
     fn action_width(&self) -> usize {
         self.choices()
@@ -153,11 +167,11 @@ mod tests {
     fn samples_follow_the_softmax() {
         // Zero weights: logits = biases; set them to [0, ln 3] → P(1) = 3/4.
         let p = CategoricalPolicy::new(2, &[3], 2);
-        let mut params = vec![0.0; p.mlp().param_count()];
+        let mut params = vec![0.0; p.net().param_count()];
         let n = params.len();
         params[n - 1] = 3f64.ln();
         let mut rng = Rng::new(2);
-        let (mut s, mut logits) = (MlpScratch::default(), [0.0; 2]);
+        let (mut s, mut logits) = (ManagerScratch::default(), [0.0; 2]);
         let ones = (0..20_000).filter(|_| p.sample(&params, &[0.3, -0.2], &mut rng, &mut s, &mut logits) == 1).count();
         // 15,000 expected, sd ≈ 61.
         assert!((ones as i64 - 15_000).abs() < 300, "{ones}");

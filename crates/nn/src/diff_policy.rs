@@ -1,26 +1,28 @@
 //! What TRPO needs from a policy: its network, its distribution and the derivatives of
 //! log-likelihood and KL with respect to the network output.
 //!
-//! A policy is an MLP whose output row `y` (Gaussian: the mean; categorical: the logits)
+//! A policy is a network (an MLP; a manager's may be a GRU) whose output row `y` (Gaussian: the mean; categorical: the logits)
 //! together with state-independent parameters `e` ("extra": the Gaussian `log_std`; nothing for a
 //! categorical) gives the distribution `π(· | y, e)`. Flat parameters are `[MLP…, raw extra…]`.
 //! The KL Hessian at `θ₀` is block diagonal in `(y, e)` for both families here:
 //! `F = (1/N) Σ_n J_nᵀ M(y_n) J_n ⊕ F_e`, which is what [`DiffPolicy::fisher_out`] and
 //! [`DiffPolicy::fisher_extra`] provide.
 
-use crate::Mlp;
+use crate::Network;
 
 /// A differentiable stochastic policy (see the module docs).
 pub trait DiffPolicy: Sync {
+    /// The kind of network.
+    type Net: Network;
     /// The network.
-    fn mlp(&self) -> &Mlp;
+    fn net(&self) -> &Self::Net;
     /// Width of a stored action row (Gaussian: the action; categorical: a one-hot of K).
     fn action_width(&self) -> usize;
     /// Number of extra parameters after the MLP's.
     fn extra_count(&self) -> usize;
     /// Total parameters.
     fn param_count(&self) -> usize {
-        self.mlp().param_count() + self.extra_count()
+        self.net().param_count() + self.extra_count()
     }
     /// The extra parameters in use (e.g. floored) for flat `params`.
     fn extra(&self, params: &[f64]) -> Vec<f64>;
@@ -41,7 +43,7 @@ pub trait DiffPolicy: Sync {
     /// width), bitwise the calls row by row; a policy whose `M` does not depend on the row
     /// computes it once.
     fn fisher_out_rows(&self, ys: &[f64], e: &[f64], n: f64, us: &mut [f64]) {
-        let width = self.mlp().output_dim();
+        let width = self.net().output_dim();
         for (y, u) in ys.chunks_exact(width).zip(us.chunks_exact_mut(width)) {
             self.fisher_out(y, e, n, u);
         }

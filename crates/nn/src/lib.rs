@@ -7,6 +7,9 @@
 //!   direction), plus an allocation-free batch-1 [`Mlp::forward_one`] for sampling, and
 //!   [`Mlp::forward_rows`], the same for the rows of several environments at once.
 //! * [`gaussian`]: diagonal-Gaussian log-likelihood, KL and entropy.
+//! * [`Gru`]: a gated recurrent unit over a window of observations, then a linear output, with
+//!   the same products (back-propagation through the window; forward mode).
+//! * [`Network`]: what TRPO needs from either; [`ManagerNetwork`]: a manager's, one or the other.
 //! * [`CategoricalPolicy`]: softmax over K choices, the manager of the hierarchy.
 //! * [`DiffPolicy`]: what TRPO needs from either (log-likelihood, KL and their derivatives).
 //! * [`GaussianPolicy`]: mean from an MLP, a state-independent `log_std`; optionally a
@@ -22,15 +25,21 @@ mod diff_policy;
 mod fma_gemm;
 mod forward_rows;
 pub mod gaussian;
+mod gru;
 mod input;
+mod manager_network;
 mod matmul;
 mod mlp;
+mod network;
 mod policy;
 mod sparse32;
 
 pub use activation::tanh;
 pub use categorical::{CategoricalPolicy, log_softmax};
 pub use diff_policy::DiffPolicy;
+pub use gru::{Gru, GruCache, GruScratch};
 pub use input::{Input, SparseRows};
+pub use manager_network::{ManagerCache, ManagerNetwork, ManagerScratch};
 pub use mlp::{Mlp, MlpCache, MlpScratch};
+pub use network::Network;
 pub use policy::{GaussianPolicy, LatentIntegration, MIN_LOG_STD, PolicySpec};

@@ -246,7 +246,8 @@ impl GaussianPolicy {
 }
 
 impl DiffPolicy for GaussianPolicy {
-    fn mlp(&self) -> &Mlp {
+    type Net = Mlp;
+    fn net(&self) -> &Mlp {
         &self.mlp
     }
     fn action_width(&self) -> usize {

@@ -60,6 +60,13 @@ impl PyTask {
         self.task.skills()
     }
 
+    /// Task observations one observation holds, oldest first (over skills with
+    /// `manager_network = gru`, the last `switch_time`; else 1).
+    #[getter]
+    fn window(&self) -> usize {
+        self.task.window()
+    }
+
     /// Length of the observation.
     #[getter]
     fn obs_dim(&self) -> usize {

@@ -5,7 +5,8 @@
 //!   "robot": "swimmer", "obs_dim": 8, "action_dim": 2,
 //!   "policy": { "kind": "gaussian", "hidden": [32, 32], "num_skills": 6, "integration": "bilinear" },
 //!   "iterations_done": 12, "env_steps": 600000, "nonfinite_updates": 0,
-//!   "params": [...],            // gaussian: MLP layers then log_std; categorical (manager): MLP layers
+//!   "params": [...],            // gaussian: MLP layers then log_std; categorical (manager): MLP layers;
+//!                               // categorical-gru: the GRU's (snn4hrl_nn::Gru)
 //!   "baseline": [...] | null,   // linear feature baseline weights
 //!   "posterior": [...] }        // only with mi_posterior = mlp: the classifier's parameters
 //! ```
@@ -30,8 +31,8 @@ pub const VERSION: u32 = 1;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PolicyHeader {
-    /// `gaussian` (skills, flat policies) or `categorical` (the manager); absent in the first
-    /// checkpoints, which were all Gaussian.
+    /// `gaussian` (skills, flat policies), `categorical` (the manager) or `categorical-gru` (a
+    /// GRU manager); absent in the first checkpoints, which were all Gaussian.
     #[serde(default = "gaussian_kind")]
     pub kind: String,
     /// Hidden widths.
@@ -73,11 +74,12 @@ impl From<&PolicySpec> for Shape {
 }
 
 impl Shape {
-    /// The manager over `k` skills.
-    pub fn manager(obs_dim: usize, k: usize, hidden: &[usize]) -> Self {
+    /// The manager over `k` skills, its network `mlp` (kind `categorical`) or `gru` (kind
+    /// `categorical-gru`).
+    pub fn manager(obs_dim: usize, k: usize, hidden: &[usize], network: &str) -> Self {
         Shape {
             header: PolicyHeader {
-                kind: "categorical".into(),
+                kind: if network == "gru" { "categorical-gru".into() } else { "categorical".into() },
                 hidden: hidden.to_vec(),
                 num_skills: k,
                 integration: "none".into(),
@@ -289,7 +291,7 @@ mod tests {
         let other = Shape::from(&PolicySpec { hidden: vec![5], ..pspec() });
         let e = Checkpoint::parse(&bytes, Path::new("c"), "swimmer", &other, n).unwrap_err().to_string();
         assert!(e.contains("architecture"), "{e}");
-        let manager = Shape::manager(8, 2, &[4]);
+        let manager = Shape::manager(8, 2, &[4], "mlp");
         let e = Checkpoint::parse(&bytes, Path::new("c"), "swimmer", &manager, n).unwrap_err().to_string();
         assert!(e.contains("architecture"), "a skill checkpoint is not a manager's: {e}");
         let text = String::from_utf8(bytes).unwrap().replace("\"version\":1", "\"version\":7");

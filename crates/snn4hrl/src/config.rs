@@ -73,6 +73,13 @@ pub struct ExperimentConfig {
     /// deliberation cost). Not in `TrueAverageReturn`. Range [0, 1000]; 0 without a learned
     /// termination.
     pub switch_cost: f64,
+    /// A hierarchy's manager network: `mlp` (the paper's: `hidden_sizes` tanh layers over the
+    /// observation at the decision) or `gru` (beyond the paper, its Discussion's "recurrent
+    /// architecture at the Manager level"): a GRU of `hidden_sizes` units (one width) reads the
+    /// task observations after each of the last `switch_time` robot steps, oldest first (at a
+    /// decision with a fixed T: those of the skill that just ran), and a linear layer gives the
+    /// logits. Not with a learned termination.
+    pub manager_network: String,
     /// Observation: `ego` (`qpos[2:], qvel`; default) or `full` (`qpos, qvel, com`).
     pub observation: String,
     /// Latent integration: `none` (flat Gaussian policy), `concat` or `bilinear`.
@@ -146,6 +153,7 @@ impl Default for ExperimentConfig {
             switch_time_max: 0,
             termination: "fixed".into(),
             switch_cost: 0.0,
+            manager_network: "mlp".into(),
             observation: "ego".into(),
             integration: "bilinear".into(),
             num_skills: 6,
@@ -279,6 +287,18 @@ impl ExperimentConfig {
         }
     }
 
+    /// Task observations a hierarchy's manager sees at a decision: `switch_time` for a GRU
+    /// manager (those after each robot step of the last T), else 1 (the current one).
+    pub fn manager_window(&self) -> usize {
+        if self.manager_network == "gru" { self.switch_time.max(1) } else { 1 }
+    }
+
+    /// A hierarchy's manager network, as a suffix for a reader (the plan's kinds of job): empty
+    /// for the paper's MLP, `, GRU manager`.
+    pub fn manager_label(&self) -> &'static str {
+        if self.manager_network == "gru" { ", GRU manager" } else { "" }
+    }
+
     /// The most manager steps a hierarchy's path takes: `⌈max_path_length / T⌉` decisions
     /// (with a random T, `⌈max_path_length / T_min⌉`, though the path is cut at
     /// `max_path_length` robot steps first), or `max_path_length` with a learned termination.
@@ -399,6 +419,20 @@ impl ExperimentConfig {
             }
             "learned" => within("switch_cost", self.switch_cost, 0.0, false, 1e3)?,
             other => return bad(format!("termination must be `fixed` or `learned`, got `{other}`")),
+        }
+        match self.manager_network.as_str() {
+            "mlp" => {}
+            "gru" if self.switch_time == 0 || self.termination == "learned" => {
+                return bad("manager_network = gru reads the last switch_time robot steps of a hierarchy with a fixed or random T (switch_time ≥ 1, termination = fixed)".into());
+            }
+            "gru" if self.hidden_sizes.len() != 1 => {
+                return bad(format!(
+                    "manager_network = gru takes one hidden width, the GRU's units (e.g. hidden_sizes=[32]), got {:?}",
+                    self.hidden_sizes
+                ));
+            }
+            "gru" => {}
+            other => return bad(format!("manager_network must be `mlp` or `gru`, got `{other}`")),
         }
         match self.max_kl_per.as_str() {
             "step" => {}

@@ -25,6 +25,7 @@ const MLP_POSTERIOR: &str = "paper §4.3's alternative posterior, an MLP fitted 
 const SWITCHING: &str = "released code's switch_lat_every = 100 with virtual_reset (\"extra arguments, not used in the paper\"), Appendix D's suggestion to integrate switching in the pre-training task; otherwise as *-snn-bilinear-mi";
 const RANDOM_SWITCH: &str = "HiPPO (Li et al. 2020)'s random time commitment, beyond the paper: T uniform in [T/2, 3T/2] around the paper's T, so the mean is the paper's; otherwise as *-hier";
 const LEARNED_SWITCH: &str = "the paper's Discussion (\"a termination policy\") in the option-critic formulation, beyond the paper: the manager decides at every robot step, starts with a mean skill duration of the paper's T, and pays 0.1 T / max path per switch, so that switching at the paper's rate costs a tenth of a unit reward per path; otherwise as *-hier";
+const GRU_MANAGER: &str = "the paper's Discussion (\"a recurrent architecture at the Manager level\"), beyond the paper: a GRU of 32 units (the width of the paper's manager layers) reads the task observations after each robot step of the skill that just ran, then a linear layer gives the logits; otherwise as *-hier";
 const GATHER_BENCH: &str = "paper appendix / Duan et al. 2016 benchmark (path 500, batch 50k, sensor span π, range 6)";
 
 /// The MI bonus coefficient of a robot's `*-snn-bilinear-mi` presets. Paper: Swimmer figures use
@@ -178,6 +179,24 @@ fn learned_switch(name: &str, task: &str, t: usize, base: &ExperimentConfig) -> 
     }
 }
 
+/// The `NAME-gru` preset of the hierarchy preset `name` (paper's T = `t` on `task`): a GRU
+/// manager of 32 units over the task observations of the last `t` robot steps.
+fn gru_manager(name: &str, task: &str, t: usize, base: &ExperimentConfig) -> Preset {
+    Preset {
+        name: format!("{name}-gru"),
+        description: format!(
+            "GRU manager over frozen skills (--skills) on {task}, T = {t}, reading the {t} observations of the last skill"
+        ),
+        source: GRU_MANAGER,
+        config: ExperimentConfig {
+            switch_time: t,
+            manager_network: "gru".into(),
+            hidden_sizes: vec![32],
+            ..base.clone()
+        },
+    }
+}
+
 /// Flat-policy presets on the downstream tasks: plain TRPO and the CoM baseline.
 fn downstream() -> Vec<Preset> {
     let mut out = Vec::new();
@@ -254,6 +273,7 @@ fn downstream() -> Vec<Preset> {
         });
         out.push(random_switch(&format!("{robot}-gather-hier"), &format!("Gather ({robot})"), 10, &gather));
         out.push(learned_switch(&format!("{robot}-gather-hier"), &format!("Gather ({robot})"), 10, &gather));
+        out.push(gru_manager(&format!("{robot}-gather-hier"), &format!("Gather ({robot})"), 10, &gather));
         out.push(Preset {
             name: format!("{robot}-gather-trpo"),
             description: format!("flat TRPO on Gather ({robot}), apples +1, bombs −1"),
@@ -407,6 +427,18 @@ mod tests {
             assert_eq!(learned.overrides_from(&fixed), [format!("switch_cost={cost}"), "termination=learned".into()]);
             assert!((learned.switch_cost * (path / t) as f64 - 0.1).abs() < 1e-12, "{name}");
             learned.resolve().unwrap();
+        }
+    }
+
+    #[test]
+    fn the_gru_manager_presets_read_the_last_skill_with_the_papers_width() {
+        for robot in ["swimmer", "snake"] {
+            let name = format!("{robot}-gather-hier");
+            let fixed = find(&name).unwrap().config;
+            let gru = find(&format!("{name}-gru")).unwrap().config;
+            assert_eq!(gru.overrides_from(&fixed), ["hidden_sizes=[32]", "manager_network=gru"], "{name}");
+            assert_eq!((gru.manager_window(), fixed.manager_window()), (10, 1));
+            gru.resolve().unwrap();
         }
     }
 

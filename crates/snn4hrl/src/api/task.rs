@@ -54,6 +54,9 @@ pub struct Task {
     max_path_length: usize,
     /// Skills, switch time and `switch_time_max` when the actions choose skills.
     skills: Option<(usize, usize, usize)>,
+    /// Task observations in one observation: the last `switch_time` over skills for a GRU
+    /// manager (`manager_network = gru`), else 1.
+    window: usize,
     rng: Rng,
 }
 
@@ -122,9 +125,10 @@ impl Task {
             None => resolved.trainer.max_path_length,
             Some(_) => config.manager_path_length(),
         };
+        let window = if skills.is_some() { config.manager_window() } else { 1 };
         Ok(envs
             .into_iter()
-            .map(|env| Task { env, config: resolved.task, max_path_length, skills, rng: Rng::new(0) })
+            .map(|env| Task { env, config: resolved.task, max_path_length, skills, window, rng: Rng::new(0) })
             .collect())
     }
 
@@ -132,6 +136,13 @@ impl Task {
     /// fixed), when the actions choose skills.
     pub fn skills(&self) -> Option<(usize, usize, usize)> {
         self.skills
+    }
+
+    /// Task observations one observation holds, oldest first: over skills with
+    /// `manager_network = gru` those after each of the last `switch_time` robot steps (a
+    /// recurrent manager's input), else 1.
+    pub fn window(&self) -> usize {
+        self.window
     }
 
     /// Length of the observation.

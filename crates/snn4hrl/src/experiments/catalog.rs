@@ -461,6 +461,7 @@ pub fn all() -> Vec<Experiment> {
     out.push(switch_time());
     out.push(random_switch());
     out.push(learned_switch());
+    out.push(gru_manager());
     out.push(seed_impact());
     out.push(ant());
     out.push(ant_switching());
@@ -867,6 +868,47 @@ fn learned_switch() -> Experiment {
     }
 }
 
+/// The GRU manager's curve: the paper's, and its SNN curve's label.
+const GRU_CURVE: &str = "GRU manager over the last skill's 10 observations";
+
+/// Issue 26 item 4: a recurrent manager (a GRU of 32 units over the task observations after each
+/// robot step of the skill that just ran) against the paper's MLP manager (the `snake`
+/// experiment's runs) over the same 5 SNNs × 2 manager seeds, on Snake Gather (R = 10, T = 10),
+/// where what the sensors saw during a skill may matter.
+fn gru_manager() -> Experiment {
+    let mut jobs = Vec::new();
+    let paper = snake_gather(10, 10);
+    let mut sets = paper.sets.clone();
+    sets.extend(["manager_network=gru".to_string(), "hidden_sizes=[32]".to_string()]);
+    let gru = Setting { key: format!("{}-gru", paper.key), sets, ..paper };
+    let mut tried = gru.snn_curve(&snake_snns(), &[1, 2], &mut jobs);
+    tried.label = GRU_CURVE.into();
+    let mut fixed = paper.snn_curve(&snake_snns(), &[1, 2], &mut jobs);
+    let mlp = "MLP manager (the paper's)";
+    fixed.label = mlp.into();
+    let name = "gru-manager-gather-r10";
+    Experiment {
+        name: "gru-manager",
+        paper: "the Discussion's feed-forward manager (beyond the paper's experiments): a GRU manager reading the observations of the last skill against the paper's MLP manager on Snake Gather (R = 10, T = 10)",
+        jobs,
+        figures: vec![Figure::Curves {
+            name: name.into(),
+            key: "TrueAverageReturn".into(),
+            variants: vec![tried, fixed],
+        }],
+        // The paper suggests a recurrent manager and does not try one: the question is this
+        // project's.
+        claim: None,
+        claims: vec![claim(
+            "a GRU manager that reads what the last skill saw does better on Gather than the paper's MLP manager",
+            name,
+            GRU_CURVE,
+            mlp,
+            Relation::Higher,
+        )],
+    }
+}
+
 fn seed_impact() -> Experiment {
     let mut jobs = Vec::new();
     let setting = snake_maze(7, 500);
@@ -1057,8 +1099,8 @@ mod tests {
         // Figure 5: 5 claims on each of the three maze panels and on Gather; the benchmark; the
         // Snake's two; the seed impact's one (its five per-SNN curves differ).
         // The cell size's two (issue 24's question, not the paper's); the random switch time's
-        // two and the learned termination's four (issue 26's).
-        assert_eq!(decided, 4 * 5 + 1 + 2 + 1 + 2 + 2 + 4);
+        // two, the learned termination's four and the GRU manager's one (issue 26's).
+        assert_eq!(decided, 4 * 5 + 1 + 2 + 1 + 2 + 2 + 4 + 1);
         let seed_impact = find("seed-impact").unwrap();
         assert_eq!(seed_impact.claims[0].curves.len(), 5);
     }
@@ -1191,6 +1233,33 @@ mod tests {
             };
             assert_eq!(c.curves, [random.label.clone(), fixed.label.clone()]);
         }
+    }
+
+    #[test]
+    fn the_gru_manager_is_set_against_the_papers_mlp_manager_over_the_same_snns_and_seeds() {
+        let e = find("gru-manager").unwrap();
+        let shared = jobs_by_id(&["snake"]);
+        let by_id: BTreeMap<&str, &Job> = e.jobs.iter().map(|j| (j.id.as_str(), j)).collect();
+        let [(name, variants)] = &curves(&e)[..] else { panic!("one figure") };
+        let [gru, mlp] = &variants[..] else { panic!("{name}: two curves") };
+        assert_eq!((gru.runs.len(), mlp.runs.len()), (10, 10));
+        // The MLP curve is the `snake` experiment's Gather runs, so one root trains them once.
+        assert!(mlp.runs.iter().all(|r| shared.get(r) == by_id.get(r.as_str()).copied()));
+        for (g, m) in gru.runs.iter().zip(&mlp.runs) {
+            let (g, m) = (by_id[g.as_str()], by_id[m.as_str()]);
+            assert!(!shared.contains_key(&g.id) && g.id.contains("-gru/"), "{}", g.id);
+            assert_eq!((&g.kind, &g.preset, g.seed), (&m.kind, &m.preset, m.seed));
+            let mut config = presets::find(&g.preset).unwrap().config;
+            for set in &g.sets {
+                config.set(set).unwrap();
+            }
+            assert_eq!(
+                (config.manager_network.as_str(), config.hidden_sizes.clone(), config.manager_window()),
+                ("gru", vec![32], 10)
+            );
+            config.resolve().unwrap();
+        }
+        assert_eq!(e.claims[0].curves, [gru.label.clone(), mlp.label.clone()]);
     }
 
     #[test]

@@ -306,14 +306,15 @@ fn plan_job(job: &Job, root: &Path, options: &Options) -> Result<Planned, InputE
 
 /// What a job's speed is taken to be like: its preset and, for a hierarchy, the preset of its
 /// skills (a Multi-policy set and an SNN swim differently) and how its skills end (a random T's
-/// lanes wait on each other, a learned termination's manager acts every robot step). `None` for
-/// jobs that are not one run.
+/// lanes wait on each other, a learned termination's manager acts every robot step) and its
+/// manager network (a GRU's windows are sensed every robot step). `None` for jobs that are not
+/// one run.
 fn speed_kind(plan: &Plan, p: &Planned) -> Option<String> {
     match &p.job.kind {
         JobKind::Pretrain | JobKind::Train => Some(p.job.preset.clone()),
         JobKind::Hier { skills } => {
-            let switching = p.config.as_ref().map_or("", |c| c.switching_label());
-            Some(format!("{} over {}{switching}", p.job.preset, plan.get(skills)?.job.preset))
+            let (switching, manager) = p.config.as_ref().map_or(("", ""), |c| (c.switching_label(), c.manager_label()));
+            Some(format!("{} over {}{switching}{manager}", p.job.preset, plan.get(skills)?.job.preset))
         }
         JobKind::Multipolicy { .. } | JobKind::Explore { .. } => None,
     }

@@ -246,15 +246,15 @@ fn sampling_rate<E: Env, P: TrainablePolicy>(trainer: &mut Trainer<E, P>) -> f64
 }
 
 /// The kind of job a committed run stands for: its task setting, its preset and, for a
-/// hierarchy, how its skills end and whether they are an SNN or a Multi-policy set (they swim
-/// differently).
+/// hierarchy, how its skills end, its manager network, and whether they are an SNN or a
+/// Multi-policy set (they swim differently).
 pub fn committed_kind(config: &ExperimentConfig, preset: &str, skills: Option<SkillsKind>) -> String {
     let over = match skills {
         None => String::new(),
         Some(SkillsKind::Snn) => " over an SNN".into(),
         Some(SkillsKind::MultiPolicy) => " over a Multi-policy set".into(),
     };
-    format!("{} {preset}{}{over}", Throughput::key(config), config.switching_label())
+    format!("{} {preset}{}{}{over}", Throughput::key(config), config.switching_label(), config.manager_label())
 }
 
 /// What a hierarchy's skills are.

@@ -1,7 +1,8 @@
 //! A manager over frozen skills (paper §4.4): its environments, its trainer, and the rollouts of
 //! a trained one drawn over the task.
 //!
-//! The manager (a categorical MLP over the task observation) picks a skill every
+//! The manager (a categorical MLP over the task observation, or with `manager_network = gru` a
+//! GRU over the task observations of the last T robot steps) picks a skill every
 //! `switch_time` robot steps; `batch_size` and `max_path_length` count robot steps (paper:
 //! mazes 1M / 10k, Gather 100k / 5k) and are divided by T for the manager's batch. With
 //! `switch_time_max` each decision's T is drawn instead, and the batch and the paths count robot
@@ -82,7 +83,7 @@ pub fn hier_envs(
     let robot_obs = resolved.robot.obs_dim(ObservationKind::Ego);
     let envs = setup::envs(resolved.task, threads)?
         .into_iter()
-        .map(|e| HierarchicalEnv::new(e, robot_obs, set.clone(), config.switch()))
+        .map(|e| HierarchicalEnv::new(e, robot_obs, set.clone(), config.switch())?.with_window(config.manager_window()))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| InputError::new(format!("skills in {}: {e}", skills_dir.display())))?;
     Ok((envs, loaded.kind))
@@ -98,7 +99,15 @@ pub(crate) fn build(
 ) -> Result<(HierTrainer, Shape, String)> {
     let (workers, kind) = hier_workers(resolved, config, skills_dir, threads)?;
     let (choices, obs_dim, k) = (workers[0][0].action_dim(), workers[0][0].obs_dim(), workers[0][0].num_skills());
-    let manager = CategoricalPolicy::new(obs_dim, &config.hidden_sizes, choices);
+    let manager = match config.manager_network.as_str() {
+        "gru" => CategoricalPolicy::recurrent(
+            resolved.task.obs_dim(),
+            config.manager_window(),
+            config.hidden_sizes[0],
+            choices,
+        ),
+        _ => CategoricalPolicy::new(obs_dim, &config.hidden_sizes, choices),
+    };
     let t = config.switch_time;
     let path = config.manager_path_length();
     // Also the decisions a batch can hold: a fixed T's batch, or at most a batch of T_min-long
@@ -155,17 +164,21 @@ pub(crate) fn build(
     }
     .check()?;
     let summary = format!(
-        "hier: {} skills ({}) from {}, {switching}, manager batch {}, path ≤ {} decisions",
+        "hier: {} skills ({}) from {}, {switching}{}, manager batch {}, path ≤ {} decisions",
         k,
         kind,
         skills_dir.display(),
+        match config.manager_network.as_str() {
+            "gru" => format!(", a GRU manager over the last {} robot steps", config.manager_window()),
+            _ => String::new(),
+        },
         match trainer_config.batch_count {
             BatchCount::Steps => format!("{} decisions", trainer_config.batch_size),
             BatchCount::RobotSteps { .. } => format!("{} robot steps", trainer_config.batch_size),
         },
         trainer_config.max_path_length
     );
-    let shape = Shape::manager(obs_dim, choices, &config.hidden_sizes);
+    let shape = Shape::manager(obs_dim, choices, &config.hidden_sizes, &config.manager_network);
     let mut trainer = Trainer::with_workers(manager, trainer_config, workers);
     if config.switch() == SwitchTime::Learned {
         let go_on = (k as f64 * (t as f64 - 1.0)).ln();
@@ -344,6 +357,7 @@ pub(crate) fn draw(
 mod tests {
     use super::*;
     use crate::presets;
+    use snn4hrl_nn::Network;
 
     #[test]
     fn a_fresh_learned_termination_runs_a_skill_the_papers_t_on_average_with_per_step_discounting() {
@@ -353,7 +367,7 @@ mod tests {
         let resolved = config.resolve().unwrap();
         let (trainer, _, summary) = build(&resolved, &config, &shipped, 1).unwrap();
         let (k, t) = (6, 20.0);
-        assert_eq!((trainer.policy.choices(), trainer.policy.mlp().input_dim()), (k + 1, resolved.task.obs_dim() + k));
+        assert_eq!((trainer.policy.choices(), trainer.policy.input_dim()), (k + 1, resolved.task.obs_dim() + k));
         let c = trainer.config();
         assert_eq!((c.batch_size, c.max_path_length, c.batch_count), (300, 100, BatchCount::Steps));
         assert_eq!(c.switch_cost, Some(SwitchCost { per_switch: config.switch_cost, keep_action: k }));
@@ -362,7 +376,7 @@ mod tests {
         // The output biases: 0 but "go on"'s, ln(K (T − 1)); with the logits at their biases,
         // "go on" has probability (T − 1) / T, and a skill runs T robot steps on average.
         let mut params = trainer.params.clone();
-        let bias = trainer.policy.mlp().output_bias_mut(&mut params).to_vec();
+        let bias = trainer.policy.net().output_bias_mut(&mut params).to_vec();
         assert!(bias[..k].iter().all(|&b| b == 0.0), "{bias:?}");
         assert_eq!(bias[k], (k as f64 * (t - 1.0)).ln());
         let z: f64 = bias.iter().map(|b| b.exp()).sum();
