@@ -2,17 +2,21 @@
 //!
 //! * [`sampler`]: parallel whole-path sampling, bitwise independent of the thread count.
 //! * [`gae`]: advantages and discounted returns; [`baseline`]: rllab's linear feature baseline.
-//! * [`cg`], [`objective`], [`trpo`]: Trust Region Policy Optimization (SPEC §5).
+//! * [`cg`], [`objective`], [`trpo`]: Trust Region Policy Optimization (SPEC §5);
+//!   [`joint_objective`]: two policies (a manager and its skills) under one trust region.
 //! * [`mi_bonus`]: the mutual-information bonus on a grid over the CoM (paper §4.3);
 //!   [`mlp_posterior`]: its posterior from an MLP classifier instead, fitted by [`lbfgs`].
-//! * [`hierarchy`]: the manager's view of a task through frozen skills (paper §4.4).
+//! * [`hierarchy`]: the manager's view of a task through frozen skills (paper §4.4);
+//!   [`fine_tune`]: the manager and its skills trained together, over robot steps.
 //! * [`trainer`]: the TRPO loop (paper Algorithm 1), for any [`trainable`] policy;
 //!   [`update_split`]: where the seconds of its update go.
 
 pub mod baseline;
 pub mod cg;
+pub mod fine_tune;
 pub mod gae;
 pub mod hierarchy;
+pub mod joint_objective;
 pub mod lbfgs;
 pub mod mi_bonus;
 pub mod mlp_posterior;

@@ -140,6 +140,11 @@ impl<'a, P: DiffPolicy> Objective<'a, P> {
         ObjectiveBuffers { chunks: self.chunks }
     }
 
+    /// Length of the policy's flat parameters.
+    pub fn param_count(&self) -> usize {
+        self.old_params.len()
+    }
+
     /// Number of rows.
     pub fn rows(&self) -> usize {
         self.advantages.len()

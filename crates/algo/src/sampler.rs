@@ -35,6 +35,18 @@ pub trait PathPolicy: Sync {
         let _ = rng;
         0
     }
+    /// Steps between the decisions of a policy that chooses its own latent from the
+    /// observation (a hierarchy whose manager and skills are one policy, [`Self::decide`]): at
+    /// steps 0, N, 2N, … of a path. Default: none.
+    fn decide_every(&self) -> Option<usize> {
+        None
+    }
+    /// The latent chosen at a decision from the observation `obs`, drawing from the path's
+    /// stream (after the reset's draws, before the step's action).
+    fn decide(&self, obs: &[f64], rng: &mut Rng, scratch: &mut Self::Scratch) -> usize {
+        let _ = (obs, rng, scratch);
+        0
+    }
     /// Samples an action for `obs` under `latent`.
     fn act(&self, obs: &[f64], latent: usize, rng: &mut Rng, scratch: &mut Self::Scratch, action: &mut [f64]);
     /// Samples an action for each of several paths at once: row `j` of `obs` under
@@ -316,7 +328,7 @@ fn sample_in_lock_step<E: Env, P: PathPolicy>(
         env.reset(&mut rng, obs);
         Running { p, rng, latent, path, origin: None }
     };
-    let switch_every = policy.switch_every();
+    let (switch_every, decide_every) = (policy.switch_every(), policy.decide_every());
     let (mut obs, mut next, mut actions) = (vec![0.0; w * od], vec![0.0; w * od], vec![0.0; w * ad]);
     let mut steps = vec![Step { reward: 0.0, done: false, com: [0.0; 2] }; w];
     let mut running: Vec<Option<Running>> = Vec::with_capacity(w);
@@ -340,6 +352,14 @@ fn sample_in_lock_step<E: Env, P: PathPolicy>(
                         r.latent = policy.switch_latent(&mut r.rng);
                     }
                     r.origin = Some((envs[l].com(), envs[l].heading()));
+                }
+            }
+        }
+        if let Some(every) = decide_every {
+            for &l in &live {
+                let r = running[l].as_mut().expect("a live lane");
+                if r.path.len().is_multiple_of(every) {
+                    r.latent = policy.decide(&obs[l * od..(l + 1) * od], &mut r.rng, scratch);
                 }
             }
         }

@@ -308,15 +308,7 @@ impl<E: Env, P: TrainablePolicy> Trainer<E, P> {
             split.baseline_fit = lap(&mut clock);
             trpo_step(&mut obj, &mut self.params, &cfg.trpo, &mut split)
         } else {
-            TrpoStats {
-                loss_before: f64::NAN,
-                loss_after: f64::NAN,
-                mean_kl: 0.0,
-                accepted: false,
-                backtracks: 0,
-                cg_iterations: 0,
-                nonfinite: true,
-            }
+            TrpoStats::not_tried()
         };
         self.objective_buffers = obj.into_buffers();
         self.inputs = Some(inputs);
@@ -331,38 +323,20 @@ impl<E: Env, P: TrainablePolicy> Trainer<E, P> {
         let update_seconds = t1.elapsed().as_secs_f64();
 
         // Statistics.
-        let path_sum = |r: &[f64], p: &snn4hrl_core::PathSlice| r[p.start..p.end].iter().sum::<f64>();
-        let rets: Vec<f64> = batch.paths.iter().map(|p| path_sum(&rewards, p)).collect();
-        let true_rets: Vec<f64> = batch.paths.iter().map(|p| path_sum(&batch.rewards, p)).collect();
-        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
-        let avg = mean(&rets);
-        let std = (rets.iter().map(|r| (r - avg).powi(2)).sum::<f64>() / rets.len() as f64).sqrt();
-        let disc: Vec<f64> = batch.paths.iter().map(|p| returns[p.start]).collect();
-        let latent_true_returns = (0..k)
-            .map(|z| {
-                let v: Vec<f64> = batch
-                    .paths
-                    .iter()
-                    .zip(&true_rets)
-                    .filter(|(p, _)| batch.latents[p.start] == z)
-                    .map(|(_, r)| *r)
-                    .collect();
-                if v.is_empty() { f64::NAN } else { mean(&v) }
-            })
-            .collect();
+        let returns = PathReturns::of(batch, &rewards, &returns);
+        let latent_true_returns = returns.per_latent(batch, k);
         self.env_steps += batch.low_level_steps as u64;
         let stats = IterationStats {
             iteration: self.iteration,
-            average_return: avg,
-            true_average_return: mean(&true_rets),
-            std_return: std,
-            max_return: rets.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
-            min_return: rets.iter().cloned().fold(f64::INFINITY, f64::min),
-            average_discounted_return: mean(&disc),
+            average_return: returns.average,
+            true_average_return: returns.true_average,
+            std_return: returns.std,
+            max_return: returns.max,
+            min_return: returns.min,
+            average_discounted_return: returns.discounted,
             num_trajs: batch.paths.len(),
-            success_rate: batch.paths.iter().filter(|p| p.terminated).count() as f64 / batch.paths.len() as f64,
-            average_caught: [0, 1]
-                .map(|i| batch.paths.iter().map(|p| p.caught[i] as f64).sum::<f64>() / batch.paths.len() as f64),
+            success_rate: returns.success_rate,
+            average_caught: returns.caught,
             entropy,
             perplexity: entropy.exp(),
             explained_variance,
@@ -381,6 +355,69 @@ impl<E: Env, P: TrainablePolicy> Trainer<E, P> {
         };
         self.iteration += 1;
         stats
+    }
+}
+
+/// What [`IterationStats`] logs about the returns of a batch's paths.
+pub(crate) struct PathReturns {
+    /// Mean undiscounted return of the rewards trained on.
+    pub average: f64,
+    /// Mean undiscounted return of the task rewards.
+    pub true_average: f64,
+    /// Standard deviation, largest and smallest of the returns trained on.
+    pub std: f64,
+    pub max: f64,
+    pub min: f64,
+    /// Mean discounted return from the start state.
+    pub discounted: f64,
+    /// Share of paths the task ended.
+    pub success_rate: f64,
+    /// Mean objects caught per path.
+    pub caught: [f64; 2],
+    /// Each path's task return.
+    true_returns: Vec<f64>,
+}
+
+impl PathReturns {
+    /// Of `batch` with `rewards` (the task's, or with a bonus or cost) and the discounted
+    /// `returns` from each step.
+    pub(crate) fn of(batch: &Batch, rewards: &[f64], returns: &[f64]) -> Self {
+        let path_sum = |r: &[f64], p: &snn4hrl_core::PathSlice| r[p.start..p.end].iter().sum::<f64>();
+        let rets: Vec<f64> = batch.paths.iter().map(|p| path_sum(rewards, p)).collect();
+        let true_returns: Vec<f64> = batch.paths.iter().map(|p| path_sum(&batch.rewards, p)).collect();
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        let average = mean(&rets);
+        let std = (rets.iter().map(|r| (r - average).powi(2)).sum::<f64>() / rets.len() as f64).sqrt();
+        let disc: Vec<f64> = batch.paths.iter().map(|p| returns[p.start]).collect();
+        let paths = batch.paths.len() as f64;
+        PathReturns {
+            average,
+            true_average: mean(&true_returns),
+            std,
+            max: rets.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+            min: rets.iter().cloned().fold(f64::INFINITY, f64::min),
+            discounted: mean(&disc),
+            success_rate: batch.paths.iter().filter(|p| p.terminated).count() as f64 / paths,
+            caught: [0, 1].map(|i| batch.paths.iter().map(|p| p.caught[i] as f64).sum::<f64>() / paths),
+            true_returns,
+        }
+    }
+
+    /// The mean task return of the paths that started with each of `k` latents (NaN for a
+    /// latent no path had).
+    pub(crate) fn per_latent(&self, batch: &Batch, k: usize) -> Vec<f64> {
+        (0..k)
+            .map(|z| {
+                let v: Vec<f64> = batch
+                    .paths
+                    .iter()
+                    .zip(&self.true_returns)
+                    .filter(|(p, _)| batch.latents[p.start] == z)
+                    .map(|(_, r)| *r)
+                    .collect();
+                if v.is_empty() { f64::NAN } else { v.iter().sum::<f64>() / v.len() as f64 }
+            })
+            .collect()
     }
 }
 

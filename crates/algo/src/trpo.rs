@@ -10,6 +10,9 @@
 //!
 //! A non-finite loss, gradient or direction keeps `θ₀` without trying a step (reported as
 //! [`TrpoStats::nonfinite`]).
+//!
+//! The update needs only [`TrustRegionObjective`]: one policy's [`Objective`], or two policies
+//! trained together ([`crate::joint_objective::JointObjective`]).
 
 use std::time::Instant;
 
@@ -17,6 +20,34 @@ use crate::cg::conjugate_gradient;
 use crate::objective::Objective;
 use crate::update_split::{UpdateSplit, lap};
 use snn4hrl_nn::DiffPolicy;
+
+/// What a TRPO update needs of its objective, all at the old parameters `θ₀` it was made at but
+/// [`TrustRegionObjective::loss_and_kl`].
+pub trait TrustRegionObjective {
+    /// `L(θ₀)`.
+    fn old_loss(&self) -> f64;
+    /// `∇L(θ₀)`.
+    fn gradient(&mut self) -> Vec<f64>;
+    /// `out = (F + damping·I) v`, `F` the Hessian of `KL̄` at `θ₀`.
+    fn fisher_vector_product(&mut self, v: &[f64], damping: f64, out: &mut [f64]);
+    /// `(L(θ), KL̄(θ))` at any `θ`.
+    fn loss_and_kl(&mut self, params: &[f64]) -> (f64, f64);
+}
+
+impl<P: DiffPolicy> TrustRegionObjective for Objective<'_, P> {
+    fn old_loss(&self) -> f64 {
+        Objective::old_loss(self)
+    }
+    fn gradient(&mut self) -> Vec<f64> {
+        Objective::gradient(self)
+    }
+    fn fisher_vector_product(&mut self, v: &[f64], damping: f64, out: &mut [f64]) {
+        Objective::fisher_vector_product(self, v, damping, out)
+    }
+    fn loss_and_kl(&mut self, params: &[f64]) -> (f64, f64) {
+        Objective::loss_and_kl(self, params)
+    }
+}
 
 /// TRPO settings (defaults from rllab, SPEC §5).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -67,10 +98,25 @@ pub struct TrpoStats {
     pub nonfinite: bool,
 }
 
+impl TrpoStats {
+    /// No update tried: the batch held a non-finite value, so the parameters were kept.
+    pub fn not_tried() -> Self {
+        TrpoStats {
+            loss_before: f64::NAN,
+            loss_after: f64::NAN,
+            mean_kl: 0.0,
+            accepted: false,
+            backtracks: 0,
+            cg_iterations: 0,
+            nonfinite: true,
+        }
+    }
+}
+
 /// Performs one TRPO update of `params` (which must be the objective's `θ₀`); the seconds of
 /// its gradient, direction and line search go into `split`.
-pub fn trpo_step<P: DiffPolicy>(
-    obj: &mut Objective<'_, P>,
+pub fn trpo_step<O: TrustRegionObjective>(
+    obj: &mut O,
     params: &mut [f64],
     cfg: &TrpoConfig,
     split: &mut UpdateSplit,
