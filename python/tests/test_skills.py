@@ -87,6 +87,8 @@ def test_bad_skill_input_is_a_value_error():
         snn4hrl.SkillEnv("snn4hrl/SnakeGather-v0", skills=SNN)
     with pytest.raises(ValueError, match="termination = learned is trained with `snn4hrl hier`"):
         snn4hrl.SkillEnv("snn4hrl/SwimmerGather-v0", skills=SNN, termination="learned")
+    with pytest.raises(ValueError, match="fine_tune = joint is trained with `snn4hrl hier`"):
+        snn4hrl.SkillEnv("snn4hrl/SwimmerGather-v0", skills=SNN, fine_tune="joint")
     env = snn4hrl.SkillEnv("snn4hrl/SwimmerGather-v0", skills=SNN)
     env.reset(seed=0)
     with pytest.raises(ValueError, match="skill 6 is out of range"):

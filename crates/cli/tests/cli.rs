@@ -1117,6 +1117,57 @@ fn hier_with_a_gru_manager_reads_the_last_skills_steps_resumes_bitwise_and_refus
 }
 
 #[test]
+fn hier_with_fine_tuned_skills_trains_both_resumes_bitwise_and_refuses_a_multi_policy_set() {
+    let pretrained = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../pretrained");
+    let shipped = pretrained.join("swimmer-snn-bilinear-a0.01-s10");
+    let hier = |out: &Path, skills: &Path, iterations: usize| {
+        // With the CoM speed as a dense reward, so that a tiny batch has advantages to follow.
+        let extra = ["--threads", "2", "--set", "coef_inner_rew=1"];
+        tiny_hier_with(out, "swimmer-gather-hier-fine-tune", skills, iterations, &extra)
+    };
+    let (full, cut) = (scratch("hier-tuned-full"), scratch("hier-tuned-cut"));
+    let o = hier(&full, &shipped, 3);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("fine-tuned with the manager, T = 20, batch 400 robot steps"), "{}", stderr(&o));
+    // 400 robot steps a batch: two paths of 200.
+    let text = fs::read_to_string(full.join("progress.csv")).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let steps: Vec<&str> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(header.iter().position(|h| *h == "EnvSteps").unwrap()).unwrap())
+        .collect();
+    assert_eq!(steps, ["400", "800", "1200"]);
+    // The checkpoint holds the manager and the skills, and the skills moved from the SNN's.
+    let params = |file: &Path| -> Vec<f64> {
+        let ck: serde_json::Value = serde_json::from_str(&fs::read_to_string(file).unwrap()).unwrap();
+        ck["params"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect()
+    };
+    let ck = fs::read_to_string(full.join("checkpoint.json")).unwrap();
+    assert!(ck.contains("\"kind\":\"fine-tuned\""), "{}", &ck[..300.min(ck.len())]);
+    let (tuned, snn) = (params(&full.join("checkpoint.json")), params(&shipped.join("checkpoint.json")));
+    assert!(tuned.len() > snn.len());
+    let skills = &tuned[tuned.len() - snn.len()..];
+    let moved = skills.iter().zip(&snn).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    assert!(moved > 0.0 && moved < 1.0, "the skills trained, inside the trust region: {moved}");
+    assert!(full.join("visitation.png").exists() && full.join("rollouts.csv").exists());
+    // Stopped after 2 iterations, then resumed to 3: the same run.
+    assert!(hier(&cut, &shipped, 2).status.success());
+    let p = assert_resumed_hier_is_the_straight_one(&cut, &full);
+    assert!(p.contains("\"fine_tune\": \"joint\""), "{p}");
+    // A Multi-policy set has no SNN to fine-tune: one line, exit 2, no directory.
+    let bad = scratch("hier-tuned-bad");
+    let o = hier(&bad, &pretrained.join("swimmer-multipolicy"), 1);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(stderr(&o).trim().lines().count(), 1, "{}", stderr(&o));
+    assert!(stderr(&o).contains("fine_tune = joint trains an SNN's skills"), "{}", stderr(&o));
+    assert!(!bad.exists());
+    for d in [full, cut] {
+        fs::remove_dir_all(d).unwrap();
+    }
+}
+
+#[test]
 fn bench_runs_every_case_on_a_tiny_budget() {
     // Only that it runs and reports every case (its replays must reproduce the sampled
     // trajectories or it fails); the numbers are measured in benchmarks, not tests.

@@ -31,8 +31,10 @@ pub const VERSION: u32 = 1;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PolicyHeader {
-    /// `gaussian` (skills, flat policies), `categorical` (the manager) or `categorical-gru` (a
-    /// GRU manager); absent in the first checkpoints, which were all Gaussian.
+    /// `gaussian` (skills, flat policies), `categorical` (the manager), `categorical-gru` (a
+    /// GRU manager) or `fine-tuned` (a manager and its SNN skills, `[manager… | skills…]`; the
+    /// header's hidden widths are the manager's, K and the integration the SNN's); absent in
+    /// the first checkpoints, which were all Gaussian.
     #[serde(default = "gaussian_kind")]
     pub kind: String,
     /// Hidden widths.
@@ -86,6 +88,23 @@ impl Shape {
             },
             obs_dim,
             action_dim: k,
+        }
+    }
+}
+
+impl Shape {
+    /// A manager over the task observation (`obs_dim`, hidden widths `hidden`) and its SNN
+    /// skills `skills` fine-tuned together; the action is the robot's.
+    pub fn fine_tuned(obs_dim: usize, hidden: &[usize], skills: &PolicySpec) -> Self {
+        Shape {
+            header: PolicyHeader {
+                kind: "fine-tuned".into(),
+                hidden: hidden.to_vec(),
+                num_skills: skills.latent_dim,
+                integration: skills.integration.to_string(),
+            },
+            obs_dim,
+            action_dim: skills.action_dim,
         }
     }
 }

@@ -80,6 +80,13 @@ pub struct ExperimentConfig {
     /// decision with a fixed T: those of the skill that just ran), and a linear layer gives the
     /// logits. Not with a learned termination.
     pub manager_network: String,
+    /// A hierarchy's skills: `none` (the paper's: frozen) or `joint` (beyond the paper, its
+    /// Discussion's "end-to-end training"; HiPPO's joint update): the SNN's parameters train
+    /// with the manager's, one TRPO update of both under one trust region (the manager's mean KL
+    /// per decision plus the skills' per robot step ≤ `max_kl`), over paths of robot steps with
+    /// the discount and GAE λ per decision taken per robot step as `γ^(1/T)`, `λ^(1/T)`. Needs
+    /// SNN skills, a fixed T, the MLP manager and a fixed termination.
+    pub fine_tune: String,
     /// Observation: `ego` (`qpos[2:], qvel`; default) or `full` (`qpos, qvel, com`).
     pub observation: String,
     /// Latent integration: `none` (flat Gaussian policy), `concat` or `bilinear`.
@@ -154,6 +161,7 @@ impl Default for ExperimentConfig {
             termination: "fixed".into(),
             switch_cost: 0.0,
             manager_network: "mlp".into(),
+            fine_tune: "none".into(),
             observation: "ego".into(),
             integration: "bilinear".into(),
             num_skills: 6,
@@ -293,10 +301,15 @@ impl ExperimentConfig {
         if self.manager_network == "gru" { self.switch_time.max(1) } else { 1 }
     }
 
-    /// A hierarchy's manager network, as a suffix for a reader (the plan's kinds of job): empty
-    /// for the paper's MLP, `, GRU manager`.
+    /// A hierarchy's manager network and whether its skills train, as a suffix for a reader (the
+    /// plan's kinds of job): empty for the paper's MLP over frozen skills, `, GRU manager` or
+    /// `, skills fine-tuned`.
     pub fn manager_label(&self) -> &'static str {
-        if self.manager_network == "gru" { ", GRU manager" } else { "" }
+        match (self.manager_network.as_str(), self.fine_tune.as_str()) {
+            ("gru", _) => ", GRU manager",
+            (_, "joint") => ", skills fine-tuned",
+            _ => "",
+        }
     }
 
     /// The most manager steps a hierarchy's path takes: `⌈max_path_length / T⌉` decisions
@@ -433,6 +446,19 @@ impl ExperimentConfig {
             }
             "gru" => {}
             other => return bad(format!("manager_network must be `mlp` or `gru`, got `{other}`")),
+        }
+        match self.fine_tune.as_str() {
+            "none" => {}
+            "joint"
+                if self.switch_time == 0
+                    || self.switch_time_max != 0
+                    || self.termination != "fixed"
+                    || self.manager_network != "mlp" =>
+            {
+                return bad("fine_tune = joint trains the skills of a hierarchy with a fixed T (switch_time ≥ 1, switch_time_max = 0, termination = fixed) and the MLP manager".into());
+            }
+            "joint" => {}
+            other => return bad(format!("fine_tune must be `none` or `joint`, got `{other}`")),
         }
         match self.max_kl_per.as_str() {
             "step" => {}

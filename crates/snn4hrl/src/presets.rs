@@ -26,6 +26,7 @@ const SWITCHING: &str = "released code's switch_lat_every = 100 with virtual_res
 const RANDOM_SWITCH: &str = "HiPPO (Li et al. 2020)'s random time commitment, beyond the paper: T uniform in [T/2, 3T/2] around the paper's T, so the mean is the paper's; otherwise as *-hier";
 const LEARNED_SWITCH: &str = "the paper's Discussion (\"a termination policy\") in the option-critic formulation, beyond the paper: the manager decides at every robot step, starts with a mean skill duration of the paper's T, and pays 0.1 T / max path per switch, so that switching at the paper's rate costs a tenth of a unit reward per path; otherwise as *-hier";
 const GRU_MANAGER: &str = "the paper's Discussion (\"a recurrent architecture at the Manager level\"), beyond the paper: a GRU of 32 units (the width of the paper's manager layers) reads the task observations after each robot step of the skill that just ran, then a linear layer gives the logits; otherwise as *-hier";
+const FINE_TUNE: &str = "the paper's Discussion (\"end-to-end training\"), HiPPO (Li et al. 2020)'s joint update, beyond the paper: the SNN's skills train with the manager, one TRPO update of both under one trust region; otherwise as *-hier";
 const GATHER_BENCH: &str = "paper appendix / Duan et al. 2016 benchmark (path 500, batch 50k, sensor span π, range 6)";
 
 /// The MI bonus coefficient of a robot's `*-snn-bilinear-mi` presets. Paper: Swimmer figures use
@@ -197,6 +198,17 @@ fn gru_manager(name: &str, task: &str, t: usize, base: &ExperimentConfig) -> Pre
     }
 }
 
+/// The `NAME-fine-tune` preset of the hierarchy preset `name` (paper's T = `t` on `task`): its
+/// SNN skills fine-tuned with the manager.
+fn fine_tune(name: &str, task: &str, t: usize, base: &ExperimentConfig) -> Preset {
+    Preset {
+        name: format!("{name}-fine-tune"),
+        description: format!("manager and its SNN skills (--skills) trained together on {task}, T = {t}"),
+        source: FINE_TUNE,
+        config: ExperimentConfig { switch_time: t, fine_tune: "joint".into(), ..base.clone() },
+    }
+}
+
 /// Flat-policy presets on the downstream tasks: plain TRPO and the CoM baseline.
 fn downstream() -> Vec<Preset> {
     let mut out = Vec::new();
@@ -232,6 +244,12 @@ fn downstream() -> Vec<Preset> {
                 &base,
             ));
             out.push(learned_switch(
+                &format!("{robot}-{task}-hier"),
+                &format!("Maze {maze} ({robot}, s = {s})"),
+                500,
+                &base,
+            ));
+            out.push(fine_tune(
                 &format!("{robot}-{task}-hier"),
                 &format!("Maze {maze} ({robot}, s = {s})"),
                 500,
@@ -274,6 +292,7 @@ fn downstream() -> Vec<Preset> {
         out.push(random_switch(&format!("{robot}-gather-hier"), &format!("Gather ({robot})"), 10, &gather));
         out.push(learned_switch(&format!("{robot}-gather-hier"), &format!("Gather ({robot})"), 10, &gather));
         out.push(gru_manager(&format!("{robot}-gather-hier"), &format!("Gather ({robot})"), 10, &gather));
+        out.push(fine_tune(&format!("{robot}-gather-hier"), &format!("Gather ({robot})"), 10, &gather));
         out.push(Preset {
             name: format!("{robot}-gather-trpo"),
             description: format!("flat TRPO on Gather ({robot}), apples +1, bombs −1"),
@@ -439,6 +458,31 @@ mod tests {
             assert_eq!(gru.overrides_from(&fixed), ["hidden_sizes=[32]", "manager_network=gru"], "{name}");
             assert_eq!((gru.manager_window(), fixed.manager_window()), (10, 1));
             gru.resolve().unwrap();
+        }
+    }
+
+    #[test]
+    fn the_fine_tune_presets_are_the_papers_hierarchies_with_their_skills_trained() {
+        for robot in ["swimmer", "snake"] {
+            for task in ["maze0", "maze1", "maze2", "maze3", "gather"] {
+                let name = format!("{robot}-{task}-hier");
+                let (fixed, tuned) = (find(&name).unwrap().config, find(&format!("{name}-fine-tune")).unwrap().config);
+                assert_eq!(tuned.overrides_from(&fixed), ["fine_tune=joint"], "{name}");
+                assert_eq!(tuned.manager_label(), ", skills fine-tuned");
+                tuned.resolve().unwrap();
+            }
+        }
+        // Not over a random T, a learned termination or a GRU manager.
+        let tuned = find("swimmer-gather-hier-fine-tune").unwrap().config;
+        for bad in
+            [&["switch_time_max=20"][..], &["termination=learned"], &["manager_network=gru", "hidden_sizes=[32]"]]
+        {
+            let mut c = tuned.clone();
+            let e = bad.iter().try_for_each(|s| c.set(s)).and_then(|_| c.resolve().map(|_| ())).unwrap_err();
+            assert!(
+                e.to_string().contains("fine_tune = joint trains the skills of a hierarchy with a fixed T"),
+                "{bad:?}: {e}"
+            );
         }
     }
 

@@ -114,6 +114,9 @@ impl Task {
                 if config.switch() == SwitchTime::Learned {
                     return Err("termination = learned is trained with `snn4hrl hier`; SkillEnv offers a fixed or random switch time only".into());
                 }
+                if config.fine_tune != "none" {
+                    return Err("fine_tune = joint is trained with `snn4hrl hier`; SkillEnv runs frozen skills".into());
+                }
                 let (envs, _) = hier_envs(&resolved, &config, dir, n).map_err(message)?;
                 envs.into_iter().map(Inner::Skills).collect()
             }

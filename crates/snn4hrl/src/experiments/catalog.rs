@@ -462,6 +462,7 @@ pub fn all() -> Vec<Experiment> {
     out.push(random_switch());
     out.push(learned_switch());
     out.push(gru_manager());
+    out.push(fine_tune());
     out.push(seed_impact());
     out.push(ant());
     out.push(ant_switching());
@@ -909,6 +910,48 @@ fn gru_manager() -> Experiment {
     }
 }
 
+/// The fine-tuned hierarchy's curve, against the paper's frozen skills.
+const FINE_TUNED_CURVE: &str = "SNN skills fine-tuned with the manager";
+
+/// Issue 26 item 2: the manager and its SNN skills trained together (one TRPO update of both)
+/// against the paper's manager over the same skills frozen (the `snake` experiment's runs),
+/// over the same 5 SNNs × 2 manager seeds, on Snake Gather (R = 10) and Maze 0 (s = 7).
+fn fine_tune() -> Experiment {
+    let (mut jobs, mut figures, mut claims) = (Vec::new(), Vec::new(), Vec::new());
+    // Gather first: its runs are the cheaper ones.
+    for (paper, key, name) in [
+        (snake_gather(10, 10), "TrueAverageReturn", "fine-tune-gather-r10"),
+        (snake_maze(7, 500), "SuccessRate", "fine-tune-maze0-s7"),
+    ] {
+        let mut sets = paper.sets.clone();
+        sets.push("fine_tune=joint".into());
+        let tuned = Setting { key: format!("{}-fine-tuned", paper.key), sets, ..paper };
+        let mut fine_tuned = tuned.snn_curve(&snake_snns(), &[1, 2], &mut jobs);
+        fine_tuned.label = FINE_TUNED_CURVE.into();
+        let mut frozen = paper.snn_curve(&snake_snns(), &[1, 2], &mut jobs);
+        let label = "frozen skills (the paper's)";
+        frozen.label = label.into();
+        figures.push(Figure::Curves { name: name.into(), key: key.into(), variants: vec![fine_tuned, frozen] });
+        claims.push(claim(
+            "skills fine-tuned with the manager do better than the paper's frozen skills",
+            name,
+            FINE_TUNED_CURVE,
+            label,
+            Relation::Higher,
+        ));
+    }
+    Experiment {
+        name: "fine-tune",
+        paper: "the Discussion's fixed sub-policies (beyond the paper's experiments): the SNN's skills fine-tuned with the manager, one TRPO update of both, against the paper's frozen skills on Snake Gather (R = 10) and Maze 0 (s = 7)",
+        jobs,
+        figures,
+        // The paper suggests end-to-end training and does not try it: the question is this
+        // project's.
+        claim: None,
+        claims,
+    }
+}
+
 fn seed_impact() -> Experiment {
     let mut jobs = Vec::new();
     let setting = snake_maze(7, 500);
@@ -1099,8 +1142,9 @@ mod tests {
         // Figure 5: 5 claims on each of the three maze panels and on Gather; the benchmark; the
         // Snake's two; the seed impact's one (its five per-SNN curves differ).
         // The cell size's two (issue 24's question, not the paper's); the random switch time's
-        // two, the learned termination's four and the GRU manager's one (issue 26's).
-        assert_eq!(decided, 4 * 5 + 1 + 2 + 1 + 2 + 2 + 4 + 1);
+        // two, the learned termination's four, the GRU manager's one and the fine-tuned skills'
+        // two (issue 26's).
+        assert_eq!(decided, 4 * 5 + 1 + 2 + 1 + 2 + 2 + 4 + 1 + 2);
         let seed_impact = find("seed-impact").unwrap();
         assert_eq!(seed_impact.claims[0].curves.len(), 5);
     }
@@ -1260,6 +1304,28 @@ mod tests {
             config.resolve().unwrap();
         }
         assert_eq!(e.claims[0].curves, [gru.label.clone(), mlp.label.clone()]);
+    }
+
+    #[test]
+    fn fine_tuned_skills_are_set_against_the_same_snns_frozen_with_the_same_seeds() {
+        let e = find("fine-tune").unwrap();
+        let shared = jobs_by_id(&["snake"]);
+        let by_id: BTreeMap<&str, &Job> = e.jobs.iter().map(|j| (j.id.as_str(), j)).collect();
+        let figures = curves(&e);
+        assert_eq!(figures.len(), 2, "Gather and Maze 0");
+        for (claim, (name, variants)) in e.claims.iter().zip(&figures) {
+            let [tuned, frozen] = &variants[..] else { panic!("{name}: two curves") };
+            assert_eq!((tuned.runs.len(), frozen.runs.len()), (10, 10));
+            // The frozen curve is the `snake` experiment's runs, so one root trains them once.
+            assert!(frozen.runs.iter().all(|r| shared.get(r) == by_id.get(r.as_str()).copied()));
+            for (t, f) in tuned.runs.iter().zip(&frozen.runs) {
+                let (t, f) = (by_id[t.as_str()], by_id[f.as_str()]);
+                assert!(!shared.contains_key(&t.id) && t.id.contains("-fine-tuned/"), "{}", t.id);
+                assert_eq!((&t.kind, &t.preset, t.seed), (&f.kind, &f.preset, f.seed));
+                assert_eq!(t.sets.iter().filter(|s| !f.sets.contains(s)).collect::<Vec<_>>(), ["fine_tune=joint"]);
+            }
+            assert_eq!(claim.curves, [tuned.label.clone(), frozen.label.clone()]);
+        }
     }
 
     #[test]

@@ -284,10 +284,7 @@ pub(crate) fn draw(
     let actor = trainer.policy.actor(&trainer.params, LatentChoice::Uniform);
     let mut scratch = Default::default();
     let (mut obs, mut next, mut action) = (vec![0.0; env.obs_dim()], vec![0.0; env.obs_dim()], vec![0.0; choices]);
-    let mut segments: Vec<ColouredPath> = Vec::new();
-    let mut uses = vec![0usize; k];
-    let mut table = String::from("Rollout,Decisions,SkillChanges,EndedByTask,Return,Apples,Bombs\n");
-    let (mut ended_total, mut changes_when_ended) = (0, Vec::new());
+    let mut log = RolloutLog::new(k);
     // (With a random T the env cuts the path at max_path_length robot steps first.)
     let max_decisions = params.config.manager_path_length();
     env.record_trace();
@@ -304,21 +301,21 @@ pub(crate) fn draw(
             ret += s.reward;
             let trace = env.take_trace();
             if let Some((_, skill)) = trace.first() {
-                uses[*skill] += 1;
+                log.uses[*skill] += 1;
                 if previous.is_some_and(|p| p != *skill) {
                     changes += 1;
                 }
                 previous = Some(*skill);
                 // A skill that goes on (a learned termination's one-step decisions) extends
                 // its segment.
-                match segments.last_mut() {
+                match log.segments.last_mut() {
                     Some(s) if s.latent == *skill && s.points.last() == Some(&last) => {
                         s.points.extend(trace.iter().map(|(c, _)| *c))
                     }
                     _ => {
                         let mut points = vec![last];
                         points.extend(trace.iter().map(|(c, _)| *c));
-                        segments.push(ColouredPath { latent: *skill, points });
+                        log.segments.push(ColouredPath { latent: *skill, points });
                     }
                 }
                 last = trace.last().expect("non-empty").0;
@@ -331,26 +328,100 @@ pub(crate) fn draw(
                 break;
             }
         }
-        if ended {
-            ended_total += 1;
-            changes_when_ended.push(changes);
-        }
-        let [apples, bombs] = env.caught();
-        table.push_str(&format!("{r},{decisions},{changes},{},{ret},{apples},{bombs}\n", ended as u8));
+        log.rollout_ended(RolloutRow { decisions, changes, ended, ret, caught: env.caught() });
     }
     let title = format!("{} — {} manager rollouts, CoM coloured by skill", params.preset, rollouts);
-    plot::visitation_png(out, &title, &segments, k, &crate::visit::task_arena(&resolved.task), "skill")?;
-    let csv = out.with_file_name("rollouts.csv");
-    write_atomic(&csv, table.as_bytes())?;
-    let ending = match (params.config.task.as_str(), params.config.robot.as_str()) {
-        (t, _) if t.starts_with("maze") => "goal reached",
-        (_, "ant") => "fell or cleared",
-        _ => "cleared",
-    };
     // Where these rollouts' substeps ran: on a maze, wall contacts (MuJoCo) set the pace.
     let sim = env.inner_mut().sim_mut();
     let physics = format!("physics {}: {}", sim.physics().name(), sim.substep_counts().summary());
-    Ok(ManagerRollouts { rollouts, ended: ended_total, ending, changes_when_ended, choices: uses, physics, table: csv })
+    log.finish(&title, out, resolved, &params.config, physics)
+}
+
+/// One rollout of a trained hierarchy, as `rollouts.csv` has it.
+pub(crate) struct RolloutRow {
+    /// Manager decisions.
+    pub decisions: usize,
+    /// Decisions that chose another skill than the one before.
+    pub changes: usize,
+    /// The task ended it (maze goal, Gather cleared, Ant fallen).
+    pub ended: bool,
+    /// Its task return.
+    pub ret: f64,
+    /// Gather's apples and bombs caught.
+    pub caught: [usize; 2],
+}
+
+/// What the rollouts of a trained hierarchy gather for its plot, its `rollouts.csv` and its
+/// summary.
+pub(crate) struct RolloutLog {
+    /// The CoM's path, one piece per run of a skill.
+    pub segments: Vec<ColouredPath>,
+    /// How often each skill was chosen.
+    pub uses: Vec<usize>,
+    table: String,
+    rollouts: usize,
+    ended: usize,
+    changes_when_ended: Vec<usize>,
+}
+
+impl RolloutLog {
+    /// An empty log over `k` skills.
+    pub(crate) fn new(k: usize) -> Self {
+        RolloutLog {
+            segments: Vec::new(),
+            uses: vec![0; k],
+            table: String::from("Rollout,Decisions,SkillChanges,EndedByTask,Return,Apples,Bombs\n"),
+            rollouts: 0,
+            ended: 0,
+            changes_when_ended: Vec::new(),
+        }
+    }
+
+    /// Adds the next rollout's row.
+    pub(crate) fn rollout_ended(&mut self, row: RolloutRow) {
+        if row.ended {
+            self.ended += 1;
+            self.changes_when_ended.push(row.changes);
+        }
+        let RolloutRow { decisions, changes, ended, ret, caught: [apples, bombs] } = row;
+        let r = self.rollouts;
+        self.table.push_str(&format!("{r},{decisions},{changes},{},{ret},{apples},{bombs}\n", ended as u8));
+        self.rollouts += 1;
+    }
+
+    /// Draws the plot `out` titled `title` over the task of `resolved`, writes `rollouts.csv`
+    /// beside it, and returns the summary, with `physics` saying where the substeps ran.
+    pub(crate) fn finish(
+        self,
+        title: &str,
+        out: &Path,
+        resolved: &Resolved,
+        config: &ExperimentConfig,
+        physics: String,
+    ) -> Result<ManagerRollouts> {
+        let k = self.uses.len();
+        plot::visitation_png(out, title, &self.segments, k, &crate::visit::task_arena(&resolved.task), "skill")?;
+        let csv = out.with_file_name("rollouts.csv");
+        write_atomic(&csv, self.table.as_bytes())?;
+        Ok(ManagerRollouts {
+            rollouts: self.rollouts,
+            ended: self.ended,
+            ending: ending(config),
+            changes_when_ended: self.changes_when_ended,
+            choices: self.uses,
+            physics,
+            table: csv,
+        })
+    }
+}
+
+/// What it means that the task ended a hierarchy's rollout, for its summary.
+pub(crate) fn ending(config: &ExperimentConfig) -> &'static str {
+    match (config.task.as_str(), config.robot.as_str()) {
+        (t, _) if t.starts_with("maze") => "goal reached",
+        (_, "ant") => "fell or cleared",
+        _ => "cleared",
+    }
 }
 
 #[cfg(test)]

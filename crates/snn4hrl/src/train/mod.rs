@@ -4,9 +4,11 @@
 //!
 //! * [`run`]: the run — its directory, its loop, its stop requests, its final plot.
 //! * [`flat`]: a Gaussian policy's trainer (`pretrain`, `train`).
-//! * [`manager`]: a manager over frozen skills (`hier`).
+//! * [`manager`]: a manager over frozen skills (`hier`); [`fine_tuned`]: a manager and its
+//!   skills trained together (`hier` with `fine_tune = joint`).
 //! * `restore`: a trainer put back in its checkpoint's state.
 
+pub mod fine_tuned;
 pub mod flat;
 pub mod manager;
 pub mod multipolicy;

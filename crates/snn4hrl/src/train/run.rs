@@ -19,6 +19,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
+use snn4hrl_algo::fine_tune::FineTuner;
 use snn4hrl_algo::trainable::TrainablePolicy;
 use snn4hrl_algo::{IterationStats, Trainer};
 use snn4hrl_core::Env;
@@ -31,6 +32,7 @@ use crate::lock::DirLock;
 use crate::progress::Columns;
 use crate::run_dir::{self, CsvLog, write_atomic};
 use crate::tensorboard::EventWriter;
+use crate::train::fine_tuned::{self, FineTuneTrainer};
 use crate::train::flat;
 use crate::train::manager::{self, HierTrainer, ManagerRollouts};
 use crate::train::restore::{Restored, restore};
@@ -291,6 +293,36 @@ where
     }
 }
 
+impl Stepping for FineTuneTrainer {
+    fn iterate(&mut self) -> IterationStats {
+        FineTuner::iterate(self)
+    }
+
+    fn counters(&self) -> (u64, u64, u64) {
+        (self.iteration, self.env_steps, self.nonfinite_updates)
+    }
+
+    fn checkpoint(&self, robot: &str, shape: &Shape) -> Checkpoint {
+        Checkpoint::new(
+            robot,
+            shape,
+            self.iteration,
+            self.env_steps,
+            self.nonfinite_updates,
+            &self.params,
+            self.baseline.weights(),
+        )
+    }
+
+    fn restore(&mut self, shape: &Shape, robot: &str, dir: &Path, header: &[String]) -> Result<Restored> {
+        restore(self, shape, robot, dir, header)
+    }
+
+    fn as_any(&mut self) -> &mut dyn Any {
+        self
+    }
+}
+
 /// A run's trainer, built from its configuration before its directory is opened.
 struct Built {
     trainer: Box<dyn Stepping>,
@@ -314,6 +346,10 @@ impl Built {
         let visit_rollouts = options.visit_rollouts.unwrap_or(kind.default_visit_rollouts());
         let resolved = config.resolve()?;
         let (trainer, shape, setup, latents): (Box<dyn Stepping>, _, _, _) = match skills_dir {
+            Some(skills_dir) if config.fine_tune == "joint" => {
+                let (trainer, shape, line) = fine_tuned::build(&resolved, config, skills_dir, threads)?;
+                (Box::new(trainer), shape, Some(line), 0)
+            }
             Some(skills_dir) => {
                 let (trainer, shape, line) = manager::build(&resolved, config, skills_dir, threads)?;
                 (Box::new(trainer), shape, Some(line), 0)
@@ -506,6 +542,11 @@ impl Run {
         if let Some(manager) = trainer.downcast_mut::<HierTrainer>() {
             let resolved = self.params.config.resolve()?;
             let rollouts = manager::draw(manager, &resolved, &self.params, &png, self.visit_rollouts)?;
+            return Ok(Finished::Manager(rollouts, png));
+        }
+        if let Some(tuner) = trainer.downcast_mut::<FineTuneTrainer>() {
+            let resolved = self.params.config.resolve()?;
+            let rollouts = fine_tuned::draw(tuner, &resolved, &self.params, &png, self.visit_rollouts)?;
             return Ok(Finished::Manager(rollouts, png));
         }
         debug_assert!(trainer.downcast_mut::<Trainer<TaskEnv>>().is_some());
