@@ -284,6 +284,13 @@ impl ExperimentConfig {
         }
     }
 
+    /// Rows of the TRPO update per robot step: 1 / T for a hierarchy over frozen skills (its
+    /// manager's decisions), 1 for a policy that acts at every robot step (flat policies, SNNs,
+    /// a learned termination, skills fine-tuned with their manager).
+    pub fn update_rows_per_robot_step(&self) -> f64 {
+        if self.fine_tune == "joint" { 1.0 } else { 1.0 / self.mean_switch_time() }
+    }
+
     /// How a hierarchy's skills end, as a suffix for a reader (the plan's kinds of job): empty
     /// for the paper's fixed T (and without a hierarchy), `, T random` or `, learned
     /// termination`.

@@ -381,7 +381,7 @@ pub fn estimate(plan: &Plan, jobs: usize, threads: usize, tp: &mut Throughput) -
                     None => tp.physics(config)? * SAMPLING_EFFICIENCY,
                 };
                 let plot = if p.status == Status::Finished { 0 } else { final_plot_steps(kind, config, p.scale) };
-                let policy_steps = p.remaining() as f64 / config.mean_switch_time();
+                let policy_steps = p.remaining() as f64 * config.update_rows_per_robot_step();
                 (p.remaining() + plot) as f64 / (sampling * speed)
                     + policy_steps * update_seconds_per_policy_step(config)? / speed
             }

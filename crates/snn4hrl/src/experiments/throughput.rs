@@ -20,7 +20,7 @@ use snn4hrl_algo::Trainer;
 use snn4hrl_algo::hierarchy::HierarchicalEnv;
 use snn4hrl_algo::trainable::TrainablePolicy;
 use snn4hrl_core::{Env, Rng, Step};
-use snn4hrl_envs::TaskEnv;
+use snn4hrl_envs::{ObservationKind, TaskEnv};
 use snn4hrl_nn::LatentIntegration;
 
 use crate::config::{ExperimentConfig, RunParams};
@@ -58,7 +58,9 @@ pub const BASELINE_SECONDS_PER_GRAM_ENTRY: f64 = 3.14e-10;
 /// Seconds of TRPO update (MI bonus, advantages, baseline, CG, line search) per policy step of
 /// `config` on one thread, from the size of its policy network and of its baseline's features
 /// ([`UPDATE_SECONDS_PER_MULTIPLY_ADD`], [`BASELINE_SECONDS_PER_GRAM_ENTRY`]). A hierarchy's
-/// policy steps are its manager's decisions, one per switch. With MuJoCo the update was a tenth
+/// policy steps are its manager's decisions, one per switch; with its skills fine-tuned they
+/// are its robot steps, each a row of the skills' network
+/// ([`ExperimentConfig::update_rows_per_robot_step`]). With MuJoCo the update was a tenth
 /// of an iteration; with the planar solver it is close to half, so it is counted apart.
 pub fn update_seconds_per_policy_step(config: &ExperimentConfig) -> anyhow::Result<f64> {
     let (multiply_adds, gram_entries) = update_sizes(config)?;
@@ -70,7 +72,13 @@ pub fn update_seconds_per_policy_step(config: &ExperimentConfig) -> anyhow::Resu
 fn update_sizes(config: &ExperimentConfig) -> anyhow::Result<(usize, usize)> {
     let resolved = config.resolve()?;
     // (entries of an input row the first layer multiplies, outputs, observation of the baseline)
-    let (entries, outputs, obs) = if config.switch_time > 0 {
+    let (entries, outputs, obs) = if config.fine_tune == "joint" {
+        // The skills at every robot step: a bilinear SNN over the robot's own observation, as
+        // wide as the manager (the shipped SNNs' 32 × 32); the manager's rows, one in T, and its
+        // outputs add little beside. The baseline observes the task.
+        let d = resolved.robot.obs_dim(ObservationKind::Ego);
+        (2 * d + 1, resolved.policy.action_dim, resolved.task.obs_dim())
+    } else if config.switch_time > 0 {
         // A manager: one output per skill of its set, which only the set knows; every skill
         // set of the paper has K = 6 (SPEC §3).
         let d = resolved.task.obs_dim();
@@ -386,5 +394,10 @@ mod tests {
         assert_eq!(sizes("swimmer-maze0-com"), (48 * 32 + 32 * 32 + 32 * 2, 5050));
         // The manager on Gather: the observation 8 + 10 + 10 = 28 → 32 → 32 → 6 skills.
         assert_eq!(sizes("swimmer-gather-hier"), (28 * 32 + 32 * 32 + 32 * 6, 60 * 61 / 2));
+        // Fine-tuned, the skills' SNN at every robot step (as in pre-training), the baseline
+        // over the task's 28.
+        assert_eq!(sizes("swimmer-gather-hier-fine-tune"), (17 * 32 + 32 * 32 + 32 * 2, 60 * 61 / 2));
+        let rows = |preset: &str| presets::find(preset).unwrap().config.update_rows_per_robot_step();
+        assert_eq!((rows("swimmer-gather-hier"), rows("swimmer-gather-hier-fine-tune")), (0.1, 1.0));
     }
 }
