@@ -24,7 +24,7 @@ const GATHER: &str = "paper §5.2/§6.3 (batch 100k, max path 5k) + code for the
 const MLP_POSTERIOR: &str = "paper §4.3's alternative posterior, an MLP fitted by maximum likelihood (not in its experiments), 2×32 tanh like every network of the paper; otherwise as *-snn-bilinear-mi";
 const SWITCHING: &str = "released code's switch_lat_every = 100 with virtual_reset (\"extra arguments, not used in the paper\"), Appendix D's suggestion to integrate switching in the pre-training task; otherwise as *-snn-bilinear-mi";
 const RANDOM_SWITCH: &str = "HiPPO (Li et al. 2020)'s random time commitment, beyond the paper: T uniform in [T/2, 3T/2] around the paper's T, so the mean is the paper's; otherwise as *-hier";
-const LEARNED_SWITCH: &str = "the paper's Discussion (\"a termination policy\") in the option-critic formulation, beyond the paper: the manager decides at every robot step, starts with a mean skill duration of the paper's T, and pays 0.1 T / max path per switch, so that switching at the paper's rate costs a tenth of a unit reward per path; otherwise as *-hier";
+const LEARNED_SWITCH: &str = "the paper's Discussion (\"a termination policy\") in the option-critic formulation, beyond the paper: the manager decides at every robot step, starts with a mean skill duration of the paper's T, and pays 0.1 T / max path per switch, so that switching at the paper's rate costs a tenth of a unit reward per path; TRPO's δ / T per robot step, the paper's manager's trust region per path; otherwise as *-hier";
 const GRU_MANAGER: &str = "the paper's Discussion (\"a recurrent architecture at the Manager level\"), beyond the paper: a GRU of 32 units (the width of the paper's manager layers) reads the task observations after each robot step of the skill that just ran, then a linear layer gives the logits; otherwise as *-hier";
 const FINE_TUNE: &str = "the paper's Discussion (\"end-to-end training\"), HiPPO (Li et al. 2020)'s joint update, beyond the paper: the SNN's skills train with the manager, one TRPO update of both under one trust region; otherwise as *-hier";
 const GATHER_BENCH: &str = "paper appendix / Duan et al. 2016 benchmark (path 500, batch 50k, sensor span π, range 6)";
@@ -167,7 +167,7 @@ pub fn learned_switch_cost(t: usize, path_length: usize) -> f64 {
 
 /// The `NAME-learned-switch` preset of the hierarchy preset `name` (paper's T = `t` on `task`):
 /// a learned termination whose fresh manager runs a skill `t` steps on average, with
-/// [`learned_switch_cost`].
+/// [`learned_switch_cost`] and `max_kl / t` per robot step.
 fn learned_switch(name: &str, task: &str, t: usize, base: &ExperimentConfig) -> Preset {
     let cost = learned_switch_cost(t, base.max_path_length);
     Preset {
@@ -176,7 +176,15 @@ fn learned_switch(name: &str, task: &str, t: usize, base: &ExperimentConfig) -> 
             "manager over frozen skills (--skills) on {task} deciding every robot step when to switch (mean T = {t} at the start, {cost:.2e} per switch)"
         ),
         source: LEARNED_SWITCH,
-        config: ExperimentConfig { switch_time: t, termination: "learned".into(), switch_cost: cost, ..base.clone() },
+        // δ / T per robot step, the trust region of the paper's manager per path: on Snake Maze 0
+        // its ten runs ended above the ten with δ per step (docs/RESULTS.md).
+        config: ExperimentConfig {
+            switch_time: t,
+            termination: "learned".into(),
+            switch_cost: cost,
+            max_kl_per: "decision".into(),
+            ..base.clone()
+        },
     }
 }
 
@@ -443,7 +451,10 @@ mod tests {
             let fixed = find(name).unwrap().config;
             let learned = find(&format!("{name}-learned-switch")).unwrap().config;
             assert_eq!((learned.switch_time, learned.max_path_length), (t, path), "{name}");
-            assert_eq!(learned.overrides_from(&fixed), [format!("switch_cost={cost}"), "termination=learned".into()]);
+            assert_eq!(
+                learned.overrides_from(&fixed),
+                ["max_kl_per=decision".into(), format!("switch_cost={cost}"), "termination=learned".into()]
+            );
             assert!((learned.switch_cost * (path / t) as f64 - 0.1).abs() < 1e-12, "{name}");
             learned.resolve().unwrap();
         }

@@ -453,12 +453,13 @@ mod tests {
         let z: f64 = bias.iter().map(|b| b.exp()).sum();
         assert!((bias[k].exp() / z - (t - 1.0) / t).abs() < 1e-12);
         assert!(summary.contains("learned termination (mean T = 20 at the start"), "{summary}");
-        assert_eq!(c.trpo.max_kl, 0.01, "max_kl_per = step: δ per manager step");
-        let mut per_decision = config.clone();
-        per_decision.max_kl_per = "decision".into();
-        let (trainer, _, summary) = build(&per_decision.resolve().unwrap(), &per_decision, &shipped, 1).unwrap();
-        assert_eq!(trainer.config().trpo.max_kl, 0.01 / t, "δ / T per robot step");
+        // The presets' trust region: max_kl_per = decision, δ / T per robot step.
+        assert_eq!(c.trpo.max_kl, 0.01 / t, "δ / T per robot step");
         assert!(summary.contains("δ = 0.0005 per step"), "{summary}");
+        let mut per_step = config.clone();
+        per_step.max_kl_per = "step".into();
+        let (trainer, _, _) = build(&per_step.resolve().unwrap(), &per_step, &shipped, 1).unwrap();
+        assert_eq!(trainer.config().trpo.max_kl, 0.01, "max_kl_per = step: δ per manager step");
         // The paper's fixed T has K choices and no cost.
         let fixed = presets::configured("swimmer-maze0-hier", &sets).unwrap();
         let (trainer, _, _) = build(&fixed.resolve().unwrap(), &fixed, &shipped, 1).unwrap();
