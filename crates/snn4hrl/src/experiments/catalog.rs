@@ -445,24 +445,26 @@ pub fn all() -> Vec<Experiment> {
         (
             "cell-size-maze0",
             "maze0",
-            [(0.0, 40), (0.01, 40), (0.01, 50)],
+            CELL_SIZE_MAZE0_FAILING,
             "§6.1 and the released code: Swimmer Maze 0 at s = 2 and s = 3 over the SNNs the skill search says cannot reach the goal at s = 2",
         ),
         (
             "cell-size-maze1",
             "maze1",
-            [(0.0, 50), (0.01, 30), (0.01, 50)],
+            CELL_SIZE_MAZE1_FAILING,
             "§6.1 and the released code: Swimmer Maze 1 at s = 2 and s = 3 over the SNNs the skill search says cannot reach the goal at s = 2",
         ),
     ] {
         out.push(cell_size(name, maze, &failing, paper));
     }
+    let failing = [("maze0", CELL_SIZE_MAZE0_FAILING), ("maze1", CELL_SIZE_MAZE1_FAILING)];
     out.push(snake());
     out.push(switch_time());
     out.push(random_switch());
     out.push(learned_switch());
     out.push(gru_manager());
     out.push(fine_tune());
+    out.push(fine_tune_rescue(&failing));
     out.push(seed_impact());
     out.push(ant());
     out.push(ant_switching());
@@ -910,6 +912,12 @@ fn gru_manager() -> Experiment {
     }
 }
 
+/// The Swimmer SNNs (α_H, seed) without a sequence of skills to the goal of Maze 0 at s = 2
+/// (`snn4hrl skill-search`, beam 16).
+const CELL_SIZE_MAZE0_FAILING: [(f64, u64); 3] = [(0.0, 40), (0.01, 40), (0.01, 50)];
+/// The same for Maze 1.
+const CELL_SIZE_MAZE1_FAILING: [(f64, u64); 3] = [(0.0, 50), (0.01, 30), (0.01, 50)];
+
 /// The fine-tuned hierarchy's curve, against the paper's frozen skills.
 const FINE_TUNED_CURVE: &str = "SNN skills fine-tuned with the manager";
 
@@ -943,6 +951,51 @@ fn fine_tune() -> Experiment {
     Experiment {
         name: "fine-tune",
         paper: "the Discussion's fixed sub-policies (beyond the paper's experiments): the SNN's skills fine-tuned with the manager, one TRPO update of both, against the paper's frozen skills on Snake Gather (R = 10) and Maze 0 (s = 7)",
+        jobs,
+        figures,
+        // The paper suggests end-to-end training and does not try it: the question is this
+        // project's.
+        claim: None,
+        claims,
+    }
+}
+
+/// Issue 26 item 2's question for the one-directional SNNs: the Swimmer SNNs for which the skill
+/// search finds no sequence to the goal of Maze 0 or Maze 1 at s = 2 (`failing`, (α_H, seed) per
+/// maze), 2 manager seeds each, their skills fine-tuned against the same SNNs frozen (the Figure 5
+/// panels' runs, shared by job name with `maze0`, `maze1` and the cell-size experiments).
+fn fine_tune_rescue(failing: &[(&'static str, [(f64, u64); 3])]) -> Experiment {
+    let (mut jobs, mut figures, mut claims) = (Vec::new(), Vec::new(), Vec::new());
+    for &(maze, snns) in failing {
+        let frozen_setting = swimmer(maze);
+        let mut sets = frozen_setting.sets.clone();
+        sets.push("fine_tune=joint".into());
+        let tuned_setting = Setting { key: format!("{}-fine-tuned", frozen_setting.key), sets, ..swimmer(maze) };
+        let label = "frozen skills (the paper's)";
+        let mut variants =
+            [Variant { label: FINE_TUNED_CURVE.into(), runs: vec![] }, Variant { label: label.into(), runs: vec![] }];
+        for &(alpha, seed) in &snns {
+            let snn = snn("swimmer", "bilinear", alpha, seed);
+            // The Figure 5 panel's run names: `snnSEED-seedM` with the bonus, `snnSEED-a0-seedM` without.
+            let tag = if alpha == 0.0 { "-a0" } else { "" };
+            for (setting, variant) in [&tuned_setting, &frozen_setting].into_iter().zip(variants.iter_mut()) {
+                let v = setting.labelled_snn_curve("", tag, std::slice::from_ref(&snn), &[1, 2], &mut jobs);
+                variant.runs.extend(v.runs);
+            }
+        }
+        let name = format!("fine-tune-rescue-{maze}");
+        figures.push(Figure::Curves { name: name.clone(), key: "SuccessRate".into(), variants: variants.into() });
+        claims.push(claim(
+            "fine-tuned skills take an SNN that cannot reach the goal frozen there (a higher success than frozen)",
+            &name,
+            FINE_TUNED_CURVE,
+            label,
+            Relation::Higher,
+        ));
+    }
+    Experiment {
+        name: "fine-tune-rescue",
+        paper: "the Discussion's fixed sub-policies (beyond the paper's experiments): Swimmer Maze 0 and Maze 1 over the SNNs the skill search says cannot reach the goal at s = 2, their skills fine-tuned with the manager against the same SNNs frozen",
         jobs,
         figures,
         // The paper suggests end-to-end training and does not try it: the question is this
@@ -1143,8 +1196,8 @@ mod tests {
         // Snake's two; the seed impact's one (its five per-SNN curves differ).
         // The cell size's two (issue 24's question, not the paper's); the random switch time's
         // two, the learned termination's four, the GRU manager's one and the fine-tuned skills'
-        // two (issue 26's).
-        assert_eq!(decided, 4 * 5 + 1 + 2 + 1 + 2 + 2 + 4 + 1 + 2);
+        // two and the rescue's two (issue 26's).
+        assert_eq!(decided, 4 * 5 + 1 + 2 + 1 + 2 + 2 + 4 + 1 + 2 + 2);
         let seed_impact = find("seed-impact").unwrap();
         assert_eq!(seed_impact.claims[0].curves.len(), 5);
     }
@@ -1325,6 +1378,31 @@ mod tests {
                 assert_eq!(t.sets.iter().filter(|s| !f.sets.contains(s)).collect::<Vec<_>>(), ["fine_tune=joint"]);
             }
             assert_eq!(claim.curves, [tuned.label.clone(), frozen.label.clone()]);
+        }
+    }
+
+    #[test]
+    fn the_rescue_fine_tunes_the_snns_the_cell_size_experiments_find_cannot_reach_the_goal() {
+        let e = find("fine-tune-rescue").unwrap();
+        let by_id: BTreeMap<&str, &Job> = e.jobs.iter().map(|j| (j.id.as_str(), j)).collect();
+        for ((maze, (name, variants)), cell_size) in
+            ["maze0", "maze1"].iter().zip(curves(&e)).zip(["cell-size-maze0", "cell-size-maze1"])
+        {
+            assert_eq!(name, format!("fine-tune-rescue-{maze}"));
+            let [tuned, frozen] = &variants[..] else { panic!("{name}: two curves") };
+            // The frozen runs are the cell-size experiment's at s = 2: the Figure 5 panel's.
+            let shared = jobs_by_id(&[cell_size, maze]);
+            let cell = find(cell_size).unwrap();
+            let [(_, cell_variants)] = &curves(&cell)[..] else { panic!("one figure") };
+            assert_eq!(frozen.runs, cell_variants[0].runs, "{name}");
+            assert!(frozen.runs.iter().all(|r| shared.get(r) == by_id.get(r.as_str()).copied()));
+            assert_eq!(tuned.runs.len(), 6);
+            for (t, f) in tuned.runs.iter().zip(&frozen.runs) {
+                let (t, f) = (by_id[t.as_str()], by_id[f.as_str()]);
+                assert!(t.id.starts_with(&format!("swimmer-{maze}-fine-tuned/")), "{}", t.id);
+                assert_eq!((&t.kind, &t.preset, t.seed), (&f.kind, &f.preset, f.seed));
+                assert_eq!(t.sets.iter().filter(|s| !f.sets.contains(s)).collect::<Vec<_>>(), ["fine_tune=joint"]);
+            }
         }
     }
 
