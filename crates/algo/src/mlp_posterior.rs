@@ -13,7 +13,7 @@
 //! `I(Z; C) ≥ H(Z) + E[log q(z | c)]` (Barber and Agakov), with `H(Z)` from the batch's latent
 //! frequencies: it equals `I(Z; C)` where `q` is the exact posterior.
 
-use snn4hrl_core::Rng;
+use snn4hrl_core::{Batch, Rng};
 use snn4hrl_nn::{Input, Mlp, MlpCache, MlpScratch, log_softmax};
 
 use std::borrow::Cow;
@@ -21,9 +21,47 @@ use std::borrow::Cow;
 use crate::lbfgs::{self, LbfgsOutcome};
 use crate::mi_bonus::entropy_of_counts;
 
+/// What the classifier reads of each step: the `c` of `p̂(z | c)`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PosteriorInput {
+    /// The CoM (x, y), the grid's `c` (default).
+    #[default]
+    Com,
+    /// The CoM and the heading θ, as (x, y, cos θ, sin θ).
+    ComHeading,
+}
+
+impl PosteriorInput {
+    /// Features per step.
+    pub fn width(self) -> usize {
+        match self {
+            PosteriorInput::Com => 2,
+            PosteriorInput::ComHeading => 4,
+        }
+    }
+
+    /// The features of every step of `batch`, row-major.
+    pub fn features(self, batch: &Batch) -> Vec<f64> {
+        match self {
+            PosteriorInput::Com => batch.com.iter().flatten().copied().collect(),
+            PosteriorInput::ComHeading => batch
+                .com
+                .iter()
+                .zip(&batch.heading)
+                .flat_map(|(&[x, y], h)| {
+                    let (sin, cos) = h.sin_cos();
+                    [x, y, cos, sin]
+                })
+                .collect(),
+        }
+    }
+}
+
 /// How the classifier is shaped and fitted.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MlpPosteriorConfig {
+    /// What it reads of each step.
+    pub input: PosteriorInput,
     /// Hidden widths (the paper's networks: 2×32).
     pub hidden: Vec<usize>,
     /// L-BFGS steps per iteration.
@@ -37,7 +75,13 @@ pub struct MlpPosteriorConfig {
 
 impl Default for MlpPosteriorConfig {
     fn default() -> Self {
-        MlpPosteriorConfig { hidden: vec![32, 32], fit_steps: 20, memory: 10, max_fit_rows: 10_000 }
+        MlpPosteriorConfig {
+            input: PosteriorInput::Com,
+            hidden: vec![32, 32],
+            fit_steps: 20,
+            memory: 10,
+            max_fit_rows: 10_000,
+        }
     }
 }
 
@@ -64,6 +108,11 @@ impl MlpPosterior {
     pub fn new(input_dim: usize, latent_dim: usize, config: MlpPosteriorConfig) -> Self {
         assert!(input_dim > 0 && latent_dim > 0 && config.max_fit_rows > 0);
         MlpPosterior { mlp: Mlp::new(input_dim, &config.hidden, latent_dim), config }
+    }
+
+    /// What it reads of each step.
+    pub fn input(&self) -> PosteriorInput {
+        self.config.input
     }
 
     /// Number of parameters.
@@ -253,6 +302,38 @@ mod tests {
         let (mlp, exact) = (fit.mutual_information, grid.mutual_information());
         assert!((mlp - exact).abs() < 0.01, "MLP bound {mlp}, grid {exact}");
         assert!(fit.fit.value < fit.fit.initial, "{:?}", fit.fit);
+    }
+
+    #[test]
+    fn the_heading_tells_apart_latents_that_share_their_com() {
+        // Three latents at each of the same 100 CoMs, each facing its own way (0, 2π/3, 4π/3,
+        // ± 0.1): the CoM alone says nothing of the latent, the CoM and the heading say all of it.
+        let mut rng = Rng::new(6);
+        let mut batch = Batch::default();
+        let mut at = [0.0; 2];
+        for t in 0..300 {
+            let z = t % 3;
+            if z == 0 {
+                at = [rng.normal(), rng.normal()];
+            }
+            batch.com.push(at);
+            batch.heading.push(2.0 * std::f64::consts::PI * z as f64 / 3.0 + 0.2 * (rng.uniform() - 0.5));
+            batch.latents.push(z);
+        }
+        let information = |input: PosteriorInput| {
+            let config = MlpPosteriorConfig { input, fit_steps: 200, ..MlpPosteriorConfig::default() };
+            let post = MlpPosterior::new(input.width(), 3, config);
+            let mut params = post.init_params(&mut Rng::new(3));
+            post.fit(&mut params, &input.features(&batch), &batch.latents).mutual_information
+        };
+        let (com, with_heading) = (information(PosteriorInput::Com), information(PosteriorInput::ComHeading));
+        assert!(with_heading > 3f64.ln() - 0.02, "{with_heading}");
+        assert!((-0.01..=1e-12).contains(&com), "the CoM alone: {com}");
+        // The features: (x, y, cos θ, sin θ) per step.
+        let f = PosteriorInput::ComHeading.features(&batch);
+        assert_eq!(f.len(), 4 * 300);
+        assert_eq!((f[0], f[1]), (batch.com[0][0], batch.com[0][1]));
+        assert!((f[2] - batch.heading[0].cos()).abs() < 1e-15 && (f[3] - batch.heading[0].sin()).abs() < 1e-15);
     }
 
     #[test]

@@ -387,6 +387,8 @@ fn sample_in_lock_step<E: Env, P: PathPolicy>(
             b.actions.extend_from_slice(&actions[j * ad..(j + 1) * ad]);
             b.rewards.push(step.reward);
             b.com.push(r.origin.map_or(step.com, |o| in_frame(o, step.com)));
+            let heading = env.heading();
+            b.heading.push(r.origin.map_or(heading, |(_, h0)| heading - h0));
             b.latents.push(r.latent);
             b.time.push(t);
             obs[l * od..(l + 1) * od].copy_from_slice(&next[j * od..(j + 1) * od]);

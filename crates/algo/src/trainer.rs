@@ -186,7 +186,7 @@ impl<E: Env, P: TrainablePolicy> Trainer<E, P> {
         let baseline = LinearFeatureBaseline::new(policy.obs_dim());
         let posterior = match &config.mi_posterior {
             MiPosterior::Mlp(c) if policy.latent_dim() > 0 => {
-                Some(MlpPosterior::new(2, policy.latent_dim(), c.clone()))
+                Some(MlpPosterior::new(c.input.width(), policy.latent_dim(), c.clone()))
             }
             _ => None,
         };
@@ -261,7 +261,7 @@ impl<E: Env, P: TrainablePolicy> Trainer<E, P> {
         let grid_coef = if self.posterior.is_some() { 0.0 } else { coef };
         let grid = add_mi_bonus(&mut rewards, &batch.com, &batch.latents, k.max(1), cfg.mesh_density, grid_coef);
         let posterior_mutual_information = self.posterior.as_ref().map(|posterior| {
-            let features: Vec<f64> = batch.com.iter().flatten().copied().collect();
+            let features = posterior.input().features(batch);
             let fit = posterior.fit(&mut self.posterior_params, &features, &batch.latents);
             if coef != 0.0 {
                 for (r, lq) in rewards.iter_mut().zip(&fit.log_posterior) {

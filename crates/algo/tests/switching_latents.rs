@@ -1,6 +1,7 @@
 //! A latent drawn afresh every N steps within a path (`LatentChoice::Switching`, the released
 //! code's `switch_lat_every` with its virtual reset): where the latent changes, what it changes
-//! to, and the CoM the batch records, in the frame of the robot where each stretch began.
+//! to, and the CoM and heading the batch records, in the frame of the robot where each stretch
+//! began.
 
 use snn4hrl_algo::sampler::{BatchCount, GaussianActor, LatentChoice, SampleRequest, Sampler};
 use snn4hrl_core::{Env, Rng, Step};
@@ -97,6 +98,12 @@ fn without_switching_the_latent_holds_and_the_com_is_the_worlds() {
                     _ => [0.0, -((t + 1) as f64)],
                 };
                 assert!((com[0] - expected[0]).abs() < 1e-12 && (com[1] - expected[1]).abs() < 1e-12, "{com:?}");
+                // The heading is the world's (π/2), or 0 from where the stretch began.
+                let heading = match latents {
+                    LatentChoice::Uniform => std::f64::consts::FRAC_PI_2,
+                    _ => 0.0,
+                };
+                assert_eq!(batch.heading[p.start + t], heading);
             }
         }
     }

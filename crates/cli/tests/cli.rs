@@ -686,6 +686,13 @@ fn an_mlp_posterior_run_logs_both_estimates_and_resumes_bitwise() {
     assert_eq!(ck(&part), ck(&reference));
     let ck: serde_json::Value = serde_json::from_str(&ck(&reference)).unwrap();
     assert_eq!(ck["posterior"].as_array().map(|p| p.len()), Some(2 * 32 + 32 + 32 * 32 + 32 + 32 * 6 + 6));
+    // With the heading too, the classifier reads (x, y, cos θ, sin θ).
+    let heading = scratch("mlp-posterior-heading");
+    let o = tiny_pretrain(&heading, "swimmer-snn-bilinear-mi-mlp-heading", "2", &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let held: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(heading.join("checkpoint.json")).unwrap()).unwrap();
+    assert_eq!(held["posterior"].as_array().map(|p| p.len()), Some(4 * 32 + 32 + 32 * 32 + 32 + 32 * 6 + 6));
     // Both estimates of I(Z; C) are logged, each in [0, ln 6].
     let text = fs::read_to_string(reference.join("progress.csv")).unwrap();
     let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
@@ -711,7 +718,7 @@ fn an_mlp_posterior_run_logs_both_estimates_and_resumes_bitwise() {
     assert!(!bad.exists());
     assert_eq!(stderr(&o).trim().lines().count(), 1, "{}", stderr(&o));
     assert!(stderr(&o).contains("mi_posterior must be `grid` or `mlp`, got `knn`"), "{}", stderr(&o));
-    for d in [reference, part] {
+    for d in [reference, part, heading] {
         fs::remove_dir_all(d).unwrap();
     }
 }

@@ -44,6 +44,9 @@ pub struct Batch {
     pub rewards: Vec<f64>,
     /// Robot centre of mass after each step.
     pub com: Vec<[f64; 2]>,
+    /// Robot heading after each step (radians, counter-clockwise from +x); with a latent that
+    /// switches within a path, as the CoM, from the heading where its stretch began.
+    pub heading: Vec<f64>,
     /// Latent (skill) index of the step's path.
     pub latents: Vec<usize>,
     /// Time index of each step within its path.
@@ -80,6 +83,7 @@ impl Batch {
         self.actions.extend_from_slice(&other.actions);
         self.rewards.extend_from_slice(&other.rewards);
         self.com.extend_from_slice(&other.com);
+        self.heading.extend_from_slice(&other.heading);
         self.latents.extend_from_slice(&other.latents);
         self.time.extend_from_slice(&other.time);
         self.paths.extend(other.paths.iter().map(|p| PathSlice {

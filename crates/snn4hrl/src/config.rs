@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 use snn4hrl_algo::hierarchy::SwitchTime;
-use snn4hrl_algo::mlp_posterior::MlpPosteriorConfig;
+use snn4hrl_algo::mlp_posterior::{MlpPosteriorConfig, PosteriorInput};
 use snn4hrl_algo::sampler::BatchCount;
 use snn4hrl_algo::{MiPosterior, TrainerConfig, TrpoConfig};
 use snn4hrl_envs::{GatherConfig, MazeConfig, MazeId, ObservationKind, Physics, PretrainConfig, Robot, TaskConfig};
@@ -133,6 +133,10 @@ pub struct ExperimentConfig {
     /// 2×32 classifier over the CoM fitted by maximum likelihood each iteration, the paper's
     /// §4.3 alternative; its bound on I(Z; C) is logged as `PosteriorMutualInformation`).
     pub mi_posterior: String,
+    /// What the MLP posterior reads of each step, its `c`: `com` (the CoM (x, y), the grid's `c`)
+    /// or `com-heading` (the CoM and the robot's heading θ, as (x, y, cos θ, sin θ); §4.3's MLP
+    /// is for a `c` a grid cannot cover). Only with `mi_posterior = mlp`.
+    pub mi_posterior_input: String,
     /// Pre-training: 0 (one latent a path, the paper's) or N, a fresh latent drawn every N steps
     /// within a path (the released code's `switch_lat_every`, with its virtual reset: the MI
     /// bonus sees each stretch's CoM from where the robot was, and faced, when it began). Needs
@@ -180,6 +184,7 @@ impl Default for ExperimentConfig {
             mi_bonus_coef: 0.0,
             mesh_density: 10.0,
             mi_posterior: "grid".into(),
+            mi_posterior_input: "com".into(),
             switch_latent_every: 0,
             ctrl_cost_coef: 0.005,
             seed: 1,
@@ -482,6 +487,16 @@ impl ExperimentConfig {
             }
             "mlp" => MiPosterior::Mlp(MlpPosteriorConfig::default()),
             other => return bad(format!("mi_posterior must be `grid` or `mlp`, got `{other}`")),
+        };
+        let mi_posterior = match (self.mi_posterior_input.as_str(), mi_posterior) {
+            ("com", posterior) => posterior,
+            ("com-heading", MiPosterior::Mlp(c)) => {
+                MiPosterior::Mlp(MlpPosteriorConfig { input: PosteriorInput::ComHeading, ..c })
+            }
+            ("com-heading", MiPosterior::Grid) => {
+                return bad("mi_posterior_input = com-heading is the MLP posterior's input (mi_posterior = mlp)".into());
+            }
+            (other, _) => return bad(format!("mi_posterior_input must be `com` or `com-heading`, got `{other}`")),
         };
         if self.switch_latent_every > self.max_path_length {
             return bad(format!(

@@ -103,6 +103,21 @@ pub fn all() -> Vec<Preset> {
             },
         });
         out.push(Preset {
+            name: format!("{robot}-snn-bilinear-mi-mlp-heading"),
+            description: format!(
+                "SNN, bilinear integration, MI bonus α_H = {paper_alpha} with an MLP posterior over the CoM and the heading ({robot})"
+            ),
+            source: MLP_POSTERIOR,
+            config: ExperimentConfig {
+                robot: robot.into(),
+                physics: default_physics(robot),
+                mi_bonus_coef: paper_alpha,
+                mi_posterior: "mlp".into(),
+                mi_posterior_input: "com-heading".into(),
+                ..ExperimentConfig::default()
+            },
+        });
+        out.push(Preset {
             name: format!("{robot}-snn-bilinear-mi-switching"),
             description: format!(
                 "SNN, bilinear integration, MI bonus α_H = {paper_alpha}, a fresh latent every 100 steps of a rollout ({robot})"
@@ -416,7 +431,15 @@ mod tests {
             let grid = find(&format!("{robot}-snn-bilinear-mi")).unwrap().config;
             assert_eq!((grid.mi_posterior.as_str(), mlp.mi_posterior.as_str()), ("grid", "mlp"));
             assert_eq!(mlp.overrides_from(&grid), ["mi_posterior=mlp"], "{robot}");
+            let heading = find(&format!("{robot}-snn-bilinear-mi-mlp-heading")).unwrap().config;
+            assert_eq!(heading.overrides_from(&mlp), ["mi_posterior_input=com-heading"], "{robot}");
+            heading.resolve().unwrap();
         }
+        // Only the MLP reads the heading.
+        let mut grid = find("swimmer-snn-bilinear-mi").unwrap().config;
+        grid.set("mi_posterior_input=com-heading").unwrap();
+        let e = grid.resolve().err().expect("refused").to_string();
+        assert!(e.contains("mi_posterior_input = com-heading is the MLP posterior's input"), "{e}");
     }
 
     #[test]
