@@ -26,7 +26,7 @@ use snn4hrl_nn::LatentIntegration;
 use crate::config::{ExperimentConfig, RunParams};
 use crate::setup;
 use crate::train::manager::hier_envs;
-use crate::train::{flat, manager};
+use crate::train::{fine_tuned, flat, manager};
 
 /// Robot steps per second of one thread on each kind of job, measured now (cached per kind).
 pub struct Throughput {
@@ -142,7 +142,12 @@ impl Throughput {
         let one_path_per_lane = |c: &mut ExperimentConfig| {
             c.batch_size = c.batch_size.min(c.max_path_length.saturating_mul(lanes));
         };
-        let rate = if params.skills.is_some() {
+        let rate = if params.config.fine_tune == "joint" {
+            let mut tuner = fine_tuned::trained(&dir, 1, one_path_per_lane)?.1;
+            let start = Instant::now();
+            let batch = tuner.sample(tuner.iteration);
+            batch.low_level_steps as f64 / start.elapsed().as_secs_f64()
+        } else if params.skills.is_some() {
             sampling_rate(&mut manager::trained(&dir, 1, one_path_per_lane)?.1)
         } else {
             sampling_rate(&mut flat::trained(&dir, 1, one_path_per_lane)?.1)
@@ -344,6 +349,12 @@ mod tests {
         assert!(gather.contains("/runs/swimmer-gather/snn"), "{gather}: a Gather hierarchy over an SNN, in any root");
         assert!(run(&kind("swimmer-snn-bilinear-mi", None)).starts_with("skill-span/runs/pretrain/"));
         assert!(!tp.committed.contains_key(&kind("ant-snn-bilinear-mi", None)));
+        // A fine-tuned hierarchy is a kind of its own, timed over its own trained skills.
+        let config = presets::configured("snake-gather-hier", &["fine_tune=joint".to_string()]).unwrap();
+        let tuned = committed_kind(&config, "snake-gather-hier", Some(SkillsKind::Snn));
+        assert!(run(&tuned).contains("/runs/snake-gather-r10-T10-fine-tuned/snn"), "{}", run(&tuned));
+        let mut tp = tp;
+        assert!(tp.committed(&tuned).unwrap().is_some_and(|rate| rate > 0.0));
         // A directory without roots has none.
         assert!(Throughput::with_stand_ins(Path::new("/nonexistent-results"), None).unwrap().committed.is_empty());
     }

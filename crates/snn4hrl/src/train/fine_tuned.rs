@@ -24,6 +24,7 @@ use crate::error::InputError;
 use crate::plot::ColouredPath;
 use crate::resources::BatchShape;
 use crate::train::manager::{ManagerRollouts, RolloutLog, RolloutRow, recorded_skills};
+use crate::train::restore::load_state;
 use crate::{setup, skills};
 
 /// The trainer of a hierarchy whose skills are fine-tuned.
@@ -87,6 +88,24 @@ pub(crate) fn build(
         tuner.config().max_path_length,
     );
     Ok((tuner, shape, summary))
+}
+
+/// The fine-tuner of the run in `dir`, in its checkpoint's state, over the skills it recorded,
+/// with its configuration changed by `adjust` and `threads` workers; reads `dir` and writes
+/// nothing (what the plan times a job of this kind over).
+pub fn trained(
+    dir: &Path,
+    threads: usize,
+    adjust: impl FnOnce(&mut ExperimentConfig),
+) -> Result<(RunParams, FineTuneTrainer)> {
+    let mut params = RunParams::load(dir)?;
+    adjust(&mut params.config);
+    crate::train::manager::check(&params.config)?;
+    let skills_dir = recorded_skills(dir, &params)?;
+    let resolved = params.config.resolve()?;
+    let (mut tuner, shape, _) = build(&resolved, &params.config, &skills_dir, threads)?;
+    load_state(&mut tuner, &shape, &params.config.robot, dir)?;
+    Ok((params, tuner))
 }
 
 /// Rolls out the fine-tuned hierarchy `rollouts` times with the robot's CoM recorded and draws
