@@ -23,9 +23,9 @@ use crate::config::{ExperimentConfig, Resolved, RunParams};
 use crate::error::InputError;
 use crate::plot::ColouredPath;
 use crate::resources::BatchShape;
-use crate::train::manager::{ManagerRollouts, RolloutLog, RolloutRow, recorded_skills};
+use crate::setup;
+use crate::train::manager::{ManagerRollouts, RolloutLog, RolloutRow, recorded_skills, skills_for};
 use crate::train::restore::load_state;
-use crate::{setup, skills};
 
 /// The trainer of a hierarchy whose skills are fine-tuned.
 pub type FineTuneTrainer = FineTuner<TaskEnv>;
@@ -39,16 +39,7 @@ pub(crate) fn build(
     skills_dir: &Path,
     threads: usize,
 ) -> Result<(FineTuneTrainer, Shape, String)> {
-    let loaded = skills::load(skills_dir)?;
-    if loaded.robot != config.robot {
-        return Err(InputError::new(format!(
-            "the skills in {} were trained for robot `{}` but the task is for `{}`",
-            skills_dir.display(),
-            loaded.robot,
-            config.robot
-        ))
-        .into());
-    }
+    let loaded = skills_for(config, skills_dir)?;
     let SkillSet::Snn { policy: snn, params: skill_params } = loaded.set else {
         return Err(InputError::new(format!(
             "fine_tune = joint trains an SNN's skills, and {} holds a Multi-policy set",

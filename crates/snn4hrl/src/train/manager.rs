@@ -69,6 +69,19 @@ pub fn hier_envs(
     skills_dir: &Path,
     threads: usize,
 ) -> Result<(Vec<HierarchicalEnv<TaskEnv>>, &'static str)> {
+    let loaded = skills_for(config, skills_dir)?;
+    let set: Arc<SkillSet> = Arc::new(loaded.set);
+    let robot_obs = resolved.robot.obs_dim(ObservationKind::Ego);
+    let envs = setup::envs(resolved.task, threads)?
+        .into_iter()
+        .map(|e| HierarchicalEnv::new(e, robot_obs, set.clone(), config.switch())?.with_window(config.manager_window()))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| InputError::new(format!("skills in {}: {e}", skills_dir.display())))?;
+    Ok((envs, loaded.kind))
+}
+
+/// The skills in `skills_dir`, checked to be for the robot of `config`.
+pub(crate) fn skills_for(config: &ExperimentConfig, skills_dir: &Path) -> Result<skills::LoadedSkills> {
     let loaded = skills::load(skills_dir)?;
     if loaded.robot != config.robot {
         return Err(InputError::new(format!(
@@ -79,14 +92,7 @@ pub fn hier_envs(
         ))
         .into());
     }
-    let set: Arc<SkillSet> = Arc::new(loaded.set);
-    let robot_obs = resolved.robot.obs_dim(ObservationKind::Ego);
-    let envs = setup::envs(resolved.task, threads)?
-        .into_iter()
-        .map(|e| HierarchicalEnv::new(e, robot_obs, set.clone(), config.switch())?.with_window(config.manager_window()))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| InputError::new(format!("skills in {}: {e}", skills_dir.display())))?;
-    Ok((envs, loaded.kind))
+    Ok(loaded)
 }
 
 /// The manager's trainer: T-step chunks over `threads` task environments, with a line that says
