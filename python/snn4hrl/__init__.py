@@ -26,7 +26,7 @@ from snn4hrl.envs import TaskEnv, env_ids, register_all
 from snn4hrl.policy import Policy, load
 from snn4hrl.run import Run
 from snn4hrl.skills import SkillEnv
-from snn4hrl.train import hier, multipolicy, pretrain, train
+from snn4hrl.train import hier, multipolicy, pretrain, train, transition
 from snn4hrl.vector import TaskVectorEnv, make_vec
 from snn4hrl.video import video
 
@@ -45,6 +45,7 @@ __all__ = [
     "pretrain",
     "register_all",
     "train",
+    "transition",
     "video",
     "__version__",
 ]

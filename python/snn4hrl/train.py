@@ -104,6 +104,13 @@ def train(
     )
 
 
+def _over_skills(kind: str, preset, out, skills, resume, **rest: Any) -> pathlib.Path:
+    """A ``kind`` run over the frozen ``skills`` (required unless it resumes)."""
+    if resume is None and skills is None:
+        raise ValueError("give skills= (an SNN run or a Multi-policy set)")
+    return _train(kind, preset, out, resume, skills=skills, **rest)
+
+
 def hier(
     preset=None,
     out=None,
@@ -118,13 +125,34 @@ def hier(
     verbose: bool = True,
     **overrides,
 ):
-    """``snn4hrl hier``: a manager over frozen skills (``skills=``: an SNN run or a Multi-policy set)."""
-    if resume is None and skills is None:
-        raise ValueError("give skills= (an SNN run or a Multi-policy set)")
-    rest = dict(skills=skills, seed=seed, force=force, overrides=overrides)
-    return _train(
-        "hier", preset, out, resume, callback=callback, verbose=verbose, threads=threads,
-        visit_rollouts=visit_rollouts, **rest
+    """``snn4hrl hier``: a manager over frozen skills (``skills=``: an SNN run, a Multi-policy set,
+    or a transition run: its skills with its transition after each switch)."""
+    return _over_skills(
+        "hier", preset, out, skills, resume, callback=callback, verbose=verbose, threads=threads,
+        visit_rollouts=visit_rollouts, seed=seed, force=force, overrides=overrides
+    )
+
+
+def transition(
+    preset=None,
+    out=None,
+    skills=None,
+    *,
+    seed=None,
+    threads=None,
+    force=False,
+    resume=None,
+    visit_rollouts=None,
+    callback: Callback | None = None,
+    verbose: bool = True,
+    **overrides,
+):
+    """``snn4hrl transition``: a policy that carries the robot from one frozen skill to the next
+    (``skills=``: an SNN run or a Multi-policy set); ``hier(skills=`` its directory ``)`` uses it
+    after every switch."""
+    return _over_skills(
+        "transition", preset, out, skills, resume, callback=callback, verbose=verbose, threads=threads,
+        visit_rollouts=visit_rollouts, seed=seed, force=force, overrides=overrides
     )
 
 

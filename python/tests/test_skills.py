@@ -94,3 +94,27 @@ def test_bad_skill_input_is_a_value_error():
     with pytest.raises(ValueError, match="skill 6 is out of range"):
         env.step(6)
     assert isinstance(env.step(np.int64(2))[1], float)
+
+
+def test_a_transition_runs_trajectory_is_the_hierarchys_and_differs_only_after_switches(tmp_path):
+    run = snn4hrl.transition(
+        "swimmer-transition", out=tmp_path / "transition", skills=SNN, batch_size=600, max_path_length=200,
+        n_iterations=1, visit_rollouts=1, verbose=False,
+    )
+    env = snn4hrl.SkillEnv("snn4hrl/SwimmerGather-v0", skills=run)
+    plain = snn4hrl.SkillEnv("snn4hrl/SwimmerGather-v0", skills=SNN)
+    trace = rust_trace(env.preset, 9, 6, {}, skills=run)
+    obs, _ = env.reset(seed=9)
+    assert obs.tolist() == trace[0]["obs"] == plain.reset(seed=9)[0].tolist()
+    # env-trace's choices, 0, 1, 2, …: a switch at every decision after the first, so only the
+    # first (no transition) is the bare SNN's.
+    for t, rust in enumerate(trace[1:]):
+        obs, reward, terminated, _, _ = env.step(t % env.action_space.n)
+        bare, *_ = plain.step(t % env.action_space.n)
+        assert (obs.tolist(), reward, terminated) == (rust["obs"], rust["reward"], rust["done"]), f"decision {t}"
+        assert (obs.tolist() == bare.tolist()) == (t == 0), f"decision {t}"
+    # One skill kept: no switch, no transition, the bare SNN's steps bitwise.
+    env.reset(seed=3)
+    plain.reset(seed=3)
+    for _ in range(4):
+        assert env.step(2)[0].tolist() == plain.step(2)[0].tolist()

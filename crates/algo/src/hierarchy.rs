@@ -24,6 +24,7 @@ use snn4hrl_nn::GaussianPolicy;
 
 use crate::sampler::{GaussianActor, LatentChoice};
 use crate::sampler::{GaussianScratch, PathPolicy};
+use crate::transition::Transition;
 
 /// Errors building a hierarchy.
 #[derive(Debug, thiserror::Error, PartialEq, Eq)]
@@ -64,6 +65,9 @@ pub enum HierarchyError {
     /// An observation window of 0, or one with a learned termination.
     #[error("an observation window must be ≥ 1 robot step, with a fixed or random switch time (not a learned one)")]
     Window,
+    /// A transition policy that does not fit the skills, or a hierarchy it cannot run in.
+    #[error("transition policy: {0}")]
+    Transition(String),
 }
 
 /// How long a chosen skill runs.
@@ -203,6 +207,11 @@ pub struct HierarchicalEnv<E: Env> {
     /// With a window of W > 1: the task observations after the last W robot steps, oldest first
     /// (at reset, the first one W times).
     history: Vec<f64>,
+    /// A transition policy for the first robot steps after a switch, and its input buffer.
+    transition: Option<Arc<Transition>>,
+    transition_input: Vec<f64>,
+    /// No skill has run yet in this path (its first decision is no switch).
+    fresh: bool,
     trace: Option<Vec<([f64; 2], usize)>>,
     action_trace: Option<Vec<f64>>,
 }
@@ -238,6 +247,9 @@ impl<E: Env> HierarchicalEnv<E> {
             running: 0,
             window: 1,
             history: Vec::new(),
+            transition: None,
+            transition_input: Vec::new(),
+            fresh: true,
             trace: None,
             action_trace: None,
         })
@@ -255,6 +267,32 @@ impl<E: Env> HierarchicalEnv<E> {
         self.window = window;
         self.history = vec![0.0; if window > 1 { window * self.inner.obs_dim() } else { 0 }];
         Ok(self)
+    }
+
+    /// After every decision that switches to another skill (not a path's first, nor one that
+    /// keeps the running skill), `transition` drives the first [`Transition::steps`] robot steps
+    /// on the way to the chosen skill, which runs the rest of the decision's (beyond the paper;
+    /// see [`crate::transition`]). Not with a learned termination.
+    pub fn with_transition(mut self, transition: Arc<Transition>) -> Result<Self, HierarchyError> {
+        if self.learned() {
+            return Err(HierarchyError::Transition(
+                "a learned termination switches at any robot step; use a fixed or random T".into(),
+            ));
+        }
+        if transition.num_skills() != self.skills.num_skills() {
+            return Err(HierarchyError::Transition(format!(
+                "it leads to {} skills, the set has {}",
+                transition.num_skills(),
+                self.skills.num_skills()
+            )));
+        }
+        self.transition = Some(transition);
+        Ok(self)
+    }
+
+    /// The transition policy after a switch, if any.
+    pub fn transition(&self) -> Option<&Transition> {
+        self.transition.as_deref()
     }
 
     /// Task observations the manager sees at a decision (1: the current one).
@@ -393,6 +431,7 @@ impl<E: Env> Env for HierarchicalEnv<E> {
         self.write_obs(obs);
         self.last_cost = 0;
         self.path_steps = 0;
+        self.fresh = true;
     }
 
     fn step(&mut self, action: &[f64], obs: &mut [f64]) -> Step {
@@ -412,6 +451,13 @@ impl<E: Env> Env for HierarchicalEnv<E> {
         let n = envs.len();
         let skill: Vec<usize> = (0..n).map(|i| envs[i].skill_for(&actions[i * k_dim..(i + 1) * k_dim])).collect();
         let length: Vec<usize> = envs.iter_mut().map(|e| e.next_chunk_length()).collect();
+        // Robot steps the transition policy drives at the start of each chunk: after a switch.
+        let transition: Vec<usize> = (0..n)
+            .map(|i| match &envs[i].transition {
+                Some(t) if !envs[i].fresh && skill[i] != envs[i].running => t.steps(),
+                _ => 0,
+            })
+            .collect();
         let mut chunk: Vec<Chunk> = envs.iter().map(|e| Chunk { com: e.inner.com(), ..Chunk::default() }).collect();
         let (mut robot_actions, mut next) = (vec![0.0; n * ad], vec![0.0; n * od]);
         let mut robot_steps = vec![Step { reward: 0.0, done: false, com: [0.0; 2] }; n];
@@ -425,7 +471,12 @@ impl<E: Env> Env for HierarchicalEnv<E> {
             let m = running.len();
             for (j, &i) in running.iter().enumerate() {
                 let e = &mut *envs[i];
-                e.skills.act(skill[i], &e.obs[..d], &mut e.rng, &mut e.scratch, &mut e.action);
+                match &e.transition {
+                    Some(t) if chunk[i].cost < transition[i] => {
+                        t.act(skill[i], &e.obs[..d], &mut e.transition_input, &mut e.rng, &mut e.scratch, &mut e.action)
+                    }
+                    _ => e.skills.act(skill[i], &e.obs[..d], &mut e.rng, &mut e.scratch, &mut e.action),
+                }
                 robot_actions[j * ad..(j + 1) * ad].copy_from_slice(&e.action);
             }
             {
@@ -457,6 +508,7 @@ impl<E: Env> Env for HierarchicalEnv<E> {
         for (i, e) in envs.iter_mut().enumerate() {
             e.inner.sense(&mut e.obs);
             e.running = skill[i];
+            e.fresh = false;
             e.write_obs(&mut obs[i * out_od..(i + 1) * out_od]);
             e.last_cost = chunk[i].cost;
             e.path_steps += chunk[i].cost;

@@ -7,7 +7,9 @@
 //! * [`mi_bonus`]: the mutual-information bonus on a grid over the CoM (paper §4.3);
 //!   [`mlp_posterior`]: its posterior from an MLP classifier instead, fitted by [`lbfgs`].
 //! * [`hierarchy`]: the manager's view of a task through frozen skills (paper §4.4);
-//!   [`fine_tune`]: the manager and its skills trained together, over robot steps.
+//!   [`fine_tune`]: the manager and its skills trained together, over robot steps;
+//!   [`transition`]: a policy that carries the robot from one skill to the next, trained in
+//!   [`switch_practice`].
 //! * [`trainer`]: the TRPO loop (paper Algorithm 1), for any [`trainable`] policy;
 //!   [`update_split`]: where the seconds of its update go.
 
@@ -22,8 +24,10 @@ pub mod mi_bonus;
 pub mod mlp_posterior;
 pub mod objective;
 pub mod sampler;
+pub mod switch_practice;
 pub mod trainable;
 pub mod trainer;
+pub mod transition;
 pub mod trpo;
 pub mod update_split;
 

@@ -33,6 +33,8 @@ enum Command {
     Multipolicy(commands::multipolicy::Args),
     /// Train a manager over frozen skills (an SNN run or a Multi-policy set) on a downstream task.
     Hier(commands::hier::Args),
+    /// Train a transition policy that carries the robot from one frozen skill to the next (beyond the paper).
+    Transition(commands::hier::Args),
     /// Visitation plot and per-skill table of a trained policy.
     Visit(commands::visit::Args),
     /// An MP4 of a trained policy: an SNN's skills one after the other, or a manager's rollout.
@@ -79,6 +81,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
         Command::Pretrain(a) => commands::pretrain::run(a, Kind::Pretrain),
         Command::Train(a) => commands::pretrain::run(a, Kind::Train),
         Command::Hier(a) => commands::hier::run(a),
+        Command::Transition(a) => commands::transition::run(a),
         Command::Multipolicy(a) => commands::multipolicy::run(a),
         Command::Visit(a) => commands::visit::run(a),
         Command::Video(a) => commands::video::run(a),

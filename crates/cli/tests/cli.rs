@@ -1174,6 +1174,119 @@ fn hier_with_fine_tuned_skills_trains_both_resumes_bitwise_and_refuses_a_multi_p
     }
 }
 
+/// A tiny transition run over `skills` into `out`, `iterations` long, with `extra` arguments.
+fn tiny_transition(out: &Path, skills: &Path, iterations: usize, extra: &[&str]) -> Output {
+    let iterations = format!("n_iterations={iterations}");
+    let mut args = vec![
+        "transition",
+        "--preset",
+        "swimmer-transition",
+        "--skills",
+        skills.to_str().unwrap(),
+        "--set",
+        "batch_size=600",
+        "--set",
+        "max_path_length=200",
+        "--set",
+        &iterations,
+        "--visit-rollouts",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    run(&args)
+}
+
+#[test]
+fn a_transition_trains_between_skills_resumes_bitwise_and_a_hierarchy_runs_over_it() {
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../pretrained/swimmer-snn-bilinear-a0.01-s10");
+    let (full, cut) = (scratch("transition-full"), scratch("transition-cut"));
+    let o = tiny_transition(&full, &shipped, 3, &["--threads", "2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("the first 5 robot steps after each switch between 6 skills (snn)"), "{}", stderr(&o));
+    // The batch counts robot steps: at least 600 an iteration, whole paths of ≤ 200.
+    let text = fs::read_to_string(full.join("progress.csv")).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let at = header.iter().position(|h| *h == "EnvSteps").unwrap();
+    let steps: Vec<u64> = text.lines().skip(1).map(|l| l.split(',').nth(at).unwrap().parse().unwrap()).collect();
+    assert!(steps.len() == 3 && steps[0] >= 600 && steps[0] < 800, "{steps:?}");
+    let rows = csv_without_timing(&full.join("progress.csv"));
+    // The final rollouts: a switch every 10 robot steps, 19 in a path of 200 after the first
+    // stretch, each 5 steps of the transition (the rest the skills' own).
+    let table = fs::read_to_string(full.join("rollouts.csv")).unwrap();
+    let first: Vec<&str> = table.lines().nth(1).unwrap().split(',').collect();
+    assert_eq!((first[1], first[2], first[3]), ("95", "19", "0"), "{table}");
+    // Stopped after 2 iterations on 1 thread, resumed to 3: the same run as 3 straight on 2.
+    assert!(tiny_transition(&cut, &shipped, 2, &["--threads", "1"]).status.success());
+    let p = fs::read_to_string(cut.join("params.json")).unwrap();
+    fs::write(cut.join("params.json"), p.replace("\"n_iterations\": 2", "\"n_iterations\": 3")).unwrap();
+    let o = run(&["transition", "--resume", cut.to_str().unwrap(), "--threads", "1"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(csv_without_timing(&cut.join("progress.csv")), rows);
+    assert_eq!(
+        fs::read_to_string(cut.join("checkpoint.json")).unwrap(),
+        fs::read_to_string(full.join("checkpoint.json")).unwrap()
+    );
+    // A hierarchy over the run: its skills, with the transition after each switch.
+    let hier = scratch("transition-hier");
+    let o = tiny_hier(&hier, "swimmer-gather-hier", &full, 2);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("with its transition policy for the first 5 robot steps after a switch"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(hier.join("rollouts.csv").exists());
+    // It differs from the hierarchy over the bare SNN only after switches: the same first row
+    // would be a coincidence, the same checkpoint a defect.
+    let bare = scratch("transition-bare");
+    assert!(tiny_hier(&bare, "swimmer-gather-hier", &shipped, 2).status.success());
+    assert_ne!(csv_without_timing(&hier.join("progress.csv")), csv_without_timing(&bare.join("progress.csv")));
+    // Bad input: one line, exit 2, nothing written.
+    let bad = scratch("transition-bad");
+    for (skills, extra, message) in [
+        (&full, vec![], "is a transition run: give the skills it was trained over"),
+        (&shipped, vec!["--set", "transition_every=5"], "transition_every must be in"),
+        (&shipped, vec!["--set", "transition_steps=0"], "set transition_steps ≥ 1 too"),
+    ] {
+        let o = tiny_transition(&bad, skills, 1, &extra);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert_eq!(stderr(&o).trim().lines().count(), 1, "{}", stderr(&o));
+        assert!(stderr(&o).contains(message), "{}", stderr(&o));
+        assert!(!bad.exists());
+    }
+    // Commands that run a policy of its own, or skills alone, refuse a transition run.
+    let tr = full.to_str().unwrap();
+    for args in [
+        vec!["visit", tr],
+        vec!["explore", "--skills", tr, "--steps", "100"],
+        vec!["skill-search", "--skills", tr],
+        vec!["bench", "--run", tr, "--parts", "3", "--steps", "100"],
+    ] {
+        let o = run(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains("is a transition run"), "{args:?}: {}", stderr(&o));
+    }
+    let o = run(&[
+        "transition",
+        "--preset",
+        "swimmer-snn-bilinear",
+        "--skills",
+        shipped.to_str().unwrap(),
+        "--out",
+        bad.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("`transition` trains a transition policy"), "{}", stderr(&o));
+    let o = tiny_hier_with(&bad, "swimmer-gather-hier-fine-tune", &full, 1, &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("is a transition run"), "{}", stderr(&o));
+    for d in [full, cut, hier, bare] {
+        fs::remove_dir_all(d).unwrap();
+    }
+}
+
 #[test]
 fn bench_runs_every_case_on_a_tiny_budget() {
     // Only that it runs and reports every case (its replays must reproduce the sampled

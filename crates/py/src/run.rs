@@ -35,7 +35,8 @@ fn kind_named(name: &str) -> PyResult<Kind> {
         "pretrain" => Ok(Kind::Pretrain),
         "train" => Ok(Kind::Train),
         "hier" => Ok(Kind::Hier),
-        other => Err(PyValueError::new_err(format!("kind must be pretrain, train or hier, not {other:?}"))),
+        "transition" => Ok(Kind::Transition),
+        other => Err(PyValueError::new_err(format!("kind must be pretrain, train, hier or transition, not {other:?}"))),
     }
 }
 

@@ -143,6 +143,18 @@ pub struct ExperimentConfig {
     /// a latent. Range 0 to `max_path_length`.
     #[serde(alias = "switch_lat_every")]
     pub switch_latent_every: usize,
+    /// 0, or N ≥ 1 for a transition policy's run (`snn4hrl transition --skills DIR`, beyond the
+    /// paper; its Appendix D's "learning a transition policy"): a flat policy over the robot's
+    /// observation and a one-hot of the next skill that drives the first N robot steps after a
+    /// switch, trained on the pre-training task while the frozen skills switch every
+    /// `transition_every` robot steps. A hierarchy over the run (`hier --skills` it) uses it
+    /// after each switch, with the same N. Needs the pre-training task, a flat policy and no MI
+    /// bonus.
+    pub transition_steps: usize,
+    /// With `transition_steps`, T: the robot steps from one switch to the next in the practice,
+    /// the transition's among them (the hierarchy's switch time it is trained for). Range
+    /// `transition_steps + 1` to `max_path_length`; 0 otherwise.
+    pub transition_every: usize,
     /// Control cost coefficient (0.005). Range [0, 1000].
     pub ctrl_cost_coef: f64,
     /// Run seed (any 64-bit unsigned integer).
@@ -186,6 +198,8 @@ impl Default for ExperimentConfig {
             mi_posterior: "grid".into(),
             mi_posterior_input: "com".into(),
             switch_latent_every: 0,
+            transition_steps: 0,
+            transition_every: 0,
             ctrl_cost_coef: 0.005,
             seed: 1,
         }
@@ -508,6 +522,25 @@ impl ExperimentConfig {
             return bad(
                 "switch_latent_every > 0 needs a latent (num_skills ≥ 1) and no hierarchy (switch_time = 0)".into()
             );
+        }
+        if self.transition_steps == 0 && self.transition_every != 0 {
+            return bad(format!(
+                "transition_every = {} is a transition run's switch time: set transition_steps ≥ 1 too, or transition_every = 0",
+                self.transition_every
+            ));
+        }
+        if self.transition_steps > 0 {
+            if self.task != "pretrain" || self.num_skills != 0 || self.switch_time != 0 || self.mi_bonus_coef != 0.0 {
+                return bad("transition_steps > 0 trains a transition policy: the pre-training task (task = pretrain), a flat policy (integration none, num_skills 0), no hierarchy (switch_time 0) and no MI bonus".into());
+            }
+            if !(self.transition_steps + 1..=self.max_path_length).contains(&self.transition_every) {
+                return bad(format!(
+                    "transition_every must be in transition_steps + 1..=max_path_length ({}..={}), got {}",
+                    self.transition_steps + 1,
+                    self.max_path_length,
+                    self.transition_every
+                ));
+            }
         }
         if self.mi_bonus_coef > 0.0 && self.num_skills == 0 {
             return bad("mi_bonus_coef > 0 needs a latent (num_skills ≥ 1)".into());

@@ -83,7 +83,7 @@ pub fn explore(request: &Request, mut progress: impl FnMut(u64)) -> Result<Explo
     let mut rng = Rng::stream(&[request.seed, 0xE8_F10E]);
     let (robot, skills, label): (Robot, Option<SkillSet>, String) = match &request.skills {
         Some(dir) => {
-            let loaded = skills::load(dir)?;
+            let loaded = skills::load_frozen(dir, "explore")?;
             let robot: Robot =
                 loaded.robot.parse().map_err(|e: snn4hrl_envs::EnvError| InputError::new(e.to_string()))?;
             let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();

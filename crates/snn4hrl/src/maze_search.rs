@@ -149,7 +149,7 @@ impl MazeSearch {
         if request.beam == 0 || request.switch_time == Some(0) || request.path_length == Some(0) {
             return Err(InputError::new("--beam, --switch-time and --path-length must be ≥ 1").into());
         }
-        let loaded = skills::load(&request.skills)?;
+        let loaded = skills::load_frozen(&request.skills, "skill-search")?;
         let robot: Robot = loaded.robot.parse().map_err(|e: snn4hrl_envs::EnvError| InputError::new(e.to_string()))?;
         let hier = presets::find(&format!("{}-{}-hier", robot.name(), request.maze.name()))?.config;
         let mut task = MazeConfig::paper(robot, request.maze);

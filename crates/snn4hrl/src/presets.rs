@@ -27,6 +27,7 @@ const RANDOM_SWITCH: &str = "HiPPO (Li et al. 2020)'s random time commitment, be
 const LEARNED_SWITCH: &str = "the paper's Discussion (\"a termination policy\") in the option-critic formulation, beyond the paper: the manager decides at every robot step, starts with a mean skill duration of the paper's T, and pays 0.1 T / max path per switch, so that switching at the paper's rate costs a tenth of a unit reward per path; TRPO's δ / T per robot step, the paper's manager's trust region per path; otherwise as *-hier";
 const GRU_MANAGER: &str = "the paper's Discussion (\"a recurrent architecture at the Manager level\"), beyond the paper: a GRU of 32 units (the width of the paper's manager layers) reads the task observations after each robot step of the skill that just ran, then a linear layer gives the logits; otherwise as *-hier";
 const FINE_TUNE: &str = "the paper's Discussion (\"end-to-end training\"), HiPPO (Li et al. 2020)'s joint update, beyond the paper: the SNN's skills train with the manager, one TRPO update of both under one trust region; otherwise as *-hier";
+const TRANSITION: &str = "the paper's Appendix D and Discussion (\"learning a transition policy\"), beyond the paper: a flat 2×32 policy over the robot's observation and a one-hot of the next skill drives the first 5 robot steps (half) of each switch of the Gather hierarchies' T = 10, trained on the pre-training task (its speed reward; the Ant's ends with a fall) while the skills switch; batch 50k and path 500 robot steps as pre-training, 100 iterations (a fifth of pre-training's); N = 5 and the 100 iterations chosen before any run";
 const GATHER_BENCH: &str = "paper appendix / Duan et al. 2016 benchmark (path 500, batch 50k, sensor span π, range 6)";
 
 /// The MI bonus coefficient of a robot's `*-snn-bilinear-mi` presets. Paper: Swimmer figures use
@@ -128,6 +129,25 @@ pub fn all() -> Vec<Preset> {
                 physics: default_physics(robot),
                 mi_bonus_coef: paper_alpha,
                 switch_latent_every: 100,
+                ..ExperimentConfig::default()
+            },
+        });
+    }
+    for robot in ["swimmer", "snake", "ant"] {
+        out.push(Preset {
+            name: format!("{robot}-transition"),
+            description: format!(
+                "transition policy between frozen skills (--skills), the first 5 robot steps after each switch of T = 10 ({robot}); a hier run takes its directory as --skills"
+            ),
+            source: TRANSITION,
+            config: ExperimentConfig {
+                robot: robot.into(),
+                physics: default_physics(robot),
+                integration: "none".into(),
+                num_skills: 0,
+                transition_steps: 5,
+                transition_every: 10,
+                n_iterations: 100,
                 ..ExperimentConfig::default()
             },
         });
@@ -450,6 +470,27 @@ mod tests {
             assert_eq!(switching.overrides_from(&once), ["switch_latent_every=100"], "{robot}");
             assert_eq!(switching.resolve().unwrap().trainer.switch_latent_every, 100);
         }
+    }
+
+    #[test]
+    fn the_transition_presets_drive_half_of_the_gather_hierarchies_t() {
+        for robot in ["swimmer", "snake", "ant"] {
+            let c = find(&format!("{robot}-transition")).unwrap().config;
+            let gather = find(&format!("{robot}-gather-hier")).unwrap().config;
+            assert_eq!((c.transition_steps, c.transition_every), (5, gather.switch_time), "{robot}");
+            assert_eq!((c.task.as_str(), c.batch_size, c.max_path_length), ("pretrain", 50_000, 500));
+            c.resolve().unwrap();
+        }
+        // Only a flat policy on the pre-training task, with a switch time above its steps.
+        for (key, value) in [("task", "gather"), ("mi_bonus_coef", "0.01"), ("transition_every", "5")] {
+            let mut c = find("swimmer-transition").unwrap().config;
+            c.set(&format!("{key}={value}")).unwrap();
+            assert!(c.resolve().is_err(), "{key}={value}");
+        }
+        let mut c = ExperimentConfig::default();
+        c.set("transition_every=10").unwrap();
+        let e = c.resolve().err().expect("refused").to_string();
+        assert!(e.contains("set transition_steps ≥ 1 too"), "{e}");
     }
 
     #[test]

@@ -5,13 +5,17 @@
 //!   is the SNN with latent `k`; or
 //! * a Multi-policy skill set: `skillset.json` listing K flat pre-training runs
 //!   (`{"format": "snn4hrl-skillset", "version": 1, "robot": "swimmer", "runs": ["policy0", …]}`,
-//!   paths relative to the skill directory), written by `snn4hrl multipolicy`.
+//!   paths relative to the skill directory), written by `snn4hrl multipolicy`; or
+//! * a transition run (`snn4hrl transition --skills DIR`): the skills it recorded, with its
+//!   transition policy for the robot steps after each switch.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 use snn4hrl_algo::hierarchy::SkillSet;
-use snn4hrl_nn::GaussianPolicy;
+use snn4hrl_algo::transition::Transition;
+use snn4hrl_nn::{GaussianPolicy, PolicySpec};
 
 use crate::checkpoint::{Checkpoint, Shape};
 use crate::config::RunParams;
@@ -42,6 +46,8 @@ pub struct LoadedSkills {
     pub robot: String,
     /// `snn` or `multi-policy`.
     pub kind: &'static str,
+    /// From a transition run: its policy for the robot steps after each switch.
+    pub transition: Option<Arc<Transition>>,
 }
 
 /// One trained Gaussian policy from a run directory.
@@ -62,15 +68,30 @@ fn load_policy(dir: &Path) -> Result<(String, GaussianPolicy, Vec<f64>), InputEr
 /// the checkpoint's parameters.
 pub fn load_gaussian(dir: &Path) -> Result<(RunParams, GaussianPolicy, Vec<f64>), InputError> {
     let params = RunParams::load(dir)?;
+    not_a_transition_run(dir, &params)?;
     let resolved = params.config.resolve()?;
     let policy = GaussianPolicy::new(resolved.policy);
-    let ck = Checkpoint::load(
-        &dir.join("checkpoint.json"),
-        &params.config.robot,
-        &Shape::from(policy.spec()),
-        policy.param_count(),
-    )?;
-    Ok((params, policy, ck.params))
+    let weights = checkpoint_params(dir, &params, &policy)?;
+    Ok((params, policy, weights))
+}
+
+/// The parameters of `policy` in the checkpoint of the run in `dir` (with `params`).
+fn checkpoint_params(dir: &Path, params: &RunParams, policy: &GaussianPolicy) -> Result<Vec<f64>, InputError> {
+    let shape = Shape::from(policy.spec());
+    Ok(Checkpoint::load(&dir.join("checkpoint.json"), &params.config.robot, &shape, policy.param_count())?.params)
+}
+
+/// Refuses the transition run in `dir` (with `params`) where a policy of its own is wanted:
+/// its policy acts only between the skills it recorded.
+pub fn not_a_transition_run(dir: &Path, params: &RunParams) -> Result<(), InputError> {
+    if params.config.transition_steps == 0 {
+        return Ok(());
+    }
+    Err(InputError::new(format!(
+        "{} is a transition run: its policy acts only between the skills it recorded; give those skills, or run a hierarchy over it (hier --skills {})",
+        dir.display(),
+        dir.display()
+    )))
 }
 
 /// The `skillset.json` of `dir`, if it has one.
@@ -93,8 +114,55 @@ pub fn members(dir: &Path) -> Result<Option<Vec<PathBuf>>, InputError> {
     Ok(read_skillset(dir)?.map(|f| f.runs.iter().map(|r| dir.join(r)).collect()))
 }
 
+/// A transition policy's shape: the flat policy of `resolved` over the robot's observation
+/// and a one-hot of `num_skills` skills.
+pub fn transition_spec(resolved: &crate::config::Resolved, num_skills: usize) -> PolicySpec {
+    PolicySpec { obs_dim: resolved.policy.obs_dim + num_skills, ..resolved.policy.clone() }
+}
+
 /// Loads the skills in `dir` (see the module docs).
 pub fn load(dir: &Path) -> Result<LoadedSkills, InputError> {
+    if dir.join("params.json").exists() {
+        let params = RunParams::load(dir)?;
+        if params.config.transition_steps > 0 {
+            return load_with_transition(dir, &params);
+        }
+    }
+    load_skills(dir)
+}
+
+/// The skills of the transition run in `dir` (with `params`, its params.json) and its policy.
+fn load_with_transition(dir: &Path, params: &RunParams) -> Result<LoadedSkills, InputError> {
+    let recorded = params
+        .skills
+        .as_deref()
+        .ok_or_else(|| InputError::new(format!("{}: a transition run without its skills recorded", dir.display())))?;
+    let mut loaded = load_skills(&resolve_recorded(dir, recorded))?;
+    let resolved = params.config.resolve()?;
+    let k = loaded.set.num_skills();
+    let policy = GaussianPolicy::new(transition_spec(&resolved, k));
+    let weights = checkpoint_params(dir, params, &policy)?;
+    let transition = Transition::new(policy, weights, params.config.transition_steps, k, loaded.set.obs_dim())
+        .map_err(|e| InputError::new(format!("{}: {e}", dir.display())))?;
+    loaded.transition = Some(Arc::new(transition));
+    Ok(loaded)
+}
+
+/// The frozen skills in `dir` for a command that runs skills alone (`explore`, `skill-search`,
+/// `bench`): a transition run is refused, as its transition would be left out.
+pub fn load_frozen(dir: &Path, command: &str) -> Result<LoadedSkills, InputError> {
+    let loaded = load(dir)?;
+    if loaded.transition.is_some() {
+        return Err(InputError::new(format!(
+            "{command} runs frozen skills alone, and {} is a transition run: give the skills it was trained over",
+            dir.display()
+        )));
+    }
+    Ok(loaded)
+}
+
+/// Loads the SNN or the Multi-policy skill set in `dir`.
+fn load_skills(dir: &Path) -> Result<LoadedSkills, InputError> {
     let list = dir.join("skillset.json");
     if let Some(file) = read_skillset(dir)? {
         let mut members = Vec::new();
@@ -111,7 +179,7 @@ pub fn load(dir: &Path) -> Result<LoadedSkills, InputError> {
         }
         let set = SkillSet::Multi(members);
         set.validate().map_err(|e| InputError::new(format!("{}: {e}", list.display())))?;
-        return Ok(LoadedSkills { set, robot: file.robot, kind: "multi-policy" });
+        return Ok(LoadedSkills { set, robot: file.robot, kind: "multi-policy", transition: None });
     }
     if !dir.join("params.json").exists() {
         return Err(InputError::new(format!(
@@ -126,7 +194,7 @@ pub fn load(dir: &Path) -> Result<LoadedSkills, InputError> {
             dir.display()
         )));
     }
-    Ok(LoadedSkills { set: SkillSet::Snn { policy, params }, robot, kind: "snn" })
+    Ok(LoadedSkills { set: SkillSet::Snn { policy, params }, robot, kind: "snn", transition: None })
 }
 
 /// Absolute form of `dir`.

@@ -116,6 +116,7 @@ pub fn record(dir: &Path, request: &Request, out: &Path) -> Result<Video> {
         }
     } else {
         let params = RunParams::load(dir)?;
+        skills::not_a_transition_run(dir, &params)?;
         if params.config.switch_time > 0 {
             if request.latent.is_some() {
                 return Err(InputError::new(

@@ -157,6 +157,7 @@ struct Sampled {
 /// `r mod K`, on streams training never uses (iteration u64::MAX − 1).
 fn sample(run_dir: &Path, rollouts: usize, steps: usize, threads: usize) -> Result<Sampled> {
     let params = RunParams::load(run_dir)?;
+    crate::skills::not_a_transition_run(run_dir, &params)?;
     let resolved = params.config.resolve()?;
     let policy = GaussianPolicy::new(resolved.policy.clone());
     let ck = Checkpoint::load(

@@ -412,7 +412,7 @@ fn hierarchy(args: &Args, counts: &[usize], repeats: usize) -> Result<()> {
         (None, true) => None,
     };
     let skills = match &skills_dir {
-        Some(dir) => skills::load(dir)?.set,
+        Some(dir) => skills::load_frozen(dir, "bench")?.set,
         None => {
             // The downstream presets are the Swimmer's.
             let robot = snn4hrl_envs::Robot::Swimmer;

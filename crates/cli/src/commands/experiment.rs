@@ -233,6 +233,7 @@ pub fn run(args: Args) -> Result<()> {
             JobKind::Pretrain => "pretrain",
             JobKind::Train => "train",
             JobKind::Hier { .. } => "hier",
+            JobKind::Transition { .. } => "transition",
             JobKind::Multipolicy { .. } => "multipolicy",
             JobKind::Explore { .. } => "explore",
         };

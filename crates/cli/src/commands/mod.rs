@@ -13,5 +13,6 @@ pub mod pretrain;
 pub mod report;
 pub mod skill_search;
 pub mod training;
+pub mod transition;
 pub mod video;
 pub mod visit;

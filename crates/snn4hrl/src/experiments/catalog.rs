@@ -1075,20 +1075,23 @@ fn ant() -> Experiment {
     }
 }
 
-/// The Ant hierarchy on Gather over the `ant` experiment's SNN (α_H = 0.05, seed 10) and over
-/// one pre-trained the same way but with a fresh latent every 100 steps of a rollout.
-fn ant_gather_hier(label: &str, skills: &Job) -> Job {
+/// The Ant hierarchy on Gather with manager seed `seed` over `skills`: the `ant` experiment's SNN
+/// (α_H = 0.05, seed 10), one pre-trained the same way but with a fresh latent every 100 steps
+/// of a rollout, or a transition job over the first.
+fn ant_gather_hier(label: &str, skills: &Job, seed: u64) -> Job {
     Job {
-        id: format!("ant-gather/{label}-seed1"),
+        id: format!("ant-gather/{label}-seed{seed}"),
         kind: JobKind::Hier { skills: skills.id.clone() },
         preset: "ant-gather-hier".into(),
-        seed: 1,
+        seed,
         sets: vec![],
     }
 }
 
-/// Issue 26 item 5, its second way: switching during pre-training (the released code's
-/// `switch_lat_every`), against the `ant` experiment's SNN and hierarchy (the same jobs).
+/// Issue 26 item 5, an Ant that survives its switches, both ways against the paper's Ant
+/// hierarchy (the `ant` experiment's SNN and its hierarchy, the same jobs): switching during
+/// pre-training (the released code's `switch_lat_every`), and a transition policy trained over
+/// the paper's SNN; two manager seeds each.
 fn ant_switching() -> Experiment {
     let once = snn("ant", "bilinear", 0.05, 10);
     let switching = Job {
@@ -1098,25 +1101,60 @@ fn ant_switching() -> Experiment {
         seed: 10,
         sets: vec![],
     };
-    let (h_once, h_switching) = (ant_gather_hier("snn10", &once), ant_gather_hier("snn10-switching", &switching));
+    let transition = Job {
+        id: "pretrain/ant-transition-snn10".into(),
+        kind: JobKind::Transition { skills: once.id.clone() },
+        preset: "ant-transition".into(),
+        seed: 1,
+        sets: vec![],
+    };
+    let seeds = [1, 2];
+    let hiers = |label: &str, skills: &Job| seeds.map(|seed| ant_gather_hier(label, skills, seed));
+    let (h_once, h_switching, h_transition) =
+        (hiers("snn10", &once), hiers("snn10-switching", &switching), hiers("snn10-transition", &transition));
+    let (paper, switched, carried) = (
+        "SNN with one latent a rollout (the paper's)",
+        "SNN with a fresh latent every 100 steps",
+        "SNN with a transition policy after each switch",
+    );
+    let ids = |h: &[Job; 2]| h.iter().map(|j| j.id.clone()).collect::<Vec<_>>();
     let variants = vec![
-        Variant { label: "SNN with one latent a rollout (the paper's)".into(), runs: vec![h_once.id.clone()] },
-        Variant { label: "SNN with a fresh latent every 100 steps".into(), runs: vec![h_switching.id.clone()] },
+        Variant { label: paper.into(), runs: ids(&h_once) },
+        Variant { label: switched.into(), runs: ids(&h_switching) },
+        Variant { label: carried.into(), runs: ids(&h_transition) },
     ];
-    let figures = vec![
+    let (figure, paths) = ("ant-switching-gather-return", "ant-switching-paths");
+    let mut figures = vec![
         Figure::Visit { name: "visit-ant-switching".into(), run: switching.id.clone() },
-        Figure::Curves { name: "ant-switching-gather-return".into(), key: "TrueAverageReturn".into(), variants },
-        Figure::Rollouts { run: h_once.id.clone() },
-        Figure::Rollouts { run: h_switching.id.clone() },
+        Figure::Curves { name: figure.into(), key: "TrueAverageReturn".into(), variants: variants.clone() },
+        // Paths in a batch of a fixed number of robot steps: the more, the sooner the Ant falls.
+        Figure::Curves { name: paths.into(), key: "NumTrajs".into(), variants },
+        Figure::Rollouts { run: transition.id.clone() },
     ];
+    figures.extend(
+        [&h_once, &h_switching, &h_transition]
+            .iter()
+            .flat_map(|h| h.iter())
+            .map(|j| Figure::Rollouts { run: j.id.clone() }),
+    );
+    // Seed 1 of every variant first, so that a root cut short has one run of each.
+    let mut jobs = vec![once, switching, transition];
+    jobs.extend((0..seeds.len()).flat_map(|i| [h_once[i].clone(), h_switching[i].clone(), h_transition[i].clone()]));
+    let higher = "an Ant that survives its switches gathers more than the paper's (beyond the paper)";
+    let sooner = "the paper's Ant falls sooner: more paths in a batch of 100,000 robot steps (beyond the paper)";
     Experiment {
         name: "ant-switching",
-        paper: "Appendix D's suggestion (beyond the paper's experiments): an Ant SNN pre-trained with a fresh latent every 100 steps of a rollout (the released code's switch_lat_every), its Gather hierarchy against the paper's; how many switches the Ant survives, and the return",
-        jobs: vec![once, switching, h_once, h_switching],
+        paper: "Appendix D's suggestions (beyond the paper's experiments): the Ant's Gather hierarchy over an SNN pre-trained with a fresh latent every 100 steps of a rollout (the released code's switch_lat_every), and over the paper's SNN with a transition policy after each switch, against the paper's; how many switches the Ant survives, and the return",
+        jobs,
         figures,
-        // The paper suggests this and does not run it: the question is this project's.
+        // The paper suggests these and does not run them: the questions are this project's.
         claim: None,
-        claims: vec![],
+        claims: vec![
+            claim(higher, figure, switched, paper, Relation::Higher),
+            claim(higher, figure, carried, paper, Relation::Higher),
+            claim(sooner, paths, paper, switched, Relation::Higher),
+            claim(sooner, paths, paper, carried, Relation::Higher),
+        ],
     }
 }
 
@@ -1196,8 +1234,9 @@ mod tests {
         // Snake's two; the seed impact's one (its five per-SNN curves differ).
         // The cell size's two (issue 24's question, not the paper's); the random switch time's
         // two, the learned termination's four, the GRU manager's one and the fine-tuned skills'
-        // two and the rescue's two (issue 26's).
-        assert_eq!(decided, 4 * 5 + 1 + 2 + 1 + 2 + 2 + 4 + 1 + 2 + 2);
+        // two, the rescue's two and the Ant's four, two per way of surviving switches (issue
+        // 26's).
+        assert_eq!(decided, 4 * 5 + 1 + 2 + 1 + 2 + 2 + 4 + 1 + 2 + 2 + 4);
         let seed_impact = find("seed-impact").unwrap();
         assert_eq!(seed_impact.claims[0].curves.len(), 5);
     }
@@ -1455,10 +1494,13 @@ mod tests {
     }
 
     #[test]
-    fn the_switching_ant_is_set_against_the_ant_experiments_snn_and_hierarchy() {
+    fn the_switching_and_the_carried_ant_are_set_against_the_ant_experiments_snn_and_hierarchy() {
         let e = find("ant-switching").unwrap();
         let ant: BTreeMap<String, Job> = find("ant").unwrap().jobs.into_iter().map(|j| (j.id.clone(), j)).collect();
-        let [once, switching, h_once, h_switching] = &e.jobs[..] else { panic!("four jobs") };
+        let [once, switching, transition, hiers @ ..] = &e.jobs[..] else { panic!("three skill jobs first") };
+        let [h_once, h_switching, h_transition, h_once_2, h_switching_2, h_transition_2] = hiers else {
+            panic!("seed 1 of each variant, then seed 2")
+        };
         // The paper's SNN and its hierarchy are the `ant` experiment's own jobs.
         for j in [once, h_once] {
             assert_eq!(ant.get(&j.id), Some(j), "{}", j.id);
@@ -1467,12 +1509,41 @@ mod tests {
         assert_eq!((switching.seed, &switching.sets, &switching.kind), (once.seed, &once.sets, &once.kind));
         let config = presets::find(&switching.preset).unwrap().config;
         assert_eq!(config.overrides_from(&presets::find(&once.preset).unwrap().config), ["switch_latent_every=100"]);
-        assert_eq!(h_switching.kind, JobKind::Hier { skills: switching.id.clone() });
-        assert_eq!((&h_switching.preset, h_switching.seed), (&h_once.preset, h_once.seed));
-        let [(_, variants)] = curves(&e)[..] else { panic!("one curve figure") };
+        // The transition is trained over the paper's SNN, for the hierarchy's T.
+        assert_eq!(transition.kind, JobKind::Transition { skills: once.id.clone() });
+        let t = presets::find(&transition.preset).unwrap().config;
+        assert_eq!(t.transition_every, presets::find(&h_once.preset).unwrap().config.switch_time);
+        for (h, skills) in [(h_switching, switching), (h_transition, transition), (h_once_2, once)] {
+            assert_eq!(h.kind, JobKind::Hier { skills: skills.id.clone() });
+        }
+        for h in [h_switching, h_transition] {
+            assert_eq!((&h.preset, h.seed, &h.sets), (&h_once.preset, 1, &h_once.sets));
+        }
+        for h in [h_once_2, h_switching_2, h_transition_2] {
+            assert_eq!((&h.preset, h.seed), (&h_once.preset, 2));
+        }
+        let [(_, variants), (_, same)] = curves(&e)[..] else { panic!("two curve figures") };
+        assert_eq!(variants, same, "the return and the paths per batch of the same runs");
         assert_eq!(
             variants.iter().map(|v| v.runs.clone()).collect::<Vec<_>>(),
-            [vec![h_once.id.clone()], vec![h_switching.id.clone()]]
+            [
+                vec![h_once.id.clone(), h_once_2.id.clone()],
+                vec![h_switching.id.clone(), h_switching_2.id.clone()],
+                vec![h_transition.id.clone(), h_transition_2.id.clone()]
+            ]
+        );
+        // Both ways are set against the paper's curve: a higher return, fewer paths (falls).
+        let against: Vec<(&str, &str, &str)> =
+            e.claims.iter().map(|c| (c.figure.as_str(), c.curves[0].as_str(), c.curves[1].as_str())).collect();
+        let label = |i: usize| variants[i].label.as_str();
+        assert_eq!(
+            against,
+            [
+                ("ant-switching-gather-return", label(1), label(0)),
+                ("ant-switching-gather-return", label(2), label(0)),
+                ("ant-switching-paths", label(0), label(1)),
+                ("ant-switching-paths", label(0), label(2)),
+            ]
         );
     }
 }

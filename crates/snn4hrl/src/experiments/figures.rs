@@ -225,9 +225,14 @@ pub fn render(experiment: &Experiment, plan: &Plan, threads: usize, wall: Option
                         c.0, c.1, d.0, d.1
                     )
                 };
+                let (rollouts, steps) = match p.job.kind {
+                    JobKind::Transition { .. } => ("practice rollouts of the transition", "transition steps"),
+                    _ => ("manager rollouts", "manager decisions"),
+                };
+                let summary = summary.replace("manager decisions", steps);
                 let _ = writeln!(
                     s,
-                    "- {name}: {} of {} final manager rollouts ended by the task (Ant: a fall); {summary}",
+                    "- {name}: {} of {} final {rollouts} ended by the task (Ant: a fall); {summary}",
                     ended.len(),
                     rows.len()
                 );

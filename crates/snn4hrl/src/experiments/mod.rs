@@ -35,6 +35,11 @@ pub enum JobKind {
     Train,
     /// `snn4hrl hier --skills runs/SKILLS`.
     Hier {
+        /// Job id of the skills (an SNN, a Multi-policy set, or a transition job over one).
+        skills: String,
+    },
+    /// `snn4hrl transition --skills runs/SKILLS`: a transition policy between the skills.
+    Transition {
         /// Job id of the skills.
         skills: String,
     },
@@ -79,7 +84,7 @@ impl Job {
     /// Job ids this job needs finished first.
     pub fn deps(&self) -> Vec<&str> {
         match &self.kind {
-            JobKind::Hier { skills } => vec![skills.as_str()],
+            JobKind::Hier { skills } | JobKind::Transition { skills } => vec![skills.as_str()],
             JobKind::Explore { skills: Some(s), .. } => vec![s.as_str()],
             _ => Vec::new(),
         }

@@ -90,14 +90,14 @@ impl Options {
 
 /// The overrides that shrink a configuration's budget by `scale`: iterations and batch each by
 /// √scale (at least one iteration; a hierarchy's batch at least one switch, and a pre-training
-/// batch whose latent switches at least one stretch), paths cut only when a batch would be
+/// batch whose latent switches, or a transition's practice, at least one stretch), paths cut only when a batch would be
 /// shorter than one path. Nothing at scale 1.
 pub fn scale_sets(config: &ExperimentConfig, scale: f64) -> Vec<String> {
     if scale == 1.0 {
         return Vec::new();
     }
     let r = scale.sqrt();
-    let t = config.switch_time.max(config.switch_latent_every).max(1);
+    let t = config.switch_time.max(config.switch_latent_every).max(config.transition_every).max(1);
     let iterations = ((config.n_iterations as f64 * r).round() as usize).max(1);
     let batch = ((config.batch_size as f64 * r).round() as usize).max(t);
     let path = config.max_path_length.min(batch).max(t.min(config.max_path_length));
@@ -118,7 +118,7 @@ const JOB_STARTUP_SECONDS: f64 = 0.5;
 fn final_plot_steps(kind: &JobKind, config: &ExperimentConfig, scale: f64) -> u64 {
     let per = config.max_path_length as u64;
     match kind {
-        JobKind::Hier { .. } => HIER_VISIT_ROLLOUTS as u64 * per,
+        JobKind::Hier { .. } | JobKind::Transition { .. } => HIER_VISIT_ROLLOUTS as u64 * per,
         JobKind::Multipolicy { k } => (*k * visit_rollouts(scale)) as u64 * per,
         _ => visit_rollouts(scale) as u64 * per,
     }
@@ -260,7 +260,7 @@ fn shipped_dir(job: &Job, config: &ExperimentConfig, options: &Options) -> Optio
 fn plan_job(job: &Job, root: &Path, options: &Options) -> Result<Planned, InputError> {
     let dir = root.join("runs").join(&job.id);
     let mut sets = job.sets.clone();
-    let skills = matches!(job.kind, JobKind::Pretrain | JobKind::Multipolicy { .. });
+    let skills = matches!(job.kind, JobKind::Pretrain | JobKind::Multipolicy { .. } | JobKind::Transition { .. });
     let scale = if skills { options.skills_scale } else { options.scale };
     let planned = |dir, sets, config, steps, status, shipped| Planned {
         job: job.clone(),
@@ -289,7 +289,7 @@ fn plan_job(job: &Job, root: &Path, options: &Options) -> Result<Planned, InputE
             let status = multipolicy_status(&dir, &member, *k)?;
             (Some(member), steps, status)
         }
-        JobKind::Pretrain | JobKind::Train | JobKind::Hier { .. } => {
+        JobKind::Pretrain | JobKind::Train | JobKind::Hier { .. } | JobKind::Transition { .. } => {
             let base = configure(&job.preset, job.seed, &sets)?;
             sets.extend(scale_sets(&base, scale));
             let config = configure(&job.preset, job.seed, &sets)?;
@@ -312,6 +312,7 @@ fn plan_job(job: &Job, root: &Path, options: &Options) -> Result<Planned, InputE
 fn speed_kind(plan: &Plan, p: &Planned) -> Option<String> {
     match &p.job.kind {
         JobKind::Pretrain | JobKind::Train => Some(p.job.preset.clone()),
+        JobKind::Transition { skills } => Some(format!("{} over {}", p.job.preset, plan.get(skills)?.job.preset)),
         JobKind::Hier { skills } => {
             let (switching, manager) = p.config.as_ref().map_or(("", ""), |c| (c.switching_label(), c.manager_label()));
             Some(format!("{} over {}{switching}{manager}", p.job.preset, plan.get(skills)?.job.preset))

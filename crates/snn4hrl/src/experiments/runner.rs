@@ -63,12 +63,13 @@ fn args(p: &Planned, plan: &Plan, threads: usize) -> Vec<OsString> {
     let threads = threads.to_string();
     let seed = p.job.seed.to_string();
     match &p.job.kind {
-        JobKind::Pretrain | JobKind::Train | JobKind::Hier { .. } => {
+        JobKind::Pretrain | JobKind::Train | JobKind::Hier { .. } | JobKind::Transition { .. } => {
             add(
                 &mut a,
                 [match &p.job.kind {
                     JobKind::Pretrain => "pretrain",
                     JobKind::Train => "train",
+                    JobKind::Transition { .. } => "transition",
                     _ => "hier",
                 }],
             );
@@ -76,7 +77,7 @@ fn args(p: &Planned, plan: &Plan, threads: usize) -> Vec<OsString> {
                 add(&mut a, [OsString::from("--resume"), p.dir.clone().into()]);
             } else {
                 add(&mut a, ["--preset", &p.job.preset]);
-                if let JobKind::Hier { skills } = &p.job.kind {
+                if let JobKind::Hier { skills } | JobKind::Transition { skills } = &p.job.kind {
                     add(&mut a, [OsString::from("--skills"), skills_dir(plan, skills).into()]);
                 }
                 add(&mut a, ["--seed", &seed]);
@@ -85,7 +86,7 @@ fn args(p: &Planned, plan: &Plan, threads: usize) -> Vec<OsString> {
                 add(&mut a, [OsString::from("--out"), p.dir.clone().into(), "--force".into()]);
             }
             add(&mut a, ["--threads", &threads]);
-            if !matches!(p.job.kind, JobKind::Hier { .. }) {
+            if !matches!(p.job.kind, JobKind::Hier { .. } | JobKind::Transition { .. }) {
                 add(&mut a, ["--visit-rollouts", &visit_rollouts(scale).to_string()]);
             }
         }

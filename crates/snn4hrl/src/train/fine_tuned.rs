@@ -40,6 +40,13 @@ pub(crate) fn build(
     threads: usize,
 ) -> Result<(FineTuneTrainer, Shape, String)> {
     let loaded = skills_for(config, skills_dir)?;
+    if loaded.transition.is_some() {
+        return Err(InputError::new(format!(
+            "fine_tune = joint trains the skills alone, and {} is a transition run: give the skills it was trained over",
+            skills_dir.display()
+        ))
+        .into());
+    }
     let SkillSet::Snn { policy: snn, params: skill_params } = loaded.set else {
         return Err(InputError::new(format!(
             "fine_tune = joint trains an SNN's skills, and {} holds a Multi-policy set",

@@ -24,6 +24,7 @@ pub fn trained(
     adjust: impl FnOnce(&mut ExperimentConfig),
 ) -> Result<(RunParams, Trainer<TaskEnv>)> {
     let mut params = RunParams::load(dir)?;
+    crate::skills::not_a_transition_run(dir, &params)?;
     if params.config.switch_time > 0 {
         return Err(InputError::new(format!(
             "{} is a manager run (hier), not a pre-training or flat run: give the run of its skills",

@@ -74,7 +74,14 @@ pub fn hier_envs(
     let robot_obs = resolved.robot.obs_dim(ObservationKind::Ego);
     let envs = setup::envs(resolved.task, threads)?
         .into_iter()
-        .map(|e| HierarchicalEnv::new(e, robot_obs, set.clone(), config.switch())?.with_window(config.manager_window()))
+        .map(|e| {
+            let h = HierarchicalEnv::new(e, robot_obs, set.clone(), config.switch())?
+                .with_window(config.manager_window())?;
+            match &loaded.transition {
+                Some(t) => h.with_transition(t.clone()),
+                None => Ok(h),
+            }
+        })
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| InputError::new(format!("skills in {}: {e}", skills_dir.display())))?;
     Ok((envs, loaded.kind))
@@ -169,8 +176,12 @@ pub(crate) fn build(
         visit_steps: 0,
     }
     .check()?;
+    let transition = match workers[0][0].transition() {
+        Some(t) => format!(" with its transition policy for the first {} robot steps after a switch", t.steps()),
+        None => String::new(),
+    };
     let summary = format!(
-        "hier: {} skills ({}) from {}, {switching}{}, manager batch {}, path ≤ {} decisions",
+        "hier: {} skills ({}) from {}{transition}, {switching}{}, manager batch {}, path ≤ {} decisions",
         k,
         kind,
         skills_dir.display(),
@@ -424,6 +435,7 @@ impl RolloutLog {
 /// What it means that the task ended a hierarchy's rollout, for its summary.
 pub(crate) fn ending(config: &ExperimentConfig) -> &'static str {
     match (config.task.as_str(), config.robot.as_str()) {
+        _ if config.transition_steps > 0 => "fell",
         (t, _) if t.starts_with("maze") => "goal reached",
         (_, "ant") => "fell or cleared",
         _ => "cleared",

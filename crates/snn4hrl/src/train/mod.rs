@@ -6,6 +6,7 @@
 //! * [`flat`]: a Gaussian policy's trainer (`pretrain`, `train`).
 //! * [`manager`]: a manager over frozen skills (`hier`); [`fine_tuned`]: a manager and its
 //!   skills trained together (`hier` with `fine_tune = joint`).
+//! * [`transition`]: a policy that carries the robot from one skill to the next (`transition`).
 //! * `restore`: a trainer put back in its checkpoint's state.
 
 pub mod fine_tuned;
@@ -14,5 +15,6 @@ pub mod manager;
 pub mod multipolicy;
 mod restore;
 pub mod run;
+pub mod transition;
 
 pub use run::{Control, Ending, Finished, Iteration, Kind, Observer, Options, Row, Run, Spec};

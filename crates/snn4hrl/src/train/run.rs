@@ -36,6 +36,7 @@ use crate::train::fine_tuned::{self, FineTuneTrainer};
 use crate::train::flat;
 use crate::train::manager::{self, HierTrainer, ManagerRollouts};
 use crate::train::restore::{Restored, restore};
+use crate::train::transition::{self, TransitionTrainer};
 use crate::visit::VisitReport;
 use crate::{presets, resources, setup, skills, stop, visit};
 
@@ -51,6 +52,8 @@ pub enum Kind {
     Train,
     /// A manager over frozen skills on a downstream task (`snn4hrl hier`).
     Hier,
+    /// A transition policy between frozen skills (`snn4hrl transition`).
+    Transition,
 }
 
 impl Kind {
@@ -60,14 +63,17 @@ impl Kind {
             Kind::Pretrain => "pretrain",
             Kind::Train => "train",
             Kind::Hier => "hier",
+            Kind::Transition => "transition",
         }
     }
 
-    /// What the run of `config` trains: a hierarchy when it switches skills, pre-training on the
-    /// pre-training task, else a flat policy on its task.
+    /// What the run of `config` trains: a hierarchy when it switches skills, a transition policy
+    /// when it has transition steps, pre-training on the pre-training task, else a flat policy
+    /// on its task.
     pub fn of(config: &ExperimentConfig) -> Kind {
         match config {
             c if c.switch_time > 0 => Kind::Hier,
+            c if c.transition_steps > 0 => Kind::Transition,
             c if c.task == "pretrain" => Kind::Pretrain,
             _ => Kind::Train,
         }
@@ -76,7 +82,7 @@ impl Kind {
     /// Rollouts of the final visitation plot unless a front end asks for others.
     pub fn default_visit_rollouts(self) -> usize {
         match self {
-            Kind::Hier => 5,
+            Kind::Hier | Kind::Transition => 5,
             _ => 100,
         }
     }
@@ -84,6 +90,11 @@ impl Kind {
     fn check(self, config: &ExperimentConfig) -> Result<(), InputError> {
         match self {
             Kind::Hier => manager::check(config),
+            Kind::Transition => transition::check(config),
+            _ if config.transition_steps > 0 => Err(InputError::new(format!(
+                "transition_steps = {} makes a transition policy's run; train it with `snn4hrl transition --skills DIR`",
+                config.transition_steps
+            ))),
             Kind::Pretrain if config.task != "pretrain" => Err(InputError::new(format!(
                 "`pretrain` runs the pre-training task; task `{}` is trained with `snn4hrl train`",
                 config.task
@@ -346,6 +357,10 @@ impl Built {
         let visit_rollouts = options.visit_rollouts.unwrap_or(kind.default_visit_rollouts());
         let resolved = config.resolve()?;
         let (trainer, shape, setup, latents): (Box<dyn Stepping>, _, _, _) = match skills_dir {
+            Some(skills_dir) if kind == Kind::Transition => {
+                let (trainer, shape, line) = transition::build(&resolved, config, skills_dir, threads)?;
+                (Box::new(trainer), shape, Some(line), 0)
+            }
             Some(skills_dir) if config.fine_tune == "joint" => {
                 let (trainer, shape, line) = fine_tuned::build(&resolved, config, skills_dir, threads)?;
                 (Box::new(trainer), shape, Some(line), 0)
@@ -429,8 +444,11 @@ impl Run {
     /// `params.json` and the header of `progress.csv`.
     pub fn create(kind: Kind, spec: Spec, dir: &Path, force: bool, options: &Options) -> Result<Run> {
         let skills_dir = match kind {
-            Kind::Hier => Some(skills::absolute(spec.skills.as_deref().ok_or_else(|| {
-                InputError::new("a hierarchy needs its skills: an SNN run or a Multi-policy skill set")
+            Kind::Hier | Kind::Transition => Some(skills::absolute(spec.skills.as_deref().ok_or_else(|| {
+                InputError::new(format!(
+                    "{} needs its skills: an SNN run or a Multi-policy skill set",
+                    if kind == Kind::Hier { "a hierarchy" } else { "a transition policy" }
+                ))
             })?)),
             Kind::Pretrain | Kind::Train => None,
         };
@@ -454,7 +472,7 @@ impl Run {
         let lock = run_dir::lock_existing(dir)?;
         let params = RunParams::load(dir)?;
         let skills_dir = match kind {
-            Kind::Hier => Some(manager::recorded_skills(dir, &params)?),
+            Kind::Hier | Kind::Transition => Some(manager::recorded_skills(dir, &params)?),
             Kind::Pretrain | Kind::Train => None,
         };
         let mut built = Built::new(kind, &params, skills_dir.as_deref(), options)?;
@@ -542,6 +560,11 @@ impl Run {
         if let Some(manager) = trainer.downcast_mut::<HierTrainer>() {
             let resolved = self.params.config.resolve()?;
             let rollouts = manager::draw(manager, &resolved, &self.params, &png, self.visit_rollouts)?;
+            return Ok(Finished::Manager(rollouts, png));
+        }
+        if let Some(practice) = trainer.downcast_mut::<TransitionTrainer>() {
+            let resolved = self.params.config.resolve()?;
+            let rollouts = transition::draw(practice, &resolved, &self.params, &png, self.visit_rollouts)?;
             return Ok(Finished::Manager(rollouts, png));
         }
         if let Some(tuner) = trainer.downcast_mut::<FineTuneTrainer>() {
