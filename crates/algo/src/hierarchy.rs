@@ -451,13 +451,18 @@ impl<E: Env> Env for HierarchicalEnv<E> {
         let n = envs.len();
         let skill: Vec<usize> = (0..n).map(|i| envs[i].skill_for(&actions[i * k_dim..(i + 1) * k_dim])).collect();
         let length: Vec<usize> = envs.iter_mut().map(|e| e.next_chunk_length()).collect();
-        // Robot steps the transition policy drives at the start of each chunk: after a switch.
-        let transition: Vec<usize> = (0..n)
-            .map(|i| match &envs[i].transition {
-                Some(t) if !envs[i].fresh && skill[i] != envs[i].running => t.steps(),
-                _ => 0,
-            })
-            .collect();
+        // Robot steps the transition policy drives at the start of each chunk: after a switch
+        // (none at all without a transition policy).
+        let transition: Vec<usize> = if envs.iter().any(|e| e.transition.is_some()) {
+            (0..n)
+                .map(|i| match &envs[i].transition {
+                    Some(t) if !envs[i].fresh && skill[i] != envs[i].running => t.steps(),
+                    _ => 0,
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
         let mut chunk: Vec<Chunk> = envs.iter().map(|e| Chunk { com: e.inner.com(), ..Chunk::default() }).collect();
         let (mut robot_actions, mut next) = (vec![0.0; n * ad], vec![0.0; n * od]);
         let mut robot_steps = vec![Step { reward: 0.0, done: false, com: [0.0; 2] }; n];
