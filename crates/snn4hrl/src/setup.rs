@@ -17,8 +17,13 @@ pub fn envs(task: TaskConfig, n: usize) -> Result<Vec<TaskEnv>> {
 /// runs at once), sharing one compiled model.
 pub fn workers(task: TaskConfig, threads: usize) -> Result<Vec<Vec<TaskEnv>>> {
     let lanes = task.lanes();
-    let mut all = envs(task, threads * lanes)?.into_iter();
-    Ok((0..threads).map(|_| all.by_ref().take(lanes).collect()).collect())
+    Ok(into_workers(envs(task, threads * lanes)?, threads, lanes))
+}
+
+/// `envs` (`threads × lanes` of them) dealt out to `threads` workers, `lanes` each, in order.
+pub fn into_workers<E>(envs: Vec<E>, threads: usize, lanes: usize) -> Vec<Vec<E>> {
+    let mut all = envs.into_iter();
+    (0..threads).map(|_| all.by_ref().take(lanes).collect()).collect()
 }
 
 /// A fresh trainer for `resolved` on `threads` workers.

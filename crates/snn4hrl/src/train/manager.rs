@@ -58,8 +58,7 @@ pub fn hier_workers(
 ) -> Result<(Vec<Vec<HierarchicalEnv<TaskEnv>>>, &'static str)> {
     let lanes = resolved.task.lanes();
     let (envs, kind) = hier_envs(resolved, config, skills_dir, threads * lanes)?;
-    let mut all = envs.into_iter();
-    Ok(((0..threads).map(|_| all.by_ref().take(lanes).collect()).collect(), kind))
+    Ok((setup::into_workers(envs, threads, lanes), kind))
 }
 
 /// `threads` task environments seen through the skills in `skills_dir`; also the skill kind.

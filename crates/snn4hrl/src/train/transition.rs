@@ -81,8 +81,7 @@ pub(crate) fn build(
 ) -> Result<(TransitionTrainer, Shape, String)> {
     let lanes = resolved.task.lanes();
     let (envs, kind, k) = practice_envs(resolved, config, skills_dir, threads * lanes)?;
-    let mut all = envs.into_iter();
-    let workers: Vec<Vec<_>> = (0..threads).map(|_| all.by_ref().take(lanes).collect()).collect();
+    let workers = setup::into_workers(envs, threads, lanes);
     let policy = GaussianPolicy::new(skills::transition_spec(resolved, k));
     let trainer_config = TrainerConfig {
         batch_count: BatchCount::RobotSteps { path_length: config.max_path_length },
