@@ -348,7 +348,9 @@ mod tests {
         let gather = run(&kind("swimmer-gather-hier", Some(SkillsKind::Snn)));
         assert!(gather.contains("/runs/swimmer-gather/snn"), "{gather}: a Gather hierarchy over an SNN, in any root");
         assert!(run(&kind("swimmer-snn-bilinear-mi", None)).starts_with("skill-span/runs/pretrain/"));
-        assert!(!tp.committed.contains_key(&kind("ant-snn-bilinear-mi", None)));
+        assert!(run(&kind("ant-snn-bilinear-mi", None)).starts_with("ant/runs/pretrain/"));
+        // A kind no root has run has no stand-in.
+        assert!(!tp.committed.contains_key(&kind("ant-trpo", None)));
         // A fine-tuned hierarchy is a kind of its own, timed over its own trained skills.
         let config = presets::configured("snake-gather-hier", &["fine_tune=joint".to_string()]).unwrap();
         let tuned = committed_kind(&config, "snake-gather-hier", Some(SkillsKind::Snn));
