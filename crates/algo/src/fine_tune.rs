@@ -19,7 +19,10 @@
 //! 4. one TRPO update of `θ` ([`JointObjective`]): the manager's surrogate over its decisions
 //!    (their advantages are the robot step's) and the skills' over every robot step, added per
 //!    robot step (the manager's weighted by decisions / robot steps), under one trust region
-//!    `KL̄_manager + KL̄_skills ≤ δ`, each mean over its own rows.
+//!    `KL̄_manager + KL̄_skills ≤ δ`, each mean over its own rows. With
+//!    [`ManagerGradient::StraightThrough`], the manager's surrogate is replaced by the
+//!    straight-through one through the skills ([`crate::straight_through`]), under the same
+//!    trust region.
 //!
 //! Paths are bitwise independent of the thread count, as every sampler's.
 
@@ -33,9 +36,10 @@ use crate::gae;
 use crate::joint_objective::{JointObjective, JointWeights};
 use crate::objective::Objective;
 use crate::sampler::{GaussianActor, GaussianScratch, LatentChoice, PathPolicy, SampleRequest, Sampler};
+use crate::straight_through::{Decisions, SkillSteps, StraightThroughObjective};
 use crate::trainable::{CategoricalActor, CategoricalScratch};
 use crate::trainer::{IterationStats, PathReturns, TrainerConfig, explained_variance};
-use crate::trpo::{TrpoStats, trpo_step};
+use crate::trpo::{TrpoStats, TrustRegionObjective, trpo_step};
 use crate::update_split::{UpdateSplit, lap};
 
 /// Why a manager and skills cannot be fine-tuned together.
@@ -61,6 +65,23 @@ pub enum FineTuneError {
     #[error("the switch time must be ≥ 1")]
     SwitchTime,
 }
+
+/// How the manager's parameters get their gradient.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum ManagerGradient {
+    /// The likelihood ratio of its choices times their advantages (the paper's manager).
+    #[default]
+    Score,
+    /// Through the skills' log-likelihood of the actions taken, by the straight-through
+    /// Gumbel-softmax estimator at this temperature ([`crate::straight_through`]).
+    StraightThrough {
+        /// τ of the relaxation `softmax((l + g)/τ)`.
+        temperature: f64,
+    },
+}
+
+/// The stream of an iteration's Gumbel noise: `[seed, iteration, u64::MAX, STRAIGHT_THROUGH_NOISE]`.
+const STRAIGHT_THROUGH_NOISE: u64 = 0x5354;
 
 /// A manager and its skills as one policy over robot steps (see the module docs).
 #[derive(Clone, Debug)]
@@ -199,6 +220,7 @@ pub struct FineTuner<E: Env> {
     pub env_steps: u64,
     /// Updates rejected for non-finite values so far.
     pub nonfinite_updates: u64,
+    manager_gradient: ManagerGradient,
     config: TrainerConfig,
     sampler: Sampler<E>,
 }
@@ -219,7 +241,35 @@ impl<E: Env> FineTuner<E> {
         let sampler = Sampler::with_workers(workers);
         assert_eq!(sampler.env().obs_dim(), hierarchy.manager.input_dim(), "the manager observes the task");
         let baseline = LinearFeatureBaseline::new(sampler.env().obs_dim());
-        FineTuner { hierarchy, params, baseline, iteration: 0, env_steps: 0, nonfinite_updates: 0, config, sampler }
+        let manager_gradient = ManagerGradient::Score;
+        FineTuner {
+            hierarchy,
+            params,
+            baseline,
+            iteration: 0,
+            env_steps: 0,
+            nonfinite_updates: 0,
+            manager_gradient,
+            config,
+            sampler,
+        }
+    }
+
+    /// The same fine-tuner with the manager's gradient taken by `gradient`.
+    ///
+    /// # Panics
+    /// If a straight-through temperature is not positive and finite.
+    pub fn with_manager_gradient(mut self, gradient: ManagerGradient) -> Self {
+        if let ManagerGradient::StraightThrough { temperature } = gradient {
+            assert!(temperature > 0.0 && temperature.is_finite(), "the Gumbel-softmax temperature must be > 0");
+        }
+        self.manager_gradient = gradient;
+        self
+    }
+
+    /// How the manager's gradient is taken.
+    pub fn manager_gradient(&self) -> ManagerGradient {
+        self.manager_gradient
     }
 
     /// The configuration.
@@ -274,7 +324,7 @@ impl<E: Env> FineTuner<E> {
         split.advantages = lap(&mut clock);
 
         let decisions = DecisionRows::of(batch, &adv, &self.hierarchy);
-        let skill_inputs = skill_rows(batch, &self.hierarchy);
+        let (ego, skill_inputs) = skill_rows(batch, &self.hierarchy);
         let threads = self.sampler.threads();
         let old = self.params.clone();
         let (old_manager, old_skills) = old.split_at(self.hierarchy.split());
@@ -289,16 +339,36 @@ impl<E: Env> FineTuner<E> {
         let skills =
             Objective::new(&self.hierarchy.skills, old_skills, skill_inputs.view(), &batch.actions, &adv, threads);
         let entropy = manager.old_entropy();
-        let weights = JointWeights { loss: [decisions.advantages.len() as f64 / n as f64, 1.0], kl: [1.0, 1.0] };
-        let mut joint = JointObjective::new(manager, skills, weights);
+        let mut objective: Box<dyn TrustRegionObjective + '_> = match self.manager_gradient {
+            ManagerGradient::Score => {
+                let decision_share = decisions.advantages.len() as f64 / n as f64;
+                let weights = JointWeights { loss: [decision_share, 1.0], kl: [1.0, 1.0] };
+                Box::new(JointObjective::new(manager, skills, weights))
+            }
+            ManagerGradient::StraightThrough { temperature } => {
+                let mut noise = Rng::stream(&[self.config.seed, self.iteration, u64::MAX, STRAIGHT_THROUGH_NOISE]);
+                Box::new(StraightThroughObjective::new(
+                    &self.hierarchy.manager,
+                    &self.hierarchy.skills,
+                    &old,
+                    Decisions { obs: &decisions.obs, choices: &decisions.latents, of_step: &decisions.of_step },
+                    SkillSteps { ego: &ego, actions: &batch.actions, advantages: &adv },
+                    temperature,
+                    &mut noise,
+                    manager,
+                    skills,
+                ))
+            }
+        };
         split.objective = lap(&mut clock);
         let trpo = if data_finite {
             self.baseline.fit(&batch.obs, &batch.time, &returns);
             split.baseline_fit = lap(&mut clock);
-            trpo_step(&mut joint, &mut self.params, &self.config.trpo, &mut split)
+            trpo_step(objective.as_mut(), &mut self.params, &self.config.trpo, &mut split)
         } else {
             TrpoStats::not_tried()
         };
+        drop(objective);
         if trpo.nonfinite {
             self.nonfinite_updates += 1;
         }
@@ -340,30 +410,46 @@ impl<E: Env> FineTuner<E> {
 /// The manager's rows of a batch: the steps at which it decided.
 struct DecisionRows {
     obs: Vec<f64>,
+    /// One-hot rows of the choices.
     choices: Vec<f64>,
+    /// The choices.
+    latents: Vec<usize>,
     advantages: Vec<f64>,
+    /// The decision each robot step ran under.
+    of_step: Vec<usize>,
 }
 
 impl DecisionRows {
     fn of(batch: &Batch, adv: &[f64], h: &FineTunedHierarchy) -> Self {
         let (k, t) = (h.manager.choices(), h.switch_time);
-        let mut rows = DecisionRows { obs: Vec::new(), choices: Vec::new(), advantages: Vec::new() };
-        for s in (0..batch.len()).filter(|&s| batch.time[s].is_multiple_of(t)) {
-            rows.obs.extend_from_slice(batch.obs_row(s));
-            let mut one_hot = vec![0.0; k];
-            one_hot[batch.latents[s]] = 1.0;
-            rows.choices.extend(one_hot);
-            rows.advantages.push(adv[s]);
+        let mut rows = DecisionRows {
+            obs: Vec::new(),
+            choices: Vec::new(),
+            latents: Vec::new(),
+            advantages: Vec::new(),
+            of_step: Vec::with_capacity(batch.len()),
+        };
+        for s in 0..batch.len() {
+            if batch.time[s].is_multiple_of(t) {
+                rows.obs.extend_from_slice(batch.obs_row(s));
+                let mut one_hot = vec![0.0; k];
+                one_hot[batch.latents[s]] = 1.0;
+                rows.choices.extend(one_hot);
+                rows.latents.push(batch.latents[s]);
+                rows.advantages.push(adv[s]);
+            }
+            rows.of_step.push(rows.latents.len() - 1);
         }
         rows
     }
 }
 
-/// The skills' rows of a batch: the robot's own observation at every step under its latent.
-fn skill_rows(batch: &Batch, h: &FineTunedHierarchy) -> SparseRows {
+/// The skills' rows of a batch: the robot's own observation at every step, and as inputs under
+/// its latent.
+fn skill_rows(batch: &Batch, h: &FineTunedHierarchy) -> (Vec<f64>, SparseRows) {
     let d = h.skills.spec().obs_dim;
     let ego: Vec<f64> = (0..batch.len()).flat_map(|s| batch.obs_row(s)[..d].iter().copied()).collect();
     let mut rows = SparseRows::default();
     h.skills.build_sparse_inputs(&ego, &batch.latents, &mut rows);
-    rows
+    (ego, rows)
 }

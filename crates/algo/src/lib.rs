@@ -7,7 +7,8 @@
 //! * [`mi_bonus`]: the mutual-information bonus on a grid over the CoM (paper §4.3);
 //!   [`mlp_posterior`]: its posterior from an MLP classifier instead, fitted by [`lbfgs`].
 //! * [`hierarchy`]: the manager's view of a task through frozen skills (paper §4.4);
-//!   [`fine_tune`]: the manager and its skills trained together, over robot steps;
+//!   [`fine_tune`]: the manager and its skills trained together, over robot steps, the manager's
+//!   gradient by the score function or [`straight_through`] the skills;
 //!   [`transition`]: a policy that carries the robot from one skill to the next, trained in
 //!   [`switch_practice`].
 //! * [`trainer`]: the TRPO loop (paper Algorithm 1), for any [`trainable`] policy;
@@ -24,6 +25,7 @@ pub mod mi_bonus;
 pub mod mlp_posterior;
 pub mod objective;
 pub mod sampler;
+pub mod straight_through;
 pub mod switch_practice;
 pub mod trainable;
 pub mod trainer;

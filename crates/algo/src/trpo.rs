@@ -115,7 +115,7 @@ impl TrpoStats {
 
 /// Performs one TRPO update of `params` (which must be the objective's `θ₀`); the seconds of
 /// its gradient, direction and line search go into `split`.
-pub fn trpo_step<O: TrustRegionObjective>(
+pub fn trpo_step<O: TrustRegionObjective + ?Sized>(
     obj: &mut O,
     params: &mut [f64],
     cfg: &TrpoConfig,

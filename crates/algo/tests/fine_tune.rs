@@ -1,8 +1,9 @@
 //! A manager and its SNN skills fine-tuned together over robot steps, on a tiny task: when the
 //! manager decides, what the skills see, the checks on the pair, that the skills learn what no
-//! frozen skill set could, and that the thread count changes nothing.
+//! frozen skill set could, that a straight-through manager learns its choice through the skills,
+//! and that the thread count changes nothing.
 
-use snn4hrl_algo::fine_tune::{FineTuneError, FineTunedHierarchy, FineTuner};
+use snn4hrl_algo::fine_tune::{FineTuneError, FineTunedHierarchy, FineTuner, ManagerGradient};
 use snn4hrl_algo::sampler::{BatchCount, PathPolicy};
 use snn4hrl_algo::{MiPosterior, TrainerConfig, TrpoConfig};
 use snn4hrl_core::{Env, Rng, Step};
@@ -168,4 +169,84 @@ fn a_manager_and_skills_that_do_not_fit_are_refused_with_a_reason() {
         Some(FineTuneError::ObsDim { skills: 2, task: 1 })
     );
     assert_eq!(refused(&manager, &snn, 3, 0), Some(FineTuneError::SwitchTime));
+}
+
+/// Pays the first action component (clamped to [−1, 1]) at every robot step, the robot's own
+/// observation always `[0, 0]` (the sensor is 1): only the latent tells the skills apart.
+struct Still;
+
+impl Env for Still {
+    fn obs_dim(&self) -> usize {
+        3
+    }
+    fn action_dim(&self) -> usize {
+        1
+    }
+    fn reset(&mut self, _rng: &mut Rng, obs: &mut [f64]) {
+        obs.copy_from_slice(&[0.0, 0.0, 1.0]);
+    }
+    fn step(&mut self, a: &[f64], obs: &mut [f64]) -> Step {
+        obs.copy_from_slice(&[0.0, 0.0, 1.0]);
+        Step { reward: a[0].clamp(-1.0, 1.0), done: false, com: [0.0, 0.0] }
+    }
+    fn com(&self) -> [f64; 2] {
+        [0.0, 0.0]
+    }
+}
+
+/// A fine-tuner on [`Still`] over an SNN whose latent 0 pushes at +0.4 and latent 1 at −0.4
+/// (σ = e^−1), under a manager whose every weight is 0 (it chooses each with probability ½),
+/// its gradient taken by `gradient`.
+fn opposed_fine_tuner(gradient: ManagerGradient, workers: usize) -> FineTuner<Still> {
+    let manager = CategoricalPolicy::new(3, &[6], 2);
+    let (snn, mut skills) = constant_snn(0.0);
+    // Bilinear input [o (2), z (2), o ⊗ z (4)] → 4 tanh units → 1: W₀ is 8 × 4 row-major.
+    skills[2 * 4] = 1.0; // z₀ → unit 0
+    skills[3 * 4] = -1.0; // z₁ → unit 0
+    skills[36] = 0.4 / 1f64.tanh(); // unit 0 → the action
+    let hierarchy = FineTunedHierarchy::new(manager.clone(), snn, 3, 5).unwrap();
+    let mut params = vec![0.0; manager.param_count()];
+    params.extend(skills);
+    let workers = (0..workers).map(|_| vec![Still, Still]).collect();
+    FineTuner::with_workers(hierarchy, params, config(400, 40), workers).with_manager_gradient(gradient)
+}
+
+#[test]
+fn a_straight_through_manager_learns_to_choose_the_skill_that_pays_through_the_skills() {
+    let mut tuner = opposed_fine_tuner(ManagerGradient::StraightThrough { temperature: 1.0 }, 1);
+    let mut score = opposed_fine_tuner(ManagerGradient::Score, 1);
+    // The manager's weights get no gradient while they are all 0 (its hidden layer is 0 and
+    // its output weights 0), so its choice is softmax(output bias).
+    let forward = |t: &FineTuner<Still>| {
+        let split = t.hierarchy.split();
+        let b = &t.params[split - 2..split];
+        1.0 / (1.0 + (b[1] - b[0]).exp())
+    };
+    // The sampler is the score-function manager's: the first batch is the same.
+    assert_eq!(tuner.sample(0).actions, score.sample(0).actions);
+    let mut p = forward(&tuner);
+    assert_eq!(p, 0.5);
+    for _ in 0..10 {
+        let stats = tuner.iterate();
+        assert!(stats.trpo.accepted && stats.trpo.mean_kl <= 0.01 + 1e-12, "{:?}", stats.trpo);
+        assert!(forward(&tuner) > p, "P(forward skill) {p} → {}", forward(&tuner));
+        p = forward(&tuner);
+    }
+    score.iterate();
+    let split = tuner.hierarchy.split();
+    assert_ne!(tuner.params[..split], score.params[..split], "the manager's gradient is another");
+    assert!(tuner.params[..split - 2].iter().all(|&w| w == 0.0));
+    // 0.66 here after 10 iterations.
+    assert!(p > 0.62, "P(forward skill) ½ → {p}");
+}
+
+#[test]
+fn the_thread_count_changes_no_number_of_a_straight_through_manager() {
+    let st = ManagerGradient::StraightThrough { temperature: 0.5 };
+    let (mut one, mut two) = (opposed_fine_tuner(st, 1), opposed_fine_tuner(st, 2));
+    for _ in 0..2 {
+        let (a, b) = (one.iterate(), two.iterate());
+        assert_eq!((a.true_average_return, a.trpo), (b.true_average_return, b.trpo));
+    }
+    assert_eq!(one.params, two.params);
 }

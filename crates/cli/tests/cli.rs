@@ -1174,6 +1174,55 @@ fn hier_with_fine_tuned_skills_trains_both_resumes_bitwise_and_refuses_a_multi_p
     }
 }
 
+#[test]
+fn hier_with_a_straight_through_manager_resumes_bitwise_and_updates_otherwise_than_the_score_one() {
+    let pretrained = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../pretrained");
+    let shipped = pretrained.join("swimmer-snn-bilinear-a0.01-s10");
+    let hier = |out: &Path, preset: &str, iterations: usize| {
+        let extra = ["--threads", "2", "--set", "coef_inner_rew=1"];
+        tiny_hier_with(out, preset, &shipped, iterations, &extra)
+    };
+    let (full, cut, score) =
+        (scratch("hier-straight-full"), scratch("hier-straight-cut"), scratch("hier-straight-score"));
+    let o = hier(&full, "swimmer-gather-hier-straight-through", 3);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(
+            "fine-tuned with the manager (its gradient straight through the skills, Gumbel-softmax τ = 1), T = 20"
+        ),
+        "{}",
+        stderr(&o)
+    );
+    // The first batch is sampled as the score-function manager's, the update is another.
+    assert!(hier(&score, "swimmer-gather-hier-fine-tune", 3).status.success());
+    let column = |dir: &Path, name: &str| -> Vec<String> {
+        let text = fs::read_to_string(dir.join("progress.csv")).unwrap();
+        let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+        let c = header.iter().position(|h| *h == name).unwrap();
+        text.lines().skip(1).map(|l| l.split(',').nth(c).unwrap().to_string()).collect()
+    };
+    assert_eq!(column(&full, "AverageReturn")[0], column(&score, "AverageReturn")[0]);
+    assert_ne!(column(&full, "LossAfter")[0], column(&score, "LossAfter")[0]);
+    assert_ne!(
+        fs::read_to_string(full.join("checkpoint.json")).unwrap(),
+        fs::read_to_string(score.join("checkpoint.json")).unwrap()
+    );
+    // Stopped after 2 iterations on 2 threads, then resumed to 3 on 1: the same run.
+    assert!(hier(&cut, "swimmer-gather-hier-straight-through", 2).status.success());
+    let p = assert_resumed_hier_is_the_straight_one(&cut, &full);
+    assert!(p.contains("\"manager_gradient\": \"straight_through\""), "{p}");
+    // Frozen skills have no actions to take the gradient through: one line, exit 2, no directory.
+    let bad = scratch("hier-straight-bad");
+    let o = tiny_hier_with(&bad, "swimmer-gather-hier", &shipped, 1, &["--set", "manager_gradient=straight_through"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(stderr(&o).trim().lines().count(), 1, "{}", stderr(&o));
+    assert!(stderr(&o).contains("it needs fine_tune = joint"), "{}", stderr(&o));
+    assert!(!bad.exists());
+    for d in [full, cut, score] {
+        fs::remove_dir_all(d).unwrap();
+    }
+}
+
 /// A tiny transition run over `skills` into `out`, `iterations` long, with `extra` arguments.
 fn tiny_transition(out: &Path, skills: &Path, iterations: usize, extra: &[&str]) -> Output {
     let iterations = format!("n_iterations={iterations}");

@@ -7,6 +7,8 @@
 //!   direction), plus an allocation-free batch-1 [`Mlp::forward_one`] for sampling, and
 //!   [`Mlp::forward_rows`], the same for the rows of several environments at once.
 //! * [`gaussian`]: diagonal-Gaussian log-likelihood, KL and entropy.
+//! * [`gumbel`]: the Gumbel-softmax relaxation of a categorical choice (the straight-through
+//!   manager's), with noise drawn given the choice.
 //! * [`Gru`]: a gated recurrent unit over a window of observations, then a linear output, with
 //!   the same products (back-propagation through the window; forward mode).
 //! * [`Network`]: what TRPO needs from either; [`ManagerNetwork`]: a manager's, one or the other.
@@ -26,6 +28,7 @@ mod fma_gemm;
 mod forward_rows;
 pub mod gaussian;
 mod gru;
+pub mod gumbel;
 mod input;
 mod manager_network;
 mod matmul;

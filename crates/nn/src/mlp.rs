@@ -281,6 +281,37 @@ impl Mlp {
         d_out.copy_from_slice(&tangent[..n * self.output_dim()]);
     }
 
+    /// Vector-Jacobian product in the input: writes `(∂out/∂x)ᵀ d_out` (`n × d_in`) into
+    /// `d_input`, back-propagating as [`Mlp::vjp`] does and then through the first layer's
+    /// weights, `δ_0 W_0ᵀ`. `cache` must be the forward pass at `params`.
+    pub fn input_vjp(
+        &self,
+        params: &[f64],
+        cache: &MlpCache,
+        d_out: &[f64],
+        d_input: &mut [f64],
+        scratch: &mut MlpScratch,
+    ) {
+        let n = cache.n;
+        assert_eq!(d_out.len(), n * self.output_dim(), "VJP cotangent shape");
+        assert_eq!(d_input.len(), n * self.input_dim(), "input cotangent shape");
+        let MlpScratch { a: delta, b: below_delta } = scratch;
+        delta.clear();
+        delta.extend_from_slice(d_out);
+        for l in (1..self.layers()).rev() {
+            let (din, dout) = (self.sizes[l], self.sizes[l + 1]);
+            let (w, _) = self.layer(params, l);
+            below_delta.resize(n * din, 0.0);
+            gemm(n, dout, din, delta, false, w, true, 0.0, below_delta);
+            for (d, h) in below_delta.iter_mut().zip(cache.act(l - 1, &(0..n))) {
+                *d *= 1.0 - h * h;
+            }
+            std::mem::swap(delta, below_delta);
+        }
+        let (w, _) = self.layer(params, 0);
+        gemm(n, self.sizes[1], self.sizes[0], delta, false, w, true, 0.0, d_input);
+    }
+
     /// Forward pass of one input row without allocation (sampling hot path).
     pub fn forward_one(&self, params: &[f64], x: &[f64], scratch: &mut MlpScratch, out: &mut [f64]) {
         debug_assert_eq!(x.len(), self.input_dim());
@@ -613,6 +644,30 @@ mod tests {
             let (op, om) = (out_at(&pp), out_at(&pm));
             let fd: f64 = (0..n * 2).map(|i| g[i] * (op[i] - om[i]) / (2.0 * eps)).sum();
             assert!((fd - grad[k]).abs() < 1e-7, "grad[{k}] {} vs fd {fd}", grad[k]);
+        }
+    }
+
+    #[test]
+    fn the_input_vjp_matches_finite_differences() {
+        let (mlp, p, x, n) = setup();
+        let mut rng = Rng::new(3);
+        let g: Vec<f64> = (0..n * 2).map(|_| rng.normal()).collect();
+        let mut cache = MlpCache::default();
+        mlp.forward(&p, Input::Dense(&x), n, &mut cache);
+        let mut d_input = vec![0.0; n * 4];
+        mlp.input_vjp(&p, &cache, &g, &mut d_input, &mut MlpScratch::default());
+        let eps = 1e-6;
+        let weighted = |x: &[f64]| {
+            let mut c = MlpCache::default();
+            mlp.forward(&p, Input::Dense(x), n, &mut c);
+            c.output().iter().zip(&g).map(|(o, g)| o * g).sum::<f64>()
+        };
+        for i in 0..n * 4 {
+            let (mut plus, mut minus) = (x.clone(), x.clone());
+            plus[i] += eps;
+            minus[i] -= eps;
+            let fd = (weighted(&plus) - weighted(&minus)) / (2.0 * eps);
+            assert!((fd - d_input[i]).abs() < 1e-8, "d_input[{i}] {} vs fd {fd}", d_input[i]);
         }
     }
 }

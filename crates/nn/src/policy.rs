@@ -158,6 +158,43 @@ impl GaussianPolicy {
         }
     }
 
+    /// Writes the MLP input for observation `obs` and a latent vector `z` of any K values (a
+    /// relaxed one-hot: the straight-through manager's): `[o, z]` or `[o, z, vec(o ⊗ z)]`. A
+    /// one-hot `z` gives [`Self::build_input`]'s row.
+    ///
+    /// # Panics
+    /// For a flat policy.
+    pub fn build_input_with_latent_vector(&self, obs: &[f64], z: &[f64], out: &mut [f64]) {
+        let (d, k) = (self.spec.obs_dim, self.spec.latent_dim);
+        assert!(k > 0 && z.len() == k, "a latent vector of the SNN's K = {k} values");
+        out[..d].copy_from_slice(obs);
+        out[d..d + k].copy_from_slice(z);
+        if self.spec.integration == LatentIntegration::Bilinear {
+            for (i, &o) in obs.iter().enumerate() {
+                for (x, &zj) in out[d + k + i * k..d + k + (i + 1) * k].iter_mut().zip(z) {
+                    *x = o * zj;
+                }
+            }
+        }
+    }
+
+    /// The cotangent of the latent vector from that of an input row built by
+    /// [`Self::build_input_with_latent_vector`] from `obs`: `d_z_j = d_x[d + j]` (+
+    /// `Σ_i o_i d_x[d + K + i·K + j]` when bilinear), added into `d_z`.
+    pub fn add_latent_cotangent(&self, obs: &[f64], d_input: &[f64], d_z: &mut [f64]) {
+        let (d, k) = (self.spec.obs_dim, self.spec.latent_dim);
+        for (g, x) in d_z.iter_mut().zip(&d_input[d..d + k]) {
+            *g += x;
+        }
+        if self.spec.integration == LatentIntegration::Bilinear {
+            for (i, &o) in obs.iter().enumerate() {
+                for (g, x) in d_z.iter_mut().zip(&d_input[d + k + i * k..d + k + (i + 1) * k]) {
+                    *g += o * x;
+                }
+            }
+        }
+    }
+
     /// MLP inputs for `n` rows of observations and their latents (`n × input_dim`).
     pub fn build_inputs(&self, obs: &[f64], latents: &[usize], out: &mut Vec<f64>) {
         let (d, w) = (self.spec.obs_dim, self.spec.input_dim());
@@ -345,6 +382,37 @@ mod tests {
         p.build_input(&[2.0, -3.0], 1, &mut x);
         // [o, z, vec(o ⊗ z)] with vec[i·K + j] = o_i z_j:
         assert_eq!(x, vec![2.0, -3.0, 0.0, 1.0, 0.0, 0.0, 2.0, 0.0, 0.0, -3.0, 0.0]);
+    }
+
+    #[test]
+    fn a_latent_vector_builds_the_one_hot_row_and_its_cotangent_is_the_transpose() {
+        for integration in [LatentIntegration::Concat, LatentIntegration::Bilinear] {
+            let p = GaussianPolicy::new(PolicySpec {
+                obs_dim: 2,
+                action_dim: 1,
+                hidden: vec![4],
+                latent_dim: 3,
+                integration,
+            });
+            let (obs, w) = ([2.0, -3.0], p.spec().input_dim());
+            let (mut one_hot, mut from_vector) = (vec![9.0; w], vec![7.0; w]);
+            p.build_input(&obs, 2, &mut one_hot);
+            p.build_input_with_latent_vector(&obs, &[0.0, 0.0, 1.0], &mut from_vector);
+            assert_eq!(one_hot, from_vector, "{integration}");
+            // The row is linear in z, so ⟨d_x, x(z)⟩ − ⟨d_x, x(0)⟩ = ⟨d_z, z⟩ for every z.
+            let mut rng = Rng::new(5);
+            let d_x: Vec<f64> = (0..w).map(|_| rng.normal()).collect();
+            let z: Vec<f64> = (0..3).map(|_| rng.normal()).collect();
+            let mut d_z = vec![0.5; 3];
+            p.add_latent_cotangent(&obs, &d_x, &mut d_z);
+            let (mut at_z, mut at_0) = (vec![0.0; w], vec![0.0; w]);
+            p.build_input_with_latent_vector(&obs, &z, &mut at_z);
+            p.build_input_with_latent_vector(&obs, &[0.0; 3], &mut at_0);
+            let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+            let want = dot(&d_x, &at_z) - dot(&d_x, &at_0);
+            let got = dot(&d_z, &z) - 0.5 * z.iter().sum::<f64>();
+            assert!((want - got).abs() < 1e-12, "{integration}: {want} vs {got}");
+        }
     }
 
     #[test]

@@ -2,6 +2,7 @@
 //! overrides and validation.
 
 use serde::{Deserialize, Serialize};
+use snn4hrl_algo::fine_tune::ManagerGradient;
 use snn4hrl_algo::hierarchy::SwitchTime;
 use snn4hrl_algo::mlp_posterior::{MlpPosteriorConfig, PosteriorInput};
 use snn4hrl_algo::sampler::BatchCount;
@@ -87,6 +88,16 @@ pub struct ExperimentConfig {
     /// the discount and GAE λ per decision taken per robot step as `γ^(1/T)`, `λ^(1/T)`. Needs
     /// SNN skills, a fixed T, the MLP manager and a fixed termination.
     pub fine_tune: String,
+    /// With `fine_tune = joint`, how the manager's parameters get their gradient: `score` (the
+    /// likelihood ratio of its choices, as the paper's manager) or `straight_through` (beyond
+    /// the paper, its Discussion's "straight-through gradient estimators"): through the skills'
+    /// log-likelihood of the actions taken, by the straight-through Gumbel-softmax estimator
+    /// (forward the manager's choice, backward its relaxation `softmax((l + g)/τ)`), under the
+    /// same trust region.
+    pub manager_gradient: String,
+    /// τ of the straight-through manager's relaxation (1; no source gives one for this use).
+    /// Range (0, 100]; only with `manager_gradient = straight_through`.
+    pub gumbel_temperature: f64,
     /// Observation: `ego` (`qpos[2:], qvel`; default) or `full` (`qpos, qvel, com`).
     pub observation: String,
     /// Latent integration: `none` (flat Gaussian policy), `concat` or `bilinear`.
@@ -178,6 +189,8 @@ impl Default for ExperimentConfig {
             switch_cost: 0.0,
             manager_network: "mlp".into(),
             fine_tune: "none".into(),
+            manager_gradient: "score".into(),
+            gumbel_temperature: 1.0,
             observation: "ego".into(),
             integration: "bilinear".into(),
             num_skills: 6,
@@ -333,8 +346,18 @@ impl ExperimentConfig {
     pub fn manager_label(&self) -> &'static str {
         match (self.manager_network.as_str(), self.fine_tune.as_str()) {
             ("gru", _) => ", GRU manager",
+            (_, "joint") if self.manager_gradient == "straight_through" => ", skills fine-tuned, straight-through",
             (_, "joint") => ", skills fine-tuned",
             _ => "",
+        }
+    }
+
+    /// How a fine-tuned manager's gradient is taken (`manager_gradient`, `gumbel_temperature`;
+    /// after [`Self::resolve`] has checked them).
+    pub fn manager_gradient(&self) -> ManagerGradient {
+        match self.manager_gradient.as_str() {
+            "straight_through" => ManagerGradient::StraightThrough { temperature: self.gumbel_temperature },
+            _ => ManagerGradient::Score,
         }
     }
 
@@ -485,6 +508,23 @@ impl ExperimentConfig {
             }
             "joint" => {}
             other => return bad(format!("fine_tune must be `none` or `joint`, got `{other}`")),
+        }
+        match self.manager_gradient.as_str() {
+            "score" => {}
+            "straight_through" if self.fine_tune != "joint" => {
+                return bad("manager_gradient = straight_through takes the manager's gradient through the skills' actions: it needs fine_tune = joint".into());
+            }
+            "straight_through" => {}
+            other => return bad(format!("manager_gradient must be `score` or `straight_through`, got `{other}`")),
+        }
+        if !(self.gumbel_temperature > 0.0 && self.gumbel_temperature <= 100.0) {
+            return bad(format!("gumbel_temperature must be in (0, 100], got {}", number(self.gumbel_temperature)));
+        }
+        if self.gumbel_temperature != 1.0 && self.manager_gradient != "straight_through" {
+            return bad(
+                "gumbel_temperature is the straight-through manager's: set manager_gradient = straight_through too"
+                    .into(),
+            );
         }
         match self.max_kl_per.as_str() {
             "step" => {}

@@ -27,6 +27,7 @@ const RANDOM_SWITCH: &str = "HiPPO (Li et al. 2020)'s random time commitment, be
 const LEARNED_SWITCH: &str = "the paper's Discussion (\"a termination policy\") in the option-critic formulation, beyond the paper: the manager decides at every robot step, starts with a mean skill duration of the paper's T, and pays 0.1 T / max path per switch, so that switching at the paper's rate costs a tenth of a unit reward per path; TRPO's δ / T per robot step, the paper's manager's trust region per path; otherwise as *-hier";
 const GRU_MANAGER: &str = "the paper's Discussion (\"a recurrent architecture at the Manager level\"), beyond the paper: a GRU of 32 units (the width of the paper's manager layers) reads the task observations after each robot step of the skill that just ran, then a linear layer gives the logits; otherwise as *-hier";
 const FINE_TUNE: &str = "the paper's Discussion (\"end-to-end training\"), HiPPO (Li et al. 2020)'s joint update, beyond the paper: the SNN's skills train with the manager, one TRPO update of both under one trust region; otherwise as *-hier";
+const STRAIGHT_THROUGH: &str = "the paper's Discussion (\"straight-through gradient estimators\", Jang et al. 2017), beyond the paper: as *-fine-tune, the manager's gradient taken through the skills' log-likelihood of the actions by the straight-through Gumbel-softmax estimator (τ = 1, no source gives one)";
 const TRANSITION: &str = "the paper's Appendix D and Discussion (\"learning a transition policy\"), beyond the paper: a flat 2×32 policy over the robot's observation and a one-hot of the next skill drives the first 5 robot steps (half) of each switch of the Gather hierarchies' T = 10, trained on the pre-training task (its speed reward; the Ant's ends with a fall) while the skills switch; batch 50k and path 500 robot steps as pre-training, 100 iterations (a fifth of pre-training's); N = 5 and the 100 iterations chosen before any run";
 const GATHER_BENCH: &str = "paper appendix / Duan et al. 2016 benchmark (path 500, batch 50k, sensor span π, range 6)";
 
@@ -252,6 +253,20 @@ fn fine_tune(name: &str, task: &str, t: usize, base: &ExperimentConfig) -> Prese
     }
 }
 
+/// The `NAME-straight-through` preset of the hierarchy preset `name`: [`fine_tune`]'s, the
+/// manager's gradient taken straight through the skills.
+fn straight_through(name: &str, task: &str, t: usize, base: &ExperimentConfig) -> Preset {
+    let tuned = fine_tune(name, task, t, base);
+    Preset {
+        name: format!("{name}-straight-through"),
+        description: format!(
+            "manager and its SNN skills (--skills) trained together on {task}, T = {t}, the manager's gradient straight through the skills (Gumbel-softmax)"
+        ),
+        source: STRAIGHT_THROUGH,
+        config: ExperimentConfig { manager_gradient: "straight_through".into(), ..tuned.config },
+    }
+}
+
 /// Flat-policy presets on the downstream tasks: plain TRPO and the CoM baseline.
 fn downstream() -> Vec<Preset> {
     let mut out = Vec::new();
@@ -298,6 +313,12 @@ fn downstream() -> Vec<Preset> {
                 500,
                 &base,
             ));
+            out.push(straight_through(
+                &format!("{robot}-{task}-hier"),
+                &format!("Maze {maze} ({robot}, s = {s})"),
+                500,
+                &base,
+            ));
             out.push(Preset {
                 name: format!("{robot}-{task}-trpo"),
                 description: format!("flat TRPO on Maze {maze} ({robot}, s = {s}), sparse goal reward only"),
@@ -336,6 +357,7 @@ fn downstream() -> Vec<Preset> {
         out.push(learned_switch(&format!("{robot}-gather-hier"), &format!("Gather ({robot})"), 10, &gather));
         out.push(gru_manager(&format!("{robot}-gather-hier"), &format!("Gather ({robot})"), 10, &gather));
         out.push(fine_tune(&format!("{robot}-gather-hier"), &format!("Gather ({robot})"), 10, &gather));
+        out.push(straight_through(&format!("{robot}-gather-hier"), &format!("Gather ({robot})"), 10, &gather));
         out.push(Preset {
             name: format!("{robot}-gather-trpo"),
             description: format!("flat TRPO on Gather ({robot}), apples +1, bombs −1"),
@@ -419,6 +441,7 @@ pub fn arguments_of(params: &RunParams) -> Result<Vec<String>, InputError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use snn4hrl_algo::fine_tune::ManagerGradient;
 
     #[test]
     fn every_preset_resolves_and_names_are_unique() {
@@ -545,6 +568,10 @@ mod tests {
                 assert_eq!(tuned.overrides_from(&fixed), ["fine_tune=joint"], "{name}");
                 assert_eq!(tuned.manager_label(), ", skills fine-tuned");
                 tuned.resolve().unwrap();
+                let straight = find(&format!("{name}-straight-through")).unwrap().config;
+                assert_eq!(straight.overrides_from(&tuned), ["manager_gradient=straight_through"], "{name}");
+                assert_eq!(straight.manager_label(), ", skills fine-tuned, straight-through");
+                straight.resolve().unwrap();
             }
         }
         // Not over a random T, a learned termination or a GRU manager.
@@ -559,6 +586,28 @@ mod tests {
                 "{bad:?}: {e}"
             );
         }
+    }
+
+    #[test]
+    fn the_straight_through_manager_is_refused_without_fine_tuned_skills_and_with_a_bad_temperature() {
+        let refused = |preset: &str, sets: &[&str]| {
+            let mut c = find(preset).unwrap().config;
+            sets.iter().try_for_each(|s| c.set(s)).and_then(|_| c.resolve().map(|_| ())).unwrap_err().to_string()
+        };
+        let frozen = refused("snake-gather-hier", &["manager_gradient=straight_through"]);
+        assert!(frozen.contains("needs fine_tune = joint"), "{frozen}");
+        let stray = refused("snake-gather-hier-fine-tune", &["gumbel_temperature=0.5"]);
+        assert!(stray.contains("set manager_gradient = straight_through too"), "{stray}");
+        for bad in ["0", "-1", "1e9"] {
+            let e = refused("snake-gather-hier-straight-through", &[&format!("gumbel_temperature={bad}")]);
+            assert!(e.starts_with("gumbel_temperature must be in (0, 100]"), "{bad}: {e}");
+        }
+        let e = refused("snake-gather-hier-fine-tune", &["manager_gradient=pathwise"]);
+        assert_eq!(e, "manager_gradient must be `score` or `straight_through`, got `pathwise`");
+        let mut c = find("snake-gather-hier-straight-through").unwrap().config;
+        c.set("gumbel_temperature=0.5").unwrap();
+        c.resolve().unwrap();
+        assert_eq!(c.manager_gradient(), ManagerGradient::StraightThrough { temperature: 0.5 });
     }
 
     #[test]

@@ -101,6 +101,7 @@ fn multipolicy_set(robot: &str, first: u64) -> Job {
 }
 
 /// One downstream setting: where its runs go, its presets and overrides.
+#[derive(Clone)]
 struct Setting {
     /// Directory under runs/ (e.g. `swimmer-maze0`).
     key: String,
@@ -464,6 +465,7 @@ pub fn all() -> Vec<Experiment> {
     out.push(learned_switch());
     out.push(gru_manager());
     out.push(fine_tune());
+    out.push(straight_through());
     out.push(fine_tune_rescue(&failing));
     out.push(seed_impact());
     out.push(ant());
@@ -960,6 +962,59 @@ fn fine_tune() -> Experiment {
     }
 }
 
+/// The straight-through manager's curve.
+const STRAIGHT_THROUGH_CURVE: &str = "SNN skills fine-tuned, the manager's gradient straight through them";
+
+/// Issue 26 item 2, the paper's own suggestion: the skills fine-tuned with a manager whose
+/// gradient is the straight-through Gumbel-softmax estimator through the skills, against the
+/// score-function fine-tuner and the paper's frozen skills (the `fine-tune` and `snake`
+/// experiments' runs, shared by job name), over the same 5 SNNs × 2 manager seeds, on Snake
+/// Gather (R = 10) and Maze 0 (s = 7).
+fn straight_through() -> Experiment {
+    let (mut jobs, mut figures, mut claims) = (Vec::new(), Vec::new(), Vec::new());
+    for (paper, key, name) in [
+        (snake_gather(10, 10), "TrueAverageReturn", "straight-through-gather-r10"),
+        (snake_maze(7, 500), "SuccessRate", "straight-through-maze0-s7"),
+    ] {
+        let mut tuned_sets = paper.sets.clone();
+        tuned_sets.push("fine_tune=joint".into());
+        let mut straight_sets = tuned_sets.clone();
+        straight_sets.push("manager_gradient=straight_through".into());
+        let straight = Setting { key: format!("{}-straight-through", paper.key), sets: straight_sets, ..paper.clone() };
+        let tuned = Setting { key: format!("{}-fine-tuned", paper.key), sets: tuned_sets, ..paper.clone() };
+        let mut variants = Vec::new();
+        for (setting, label) in
+            [(&straight, STRAIGHT_THROUGH_CURVE), (&tuned, FINE_TUNED_CURVE), (&paper, "frozen skills (the paper's)")]
+        {
+            let mut v = setting.snn_curve(&snake_snns(), &[1, 2], &mut jobs);
+            v.label = label.into();
+            variants.push(v);
+        }
+        figures.push(Figure::Curves { name: name.into(), key: key.into(), variants });
+        for (text, against) in [
+            (
+                "a straight-through manager's fine-tuned skills do better than the paper's frozen skills",
+                "frozen skills (the paper's)",
+            ),
+            (
+                "a straight-through manager's fine-tuned skills do better than the score-function manager's",
+                FINE_TUNED_CURVE,
+            ),
+        ] {
+            claims.push(claim(text, name, STRAIGHT_THROUGH_CURVE, against, Relation::Higher));
+        }
+    }
+    Experiment {
+        name: "straight-through",
+        paper: "the Discussion's \"straight-through gradient estimators\" (beyond the paper's experiments): the SNN's skills fine-tuned with a manager whose gradient reaches it through the skills (straight-through Gumbel-softmax), against the score-function fine-tuner and the paper's frozen skills on Snake Gather (R = 10) and Maze 0 (s = 7)",
+        jobs,
+        figures,
+        // The paper suggests it and does not try it: the question is this project's.
+        claim: None,
+        claims,
+    }
+}
+
 /// Issue 26 item 2's question for the one-directional SNNs: the Swimmer SNNs for which the skill
 /// search finds no sequence to the goal of Maze 0 or Maze 1 at s = 2 (`failing`, (α_H, seed) per
 /// maze), 2 manager seeds each, their skills fine-tuned against the same SNNs frozen (the Figure 5
@@ -1233,10 +1288,10 @@ mod tests {
         // Figure 5: 5 claims on each of the three maze panels and on Gather; the benchmark; the
         // Snake's two; the seed impact's one (its five per-SNN curves differ).
         // The cell size's two (issue 24's question, not the paper's); the random switch time's
-        // two, the learned termination's four, the GRU manager's one and the fine-tuned skills'
-        // two, the rescue's two and the Ant's four, two per way of surviving switches (issue
-        // 26's).
-        assert_eq!(decided, 4 * 5 + 1 + 2 + 1 + 2 + 2 + 4 + 1 + 2 + 2 + 4);
+        // two, the learned termination's four, the GRU manager's one, the fine-tuned skills'
+        // two, the straight-through manager's four, the rescue's two and the Ant's four, two
+        // per way of surviving switches (issue 26's).
+        assert_eq!(decided, 4 * 5 + 1 + 2 + 1 + 2 + 2 + 4 + 1 + 2 + 4 + 2 + 4);
         let seed_impact = find("seed-impact").unwrap();
         assert_eq!(seed_impact.claims[0].curves.len(), 5);
     }
@@ -1418,6 +1473,44 @@ mod tests {
             }
             assert_eq!(claim.curves, [tuned.label.clone(), frozen.label.clone()]);
         }
+    }
+
+    #[test]
+    fn the_straight_through_manager_is_set_against_the_fine_tune_experiments_runs_and_the_frozen_ones() {
+        let e = find("straight-through").unwrap();
+        let shared = jobs_by_id(&["snake", "fine-tune"]);
+        let by_id: BTreeMap<&str, &Job> = e.jobs.iter().map(|j| (j.id.as_str(), j)).collect();
+        let figures = curves(&e);
+        assert_eq!(figures.len(), 2, "Gather and Maze 0");
+        for (name, variants) in &figures {
+            let [straight, tuned, frozen] = &variants[..] else { panic!("{name}: three curves") };
+            assert_eq!((straight.runs.len(), tuned.runs.len(), frozen.runs.len()), (10, 10, 10));
+            // The score-function and frozen curves are the `fine-tune` and `snake` experiments'
+            // runs, so one root trains them once.
+            for r in tuned.runs.iter().chain(&frozen.runs) {
+                assert_eq!(shared.get(r), by_id.get(r.as_str()).copied(), "{r}");
+            }
+            for ((s, t), f) in straight.runs.iter().zip(&tuned.runs).zip(&frozen.runs) {
+                let (s, t, f) = (by_id[s.as_str()], by_id[t.as_str()], by_id[f.as_str()]);
+                assert!(!shared.contains_key(&s.id) && s.id.contains("-straight-through/"), "{}", s.id);
+                assert_eq!((&s.kind, &s.preset, s.seed), (&f.kind, &f.preset, f.seed));
+                let extra =
+                    |a: &Job, b: &Job| a.sets.iter().filter(|x| !b.sets.contains(x)).cloned().collect::<Vec<_>>();
+                assert_eq!(extra(s, t), ["manager_gradient=straight_through"]);
+                assert_eq!(extra(s, f), ["fine_tune=joint", "manager_gradient=straight_through"]);
+            }
+        }
+        let pairs: Vec<_> = e.claims.iter().map(|c| (c.figure.as_str(), c.curves[1].as_str())).collect();
+        assert_eq!(
+            pairs,
+            [
+                ("straight-through-gather-r10", "frozen skills (the paper's)"),
+                ("straight-through-gather-r10", FINE_TUNED_CURVE),
+                ("straight-through-maze0-s7", "frozen skills (the paper's)"),
+                ("straight-through-maze0-s7", FINE_TUNED_CURVE),
+            ]
+        );
+        assert!(e.claims.iter().all(|c| c.curves[0] == STRAIGHT_THROUGH_CURVE));
     }
 
     #[test]

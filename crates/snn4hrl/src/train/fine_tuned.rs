@@ -1,6 +1,7 @@
 //! A hierarchy whose SNN skills are fine-tuned with their manager (`hier` with
 //! `fine_tune = joint`; issue 26, item 2): its trainer over the plain task, and the rollouts of
-//! a trained one drawn over the task.
+//! a trained one drawn over the task. The manager's gradient is the score function's or, with
+//! `manager_gradient = straight_through`, taken through the skills.
 //!
 //! The manager is the paper's (a categorical MLP over the task observation, a decision every
 //! `switch_time` robot steps); the skills start as the SNN in `--skills` and train with it
@@ -11,7 +12,7 @@ use std::path::Path;
 
 use anyhow::Result;
 use snn4hrl_algo::TrainerConfig;
-use snn4hrl_algo::fine_tune::{FineTunedHierarchy, FineTuner};
+use snn4hrl_algo::fine_tune::{FineTunedHierarchy, FineTuner, ManagerGradient};
 use snn4hrl_algo::hierarchy::SkillSet;
 use snn4hrl_algo::sampler::{PathPolicy, path_rng};
 use snn4hrl_core::{Env, Rng};
@@ -77,10 +78,17 @@ pub(crate) fn build(
         visit_steps: 0,
     }
     .check()?;
-    let tuner = FineTuner::with_workers(hierarchy, params, trainer_config, setup::workers(resolved.task, threads)?);
+    let tuner = FineTuner::with_workers(hierarchy, params, trainer_config, setup::workers(resolved.task, threads)?)
+        .with_manager_gradient(config.manager_gradient());
     let (discount, lambda) = tuner.per_step();
+    let gradient = match tuner.manager_gradient() {
+        ManagerGradient::Score => String::new(),
+        ManagerGradient::StraightThrough { temperature } => {
+            format!(" (its gradient straight through the skills, Gumbel-softmax τ = {temperature})")
+        }
+    };
     let summary = format!(
-        "hier: {k} skills (snn) from {}, fine-tuned with the manager, T = {t}, batch {} robot steps, path ≤ {} robot steps, γ = {discount:.6} and λ = {lambda:.6} per step",
+        "hier: {k} skills (snn) from {}, fine-tuned with the manager{gradient}, T = {t}, batch {} robot steps, path ≤ {} robot steps, γ = {discount:.6} and λ = {lambda:.6} per step",
         skills_dir.display(),
         tuner.config().batch_size,
         tuner.config().max_path_length,
