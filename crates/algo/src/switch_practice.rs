@@ -177,6 +177,12 @@ impl<E: Env> Env for SwitchPractice<E> {
             self.write_obs(obs);
             return Step { reward, done: true, com: self.inner.com() };
         }
+        if self.path_steps >= self.path_length {
+            // The first stretch filled the path (T = its robot steps): this step only reports it.
+            self.last_cost = cost;
+            self.write_obs(obs);
+            return Step { reward, done: false, com: self.inner.com() };
+        }
         let s = self.inner.step(action, &mut self.spare);
         std::mem::swap(&mut self.obs, &mut self.spare);
         self.path_steps += 1;
@@ -352,6 +358,18 @@ mod tests {
             }
         }
         assert!(fell_at_reset > 10 && fell_in_transition > 10, "{fell_at_reset} {fell_in_transition}");
+    }
+
+    #[test]
+    fn a_first_stretch_that_fills_the_path_takes_no_step_past_it() {
+        let mut env =
+            SwitchPractice::new(Line { x: 0.0, t: 0.0, floor: 1e9 }, skills(&[1.0, 2.0, 3.0]), 5, 2, 5).unwrap();
+        let mut obs = vec![0.0; 5];
+        env.reset(&mut Rng::new(7), &mut obs);
+        assert!(env.path_spent());
+        let s = env.step(&[0.5], &mut obs);
+        assert_eq!((obs[1], env.last_step_cost(), s.done), (5.0, 5, false), "the first stretch alone");
+        assert!(env.path_spent());
     }
 
     #[test]
