@@ -255,14 +255,10 @@ impl<E: Env> FineTuner<E> {
         }
     }
 
-    /// The same fine-tuner with the manager's gradient taken by `gradient`.
-    ///
-    /// # Panics
-    /// If a straight-through temperature is not positive and finite.
+    /// The same fine-tuner with the manager's gradient taken by `gradient`. A straight-through
+    /// temperature must be positive and finite ([`StraightThroughObjective::new`] panics at the
+    /// first update otherwise; the experiment config refuses it before any sampling).
     pub fn with_manager_gradient(mut self, gradient: ManagerGradient) -> Self {
-        if let ManagerGradient::StraightThrough { temperature } = gradient {
-            assert!(temperature > 0.0 && temperature.is_finite(), "the Gumbel-softmax temperature must be > 0");
-        }
         self.manager_gradient = gradient;
         self
     }
@@ -432,9 +428,9 @@ impl DecisionRows {
         for s in 0..batch.len() {
             if batch.time[s].is_multiple_of(t) {
                 rows.obs.extend_from_slice(batch.obs_row(s));
-                let mut one_hot = vec![0.0; k];
-                one_hot[batch.latents[s]] = 1.0;
-                rows.choices.extend(one_hot);
+                let at = rows.choices.len();
+                rows.choices.resize(at + k, 0.0);
+                rows.choices[at + batch.latents[s]] = 1.0;
                 rows.latents.push(batch.latents[s]);
                 rows.advantages.push(adv[s]);
             }

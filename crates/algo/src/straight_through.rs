@@ -60,8 +60,9 @@ pub struct StraightThroughObjective<'a> {
     noise: Vec<f64>,
     /// `s_d(θ₀)` (`D × K`).
     relaxed_old: Vec<f64>,
-    old_params: Vec<f64>,
     old_log_lik: Vec<f64>,
+    /// The straight-through block of `∇L(θ₀)`: its `θ_manager` part.
+    manager_gradient: Vec<f64>,
     trust_region: JointObjective<'a, CategoricalPolicy, GaussianPolicy>,
 }
 
@@ -71,8 +72,11 @@ impl<'a> StraightThroughObjective<'a> {
     /// `skills_objective` (over the robot steps at their one-hot latents) are the same batch's
     /// at `θ₀`: the trust region is theirs, and the skills' gradient.
     ///
+    /// One pass of the manager and one of the skills at `θ₀` give the old log-likelihoods and
+    /// the straight-through block of the gradient.
+    ///
     /// # Panics
-    /// If the shapes disagree, or the temperature is not positive.
+    /// If the shapes disagree, or the temperature is not positive and finite.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         manager: &'a CategoricalPolicy,
@@ -97,7 +101,9 @@ impl<'a> StraightThroughObjective<'a> {
         // θ_manager, where the straight-through block goes.
         let weights = JointWeights { loss: [0.0, 1.0], kl: [1.0, 1.0] };
         let trust_region = JointObjective::new(manager_objective, skills_objective, weights);
-        let logits = manager_logits(manager, &old_params[..manager.param_count()], decisions.obs);
+        let manager_params = &old_params[..manager.param_count()];
+        let mut manager_cache = ManagerCache::default();
+        let logits = manager_forward(manager, manager_params, decisions.obs, &mut manager_cache);
         let mut noise = vec![0.0; logits.len()];
         for (d, &choice) in decisions.choices.iter().enumerate() {
             let (l, x) = (&logits[d * k..(d + 1) * k], &mut noise[d * k..(d + 1) * k]);
@@ -112,17 +118,27 @@ impl<'a> StraightThroughObjective<'a> {
             decisions,
             steps,
             temperature,
-            noise,
             relaxed_old: Vec::new(),
-            old_params: old_params.to_vec(),
-            old_log_lik: Vec::new(),
+            noise,
+            old_log_lik: Vec::with_capacity(n),
+            manager_gradient: Vec::new(),
             trust_region,
         };
-        // s_d(θ₀) as `latents` computes it at any θ, so that z(θ₀) is the one-hot exactly.
-        obj.relaxed_old = obj.relaxation(old_params);
-        let mut old_log_lik = Vec::with_capacity(n);
-        obj.for_each_chunk(old_params, |_, pass| old_log_lik.extend_from_slice(&pass.log_lik));
-        obj.old_log_lik = old_log_lik;
+        // s_d(θ₀) as `relax` computes it at any θ, so that `loss(θ₀)` runs the skills at the
+        // latents of the old pass.
+        obj.relaxed_old = obj.relax(logits);
+        let d_logits = obj.old_pass(old_params);
+        let mut grad = vec![0.0; manager.param_count()];
+        let net = manager.net();
+        net.vjp(
+            manager_params,
+            Input::Dense(obj.decisions.obs),
+            &manager_cache,
+            &d_logits,
+            &mut grad,
+            &mut Default::default(),
+        );
+        obj.manager_gradient = grad;
         obj
     }
 
@@ -131,24 +147,22 @@ impl<'a> StraightThroughObjective<'a> {
         self.manager.param_count()
     }
 
-    /// `s_d(θ)` of every decision (`D × K`).
-    fn relaxation(&self, params: &[f64]) -> Vec<f64> {
+    /// `s_d` of every decision (`D × K`) from its logits `l_d`.
+    fn relax(&self, mut logits: Vec<f64>) -> Vec<f64> {
         let k = self.manager.choices();
-        let mut x = manager_logits(self.manager, &params[..self.split()], self.decisions.obs);
-        for (x, g) in x.iter_mut().zip(&self.noise) {
+        for (x, g) in logits.iter_mut().zip(&self.noise) {
             *x += g;
         }
-        let mut soft = vec![0.0; x.len()];
-        for (x, s) in x.chunks_exact(k).zip(soft.chunks_exact_mut(k)) {
+        let mut soft = vec![0.0; logits.len()];
+        for (x, s) in logits.chunks_exact(k).zip(soft.chunks_exact_mut(k)) {
             relaxed(x, self.temperature, s);
         }
         soft
     }
 
-    /// `z_d(θ)` of every decision (`D × K`) and the relaxation `s_d(θ)` it moves with.
-    fn latents(&self, params: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    /// `z_d` of every decision (`D × K`) under the relaxation `soft`.
+    fn latents(&self, soft: &[f64]) -> Vec<f64> {
         let k = self.manager.choices();
-        let soft = self.relaxation(params);
         let mut z = vec![0.0; soft.len()];
         for (d, &choice) in self.decisions.choices.iter().enumerate() {
             for j in 0..k {
@@ -156,20 +170,19 @@ impl<'a> StraightThroughObjective<'a> {
                 z[d * k + j] = one_hot + soft[d * k + j] - self.relaxed_old[d * k + j];
             }
         }
-        (z, soft)
+        z
     }
 
     /// Runs the skills at `params` over the robot steps in chunks of [`CHUNK_ROWS`], under the
-    /// latents at `params`, and calls `visit` with each chunk's rows and pass (so that no
-    /// dense input of the whole batch is ever held).
-    fn for_each_chunk(&self, params: &[f64], mut visit: impl FnMut(std::ops::Range<usize>, &ChunkPass)) {
+    /// latents `z`, and calls `visit` with each chunk's rows and pass (so that no dense input of
+    /// the whole batch is ever held).
+    fn for_each_chunk(&self, params: &[f64], z: &[f64], mut visit: impl FnMut(std::ops::Range<usize>, &ChunkPass)) {
         let (k, d, w) = (self.manager.choices(), self.skills.spec().obs_dim, self.skills.mlp().input_dim());
-        let (z, soft) = self.latents(params);
         let n = self.steps.advantages.len();
         let skill_params = &params[self.split()..];
         let net = &skill_params[..self.skills.mlp().param_count()];
         let (ad, extra) = (self.skills.spec().action_dim, self.skills.extra(skill_params));
-        let mut pass = ChunkPass { inputs: Vec::new(), cache: MlpCache::default(), soft, log_lik: Vec::new(), extra };
+        let mut pass = ChunkPass { inputs: Vec::new(), cache: MlpCache::default(), log_lik: Vec::new(), extra };
         for start in (0..n).step_by(CHUNK_ROWS) {
             let rows = start..(start + CHUNK_ROWS).min(n);
             pass.inputs.resize(rows.len() * w, 0.0);
@@ -191,9 +204,12 @@ impl<'a> StraightThroughObjective<'a> {
 
     /// `L(θ)`.
     pub fn loss(&self, params: &[f64]) -> f64 {
+        let mut cache = ManagerCache::default();
+        let logits = manager_forward(self.manager, &params[..self.split()], self.decisions.obs, &mut cache);
+        let z = self.latents(&self.relax(logits));
         let (adv, old) = (self.steps.advantages, &self.old_log_lik);
         let mut total = 0.0;
-        self.for_each_chunk(params, |rows, pass| {
+        self.for_each_chunk(params, &z, |rows, pass| {
             for (s, l) in rows.zip(&pass.log_lik) {
                 total += (l - old[s]).exp() * adv[s];
             }
@@ -201,20 +217,22 @@ impl<'a> StraightThroughObjective<'a> {
         -total / adv.len() as f64
     }
 
-    /// The straight-through part of `∇L(θ₀)`: its `θ_manager` block.
-    fn manager_gradient(&self) -> Vec<f64> {
+    /// The skills' pass at `θ₀`: keeps the old log-likelihoods and returns `∂L/∂l_d(θ₀)` of
+    /// every decision (`D × K`), the straight-through cotangent of the manager's logits.
+    fn old_pass(&mut self, old_params: &[f64]) -> Vec<f64> {
         let (k, d) = (self.manager.choices(), self.skills.spec().obs_dim);
         let (mlp, ad, n) = (self.skills.mlp(), self.skills.spec().action_dim, self.steps.advantages.len());
-        let (w, net) = (mlp.input_dim(), &self.old_params[self.split()..][..mlp.param_count()]);
-        let decisions = self.decisions.choices.len();
+        let (w, net) = (mlp.input_dim(), &old_params[self.split()..][..mlp.param_count()]);
         // Per chunk: ∂L/∂μ_s, then ∂L/∂x_s through the skills' network, then ∂L/∂z_d summed
         // over the decision's steps.
-        let mut d_z = vec![0.0; decisions * k];
-        let mut soft = Vec::new();
+        let mut d_z = vec![0.0; self.relaxed_old.len()];
         let (mut d_mean, mut d_input, mut unused_extra) =
             (Vec::new(), Vec::new(), vec![0.0; self.skills.extra_count()]);
         let mut scratch = MlpScratch::default();
-        self.for_each_chunk(&self.old_params, |rows, pass| {
+        let mut old_log_lik = std::mem::take(&mut self.old_log_lik);
+        let z = self.latents(&self.relaxed_old);
+        self.for_each_chunk(old_params, &z, |rows, pass| {
+            old_log_lik.extend_from_slice(&pass.log_lik);
             d_mean.resize(rows.len() * ad, 0.0);
             for (r, s) in rows.clone().enumerate() {
                 self.skills.surrogate_grad(
@@ -233,48 +251,34 @@ impl<'a> StraightThroughObjective<'a> {
                 let (dec, ego) = (self.decisions.of_step[s], &self.steps.ego[s * d..(s + 1) * d]);
                 self.skills.add_latent_cotangent(ego, &d_input[r * w..(r + 1) * w], &mut d_z[dec * k..(dec + 1) * k]);
             }
-            if soft.is_empty() {
-                soft = pass.soft.clone();
-            }
         });
-        // ∂L/∂l_d through the relaxation, then into the manager's parameters.
+        self.old_log_lik = old_log_lik;
+        // ∂L/∂l_d through the relaxation.
         let mut d_logits = vec![0.0; d_z.len()];
-        for ((s, g), out) in soft.chunks_exact(k).zip(d_z.chunks_exact(k)).zip(d_logits.chunks_exact_mut(k)) {
+        for ((s, g), out) in self.relaxed_old.chunks_exact(k).zip(d_z.chunks_exact(k)).zip(d_logits.chunks_exact_mut(k))
+        {
             add_relaxed_vjp(s, self.temperature, g, out);
         }
-        let net = self.manager.net();
-        let mut cache = <<CategoricalPolicy as DiffPolicy>::Net as Network>::Cache::default();
-        let manager_params = &self.old_params[..self.split()];
-        net.forward(manager_params, Input::Dense(self.decisions.obs), decisions, &mut cache);
-        let mut grad = vec![0.0; self.split()];
-        net.vjp(
-            manager_params,
-            Input::Dense(self.decisions.obs),
-            &cache,
-            &d_logits,
-            &mut grad,
-            &mut Default::default(),
-        );
-        grad
+        d_logits
     }
 }
 
-/// One chunk of the skills' pass under the latents at some `θ`, with the relaxation of every
-/// decision.
+/// One chunk of the skills' pass under the latents at some `θ`.
 struct ChunkPass {
     inputs: Vec<f64>,
     cache: MlpCache,
-    soft: Vec<f64>,
     log_lik: Vec<f64>,
     extra: Vec<f64>,
 }
 
-/// The manager's logits at every decision (`D × K`).
-fn manager_logits(manager: &CategoricalPolicy, params: &[f64], obs: &[f64]) -> Vec<f64> {
+/// The manager network's forward cache.
+type ManagerCache = <<CategoricalPolicy as DiffPolicy>::Net as Network>::Cache;
+
+/// The manager's logits at every decision (`D × K`), its pass kept in `cache`.
+fn manager_forward(manager: &CategoricalPolicy, params: &[f64], obs: &[f64], cache: &mut ManagerCache) -> Vec<f64> {
     let rows = obs.len() / manager.input_dim();
-    let mut cache = <<CategoricalPolicy as DiffPolicy>::Net as Network>::Cache::default();
-    manager.net().forward(params, Input::Dense(obs), rows, &mut cache);
-    <CategoricalPolicy as DiffPolicy>::Net::output(&cache).to_vec()
+    manager.net().forward(params, Input::Dense(obs), rows, cache);
+    <CategoricalPolicy as DiffPolicy>::Net::output(cache).to_vec()
 }
 
 impl TrustRegionObjective for StraightThroughObjective<'_> {
@@ -288,7 +292,7 @@ impl TrustRegionObjective for StraightThroughObjective<'_> {
     fn gradient(&mut self) -> Vec<f64> {
         let mut g = self.trust_region.gradient();
         let split = self.split();
-        g[..split].copy_from_slice(&self.manager_gradient());
+        g[..split].copy_from_slice(&self.manager_gradient);
         g
     }
 
@@ -517,7 +521,7 @@ mod tests {
         let stats = trpo_step(&mut obj, &mut params, &TrpoConfig::default(), &mut UpdateSplit::default());
         assert!(stats.accepted, "{stats:?}");
         let p_forward = |theta: &[f64], choice: usize| {
-            let logits = manager_logits(&manager, &theta[..split], &decision_obs);
+            let logits = manager_forward(&manager, &theta[..split], &decision_obs, &mut ManagerCache::default());
             let mut total = 0.0;
             for l in logits.chunks_exact(3) {
                 let mut lp = [0.0; 3];

@@ -25,7 +25,7 @@ use crate::error::InputError;
 use crate::plot::ColouredPath;
 use crate::resources::BatchShape;
 use crate::setup;
-use crate::train::manager::{ManagerRollouts, RolloutLog, RolloutRow, recorded_skills, skills_for};
+use crate::train::manager::{ManagerRollouts, RolloutLog, RolloutRow, recorded_config, recorded_skills, skills_for};
 use crate::train::restore::load_state;
 
 /// The trainer of a hierarchy whose skills are fine-tuned.
@@ -104,11 +104,7 @@ pub fn trained(
     threads: usize,
     adjust: impl FnOnce(&mut ExperimentConfig),
 ) -> Result<(RunParams, FineTuneTrainer)> {
-    let mut params = RunParams::load(dir)?;
-    adjust(&mut params.config);
-    crate::train::manager::check(&params.config)?;
-    let skills_dir = recorded_skills(dir, &params)?;
-    let resolved = params.config.resolve()?;
+    let (params, skills_dir, resolved) = recorded_config(dir, adjust)?;
     let (mut tuner, shape, _) = build(&resolved, &params.config, &skills_dir, threads)?;
     load_state(&mut tuner, &shape, &params.config.robot, dir)?;
     Ok((params, tuner))

@@ -210,13 +210,24 @@ pub(crate) fn recorded_run(
     threads: usize,
     adjust: impl FnOnce(&mut ExperimentConfig),
 ) -> Result<(RunParams, HierTrainer, Shape, String)> {
+    let (params, skills_dir, resolved) = recorded_config(dir, adjust)?;
+    let (trainer, shape, summary) = build(&resolved, &params.config, &skills_dir, threads)?;
+    Ok((params, trainer, shape, summary))
+}
+
+/// The hier run in `dir` as it was configured: its params.json with the configuration changed by
+/// `adjust` and checked, the skill directory it recorded, and the configuration resolved (what a
+/// frozen or a fine-tuned hierarchy is built again from).
+pub(crate) fn recorded_config(
+    dir: &Path,
+    adjust: impl FnOnce(&mut ExperimentConfig),
+) -> Result<(RunParams, PathBuf, Resolved)> {
     let mut params = RunParams::load(dir)?;
     adjust(&mut params.config);
     check(&params.config)?;
     let skills_dir = recorded_skills(dir, &params)?;
     let resolved = params.config.resolve()?;
-    let (trainer, shape, summary) = build(&resolved, &params.config, &skills_dir, threads)?;
-    Ok((params, trainer, shape, summary))
+    Ok((params, skills_dir, resolved))
 }
 
 /// The skill directory the hier run in `dir` (with `params`, its params.json) recorded.
