@@ -350,6 +350,7 @@ impl<E: Env> FineTuner<E> {
                     Decisions { obs: &decisions.obs, choices: &decisions.latents, of_step: &decisions.of_step },
                     SkillSteps { ego: &ego, actions: &batch.actions, advantages: &adv },
                     temperature,
+                    threads,
                     &mut noise,
                     manager,
                     skills,

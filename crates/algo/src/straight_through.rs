@@ -20,6 +20,8 @@
 //! manager's categorical KL per decision plus the skills' Gaussian KL per robot step at the
 //! one-hot latents ([`JointObjective`]).
 
+use std::ops::Range;
+
 use snn4hrl_core::Rng;
 use snn4hrl_nn::gumbel::{add_relaxed_vjp, perturbed_given_choice, relaxed};
 use snn4hrl_nn::{CategoricalPolicy, DiffPolicy, GaussianPolicy, Input, MlpCache, MlpScratch, Network};
@@ -56,6 +58,8 @@ pub struct StraightThroughObjective<'a> {
     decisions: Decisions<'a>,
     steps: SkillSteps<'a>,
     temperature: f64,
+    /// Threads of the skills' passes.
+    threads: usize,
     /// `g_d = x_d − l_d(θ₀)`, the noise of each choice (`D × K`).
     noise: Vec<f64>,
     /// `s_d(θ₀)` (`D × K`).
@@ -68,7 +72,8 @@ pub struct StraightThroughObjective<'a> {
 
 impl<'a> StraightThroughObjective<'a> {
     /// The objective at `old_params` (`θ₀ = [θ_manager | θ_skills]`), the choices' noise drawn
-    /// from `rng`. `manager_objective` (over the decisions and their choices) and
+    /// from `rng`, the skills' passes on up to `threads` threads (every number is the same whatever
+    /// the count). `manager_objective` (over the decisions and their choices) and
     /// `skills_objective` (over the robot steps at their one-hot latents) are the same batch's
     /// at `θ₀`: the trust region is theirs, and the skills' gradient.
     ///
@@ -85,6 +90,7 @@ impl<'a> StraightThroughObjective<'a> {
         decisions: Decisions<'a>,
         steps: SkillSteps<'a>,
         temperature: f64,
+        threads: usize,
         rng: &mut Rng,
         manager_objective: Objective<'a, CategoricalPolicy>,
         skills_objective: Objective<'a, GaussianPolicy>,
@@ -118,6 +124,7 @@ impl<'a> StraightThroughObjective<'a> {
             decisions,
             steps,
             temperature,
+            threads: threads.max(1),
             relaxed_old: Vec::new(),
             noise,
             old_log_lik: Vec::with_capacity(n),
@@ -173,32 +180,66 @@ impl<'a> StraightThroughObjective<'a> {
         z
     }
 
-    /// Runs the skills at `params` over the robot steps in chunks of [`CHUNK_ROWS`], under the
-    /// latents `z`, and calls `visit` with each chunk's rows and pass (so that no dense input of
-    /// the whole batch is ever held).
-    fn for_each_chunk(&self, params: &[f64], z: &[f64], mut visit: impl FnMut(std::ops::Range<usize>, &ChunkPass)) {
-        let (k, d, w) = (self.manager.choices(), self.skills.spec().obs_dim, self.skills.mlp().input_dim());
+    /// Runs the skills at `params` over the robot steps under the latents `z`, in chunks of
+    /// [`CHUNK_ROWS`] rows, up to `threads` chunks at a time: `work` takes each chunk's pass on a
+    /// thread of its own, and `visit` its result on this one, in chunk order. So every sum over
+    /// rows is taken in row order whatever the thread count, and no dense input of the whole
+    /// batch is ever held.
+    fn for_each_chunk<R: Send>(
+        &self,
+        params: &[f64],
+        z: &[f64],
+        work: impl Fn(Range<usize>, &ChunkPass) -> R + Sync,
+        mut visit: impl FnMut(Range<usize>, R),
+    ) {
         let n = self.steps.advantages.len();
         let skill_params = &params[self.split()..];
-        let net = &skill_params[..self.skills.mlp().param_count()];
-        let (ad, extra) = (self.skills.spec().action_dim, self.skills.extra(skill_params));
-        let mut pass = ChunkPass { inputs: Vec::new(), cache: MlpCache::default(), log_lik: Vec::new(), extra };
-        for start in (0..n).step_by(CHUNK_ROWS) {
-            let rows = start..(start + CHUNK_ROWS).min(n);
-            pass.inputs.resize(rows.len() * w, 0.0);
-            for (s, row) in rows.clone().zip(pass.inputs.chunks_exact_mut(w)) {
-                let dec = self.decisions.of_step[s];
-                let ego = &self.steps.ego[s * d..(s + 1) * d];
-                self.skills.build_input_with_latent_vector(ego, &z[dec * k..(dec + 1) * k], row);
+        let extra = self.skills.extra(skill_params);
+        let starts: Vec<usize> = (0..n).step_by(CHUNK_ROWS).collect();
+        let rows_from = |start: usize| start..(start + CHUNK_ROWS).min(n);
+        let mut passes: Vec<ChunkPass> =
+            (0..self.threads.min(starts.len()).max(1)).map(|_| ChunkPass::default()).collect();
+        let run = |rows: Range<usize>, pass: &mut ChunkPass| {
+            self.chunk_pass(skill_params, &extra, z, rows.clone(), pass);
+            work(rows, pass)
+        };
+        for wave in starts.chunks(passes.len()) {
+            let results: Vec<R> = if let [start] = wave {
+                vec![run(rows_from(*start), &mut passes[0])]
+            } else {
+                let run = &run;
+                std::thread::scope(|scope| {
+                    let handles: Vec<_> = wave
+                        .iter()
+                        .zip(passes.iter_mut())
+                        .map(|(&start, pass)| scope.spawn(move || run(rows_from(start), pass)))
+                        .collect();
+                    handles.into_iter().map(|h| h.join().expect("straight-through worker panicked")).collect()
+                })
+            };
+            for (&start, result) in wave.iter().zip(results) {
+                visit(rows_from(start), result);
             }
-            self.skills.mlp().forward(net, Input::Dense(&pass.inputs), rows.len(), &mut pass.cache);
-            pass.log_lik.clear();
-            for (r, s) in rows.clone().enumerate() {
-                let mean = &pass.cache.output()[r * ad..(r + 1) * ad];
-                let ll = self.skills.log_likelihood(mean, &pass.extra, &self.steps.actions[s * ad..(s + 1) * ad]);
-                pass.log_lik.push(ll);
-            }
-            visit(rows, &pass);
+        }
+    }
+
+    /// The skills' pass over `rows` at `skill_params` (with their `extra` parameters) under the
+    /// latents `z`, into `pass`.
+    fn chunk_pass(&self, skill_params: &[f64], extra: &[f64], z: &[f64], rows: Range<usize>, pass: &mut ChunkPass) {
+        let (k, d, w) = (self.manager.choices(), self.skills.spec().obs_dim, self.skills.mlp().input_dim());
+        let (net, ad) = (&skill_params[..self.skills.mlp().param_count()], self.skills.spec().action_dim);
+        pass.inputs.resize(rows.len() * w, 0.0);
+        for (s, row) in rows.clone().zip(pass.inputs.chunks_exact_mut(w)) {
+            let dec = self.decisions.of_step[s];
+            let ego = &self.steps.ego[s * d..(s + 1) * d];
+            self.skills.build_input_with_latent_vector(ego, &z[dec * k..(dec + 1) * k], row);
+        }
+        self.skills.mlp().forward(net, Input::Dense(&pass.inputs), rows.len(), &mut pass.cache);
+        pass.log_lik.clear();
+        for (r, s) in rows.enumerate() {
+            let mean = &pass.cache.output()[r * ad..(r + 1) * ad];
+            let ll = self.skills.log_likelihood(mean, extra, &self.steps.actions[s * ad..(s + 1) * ad]);
+            pass.log_lik.push(ll);
         }
     }
 
@@ -209,11 +250,16 @@ impl<'a> StraightThroughObjective<'a> {
         let z = self.latents(&self.relax(logits));
         let (adv, old) = (self.steps.advantages, &self.old_log_lik);
         let mut total = 0.0;
-        self.for_each_chunk(params, &z, |rows, pass| {
-            for (s, l) in rows.zip(&pass.log_lik) {
-                total += (l - old[s]).exp() * adv[s];
-            }
-        });
+        self.for_each_chunk(
+            params,
+            &z,
+            |rows, pass| rows.zip(&pass.log_lik).map(|(s, l)| (l - old[s]).exp() * adv[s]).collect::<Vec<f64>>(),
+            |_, terms| {
+                for t in terms {
+                    total += t;
+                }
+            },
+        );
         -total / adv.len() as f64
     }
 
@@ -222,36 +268,43 @@ impl<'a> StraightThroughObjective<'a> {
     fn old_pass(&mut self, old_params: &[f64]) -> Vec<f64> {
         let (k, d) = (self.manager.choices(), self.skills.spec().obs_dim);
         let (mlp, ad, n) = (self.skills.mlp(), self.skills.spec().action_dim, self.steps.advantages.len());
-        let (w, net) = (mlp.input_dim(), &old_params[self.split()..][..mlp.param_count()]);
-        // Per chunk: ∂L/∂μ_s, then ∂L/∂x_s through the skills' network, then ∂L/∂z_d summed
-        // over the decision's steps.
+        let skill_params = &old_params[self.split()..];
+        let (w, net, extra) = (mlp.input_dim(), &skill_params[..mlp.param_count()], self.skills.extra(skill_params));
+        // Per chunk, on its thread: ∂L/∂μ_s, then ∂L/∂x_s through the skills' network. Here, in
+        // row order: ∂L/∂z_d summed over the decision's steps.
         let mut d_z = vec![0.0; self.relaxed_old.len()];
-        let (mut d_mean, mut d_input, mut unused_extra) =
-            (Vec::new(), Vec::new(), vec![0.0; self.skills.extra_count()]);
-        let mut scratch = MlpScratch::default();
         let mut old_log_lik = std::mem::take(&mut self.old_log_lik);
         let z = self.latents(&self.relaxed_old);
-        self.for_each_chunk(old_params, &z, |rows, pass| {
-            old_log_lik.extend_from_slice(&pass.log_lik);
-            d_mean.resize(rows.len() * ad, 0.0);
-            for (r, s) in rows.clone().enumerate() {
-                self.skills.surrogate_grad(
-                    &pass.cache.output()[r * ad..(r + 1) * ad],
-                    &pass.extra,
-                    &self.steps.actions[s * ad..(s + 1) * ad],
-                    self.steps.advantages[s],
-                    n as f64,
-                    &mut d_mean[r * ad..(r + 1) * ad],
-                    &mut unused_extra,
-                );
-            }
-            d_input.resize(rows.len() * w, 0.0);
-            mlp.input_vjp(net, &pass.cache, &d_mean, &mut d_input, &mut scratch);
-            for (r, s) in rows.enumerate() {
-                let (dec, ego) = (self.decisions.of_step[s], &self.steps.ego[s * d..(s + 1) * d]);
-                self.skills.add_latent_cotangent(ego, &d_input[r * w..(r + 1) * w], &mut d_z[dec * k..(dec + 1) * k]);
-            }
-        });
+        self.for_each_chunk(
+            old_params,
+            &z,
+            |rows, pass| {
+                let mut d_mean = vec![0.0; rows.len() * ad];
+                let mut unused_extra = vec![0.0; self.skills.extra_count()];
+                for (r, s) in rows.clone().enumerate() {
+                    self.skills.surrogate_grad(
+                        &pass.cache.output()[r * ad..(r + 1) * ad],
+                        &extra,
+                        &self.steps.actions[s * ad..(s + 1) * ad],
+                        self.steps.advantages[s],
+                        n as f64,
+                        &mut d_mean[r * ad..(r + 1) * ad],
+                        &mut unused_extra,
+                    );
+                }
+                let mut d_input = vec![0.0; rows.len() * w];
+                mlp.input_vjp(net, &pass.cache, &d_mean, &mut d_input, &mut MlpScratch::default());
+                (pass.log_lik.clone(), d_input)
+            },
+            |rows, (log_lik, d_input)| {
+                old_log_lik.extend_from_slice(&log_lik);
+                for (r, s) in rows.enumerate() {
+                    let (dec, ego) = (self.decisions.of_step[s], &self.steps.ego[s * d..(s + 1) * d]);
+                    let d_z = &mut d_z[dec * k..(dec + 1) * k];
+                    self.skills.add_latent_cotangent(ego, &d_input[r * w..(r + 1) * w], d_z);
+                }
+            },
+        );
         self.old_log_lik = old_log_lik;
         // ∂L/∂l_d through the relaxation.
         let mut d_logits = vec![0.0; d_z.len()];
@@ -263,12 +316,13 @@ impl<'a> StraightThroughObjective<'a> {
     }
 }
 
-/// One chunk of the skills' pass under the latents at some `θ`.
+/// One chunk of the skills' pass under the latents at some `θ`: its input rows, the network's
+/// pass and each row's log-likelihood.
+#[derive(Default)]
 struct ChunkPass {
     inputs: Vec<f64>,
     cache: MlpCache,
     log_lik: Vec<f64>,
-    extra: Vec<f64>,
 }
 
 /// The manager network's forward cache.
@@ -373,6 +427,10 @@ mod tests {
     }
 
     fn objective(b: &Batch, temperature: f64) -> StraightThroughObjective<'_> {
+        objective_on(b, temperature, 1)
+    }
+
+    fn objective_on(b: &Batch, temperature: f64, threads: usize) -> StraightThroughObjective<'_> {
         let split = b.manager.param_count();
         let manager_objective = Objective::new(
             &b.manager,
@@ -383,7 +441,7 @@ mod tests {
             1,
         );
         let skills_objective =
-            Objective::new(&b.skills, &b.params[split..], b.step_inputs.view(), &b.actions, &b.advantages, 1);
+            Objective::new(&b.skills, &b.params[split..], b.step_inputs.view(), &b.actions, &b.advantages, threads);
         StraightThroughObjective::new(
             &b.manager,
             &b.skills,
@@ -391,6 +449,7 @@ mod tests {
             Decisions { obs: &b.decision_obs, choices: &b.choices, of_step: &b.of_step },
             SkillSteps { ego: &b.ego, actions: &b.actions, advantages: &b.advantages },
             temperature,
+            threads,
             &mut Rng::new(8),
             manager_objective,
             skills_objective,
@@ -428,6 +487,24 @@ mod tests {
                 let want = dot(&g, &v);
                 assert!((fd - want).abs() < 1e-8 * want.abs().max(1.0), "{integration} {block:?}: fd {fd} vs {want}");
             }
+        }
+    }
+
+    #[test]
+    fn the_thread_count_changes_no_number() {
+        // 1,400 decisions of 5 steps: 7,000 rows, four chunks (a last one of 856 rows).
+        let b = batch(LatentIntegration::Bilinear, 1400, 5);
+        assert_eq!(b.advantages.len().div_ceil(CHUNK_ROWS), 4);
+        let mut one = objective_on(&b, 0.7, 1);
+        let (g, old_loss) = (one.gradient(), one.old_loss());
+        let mut rng = Rng::new(5);
+        let moved: Vec<f64> = b.params.iter().map(|p| p + 0.01 * rng.normal()).collect();
+        let (loss, kl) = one.loss_and_kl(&moved);
+        for threads in [2, 3, 8] {
+            let mut many = objective_on(&b, 0.7, threads);
+            assert_eq!(many.gradient(), g, "{threads} threads: gradient");
+            assert_eq!(many.old_loss(), old_loss, "{threads} threads: old loss");
+            assert_eq!(many.loss_and_kl(&moved), (loss, kl), "{threads} threads: loss and KL");
         }
     }
 
@@ -513,6 +590,7 @@ mod tests {
             Decisions { obs: &decision_obs, choices: &choices, of_step: &of_step },
             SkillSteps { ego: &ego, actions: &actions, advantages: &advantages },
             1.0,
+            1,
             &mut Rng::new(9),
             manager_objective,
             skills_objective,
