@@ -112,6 +112,14 @@ impl<E: Env> SwitchPractice<E> {
         (self.running, self.next)
     }
 
+    /// The next skill's action at the robot's observation, drawn from the practice's own
+    /// stream: sent to [`Env::step`], it runs the practice without a transition, the next skill
+    /// taking over at once as in the paper's hierarchy (the baseline a transition is measured
+    /// against).
+    pub fn next_skill_action(&mut self, action: &mut [f64]) {
+        self.skills.act(self.next, &self.obs, &mut self.rng, &mut self.scratch, action);
+    }
+
     /// Runs skill `k` for up to `n` robot steps (fewer if the path's robot steps run out or the
     /// episode ends): the reward, the robot steps, whether it ended, the last CoM.
     fn run_skill(&mut self, k: usize, n: usize) -> (f64, usize, bool, [f64; 2]) {
@@ -324,6 +332,31 @@ mod tests {
             (23.0, 2, true),
             "the last transition step and the one skill step left"
         );
+    }
+
+    #[test]
+    fn the_next_skills_action_runs_the_practice_as_skills_alone() {
+        // Skill k pushes at +1 + k: driven by the next skill, every robot step of a stretch
+        // moves by the push of the skill it serves, the transition's steps included.
+        let mut env =
+            SwitchPractice::new(Line { x: 0.0, t: 0.0, floor: 1e9 }, skills(&[1.0, 2.0, 3.0]), 5, 2, 40).unwrap();
+        let (mut obs, mut action) = (vec![0.0; 5], vec![0.0; 1]);
+        env.reset(&mut Rng::new(11), &mut obs);
+        let mut expected = 5.0 * (1.0 + env.skills_around().0 as f64);
+        assert!((obs[0] - expected).abs() < 1e-4);
+        for _ in 0..7 {
+            let next = env.skills_around().1;
+            env.next_skill_action(&mut action);
+            assert!((action[0] - (1.0 + next as f64)).abs() < 1e-4, "{action:?}");
+            env.step(&action, &mut obs);
+            env.next_skill_action(&mut action);
+            let s = env.step(&action, &mut obs);
+            expected += 5.0 * (1.0 + next as f64);
+            assert!((obs[0] - expected).abs() < 1e-4, "{obs:?} {expected}");
+            assert!((s.reward - 4.0 * (1.0 + next as f64)).abs() < 1e-4);
+            assert_eq!(env.skills_around().0, next);
+        }
+        assert!(env.path_spent());
     }
 
     #[test]

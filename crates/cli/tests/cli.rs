@@ -1305,10 +1305,36 @@ fn a_transition_trains_between_skills_resumes_bitwise_and_a_hierarchy_runs_over_
         assert!(stderr(&o).contains(message), "{}", stderr(&o));
         assert!(!bad.exists());
     }
-    // Commands that run a policy of its own, or skills alone, refuse a transition run.
+    // `visit` rolls out its practice both ways, from the same resets: with the transition it
+    // gives the run's own final rollouts, whatever the thread count; the next skill at once
+    // gives other paths.
     let tr = full.to_str().unwrap();
+    let practice = |threads: &str| {
+        let png = full.join(format!("practice-{threads}.png"));
+        let args = ["visit", tr, "--rollouts", "2", "--steps", "200", "--threads", threads, "--out"];
+        let o = run(&[&args[..], &[png.to_str().unwrap()]].concat());
+        assert!(o.status.success(), "{}", stderr(&o));
+        let text = String::from_utf8_lossy(&o.stdout);
+        assert!(text.contains("the next skill at once"), "{text}");
+        assert!(full.join(format!("practice-{threads}-next-skill.png")).exists());
+        fs::read_to_string(full.join("practice.csv")).unwrap()
+    };
+    let (one, two) = (practice("1"), practice("2"));
+    assert_eq!(one, two);
+    let ways: Vec<Vec<&str>> = one.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    assert_eq!(ways.len(), 4, "{one}");
+    for (r, line) in table.lines().skip(1).enumerate() {
+        let run_row: Vec<&str> = line.split(',').collect();
+        let practice_row = &ways[r];
+        assert_eq!(practice_row[0], "transition");
+        // Decisions, SkillChanges, EndedByTask and Return against EnvSteps, SkillChanges, Fell, Return.
+        let same = [(1, 2), (2, 4), (3, 5), (4, 6)].iter().all(|&(a, b)| run_row[a] == practice_row[b]);
+        assert!(same, "{line} against {practice_row:?}");
+    }
+    assert_eq!((ways[2][0], ways[2][1]), ("next-skill", "0"));
+    assert_ne!(ways[0][6], ways[2][6], "the two ways give the same return: {one}");
+    // Commands that run a policy of its own, or skills alone, refuse a transition run.
     for args in [
-        vec!["visit", tr],
         vec!["explore", "--skills", tr, "--steps", "100"],
         vec!["skill-search", "--skills", tr],
         vec!["bench", "--run", tr, "--parts", "3", "--steps", "100"],

@@ -71,6 +71,7 @@ pub mod stats;
 pub mod stop;
 pub mod tensorboard;
 pub mod train;
+pub mod transition_practice;
 #[cfg(feature = "render")]
 pub mod video;
 pub mod visit;

@@ -11,10 +11,11 @@ use std::path::Path;
 use std::sync::Arc;
 
 use anyhow::Result;
-use snn4hrl_algo::sampler::{BatchCount, LatentChoice, PathPolicy, path_rng};
+use snn4hrl_algo::hierarchy::SkillSet;
+use snn4hrl_algo::sampler::{BatchCount, GaussianActor, LatentChoice, PathPolicy, path_rng};
 use snn4hrl_algo::switch_practice::SwitchPractice;
 use snn4hrl_algo::{Trainer, TrainerConfig};
-use snn4hrl_core::Env;
+use snn4hrl_core::{Env, Rng};
 use snn4hrl_envs::TaskEnv;
 use snn4hrl_nn::GaussianPolicy;
 
@@ -55,7 +56,20 @@ fn practice_envs(
     }
     let set = Arc::new(loaded.set);
     let k = set.num_skills();
-    let envs = setup::envs(resolved.task, n)?
+    let envs = practice_over(resolved, config, &set, n)
+        .map_err(|e| InputError::new(format!("skills in {}: {e}", skills_dir.display())))?;
+    Ok((envs, loaded.kind, k))
+}
+
+/// `n` practice environments of `config` (its switch time, transition steps and path) over
+/// `set`.
+pub(crate) fn practice_over(
+    resolved: &Resolved,
+    config: &ExperimentConfig,
+    set: &Arc<SkillSet>,
+    n: usize,
+) -> Result<Vec<SwitchPractice<TaskEnv>>> {
+    setup::envs(resolved.task, n)?
         .into_iter()
         .map(|e| {
             SwitchPractice::new(
@@ -65,10 +79,9 @@ fn practice_envs(
                 config.transition_steps,
                 config.max_path_length,
             )
+            .map_err(anyhow::Error::from)
         })
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| InputError::new(format!("skills in {}: {e}", skills_dir.display())))?;
-    Ok((envs, loaded.kind, k))
+        .collect()
 }
 
 /// The transition policy's trainer over `threads` workers, with a line that says what it runs
@@ -111,6 +124,71 @@ pub(crate) fn build(
     Ok((Trainer::with_workers(policy, trainer_config, workers), shape, summary))
 }
 
+/// One practice rollout: its row of `rollouts.csv`, the robot steps it took, and the CoM's pieces,
+/// one per stretch, coloured by the skill each serves (during a transition, the next one).
+pub(crate) struct PracticeRollout {
+    pub row: RolloutRow,
+    pub robot_steps: usize,
+    pub segments: Vec<ColouredPath>,
+}
+
+/// Rollout `r` of the practice `env` (recording its trace) for a run of `seed`, with paths of
+/// `path_length` env steps at most: `drive` writes the action of each env step (the robot steps
+/// after a switch) from the practice and its observation, with the rollout's stream. Rollout `r`
+/// starts from the same reset whatever drives it.
+pub(crate) fn roll_out(
+    env: &mut SwitchPractice<TaskEnv>,
+    seed: u64,
+    r: usize,
+    path_length: usize,
+    mut drive: impl FnMut(&mut SwitchPractice<TaskEnv>, &[f64], &mut Rng, &mut [f64]),
+) -> PracticeRollout {
+    let (mut obs, mut next, mut action) =
+        (vec![0.0; env.obs_dim()], vec![0.0; env.obs_dim()], vec![0.0; env.action_dim()]);
+    let mut rng = path_rng(seed, u64::MAX - 2, r as u64);
+    env.take_trace();
+    env.reset(&mut rng, &mut obs);
+    let mut last = env.com();
+    let mut segments: Vec<ColouredPath> = Vec::new();
+    let (mut steps, mut robot_steps, mut changes, mut ret, mut fell) = (0, 0, 0, 0.0, false);
+    let mut previous = None;
+    for _ in 0..path_length {
+        drive(env, &obs, &mut rng, &mut action);
+        let s = env.step(&action, &mut next);
+        std::mem::swap(&mut obs, &mut next);
+        steps += 1;
+        robot_steps += env.last_step_cost();
+        ret += s.reward;
+        for (com, skill) in env.take_trace() {
+            if previous != Some(skill) {
+                changes += usize::from(previous.is_some());
+                segments.push(ColouredPath { latent: skill, points: vec![last] });
+                previous = Some(skill);
+            }
+            segments.last_mut().expect("a segment").points.push(com);
+            last = com;
+        }
+        if s.done {
+            fell = true;
+            break;
+        }
+        if env.path_spent() {
+            break;
+        }
+    }
+    let row = RolloutRow { decisions: steps, changes, ended: fell, ret, caught: [0, 0] };
+    PracticeRollout { row, robot_steps, segments }
+}
+
+/// Adds `rollout` to `log`: its pieces, the skills they serve, its row.
+pub(crate) fn log_rollout(log: &mut RolloutLog, rollout: PracticeRollout) {
+    for piece in &rollout.segments {
+        log.uses[piece.latent] += 1;
+    }
+    log.segments.extend(rollout.segments);
+    log.rollout_ended(rollout.row);
+}
+
 /// Rolls out the trained transition policy in the practice `rollouts` times and draws the CoM
 /// coloured by the skill it serves (during a transition, the next one); writes `rollouts.csv`
 /// beside the plot (per rollout: switches, skill changes, whether the robot fell, return).
@@ -125,46 +203,16 @@ pub(crate) fn draw(
     let skills_dir = recorded_skills(run_dir, params)?;
     let (mut envs, _, k) = practice_envs(resolved, &params.config, &skills_dir, 1)?;
     let mut env = envs.pop().expect("one env");
-    let actor = snn4hrl_algo::sampler::GaussianActor {
-        policy: &trainer.policy,
-        params: &trainer.params,
-        latents: LatentChoice::Uniform,
-    };
+    let actor = GaussianActor { policy: &trainer.policy, params: &trainer.params, latents: LatentChoice::Uniform };
     let mut scratch = Default::default();
-    let (mut obs, mut next, mut action) =
-        (vec![0.0; env.obs_dim()], vec![0.0; env.obs_dim()], vec![0.0; env.action_dim()]);
     let mut log = RolloutLog::new(k);
     env.record_trace();
     for r in 0..rollouts {
-        let mut rng = path_rng(params.config.seed, u64::MAX - 2, r as u64);
-        env.reset(&mut rng, &mut obs);
-        let mut last = env.com();
-        let (mut steps, mut changes, mut previous, mut ret, mut fell) = (0, 0, None, 0.0, false);
-        for _ in 0..params.config.max_path_length {
-            actor.act(&obs, 0, &mut rng, &mut scratch, &mut action);
-            let s = env.step(&action, &mut next);
-            std::mem::swap(&mut obs, &mut next);
-            steps += 1;
-            ret += s.reward;
-            for (com, skill) in env.take_trace() {
-                if previous != Some(skill) {
-                    log.uses[skill] += 1;
-                    changes += usize::from(previous.is_some());
-                    log.segments.push(ColouredPath { latent: skill, points: vec![last] });
-                    previous = Some(skill);
-                }
-                log.segments.last_mut().expect("a segment").points.push(com);
-                last = com;
-            }
-            if s.done {
-                fell = true;
-                break;
-            }
-            if env.path_spent() {
-                break;
-            }
-        }
-        log.rollout_ended(RolloutRow { decisions: steps, changes, ended: fell, ret, caught: [0, 0] });
+        let rollout =
+            roll_out(&mut env, params.config.seed, r, params.config.max_path_length, |_, obs, rng, action| {
+                actor.act(obs, 0, rng, &mut scratch, action)
+            });
+        log_rollout(&mut log, rollout);
     }
     let title = format!("{} — {} practice rollouts, CoM coloured by the skill served", params.preset, rollouts);
     let physics = format!("physics {}", params.config.physics);
