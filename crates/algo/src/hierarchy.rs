@@ -176,14 +176,45 @@ impl SkillSet {
         self.first().spec().action_dim
     }
 
+    /// Skill `k` as a policy and the latent it runs under.
+    fn skill(&self, k: usize) -> (GaussianActor<'_>, usize) {
+        let (policy, params, latent) = match self {
+            SkillSet::Snn { policy, params } => (policy, params, k),
+            SkillSet::Multi(ps) => (&ps[k].0, &ps[k].1, 0),
+        };
+        (GaussianActor { policy, params, latents: LatentChoice::Uniform }, latent)
+    }
+
     /// Samples skill `k`'s action for skill observation `obs`.
     pub fn act(&self, k: usize, obs: &[f64], rng: &mut Rng, scratch: &mut GaussianScratch, action: &mut [f64]) {
-        let (policy, params) = match self {
-            SkillSet::Snn { policy, params } => (policy, params),
-            SkillSet::Multi(ps) => (&ps[k].0, &ps[k].1),
-        };
-        let latent = if matches!(self, SkillSet::Snn { .. }) { k } else { 0 };
-        GaussianActor { policy, params, latents: LatentChoice::Uniform }.act(obs, latent, rng, scratch, action);
+        let (actor, latent) = self.skill(k);
+        actor.act(obs, latent, rng, scratch, action);
+    }
+
+    /// Adds skill `k`'s mean action for skill observation `obs` to `action` (what a transition
+    /// that corrects the next skill's actions starts from).
+    pub fn add_mean(&self, k: usize, obs: &[f64], scratch: &mut GaussianScratch, action: &mut [f64]) {
+        let (actor, latent) = self.skill(k);
+        actor.add_mean(obs, latent, scratch, action);
+    }
+
+    /// The skills' raw log-std parameters (state-independent), averaged over the members of a
+    /// Multi-policy set.
+    pub fn log_std_params(&self) -> Vec<f64> {
+        let of = |policy: &GaussianPolicy, params: &[f64]| policy.split(params).1.to_vec();
+        match self {
+            SkillSet::Snn { policy, params } => of(policy, params),
+            SkillSet::Multi(ps) => {
+                let n = ps.len() as f64;
+                let mut sum = vec![0.0; self.action_dim()];
+                for (policy, params) in ps {
+                    for (s, v) in sum.iter_mut().zip(of(policy, params)) {
+                        *s += v;
+                    }
+                }
+                sum.iter().map(|s| s / n).collect()
+            }
+        }
     }
 }
 
@@ -478,7 +509,17 @@ impl<E: Env> Env for HierarchicalEnv<E> {
                 let e = &mut *envs[i];
                 match &e.transition {
                     Some(t) if chunk[i].cost < transition[i] => {
-                        t.act(skill[i], &e.obs[..d], &mut e.transition_input, &mut e.rng, &mut e.scratch, &mut e.action)
+                        t.act(
+                            skill[i],
+                            &e.obs[..d],
+                            &mut e.transition_input,
+                            &mut e.rng,
+                            &mut e.scratch,
+                            &mut e.action,
+                        );
+                        if t.corrects_the_next_skill() {
+                            e.skills.add_mean(skill[i], &e.obs[..d], &mut e.scratch, &mut e.action);
+                        }
                     }
                     _ => e.skills.act(skill[i], &e.obs[..d], &mut e.rng, &mut e.scratch, &mut e.action),
                 }

@@ -103,6 +103,19 @@ pub struct GaussianScratch {
     mlp: MlpScratch,
 }
 
+impl GaussianActor<'_> {
+    /// Adds the policy's mean action for `obs` under `latent` to `action` (no noise drawn).
+    pub fn add_mean(&self, obs: &[f64], latent: usize, s: &mut GaussianScratch, action: &mut [f64]) {
+        s.input.resize(self.policy.spec().input_dim(), 0.0);
+        s.mean.resize(action.len(), 0.0);
+        self.policy.build_input(obs, latent, &mut s.input);
+        self.policy.mean_one(self.params, &s.input, &mut s.mlp, &mut s.mean);
+        for (a, m) in action.iter_mut().zip(&s.mean) {
+            *a += m;
+        }
+    }
+}
+
 impl PathPolicy for GaussianActor<'_> {
     type Scratch = GaussianScratch;
 

@@ -18,6 +18,20 @@ fn other_skill(running: usize, k: usize, rng: &mut Rng) -> usize {
     (running + 1 + rng.below(k - 1)) % k
 }
 
+/// What the robot runs at the practice's transition steps, given the env's action.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum TransitionAction {
+    /// The action given: a transition policy's own (the default).
+    #[default]
+    Given,
+    /// The next skill's mean action plus the action given: a transition that learns a
+    /// correction to the next skill (`transition_start = next-skill`).
+    CorrectedSkill,
+    /// The next skill's own action, the one given ignored: the skills alone, switched at once
+    /// as the paper's hierarchy switches (the baseline a transition is measured against).
+    SkillAlone,
+}
+
 /// The pre-training task through frozen skills that switch every T robot steps, where a
 /// transition policy learns to drive the first N of each switch (see the module docs).
 pub struct SwitchPractice<E: Env> {
@@ -27,6 +41,8 @@ pub struct SwitchPractice<E: Env> {
     every: usize,
     /// N < T: the transition's robot steps after a switch.
     steps: usize,
+    /// What the robot runs at those steps.
+    transition_action: TransitionAction,
     /// Robot steps per path.
     path_length: usize,
     rng: Rng,
@@ -79,6 +95,7 @@ impl<E: Env> SwitchPractice<E> {
             skills,
             every,
             steps,
+            transition_action: TransitionAction::Given,
             path_length,
             rng: Rng::new(0),
             obs: vec![0.0; od],
@@ -112,12 +129,23 @@ impl<E: Env> SwitchPractice<E> {
         (self.running, self.next)
     }
 
-    /// The next skill's action at the robot's observation, drawn from the practice's own
-    /// stream: sent to [`Env::step`], it runs the practice without a transition, the next skill
-    /// taking over at once as in the paper's hierarchy (the baseline a transition is measured
-    /// against).
-    pub fn next_skill_action(&mut self, action: &mut [f64]) {
-        self.skills.act(self.next, &self.obs, &mut self.rng, &mut self.scratch, action);
+    /// Sets what the robot runs at the transition steps.
+    pub fn set_transition_action(&mut self, what: TransitionAction) {
+        self.transition_action = what;
+    }
+
+    /// The robot's action at a transition step, from the env's `action`, into `self.action`.
+    fn transition_step_action(&mut self, action: &[f64]) {
+        match self.transition_action {
+            TransitionAction::Given => self.action.copy_from_slice(action),
+            TransitionAction::CorrectedSkill => {
+                self.action.copy_from_slice(action);
+                self.skills.add_mean(self.next, &self.obs, &mut self.scratch, &mut self.action);
+            }
+            TransitionAction::SkillAlone => {
+                self.skills.act(self.next, &self.obs, &mut self.rng, &mut self.scratch, &mut self.action)
+            }
+        }
     }
 
     /// Runs skill `k` for up to `n` robot steps (fewer if the path's robot steps run out or the
@@ -191,7 +219,8 @@ impl<E: Env> Env for SwitchPractice<E> {
             self.write_obs(obs);
             return Step { reward, done: false, com: self.inner.com() };
         }
-        let s = self.inner.step(action, &mut self.spare);
+        self.transition_step_action(action);
+        let s = self.inner.step(&self.action, &mut self.spare);
         std::mem::swap(&mut self.obs, &mut self.spare);
         self.path_steps += 1;
         self.phase += 1;
@@ -335,28 +364,29 @@ mod tests {
     }
 
     #[test]
-    fn the_next_skills_action_runs_the_practice_as_skills_alone() {
-        // Skill k pushes at +1 + k: driven by the next skill, every robot step of a stretch
-        // moves by the push of the skill it serves, the transition's steps included.
-        let mut env =
-            SwitchPractice::new(Line { x: 0.0, t: 0.0, floor: 1e9 }, skills(&[1.0, 2.0, 3.0]), 5, 2, 40).unwrap();
-        let (mut obs, mut action) = (vec![0.0; 5], vec![0.0; 1]);
-        env.reset(&mut Rng::new(11), &mut obs);
-        let mut expected = 5.0 * (1.0 + env.skills_around().0 as f64);
-        assert!((obs[0] - expected).abs() < 1e-4);
-        for _ in 0..7 {
-            let next = env.skills_around().1;
-            env.next_skill_action(&mut action);
-            assert!((action[0] - (1.0 + next as f64)).abs() < 1e-4, "{action:?}");
-            env.step(&action, &mut obs);
-            env.next_skill_action(&mut action);
-            let s = env.step(&action, &mut obs);
-            expected += 5.0 * (1.0 + next as f64);
-            assert!((obs[0] - expected).abs() < 1e-4, "{obs:?} {expected}");
-            assert!((s.reward - 4.0 * (1.0 + next as f64)).abs() < 1e-4);
-            assert_eq!(env.skills_around().0, next);
+    fn the_skills_alone_and_a_correction_to_them_run_the_transition_steps() {
+        // Skill k pushes at +1 + k. The skills alone: every robot step of a stretch moves by the
+        // push of the skill it serves, whatever the action given. A correction: by the push plus
+        // the action given.
+        for (what, given) in [(TransitionAction::SkillAlone, 7.0), (TransitionAction::CorrectedSkill, 0.5)] {
+            let mut env =
+                SwitchPractice::new(Line { x: 0.0, t: 0.0, floor: 1e9 }, skills(&[1.0, 2.0, 3.0]), 5, 2, 40).unwrap();
+            env.set_transition_action(what);
+            let extra = if what == TransitionAction::SkillAlone { 0.0 } else { given };
+            let mut obs = vec![0.0; 5];
+            env.reset(&mut Rng::new(11), &mut obs);
+            let mut expected = 5.0 * (1.0 + env.skills_around().0 as f64);
+            for _ in 0..7 {
+                let push = 1.0 + env.skills_around().1 as f64;
+                env.step(&[given], &mut obs);
+                assert!((obs[0] - (expected + push + extra)).abs() < 1e-4, "{what:?}: {obs:?}");
+                let s = env.step(&[given], &mut obs);
+                expected += 5.0 * push + 2.0 * extra;
+                assert!((obs[0] - expected).abs() < 1e-4, "{what:?}: {obs:?} {expected}");
+                assert!((s.reward - (4.0 * push + extra)).abs() < 1e-4);
+            }
+            assert!(env.path_spent());
         }
-        assert!(env.path_spent());
     }
 
     #[test]

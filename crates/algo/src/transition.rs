@@ -26,6 +26,7 @@ pub struct Transition {
     params: Vec<f64>,
     steps: usize,
     num_skills: usize,
+    corrects: bool,
 }
 
 impl Transition {
@@ -52,7 +53,20 @@ impl Transition {
                 spec.latent_dim
             )));
         }
-        Ok(Transition { policy, params, steps, num_skills })
+        Ok(Transition { policy, params, steps, num_skills, corrects: false })
+    }
+
+    /// The same transition as a correction to the next skill's actions: the robot runs the next
+    /// skill's mean action plus this policy's sample (`transition_start = next-skill`).
+    pub fn correcting_the_next_skill(mut self) -> Self {
+        self.corrects = true;
+        self
+    }
+
+    /// Whether its action is a correction to the next skill's mean action, which whoever runs it
+    /// adds ([`crate::hierarchy::SkillSet::add_mean`]).
+    pub fn corrects_the_next_skill(&self) -> bool {
+        self.corrects
     }
 
     /// Robot steps it drives after a switch.

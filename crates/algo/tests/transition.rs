@@ -149,6 +149,40 @@ fn a_hierarchy_without_a_switch_is_bitwise_the_same_with_a_transition() {
 }
 
 #[test]
+fn a_correction_that_starts_at_zero_switches_bitwise_as_the_skills_alone() {
+    // A transition that corrects the next skill, its output layer zero and its log-std the
+    // skills': the robot runs the skill's mean plus σ ε, the skill's own action, drawn from the
+    // same stream, so every switch is bitwise the hierarchy's without a transition.
+    let set = skills(&[-1.0, 1.0]);
+    let policy = flat(4, 3);
+    let mut params = policy.init_params(&mut Rng::new(5));
+    policy.mlp().output_layer_mut(&mut params).fill(0.0);
+    let m = policy.mlp().param_count();
+    params[m..].copy_from_slice(&set.log_std_params());
+    assert_eq!(&params[m..], &[-20.0]);
+    let correction = |params: Vec<f64>| {
+        Arc::new(Transition::new(policy.clone(), params, 2, 2, 2).unwrap().correcting_the_next_skill())
+    };
+    let (mut with, mut without) = (hierarchy(Some(correction(params.clone()))), hierarchy(None));
+    let (mut a, mut b) = ([0.0; 3], [0.0; 3]);
+    with.reset(&mut Rng::new(9), &mut a);
+    without.reset(&mut Rng::new(9), &mut b);
+    for choice in [[0.0, 1.0], [1.0, 0.0], [0.0, 1.0], [0.0, 1.0], [1.0, 0.0]] {
+        let (sa, sb) = (with.step(&choice, &mut a), without.step(&choice, &mut b));
+        assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits));
+        assert_eq!(sa, sb);
+    }
+    // A correction of +10 moves the 2 transition steps by the next skill's −1 plus 10.
+    policy.mlp().output_bias_mut(&mut params)[0] = 10.0;
+    let mut h = hierarchy(Some(correction(params)));
+    let mut obs = [0.0; 3];
+    h.reset(&mut Rng::new(1), &mut obs);
+    h.step(&[0.0, 1.0], &mut obs);
+    h.step(&[1.0, 0.0], &mut obs);
+    assert!((obs[0] - (5.0 + 2.0 * 9.0 - 3.0)).abs() < 1e-3, "{obs:?}");
+}
+
+#[test]
 fn a_transition_for_another_number_of_skills_or_a_learned_termination_is_refused() {
     let (policy, params) = pushing(5, 0.0);
     let three = Arc::new(Transition::new(policy, params, 2, 3, 2).unwrap());

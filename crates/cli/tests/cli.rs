@@ -1333,6 +1333,14 @@ fn a_transition_trains_between_skills_resumes_bitwise_and_a_hierarchy_runs_over_
     }
     assert_eq!((ways[2][0], ways[2][1]), ("next-skill", "0"));
     assert_ne!(ways[0][6], ways[2][6], "the two ways give the same return: {one}");
+    // A transition that corrects the next skill trains, and a hierarchy runs over it.
+    let corrected = scratch("transition-corrected");
+    let o = tiny_transition(&corrected, &shipped, 1, &["--set", "transition_start=next-skill"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("transition (a correction to the next skill's actions)"), "{}", stderr(&o));
+    let over = scratch("transition-corrected-hier");
+    let o = tiny_hier(&over, "swimmer-gather-hier", &corrected, 1);
+    assert!(o.status.success(), "{}", stderr(&o));
     // Commands that run a policy of its own, or skills alone, refuse a transition run.
     for args in [
         vec!["explore", "--skills", tr, "--steps", "100"],
@@ -1357,7 +1365,7 @@ fn a_transition_trains_between_skills_resumes_bitwise_and_a_hierarchy_runs_over_
     let o = tiny_hier_with(&bad, "swimmer-gather-hier-fine-tune", &full, 1, &[]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("is a transition run"), "{}", stderr(&o));
-    for d in [full, cut, hier, bare] {
+    for d in [full, cut, hier, bare, corrected, over] {
         fs::remove_dir_all(d).unwrap();
     }
 }

@@ -127,6 +127,12 @@ impl Mlp {
         &mut params[o..o + dout]
     }
 
+    /// The output layer's weights and bias, within flat `params`.
+    pub fn output_layer_mut<'p>(&self, params: &'p mut [f64]) -> &'p mut [f64] {
+        let o = self.offsets[self.layers() - 1];
+        &mut params[o..self.n_params]
+    }
+
     /// Glorot-uniform weights `U(±√(6/(fan_in+fan_out)))`, zero biases (SPEC §3).
     pub fn init(&self, rng: &mut Rng, params: &mut [f64]) {
         assert_eq!(params.len(), self.n_params);

@@ -166,6 +166,11 @@ pub struct ExperimentConfig {
     /// the transition's among them (the hierarchy's switch time it is trained for). Range
     /// `transition_steps + 1` to `max_path_length`; 0 otherwise.
     pub transition_every: usize,
+    /// With `transition_steps`, where the transition policy starts: `fresh` (a fresh Gaussian
+    /// policy, its action the robot's) or `next-skill` (beyond the paper: its action is a
+    /// correction added to the next skill's mean action, its output layer zero and its log-std
+    /// the skills' at the start, so that it starts as the skills alone).
+    pub transition_start: String,
     /// Control cost coefficient (0.005). Range [0, 1000].
     pub ctrl_cost_coef: f64,
     /// Run seed (any 64-bit unsigned integer).
@@ -213,6 +218,7 @@ impl Default for ExperimentConfig {
             switch_latent_every: 0,
             transition_steps: 0,
             transition_every: 0,
+            transition_start: "fresh".into(),
             ctrl_cost_coef: 0.005,
             seed: 1,
         }
@@ -568,6 +574,16 @@ impl ExperimentConfig {
                 "transition_every = {} is a transition run's switch time: set transition_steps ≥ 1 too, or transition_every = 0",
                 self.transition_every
             ));
+        }
+        match self.transition_start.as_str() {
+            "fresh" => {}
+            "next-skill" if self.transition_steps > 0 => {}
+            "next-skill" => {
+                return bad(
+                    "transition_start = next-skill is a transition run's start: set transition_steps ≥ 1 too".into()
+                );
+            }
+            other => return bad(format!("transition_start must be `fresh` or `next-skill`, got `{other}`")),
         }
         if self.transition_steps > 0 {
             if self.task != "pretrain" || self.num_skills != 0 || self.switch_time != 0 || self.mi_bonus_coef != 0.0 {

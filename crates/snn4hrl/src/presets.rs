@@ -28,6 +28,7 @@ const LEARNED_SWITCH: &str = "the paper's Discussion (\"a termination policy\") 
 const GRU_MANAGER: &str = "the paper's Discussion (\"a recurrent architecture at the Manager level\"), beyond the paper: a GRU of 32 units (the width of the paper's manager layers) reads the task observations after each robot step of the skill that just ran, then a linear layer gives the logits; otherwise as *-hier";
 const FINE_TUNE: &str = "the paper's Discussion (\"end-to-end training\"), HiPPO (Li et al. 2020)'s joint update, beyond the paper: the SNN's skills train with the manager, one TRPO update of both under one trust region; otherwise as *-hier";
 const STRAIGHT_THROUGH: &str = "the paper's Discussion (\"straight-through gradient estimators\", Jang et al. 2017), beyond the paper: as *-fine-tune, the manager's gradient taken through the skills' log-likelihood of the actions by the straight-through Gumbel-softmax estimator (τ = 1, no source gives one)";
+const TRANSITION_NEXT_SKILL: &str = "beyond the paper, after the fresh transition fell more often than the skills alone in its own practice (docs/RESULTS.md): the same transition, its action added to the next skill's mean action, its output layer zero and its log-std the skills' at the start; nothing else changed";
 const TRANSITION: &str = "the paper's Appendix D and Discussion (\"learning a transition policy\"), beyond the paper: a flat 2×32 policy over the robot's observation and a one-hot of the next skill drives the first 5 robot steps (half) of each switch of the Gather hierarchies' T = 10, trained on the pre-training task (its speed reward; the Ant's ends with a fall) while the skills switch; batch 50k and path 500 robot steps as pre-training, 100 iterations (a fifth of pre-training's); N = 5 and the 100 iterations chosen before any run";
 const GATHER_BENCH: &str = "paper appendix / Duan et al. 2016 benchmark (path 500, batch 50k, sensor span π, range 6)";
 
@@ -151,6 +152,15 @@ pub fn all() -> Vec<Preset> {
                 n_iterations: 100,
                 ..ExperimentConfig::default()
             },
+        });
+        let fresh = out.last().expect("the preset above").config.clone();
+        out.push(Preset {
+            name: format!("{robot}-transition-next-skill"),
+            description: format!(
+                "transition policy as a correction to the next skill's actions (zero at the start, with the skills' log-std: it starts as the skills alone), otherwise {robot}-transition"
+            ),
+            source: TRANSITION_NEXT_SKILL,
+            config: ExperimentConfig { transition_start: "next-skill".into(), ..fresh },
         });
     }
     out.extend(downstream());
@@ -503,6 +513,10 @@ mod tests {
             assert_eq!((c.transition_steps, c.transition_every), (5, gather.switch_time), "{robot}");
             assert_eq!((c.task.as_str(), c.batch_size, c.max_path_length), ("pretrain", 50_000, 500));
             c.resolve().unwrap();
+            // The correction to the next skill changes its start and nothing else.
+            let next = find(&format!("{robot}-transition-next-skill")).unwrap().config;
+            assert_eq!(next.overrides_from(&c), ["transition_start=next-skill"], "{robot}");
+            next.resolve().unwrap();
         }
         // Only a flat policy on the pre-training task, with a switch time above its steps.
         for (key, value) in [("task", "gather"), ("mi_bonus_coef", "0.01"), ("transition_every", "5")] {
@@ -514,6 +528,14 @@ mod tests {
         c.set("transition_every=10").unwrap();
         let e = c.resolve().err().expect("refused").to_string();
         assert!(e.contains("set transition_steps ≥ 1 too"), "{e}");
+        for (value, message) in
+            [("next-skill", "set transition_steps ≥ 1 too"), ("skill", "must be `fresh` or `next-skill`")]
+        {
+            let mut c = ExperimentConfig::default();
+            c.set(&format!("transition_start={value}")).unwrap();
+            let e = c.resolve().err().expect("refused").to_string();
+            assert!(e.contains(message), "{value}: {e}");
+        }
     }
 
     #[test]

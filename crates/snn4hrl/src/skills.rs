@@ -142,8 +142,11 @@ fn load_with_transition(dir: &Path, params: &RunParams) -> Result<LoadedSkills, 
     let k = loaded.set.num_skills();
     let policy = GaussianPolicy::new(transition_spec(&resolved, k));
     let weights = checkpoint_params(dir, params, &policy)?;
-    let transition = Transition::new(policy, weights, params.config.transition_steps, k, loaded.set.obs_dim())
+    let mut transition = Transition::new(policy, weights, params.config.transition_steps, k, loaded.set.obs_dim())
         .map_err(|e| InputError::new(format!("{}: {e}", dir.display())))?;
+    if params.config.transition_start == "next-skill" {
+        transition = transition.correcting_the_next_skill();
+    }
     loaded.transition = Some(Arc::new(transition));
     Ok(loaded)
 }

@@ -14,19 +14,19 @@ use std::sync::Arc;
 
 use anyhow::Result;
 use snn4hrl_algo::sampler::GaussianScratch;
-use snn4hrl_algo::switch_practice::SwitchPractice;
+use snn4hrl_algo::switch_practice::{SwitchPractice, TransitionAction};
 use snn4hrl_algo::transition::Transition;
 use snn4hrl_core::Env;
 use snn4hrl_envs::TaskEnv;
 
-use crate::config::RunParams;
+use crate::config::{ExperimentConfig, RunParams};
 use crate::decide::{Decision, Relation, decide, p_text};
 use crate::error::InputError;
 use crate::run_dir::write_atomic;
 use crate::skills;
 use crate::stats::{self, wilson};
 use crate::train::manager::RolloutLog;
-use crate::train::transition::{PracticeRollout, log_rollout, practice_over, roll_out};
+use crate::train::transition::{PracticeRollout, log_rollout, practice_over, roll_out, transition_action};
 
 /// Rollouts drawn in each plot (the first ones): more would hide one another.
 pub const PLOTTED: usize = 20;
@@ -220,7 +220,7 @@ pub fn compare(
     let k = set.num_skills();
     let envs = practice_over(&resolved, &config, &set, threads.clamp(1, rollouts.max(1)))
         .map_err(|e| InputError::new(format!("{}: {e}", run_dir.display())))?;
-    let (with, without) = both_ways(envs, &transition, config.seed, rollouts, path_length);
+    let (with, without) = both_ways(envs, &transition, &config, rollouts);
 
     let mut table = String::from("Driver,Rollout,EnvSteps,RobotSteps,SkillChanges,Fell,Return\n");
     let mut rows = [Vec::new(), Vec::new()];
@@ -270,16 +270,16 @@ pub fn compare(
     })
 }
 
-/// Rollouts `0..rollouts` with `transition`, and the same with the next skill at once, over one
-/// thread per practice env; gathered in rollout order.
+/// Rollouts `0..rollouts` with `transition` (its start that of `config`, whose paths they
+/// follow), and the same with the next skill at once, over one thread per practice env; gathered
+/// in rollout order.
 fn both_ways(
     envs: Vec<SwitchPractice<TaskEnv>>,
     transition: &Transition,
-    seed: u64,
+    config: &ExperimentConfig,
     rollouts: usize,
-    path_length: usize,
 ) -> (Vec<PracticeRollout>, Vec<PracticeRollout>) {
-    let threads = envs.len();
+    let (threads, seed, path_length) = (envs.len(), config.seed, config.max_path_length);
     let mut slots: Vec<Option<(PracticeRollout, PracticeRollout)>> = (0..rollouts).map(|_| None).collect();
     std::thread::scope(|scope| {
         let handles: Vec<_> = envs
@@ -287,6 +287,8 @@ fn both_ways(
             .enumerate()
             .map(|(t, mut env)| {
                 scope.spawn(move || {
+                    let with_action = transition_action(config);
+                    env.set_transition_action(with_action);
                     env.record_trace();
                     let robot_obs = env.obs_dim() - transition.num_skills();
                     let (mut input, mut scratch) = (Vec::new(), GaussianScratch::default());
@@ -297,9 +299,9 @@ fn both_ways(
                                 let next = env.skills_around().1;
                                 transition.act(next, &obs[..robot_obs], &mut input, rng, &mut scratch, action)
                             });
-                            let alone = roll_out(&mut env, seed, r, path_length, |env, _, _, action| {
-                                env.next_skill_action(action)
-                            });
+                            env.set_transition_action(TransitionAction::SkillAlone);
+                            let alone = roll_out(&mut env, seed, r, path_length, |_, _, _, _| {});
+                            env.set_transition_action(with_action);
                             (r, with, alone)
                         })
                         .collect::<Vec<_>>()

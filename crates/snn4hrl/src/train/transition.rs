@@ -13,7 +13,7 @@ use std::sync::Arc;
 use anyhow::Result;
 use snn4hrl_algo::hierarchy::SkillSet;
 use snn4hrl_algo::sampler::{BatchCount, GaussianActor, LatentChoice, PathPolicy, path_rng};
-use snn4hrl_algo::switch_practice::SwitchPractice;
+use snn4hrl_algo::switch_practice::{SwitchPractice, TransitionAction};
 use snn4hrl_algo::{Trainer, TrainerConfig};
 use snn4hrl_core::{Env, Rng};
 use snn4hrl_envs::TaskEnv;
@@ -39,13 +39,16 @@ pub(crate) fn check(config: &ExperimentConfig) -> Result<(), InputError> {
     Ok(())
 }
 
-/// `n` practice environments over the skills in `skills_dir`; also the skills' kind and number.
-fn practice_envs(
-    resolved: &Resolved,
-    config: &ExperimentConfig,
-    skills_dir: &Path,
-    n: usize,
-) -> Result<(Vec<SwitchPractice<TaskEnv>>, &'static str, usize)> {
+/// Practice environments and the skills they switch between.
+struct Practices {
+    envs: Vec<SwitchPractice<TaskEnv>>,
+    set: Arc<SkillSet>,
+    /// `snn` or `multi-policy`.
+    kind: &'static str,
+}
+
+/// `n` practice environments over the skills in `skills_dir`.
+fn practice_envs(resolved: &Resolved, config: &ExperimentConfig, skills_dir: &Path, n: usize) -> Result<Practices> {
     let loaded = skills_for(config, skills_dir)?;
     if loaded.transition.is_some() {
         return Err(InputError::new(format!(
@@ -55,10 +58,14 @@ fn practice_envs(
         .into());
     }
     let set = Arc::new(loaded.set);
-    let k = set.num_skills();
     let envs = practice_over(resolved, config, &set, n)
         .map_err(|e| InputError::new(format!("skills in {}: {e}", skills_dir.display())))?;
-    Ok((envs, loaded.kind, k))
+    Ok(Practices { envs, set, kind: loaded.kind })
+}
+
+/// What the robot runs at the practice's transition steps with the transition of `config`.
+pub(crate) fn transition_action(config: &ExperimentConfig) -> TransitionAction {
+    if config.transition_start == "next-skill" { TransitionAction::CorrectedSkill } else { TransitionAction::Given }
 }
 
 /// `n` practice environments of `config` (its switch time, transition steps and path) over
@@ -72,14 +79,15 @@ pub(crate) fn practice_over(
     setup::envs(resolved.task, n)?
         .into_iter()
         .map(|e| {
-            SwitchPractice::new(
+            let mut practice = SwitchPractice::new(
                 e,
                 set.clone(),
                 config.transition_every,
                 config.transition_steps,
                 config.max_path_length,
-            )
-            .map_err(anyhow::Error::from)
+            )?;
+            practice.set_transition_action(transition_action(config));
+            Ok(practice)
         })
         .collect()
 }
@@ -93,7 +101,8 @@ pub(crate) fn build(
     threads: usize,
 ) -> Result<(TransitionTrainer, Shape, String)> {
     let lanes = resolved.task.lanes();
-    let (envs, kind, k) = practice_envs(resolved, config, skills_dir, threads * lanes)?;
+    let Practices { envs, set, kind } = practice_envs(resolved, config, skills_dir, threads * lanes)?;
+    let k = set.num_skills();
     let workers = setup::into_workers(envs, threads, lanes);
     let policy = GaussianPolicy::new(skills::transition_spec(resolved, k));
     let trainer_config = TrainerConfig {
@@ -112,8 +121,10 @@ pub(crate) fn build(
         visit_steps: 0,
     }
     .check()?;
+    let corrects = transition_action(config) == TransitionAction::CorrectedSkill;
     let summary = format!(
-        "transition: the first {} robot steps after each switch between {k} skills ({kind}) from {}, a switch every {} robot steps, batch {} robot steps, path ≤ {}",
+        "transition{}: the first {} robot steps after each switch between {k} skills ({kind}) from {}, a switch every {} robot steps, batch {} robot steps, path ≤ {}",
+        if corrects { " (a correction to the next skill's actions)" } else { "" },
         config.transition_steps,
         skills_dir.display(),
         config.transition_every,
@@ -121,7 +132,20 @@ pub(crate) fn build(
         config.max_path_length
     );
     let shape = Shape::from(policy.spec());
-    Ok((Trainer::with_workers(policy, trainer_config, workers), shape, summary))
+    let mut trainer = Trainer::with_workers(policy, trainer_config, workers);
+    if corrects {
+        start_as_the_skills(&trainer.policy, &set, &mut trainer.params);
+    }
+    Ok((trainer, shape, summary))
+}
+
+/// A correction's start: a zero output layer (the correction is 0 whatever the input) and the
+/// skills' log-std, so that the robot first runs the next skill's actions as the skills alone
+/// do. A resumed run's checkpoint replaces them.
+pub(crate) fn start_as_the_skills(policy: &GaussianPolicy, skills: &SkillSet, params: &mut [f64]) {
+    policy.mlp().output_layer_mut(params).fill(0.0);
+    let m = policy.mlp().param_count();
+    params[m..].copy_from_slice(&skills.log_std_params());
 }
 
 /// One practice rollout: its row of `rollouts.csv`, the robot steps it took, and the CoM's pieces,
@@ -201,7 +225,8 @@ pub(crate) fn draw(
 ) -> Result<ManagerRollouts> {
     let run_dir = out.parent().unwrap_or(Path::new("."));
     let skills_dir = recorded_skills(run_dir, params)?;
-    let (mut envs, _, k) = practice_envs(resolved, &params.config, &skills_dir, 1)?;
+    let Practices { mut envs, set, .. } = practice_envs(resolved, &params.config, &skills_dir, 1)?;
+    let k = set.num_skills();
     let mut env = envs.pop().expect("one env");
     let actor = GaussianActor { policy: &trainer.policy, params: &trainer.params, latents: LatentChoice::Uniform };
     let mut scratch = Default::default();
