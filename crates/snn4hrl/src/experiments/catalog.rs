@@ -470,6 +470,7 @@ pub fn all() -> Vec<Experiment> {
     out.push(seed_impact());
     out.push(ant());
     out.push(ant_switching());
+    out.push(ant_transition_start());
     out
 }
 
@@ -1213,6 +1214,64 @@ fn ant_switching() -> Experiment {
     }
 }
 
+/// Issue 26 item 5, the transition that starts as the skills alone (`transition_start =
+/// next-skill`), chosen after the fresh transition fell more often than the skills alone in its
+/// own practice: its Ant Gather hierarchy against the paper's and against the fresh
+/// transition's (`ant-switching`'s jobs, the same names), two manager seeds each.
+fn ant_transition_start() -> Experiment {
+    let once = snn("ant", "bilinear", 0.05, 10);
+    let transition = |name: &str, preset: &str| Job {
+        id: format!("pretrain/{name}"),
+        kind: JobKind::Transition { skills: once.id.clone() },
+        preset: preset.into(),
+        seed: 1,
+        sets: vec![],
+    };
+    let (fresh, corrected) = (
+        transition("ant-transition-snn10", "ant-transition"),
+        transition("ant-transition-next-skill-snn10", "ant-transition-next-skill"),
+    );
+    let seeds = [1, 2];
+    let hiers = |label: &str, skills: &Job| seeds.map(|seed| ant_gather_hier(label, skills, seed));
+    let (h_once, h_fresh, h_corrected) =
+        (hiers("snn10", &once), hiers("snn10-transition", &fresh), hiers("snn10-transition-next-skill", &corrected));
+    let (paper, started_fresh, started_as_skills) = (
+        "SNN with one latent a rollout (the paper's)",
+        "SNN with a fresh transition policy",
+        "SNN with a transition that starts as the skills",
+    );
+    let ids = |h: &[Job; 2]| h.iter().map(|j| j.id.clone()).collect::<Vec<_>>();
+    let variants = vec![
+        Variant { label: paper.into(), runs: ids(&h_once) },
+        Variant { label: started_fresh.into(), runs: ids(&h_fresh) },
+        Variant { label: started_as_skills.into(), runs: ids(&h_corrected) },
+    ];
+    let (figure, paths) = ("ant-transition-start-gather-return", "ant-transition-start-paths");
+    let mut figures = vec![
+        Figure::Curves { name: figure.into(), key: "TrueAverageReturn".into(), variants: variants.clone() },
+        Figure::Curves { name: paths.into(), key: "NumTrajs".into(), variants },
+        Figure::Rollouts { run: corrected.id.clone() },
+    ];
+    figures.extend(h_corrected.iter().map(|j| Figure::Rollouts { run: j.id.clone() }));
+    let mut jobs = vec![once, fresh, corrected];
+    jobs.extend((0..seeds.len()).flat_map(|i| [h_once[i].clone(), h_fresh[i].clone(), h_corrected[i].clone()]));
+    let higher = "a transition that starts as the skills gathers more (beyond the paper)";
+    let sooner = "the other Ant falls sooner: more paths in a batch of 100,000 robot steps (beyond the paper)";
+    Experiment {
+        name: "ant-transition-start",
+        paper: "Appendix D's transition policy (beyond the paper's experiments), started as the skills alone: its action a correction to the next skill's mean action, zero at the start; the Ant's Gather hierarchy over it against the paper's and against a fresh transition's",
+        jobs,
+        figures,
+        claim: None,
+        claims: vec![
+            claim(higher, figure, started_as_skills, paper, Relation::Higher),
+            claim(higher, figure, started_as_skills, started_fresh, Relation::Higher),
+            claim(sooner, paths, paper, started_as_skills, Relation::Higher),
+            claim(sooner, paths, started_fresh, started_as_skills, Relation::Higher),
+        ],
+    }
+}
+
 /// The experiment called `name`.
 pub fn find(name: &str) -> Option<Experiment> {
     all().into_iter().find(|e| e.name == name)
@@ -1289,9 +1348,10 @@ mod tests {
         // Snake's two; the seed impact's one (its five per-SNN curves differ).
         // The cell size's two (issue 24's question, not the paper's); the random switch time's
         // two, the learned termination's four, the GRU manager's one, the fine-tuned skills'
-        // two, the straight-through manager's four, the rescue's two and the Ant's four, two
-        // per way of surviving switches (issue 26's).
-        assert_eq!(decided, 4 * 5 + 1 + 2 + 1 + 2 + 2 + 4 + 1 + 2 + 4 + 2 + 4);
+        // two, the straight-through manager's four, the rescue's two, the Ant's four, two per
+        // way of surviving switches, and the transition that starts as the skills' four
+        // (issue 26's).
+        assert_eq!(decided, 4 * 5 + 1 + 2 + 1 + 2 + 2 + 4 + 1 + 2 + 4 + 2 + 4 + 4);
         let seed_impact = find("seed-impact").unwrap();
         assert_eq!(seed_impact.claims[0].curves.len(), 5);
     }
@@ -1584,6 +1644,36 @@ mod tests {
             assert_eq!(d.curves, [per_decision.label.clone(), fixed.label.clone()]);
             assert_eq!(per_decision.runs.len(), 10);
         }
+    }
+
+    #[test]
+    fn the_transition_that_starts_as_the_skills_is_set_against_the_papers_and_the_fresh_ones_jobs() {
+        let e = find("ant-transition-start").unwrap();
+        let shared: BTreeMap<String, Job> =
+            find("ant-switching").unwrap().jobs.into_iter().map(|j| (j.id.clone(), j)).collect();
+        let [once, fresh, corrected, hiers @ ..] = &e.jobs[..] else { panic!("three skill jobs first") };
+        let [h_once, h_fresh, h_corrected, h_once_2, h_fresh_2, h_corrected_2] = hiers else {
+            panic!("seed 1 of each variant, then seed 2")
+        };
+        // The paper's SNN and hierarchies and the fresh transition's are `ant-switching`'s jobs.
+        for j in [once, fresh, h_once, h_fresh, h_once_2, h_fresh_2] {
+            assert_eq!(shared.get(&j.id), Some(j), "{}", j.id);
+        }
+        // The new transition differs from the fresh one only in its start.
+        assert_eq!((corrected.seed, &corrected.sets, &corrected.kind), (fresh.seed, &fresh.sets, &fresh.kind));
+        let config = |j: &Job| presets::find(&j.preset).unwrap().config;
+        assert_eq!(config(corrected).overrides_from(&config(fresh)), ["transition_start=next-skill"]);
+        for (h, seed) in [(h_corrected, 1), (h_corrected_2, 2)] {
+            assert_eq!(h.kind, JobKind::Hier { skills: corrected.id.clone() });
+            assert_eq!((&h.preset, h.seed, &h.sets), (&h_once.preset, seed, &h_once.sets));
+        }
+        let [(_, variants), (_, same)] = curves(&e)[..] else { panic!("two curve figures") };
+        assert_eq!(variants, same);
+        assert_eq!(variants[2].runs, [h_corrected.id.clone(), h_corrected_2.id.clone()]);
+        let against: Vec<(&str, &str)> =
+            e.claims.iter().map(|c| (c.curves[0].as_str(), c.curves[1].as_str())).collect();
+        let label = |i: usize| variants[i].label.as_str();
+        assert_eq!(against, [(label(2), label(0)), (label(2), label(1)), (label(0), label(2)), (label(1), label(2))]);
     }
 
     #[test]
