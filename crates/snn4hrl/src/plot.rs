@@ -167,6 +167,56 @@ pub struct Curve {
     pub std: Vec<f64>,
 }
 
+/// A tick's label on an axis that spans `span`: rounded to a thousandth of the span's order of
+/// magnitude, trailing zeros dropped ("-7.5", "200", "0.25"), so a label carries no digit the
+/// axis cannot resolve.
+fn tick_label(v: f64, span: f64) -> String {
+    let decimals =
+        if span.is_finite() && span > 0.0 { (3.0 - span.log10().floor()).clamp(0.0, 12.0) as usize } else { 3 };
+    let text = format!("{:.decimals$}", if v.abs() < 1e-12 { 0.0 } else { v });
+    let text = if text.contains('.') { text.trim_end_matches('0').trim_end_matches('.') } else { &text };
+    if text == "-0" { "0".into() } else { text.into() }
+}
+
+/// A corner of the plotting area, for the legend.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Corner {
+    LowerRight,
+    UpperRight,
+    UpperLeft,
+    LowerLeft,
+}
+
+impl Corner {
+    fn position(self) -> SeriesLabelPosition {
+        match self {
+            Corner::LowerRight => SeriesLabelPosition::LowerRight,
+            Corner::UpperRight => SeriesLabelPosition::UpperRight,
+            Corner::UpperLeft => SeriesLabelPosition::UpperLeft,
+            Corner::LowerLeft => SeriesLabelPosition::LowerLeft,
+        }
+    }
+}
+
+/// The corner where a legend of one line per curve hides the fewest of the curves' points (a
+/// point is hidden when its mean ± std band meets the legend's box: 45 % of the width, and 24 px
+/// a line of the 530 px plot's height); ties go to the lower right, then the upper right.
+fn emptiest_corner(curves: &[Curve], (x0, x1): (f64, f64), (y0, y1): (f64, f64)) -> Corner {
+    let (width, height) = (0.45, ((curves.len() as f64 * 24.0 + 16.0) / 530.0).min(0.9));
+    let hidden = |corner: Corner| {
+        let left = matches!(corner, Corner::UpperLeft | Corner::LowerLeft);
+        let lower = matches!(corner, Corner::LowerRight | Corner::LowerLeft);
+        let xs = if left { (x0, x0 + width * (x1 - x0)) } else { (x1 - width * (x1 - x0), x1) };
+        let ys = if lower { (y0, y0 + height * (y1 - y0)) } else { (y1 - height * (y1 - y0), y1) };
+        let points = curves.iter().flat_map(|c| c.x.iter().zip(c.mean.iter().zip(&c.std)));
+        points.filter(|(x, (m, s))| (xs.0..=xs.1).contains(*x) && *m - *s <= ys.1 && *m + *s >= ys.0).count()
+    };
+    [Corner::LowerRight, Corner::UpperRight, Corner::UpperLeft, Corner::LowerLeft]
+        .into_iter()
+        .min_by_key(|&corner| hidden(corner))
+        .expect("four corners")
+}
+
 fn draw_curves<DB: DrawingBackend>(
     root: DrawingArea<DB, plotters::coord::Shift>,
     y_label: &str,
@@ -197,7 +247,7 @@ where
         .x_desc(x_label)
         .y_desc(y_label)
         .x_label_formatter(&|v| if big { format!("{:.1}M", v / 1e6) } else { format!("{v:.0}") })
-        .y_label_formatter(&|v| format!("{:.3}", if v.abs() < 1e-12 { 0.0 } else { *v }))
+        .y_label_formatter(&|v| tick_label(*v, y1 - y0 + 2.0 * pad))
         .label_style(("sans-serif", 15))
         .draw()?;
     for (i, c) in curves.iter().enumerate() {
@@ -221,7 +271,7 @@ where
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .label_font(("sans-serif", 15))
-        .position(SeriesLabelPosition::LowerRight)
+        .position(emptiest_corner(curves, (x0, x1), (y0 - pad, y1 + pad)).position())
         .draw()?;
     root.present()?;
     Ok(())
@@ -300,4 +350,50 @@ pub fn shares_png(out: &Path, title: &str, x_label: &str, rows: &[Share]) -> Res
         root.present()?;
     }
     std::fs::rename(&tmp, out).with_context(|| format!("cannot write {}", out.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tick_labels_carry_the_digits_their_axis_resolves() {
+        assert_eq!(tick_label(-7.5, 2.8), "-7.5");
+        assert_eq!(tick_label(-8.0, 2.8), "-8");
+        assert_eq!(tick_label(200.0, 160.0), "200");
+        assert_eq!(tick_label(0.25, 1.1), "0.25");
+        assert_eq!(tick_label(1234567.0, 2e6), "1234567");
+        assert_eq!(tick_label(0.00125, 0.004), "0.00125");
+        assert_eq!(tick_label(-1e-13, 1.0), "0");
+        assert_eq!(tick_label(-0.0001, 10.0), "0");
+    }
+
+    fn curve(points: &[(f64, f64)]) -> Curve {
+        Curve {
+            label: "c".into(),
+            x: points.iter().map(|p| p.0).collect(),
+            mean: points.iter().map(|p| p.1).collect(),
+            std: vec![0.0; points.len()],
+        }
+    }
+
+    #[test]
+    fn the_legend_goes_where_the_curves_are_not() {
+        let (xs, ys) = ((0.0, 10.0), (0.0, 10.0));
+        // A curve that rises to the upper right leaves the lower right free.
+        let rising = curve(&(0..=10).map(|i| (i as f64, i as f64)).collect::<Vec<_>>());
+        assert_eq!(emptiest_corner(&[rising], xs, ys), Corner::LowerRight);
+        // One that ends low on the right (the Ant's return curves at −10) leaves the upper right.
+        let falling = curve(&(0..=10).map(|i| (i as f64, 10.0 - i as f64)).collect::<Vec<_>>());
+        assert_eq!(emptiest_corner(&[falling], xs, ys), Corner::UpperRight);
+        // Flat along the bottom and up the right side: the upper left is the only empty corner.
+        let mut corner: Vec<(f64, f64)> = (0..=10).map(|i| (i as f64, 0.0)).collect();
+        corner.extend((0..=10).map(|i| (10.0, i as f64)));
+        assert_eq!(emptiest_corner(&[curve(&corner)], xs, ys), Corner::UpperLeft);
+        // A band that covers the whole height hides a point in every corner of its column.
+        let banded = Curve { std: vec![20.0; 11], ..curve(&(0..=10).map(|i| (i as f64, 5.0)).collect::<Vec<_>>()) };
+        let everywhere = [banded];
+        let hidden = emptiest_corner(&everywhere, xs, ys);
+        assert_eq!(hidden, Corner::LowerRight, "ties go to the lower right");
+    }
 }
