@@ -303,7 +303,8 @@ impl<E: Env> HierarchicalEnv<E> {
     /// After every decision that switches to another skill (not a path's first, nor one that
     /// keeps the running skill), `transition` drives the first [`Transition::steps`] robot steps
     /// on the way to the chosen skill, which runs the rest of the decision's (beyond the paper;
-    /// see [`crate::transition`]). Not with a learned termination.
+    /// see [`crate::transition`]). Not with a learned termination, nor with a decision (T, or
+    /// T_min) no longer than those steps.
     pub fn with_transition(mut self, transition: Arc<Transition>) -> Result<Self, HierarchyError> {
         if self.learned() {
             return Err(HierarchyError::Transition(
@@ -315,6 +316,19 @@ impl<E: Env> HierarchicalEnv<E> {
                 "it leads to {} skills, the set has {}",
                 transition.num_skills(),
                 self.skills.num_skills()
+            )));
+        }
+        let shortest = match self.switch_time {
+            SwitchTime::Fixed(t) => ("T", t),
+            SwitchTime::Uniform { min, .. } => ("T_min", min),
+            SwitchTime::Learned => unreachable!("refused above"),
+        };
+        if shortest.1 <= transition.steps() {
+            return Err(HierarchyError::Transition(format!(
+                "it drives the first {} robot steps after a switch, so the chosen skill needs a longer decision: {} = {} is not above it",
+                transition.steps(),
+                shortest.0,
+                shortest.1
             )));
         }
         self.transition = Some(transition);

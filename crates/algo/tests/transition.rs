@@ -198,6 +198,29 @@ fn a_transition_for_another_number_of_skills_or_a_learned_termination_is_refused
 }
 
 #[test]
+fn a_transition_as_long_as_the_decision_is_refused() {
+    // T = 5: a transition of 4 robot steps leaves the chosen skill one; one of 5 leaves it none.
+    assert!(hierarchy(None).with_transition(transition(0.0, 4)).is_ok());
+    let err = hierarchy(None).with_transition(transition(0.0, 5)).err().expect("refused");
+    assert_eq!(
+        err.to_string(),
+        "transition policy: it drives the first 5 robot steps after a switch, so the chosen skill needs a longer decision: T = 5 is not above it"
+    );
+    let random = |min| {
+        HierarchicalEnv::new(
+            Line { x: 0.0, edge: 1e9, last_action: 0.0 },
+            2,
+            skills(&[-1.0, 1.0]),
+            SwitchTime::Uniform { min, max: 9, path_length: 100 },
+        )
+        .unwrap()
+    };
+    assert!(random(3).with_transition(transition(0.0, 2)).is_ok());
+    let err = random(2).with_transition(transition(0.0, 2)).err().expect("refused");
+    assert!(err.to_string().ends_with("T_min = 2 is not above it"), "{err}");
+}
+
+#[test]
 fn trpo_teaches_a_transition_to_keep_the_robot_up_between_skills() {
     // Skills push at −0.3 and +0.5 for the 3 steps after each transition of 2 (T = 5). With two
     // skills the practice alternates them, so x drifts by +0.6 every 10 robot steps, and the

@@ -1287,6 +1287,13 @@ fn a_transition_trains_between_skills_resumes_bitwise_and_a_hierarchy_runs_over_
         stderr(&o)
     );
     assert!(hier.join("rollouts.csv").exists());
+    // A decision no longer than the transition's 5 robot steps would leave the chosen skill none.
+    let short = scratch("transition-short");
+    let o = tiny_hier_with(&short, "swimmer-gather-hier", &full, 1, &["--set", "switch_time=5"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(stderr(&o).trim().lines().count(), 1, "{}", stderr(&o));
+    assert!(stderr(&o).contains("T = 5 is not above it"), "{}", stderr(&o));
+    assert!(!short.exists());
     // It differs from the hierarchy over the bare SNN only after switches: the same first row
     // would be a coincidence, the same checkpoint a defect.
     let bare = scratch("transition-bare");
@@ -1309,38 +1316,55 @@ fn a_transition_trains_between_skills_resumes_bitwise_and_a_hierarchy_runs_over_
     // gives the run's own final rollouts, whatever the thread count; the next skill at once
     // gives other paths.
     let tr = full.to_str().unwrap();
-    let practice = |threads: &str| {
-        let png = full.join(format!("practice-{threads}.png"));
-        let args = ["visit", tr, "--rollouts", "2", "--steps", "200", "--threads", threads, "--out"];
+    let practice = |dir: &Path, threads: &str| {
+        let png = dir.join(format!("practice-{threads}.png"));
+        let args = ["visit", dir.to_str().unwrap(), "--rollouts", "2", "--steps", "200", "--threads", threads, "--out"];
         let o = run(&[&args[..], &[png.to_str().unwrap()]].concat());
         assert!(o.status.success(), "{}", stderr(&o));
         let text = String::from_utf8_lossy(&o.stdout);
         assert!(text.contains("the next skill at once"), "{text}");
-        assert!(full.join(format!("practice-{threads}-next-skill.png")).exists());
-        fs::read_to_string(full.join("practice.csv")).unwrap()
+        assert!(dir.join(format!("practice-{threads}-next-skill.png")).exists());
+        fs::read_to_string(dir.join("practice.csv")).unwrap()
     };
-    let (one, two) = (practice("1"), practice("2"));
+    // The practice's transition rows are the run's own final rollouts.
+    let ways_of = |table: &str, practice: &str| -> Vec<Vec<String>> {
+        let ways: Vec<Vec<String>> =
+            practice.lines().skip(1).map(|l| l.split(',').map(str::to_string).collect()).collect();
+        assert_eq!(ways.len(), 4, "{practice}");
+        for (r, line) in table.lines().skip(1).enumerate() {
+            let run_row: Vec<&str> = line.split(',').collect();
+            let practice_row = &ways[r];
+            assert_eq!(practice_row[0], "transition");
+            // Decisions, SkillChanges, EndedByTask and Return against EnvSteps, SkillChanges, Fell, Return.
+            let same = [(1, 2), (2, 4), (3, 5), (4, 6)].iter().all(|&(a, b)| run_row[a] == practice_row[b]);
+            assert!(same, "{line} against {practice_row:?}");
+        }
+        assert_eq!((ways[2][0].as_str(), ways[2][1].as_str()), ("next-skill", "0"));
+        ways
+    };
+    let (one, two) = (practice(&full, "1"), practice(&full, "2"));
     assert_eq!(one, two);
-    let ways: Vec<Vec<&str>> = one.lines().skip(1).map(|l| l.split(',').collect()).collect();
-    assert_eq!(ways.len(), 4, "{one}");
-    for (r, line) in table.lines().skip(1).enumerate() {
-        let run_row: Vec<&str> = line.split(',').collect();
-        let practice_row = &ways[r];
-        assert_eq!(practice_row[0], "transition");
-        // Decisions, SkillChanges, EndedByTask and Return against EnvSteps, SkillChanges, Fell, Return.
-        let same = [(1, 2), (2, 4), (3, 5), (4, 6)].iter().all(|&(a, b)| run_row[a] == practice_row[b]);
-        assert!(same, "{line} against {practice_row:?}");
-    }
-    assert_eq!((ways[2][0], ways[2][1]), ("next-skill", "0"));
+    let ways = ways_of(&table, &one);
     assert_ne!(ways[0][6], ways[2][6], "the two ways give the same return: {one}");
-    // A transition that corrects the next skill trains, and a hierarchy runs over it.
+    // A path too short for the practice's switch time names the flag that set it.
+    let o = run(&["visit", tr, "--rollouts", "2", "--steps", "5", "--out", full.join("short.png").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(stderr(&o).trim().lines().count(), 1, "{}", stderr(&o));
+    assert!(stderr(&o).contains("visit --steps 5 over"), "{}", stderr(&o));
+    assert!(!full.join("short.png").exists());
+    // A transition that corrects the next skill trains, its practice is its run's rollouts too,
+    // and a hierarchy over it adds the next skill's mean action (read from its params.json).
     let corrected = scratch("transition-corrected");
     let o = tiny_transition(&corrected, &shipped, 1, &["--set", "transition_start=next-skill"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("transition (a correction to the next skill's actions)"), "{}", stderr(&o));
+    let corrected_table = fs::read_to_string(corrected.join("rollouts.csv")).unwrap();
+    let corrected_ways = ways_of(&corrected_table, &practice(&corrected, "1"));
+    assert_eq!(corrected_ways[2..], ways[2..], "the skills alone from the same resets");
     let over = scratch("transition-corrected-hier");
     let o = tiny_hier(&over, "swimmer-gather-hier", &corrected, 1);
     assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("transition policy (a correction to the next skill's mean action)"), "{}", stderr(&o));
     // Commands that run a policy of its own, or skills alone, refuse a transition run.
     for args in [
         vec!["explore", "--skills", tr, "--steps", "100"],

@@ -169,7 +169,8 @@ pub struct ExperimentConfig {
     /// With `transition_steps`, where the transition policy starts: `fresh` (a fresh Gaussian
     /// policy, its action the robot's) or `next-skill` (beyond the paper: its action is a
     /// correction added to the next skill's mean action, its output layer zero and its log-std
-    /// the skills' at the start, so that it starts as the skills alone).
+    /// the skills' at the start, so that it starts as an SNN's skills alone; over a Multi-policy
+    /// set its σ starts at the members' mean log-std).
     pub transition_start: String,
     /// Control cost coefficient (0.005). Range [0, 1000].
     pub ctrl_cost_coef: f64,

@@ -157,7 +157,7 @@ pub fn all() -> Vec<Preset> {
         out.push(Preset {
             name: format!("{robot}-transition-next-skill"),
             description: format!(
-                "transition policy as a correction to the next skill's actions (zero at the start, with the skills' log-std: it starts as the skills alone), otherwise {robot}-transition"
+                "transition policy as a correction to the next skill's actions (zero at the start, with the skills' log-std: it starts as an SNN's skills alone), otherwise {robot}-transition"
             ),
             source: TRANSITION_NEXT_SKILL,
             config: ExperimentConfig { transition_start: "next-skill".into(), ..fresh },

@@ -215,7 +215,9 @@ pub fn compare(
         .ok_or_else(|| InputError::new(format!("{}: not a transition run (snn4hrl transition)", run_dir.display())))?;
     let mut config = params.config.clone();
     config.max_path_length = path_length;
-    let resolved = config.resolve()?;
+    let resolved = config
+        .resolve()
+        .map_err(|e| InputError::new(format!("visit --steps {path_length} over {}: {e}", run_dir.display())))?;
     let set = Arc::new(loaded.set);
     let k = set.num_skills();
     let envs = practice_over(&resolved, &config, &set, threads.clamp(1, rollouts.max(1)))

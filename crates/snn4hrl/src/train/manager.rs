@@ -176,7 +176,11 @@ pub(crate) fn build(
     }
     .check()?;
     let transition = match workers[0][0].transition() {
-        Some(t) => format!(" with its transition policy for the first {} robot steps after a switch", t.steps()),
+        Some(t) => format!(
+            " with its transition policy{} for the first {} robot steps after a switch",
+            if t.corrects_the_next_skill() { " (a correction to the next skill's mean action)" } else { "" },
+            t.steps()
+        ),
         None => String::new(),
     };
     let summary = format!(
