@@ -102,12 +102,14 @@ fn list(results: &Path) -> Result<()> {
     );
     let mut tp = Throughput::with_stand_ins(results, shipped.clone())?;
     let nowhere = std::path::Path::new("/nonexistent-snn4hrl-root");
+    let experiments = catalog::all();
+    let width = experiments.iter().map(|e| e.name.len()).chain(["experiment".len()]).max().unwrap_or(0);
     println!(
-        "{:<18} {:>5} {:>12} {:>10} {:>12}  reproduces",
+        "{:<width$} {:>5} {:>12} {:>10} {:>12}  reproduces",
         "experiment", "jobs", "robot steps", "expected", "from scratch"
     );
     let (mut jobs, mut steps, mut expected, mut scratch) = (0, 0u64, 0.0, 0.0);
-    for e in catalog::all() {
+    for e in experiments {
         // A root that does not exist: every job counts as to run, so these are the full budgets.
         let with = |shipped: Option<PathBuf>| plan::Options { shipped, ..plan::Options::at(1.0) };
         let reusing = Plan::new(&e, nowhere, &with(shipped.clone()))?;
@@ -116,7 +118,7 @@ fn list(results: &Path) -> Result<()> {
         let (t_fresh, _) = plan::estimate(&fresh, cores, 1, &mut tp)?;
         let n: u64 = fresh.jobs.iter().map(|j| j.steps).sum();
         println!(
-            "{:<18} {:>5} {:>12.3e} {:>10} {:>12}  {}",
+            "{:<width$} {:>5} {:>12.3e} {:>10} {:>12}  {}",
             e.name,
             fresh.jobs.len(),
             n as f64,
@@ -130,7 +132,7 @@ fn list(results: &Path) -> Result<()> {
         scratch += t_fresh;
     }
     println!(
-        "{:<18} {jobs:>5} {:>12.3e} {:>10} {:>12}  the whole paper, one experiment after another",
+        "{:<width$} {jobs:>5} {:>12.3e} {:>10} {:>12}  the whole paper, one experiment after another",
         "total",
         steps as f64,
         human(expected),

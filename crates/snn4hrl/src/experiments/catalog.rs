@@ -467,6 +467,7 @@ pub fn all() -> Vec<Experiment> {
     out.push(fine_tune());
     out.push(straight_through());
     out.push(fine_tune_rescue(&failing));
+    out.push(fine_tune_maze2_3());
     out.push(seed_impact());
     out.push(ant());
     out.push(ant_switching());
@@ -1061,6 +1062,44 @@ fn fine_tune_rescue(failing: &[(&'static str, [(f64, u64); 3])]) -> Experiment {
     }
 }
 
+/// Issue 26 item 2 on Mazes 2 and 3: the `maze2-3` panel's SNN hierarchies with the bonus (the
+/// five Swimmer SNNs of α_H = 0.01, manager seed 1, on each maze), their skills fine-tuned with
+/// the manager, against the panel's frozen runs (the same job names); both mazes in each curve,
+/// as in the panel.
+fn fine_tune_maze2_3() -> Experiment {
+    let name = "fine-tune-maze2-3-success";
+    let label = "frozen skills (the paper's)";
+    let (mut jobs, mut tuned_runs, mut frozen_runs) = (Vec::new(), Vec::new(), Vec::new());
+    for maze in ["maze2", "maze3"] {
+        let frozen = swimmer(maze);
+        let mut sets = frozen.sets.clone();
+        sets.push("fine_tune=joint".into());
+        let tuned = Setting { key: format!("{}-fine-tuned", frozen.key), sets, ..swimmer(maze) };
+        tuned_runs.extend(tuned.labelled_snn_curve("", "", &swimmer_snns(), &[1], &mut jobs).runs);
+        frozen_runs.extend(frozen.labelled_snn_curve("", "", &swimmer_snns(), &[1], &mut jobs).runs);
+    }
+    let variants = vec![
+        Variant { label: FINE_TUNED_CURVE.into(), runs: tuned_runs },
+        Variant { label: label.into(), runs: frozen_runs },
+    ];
+    Experiment {
+        name: "fine-tune-maze2-3",
+        paper: "the Discussion's fixed sub-policies (beyond the paper's experiments): Swimmer Mazes 2 and 3 over the panel's SNNs with the bonus, their skills fine-tuned with the manager against the same SNNs frozen",
+        jobs,
+        figures: vec![Figure::Curves { name: name.into(), key: "SuccessRate".into(), variants }],
+        // The paper suggests end-to-end training and does not try it: the question is this
+        // project's.
+        claim: None,
+        claims: vec![claim(
+            "skills fine-tuned with the manager reach the goals of the X-maze more than the paper's frozen skills",
+            name,
+            FINE_TUNED_CURVE,
+            label,
+            Relation::Higher,
+        )],
+    }
+}
+
 fn seed_impact() -> Experiment {
     let mut jobs = Vec::new();
     let setting = snake_maze(7, 500);
@@ -1348,10 +1387,10 @@ mod tests {
         // Snake's two; the seed impact's one (its five per-SNN curves differ).
         // The cell size's two (issue 24's question, not the paper's); the random switch time's
         // two, the learned termination's four, the GRU manager's one, the fine-tuned skills'
-        // two, the straight-through manager's four, the rescue's two, the Ant's four, two per
-        // way of surviving switches, and the transition that starts as the skills' four
-        // (issue 26's).
-        assert_eq!(decided, 4 * 5 + 1 + 2 + 1 + 2 + 2 + 4 + 1 + 2 + 4 + 2 + 4 + 4);
+        // two, the straight-through manager's four, the rescue's two, Mazes 2–3 fine-tuned's
+        // one, the Ant's four, two per way of surviving switches, and the transition that
+        // starts as the skills' four (issue 26's).
+        assert_eq!(decided, 4 * 5 + 1 + 2 + 1 + 2 + 2 + 4 + 1 + 2 + 4 + 2 + 1 + 4 + 4);
         let seed_impact = find("seed-impact").unwrap();
         assert_eq!(seed_impact.claims[0].curves.len(), 5);
     }
@@ -1571,6 +1610,34 @@ mod tests {
             ]
         );
         assert!(e.claims.iter().all(|c| c.curves[0] == STRAIGHT_THROUGH_CURVE));
+    }
+
+    #[test]
+    fn mazes_2_and_3_fine_tune_the_panels_bonus_snns_against_its_own_frozen_runs() {
+        let e = find("fine-tune-maze2-3").unwrap();
+        let by_id: BTreeMap<&str, &Job> = e.jobs.iter().map(|j| (j.id.as_str(), j)).collect();
+        let [(name, variants)] = &curves(&e)[..] else { panic!("one figure") };
+        assert_eq!(*name, "fine-tune-maze2-3-success");
+        let [tuned, frozen] = &variants[..] else { panic!("{name}: two curves") };
+        // The frozen curve is the panel's SNN curve with the bonus, job for job.
+        let panel = find("maze2-3").unwrap();
+        let [(_, panel_variants)] = &curves(&panel)[..] else { panic!("one figure") };
+        assert_eq!(frozen.runs, panel_variants[0].runs);
+        assert_eq!(panel_variants[0].label, SNN_WITH_BONUS);
+        let shared = jobs_by_id(&["maze2-3"]);
+        assert!(frozen.runs.iter().all(|r| shared.get(r) == by_id.get(r.as_str()).copied()));
+        assert_eq!(tuned.runs.len(), 10);
+        for (t, f) in tuned.runs.iter().zip(&frozen.runs) {
+            let (t, f) = (by_id[t.as_str()], by_id[f.as_str()]);
+            let maze = f.id.split('/').next().unwrap();
+            assert_eq!(t.id, f.id.replacen(maze, &format!("{maze}-fine-tuned"), 1));
+            assert_eq!((&t.kind, &t.preset, t.seed), (&f.kind, &f.preset, f.seed));
+            assert_eq!(t.sets.iter().filter(|s| !f.sets.contains(s)).collect::<Vec<_>>(), ["fine_tune=joint"]);
+        }
+        let [claim] = &e.claims[..] else { panic!("one claim") };
+        assert_eq!((claim.figure.as_str(), &claim.relation), (*name, &Some(Relation::Higher)));
+        assert_eq!(claim.curves, [tuned.label.as_str(), frozen.label.as_str()]);
+        assert_eq!(tuned.label, FINE_TUNED_CURVE);
     }
 
     #[test]
