@@ -255,6 +255,12 @@ pub struct Resolved {
 }
 
 impl ExperimentConfig {
+    /// Whether a transition run's action is a correction to the next skill's mean action
+    /// (`transition_start = next-skill`), the one place its trainer and its users read it.
+    pub fn transition_corrects_the_next_skill(&self) -> bool {
+        self.transition_start == "next-skill"
+    }
+
     /// Applies one `key=value` override. The value is read as JSON when it parses as JSON
     /// (`3`, `0.01`, `[64,64]`, `true`), otherwise as a string (`robot=snake`).
     pub fn set(&mut self, assignment: &str) -> Result<(), InputError> {

@@ -144,7 +144,7 @@ fn load_with_transition(dir: &Path, params: &RunParams) -> Result<LoadedSkills, 
     let weights = checkpoint_params(dir, params, &policy)?;
     let mut transition = Transition::new(policy, weights, params.config.transition_steps, k, loaded.set.obs_dim())
         .map_err(|e| InputError::new(format!("{}: {e}", dir.display())))?;
-    if params.config.transition_start == "next-skill" {
+    if params.config.transition_corrects_the_next_skill() {
         transition = transition.correcting_the_next_skill();
     }
     loaded.transition = Some(Arc::new(transition));

@@ -65,7 +65,7 @@ fn practice_envs(resolved: &Resolved, config: &ExperimentConfig, skills_dir: &Pa
 
 /// What the robot runs at the practice's transition steps with the transition of `config`.
 pub(crate) fn transition_action(config: &ExperimentConfig) -> TransitionAction {
-    if config.transition_start == "next-skill" { TransitionAction::CorrectedSkill } else { TransitionAction::Given }
+    if config.transition_corrects_the_next_skill() { TransitionAction::CorrectedSkill } else { TransitionAction::Given }
 }
 
 /// `n` practice environments of `config` (its switch time, transition steps and path) over
