@@ -1286,7 +1286,17 @@ fn a_transition_trains_between_skills_resumes_bitwise_and_a_hierarchy_runs_over_
         "{}",
         stderr(&o)
     );
+    // It runs at a T of its own (20), and says the transition practised its switches at 10.
+    assert!(
+        stderr(&o).contains("(practised with a switch every 10 robot steps, not this hierarchy's 20)"),
+        "{}",
+        stderr(&o)
+    );
     assert!(hier.join("rollouts.csv").exists());
+    let same_t = scratch("transition-same-t");
+    let o = tiny_hier_with(&same_t, "swimmer-gather-hier", &full, 1, &["--set", "switch_time=10"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("after a switch, T = 10,"), "{}", stderr(&o));
     // A decision no longer than the transition's 5 robot steps would leave the chosen skill none.
     let short = scratch("transition-short");
     let o = tiny_hier_with(&short, "swimmer-gather-hier", &full, 1, &["--set", "switch_time=5"]);
@@ -1324,7 +1334,7 @@ fn a_transition_trains_between_skills_resumes_bitwise_and_a_hierarchy_runs_over_
         let text = String::from_utf8_lossy(&o.stdout);
         assert!(text.contains("the next skill at once"), "{text}");
         assert!(dir.join(format!("practice-{threads}-next-skill.png")).exists());
-        fs::read_to_string(dir.join("practice.csv")).unwrap()
+        fs::read_to_string(dir.join(format!("practice-{threads}-practice.csv"))).unwrap()
     };
     // The practice's transition rows are the run's own final rollouts.
     let ways_of = |table: &str, practice: &str| -> Vec<Vec<String>> {
@@ -1389,7 +1399,7 @@ fn a_transition_trains_between_skills_resumes_bitwise_and_a_hierarchy_runs_over_
     let o = tiny_hier_with(&bad, "swimmer-gather-hier-fine-tune", &full, 1, &[]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("is a transition run"), "{}", stderr(&o));
-    for d in [full, cut, hier, bare, corrected, over] {
+    for d in [full, cut, hier, same_t, bare, corrected, over] {
         fs::remove_dir_all(d).unwrap();
     }
 }

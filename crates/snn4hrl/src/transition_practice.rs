@@ -41,7 +41,7 @@ pub enum Driver {
 }
 
 impl Driver {
-    /// Its name in `practice.csv`.
+    /// Its name in the practice's table (`STEM-practice.csv`).
     pub fn name(self) -> &'static str {
         match self {
             Driver::Transition => "transition",
@@ -100,7 +100,7 @@ pub struct PracticeComparison {
     pub transition: Vec<PracticeRow>,
     /// Rollout `r` with the next skill at once, in order.
     pub next_skill: Vec<PracticeRow>,
-    /// `practice.csv`: both ways, one row per rollout.
+    /// `STEM-practice.csv`: both ways, one row per rollout.
     pub table: PathBuf,
     /// The plots with the transition and with the next skill at once.
     pub plots: [PathBuf; 2],
@@ -198,8 +198,8 @@ pub fn is_transition_run(dir: &Path) -> Result<bool, InputError> {
 
 /// Rolls out the practice of the transition run in `run_dir` `rollouts` times each way, in
 /// paths of `path_length` robot steps, over `threads` threads; draws the first [`PLOTTED`] of
-/// each way in `out_png` (with its transition) and `…-next-skill.png` beside it, and writes
-/// `practice.csv` there.
+/// each way in `out_png` (with its transition) and `STEM-next-skill.png` beside it, and writes
+/// every rollout to `STEM-practice.csv` there (`STEM`: the file stem of `out_png`).
 pub fn compare(
     run_dir: &Path,
     rollouts: usize,
@@ -257,7 +257,7 @@ pub fn compare(
             "skill",
         )?;
     }
-    let csv = out_png.with_file_name("practice.csv");
+    let csv = out_png.with_file_name(format!("{stem}-practice.csv"));
     write_atomic(&csv, table.as_bytes())?;
     let [transition_rows, next_skill_rows] = rows;
     Ok(PracticeComparison {

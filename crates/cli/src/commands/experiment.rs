@@ -92,12 +92,12 @@ pub struct Args {
 /// `--list`: every experiment with its jobs, robot steps and the time it is expected to take at
 /// scale 1 on this machine, run as the committed roots were (`--jobs` = cores, one thread each):
 /// reusing the shipped skill sets, and from scratch. The speeds come from [`plan::estimate`],
-/// measured now; the experiments are taken to run one after another.
+/// measured now on the CPU clock; the experiments are taken to run one after another.
 fn list(results: &Path) -> Result<()> {
     let cores = resources::cores();
     let shipped = Some(PathBuf::from(SHIPPED)).filter(|d| d.is_dir());
     eprintln!(
-        "measuring this machine's speed on each kind of job for the expected times, over the committed runs in {} (about half a minute)…",
+        "measuring this machine's speed on each kind of job for the expected times, over the committed runs in {} (a minute or two)…",
         results.display()
     );
     let mut tp = Throughput::with_stand_ins(results, shipped.clone())?;
@@ -268,7 +268,7 @@ pub fn run(args: Args) -> Result<()> {
         .map(|(kind, (rate, n))| format!("{kind}: {rate:.0} robot steps/s, median of {n} run(s)"))
         .collect();
     println!(
-        "(expected times: {}speed measured now on one thread — the trained policy of a committed run of the same kind in {}, one path in each lane; else a hierarchy's over one path of its trained skills (for skills still to train, those of the same name in the pretrained directory); else the physics under random actions × {:.2} — plus the update, {:.1} ns per policy step and multiply-add of the policy network and {:.2} ns per entry of the baseline's Gram matrix, × {:.2} per extra thread)",
+        "(expected times: {}speed measured now on one thread, on the CPU clock (so work beside it on the machine does not lengthen it) — the trained policy of a committed run of the same kind in {}, one path in each lane; else a hierarchy's over one path of its trained skills (for skills still to train, those of the same name in the pretrained directory); else the physics under random actions × {:.2} — plus the update, {:.1} ns per policy step and multiply-add of the policy network and {:.2} ns per entry of the baseline's Gram matrix, × {:.2} per extra thread)",
         if from_runs.is_empty() {
             String::new()
         } else {
@@ -315,7 +315,7 @@ pub fn run(args: Args) -> Result<()> {
     let wall = start.elapsed().as_secs_f64();
     let plan = Plan::new(&experiment, &root, &options)?;
     eprintln!("drawing the figures");
-    let summary = figures::render(&experiment, &plan, cores, Some(wall))?;
+    let summary = figures::render(&experiment, &plan, cores)?;
     println!("\n{summary}");
     println!("figures, summary.md and report.html: {}", root.join(experiment.name).display());
     println!("wall time {} (expected {})", human(wall), human(expected));
@@ -344,7 +344,7 @@ fn run_job(
 ) -> Result<()> {
     let plan = Plan::new(experiment, root, options)?;
     if id == slurm::FIGURES_JOB {
-        let summary = figures::render(experiment, &plan, cores, None)?;
+        let summary = figures::render(experiment, &plan, cores)?;
         println!("{summary}");
         return Ok(());
     }

@@ -16,7 +16,7 @@ pub struct Args {
     /// A run directory written by `snn4hrl pretrain`, or a Multi-policy skill set
     /// (`snn4hrl multipolicy`): then every member's rollouts, coloured by member. A transition
     /// run (`snn4hrl transition`): its practice rolled out with the transition and with the next
-    /// skill at once, compared (also `practice.csv` and `visitation-next-skill.png`).
+    /// skill at once, compared (also `STEM-next-skill.png` and `STEM-practice.csv` beside `--out`'s `STEM.png`).
     pub run_dir: PathBuf,
     /// Number of rollouts.
     #[arg(long, default_value_t = 100)]

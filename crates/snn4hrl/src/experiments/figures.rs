@@ -29,6 +29,20 @@ fn mean_std(v: &[f64]) -> (f64, f64) {
     (crate::stats::mean(v), crate::stats::std(v))
 }
 
+/// What the root's own runs cost: `; N runs trained here for T in all, by their own clocks`, the
+/// sum of each finished or interrupted job's recorded training time (shipped skill sets, trained
+/// elsewhere, and explorations, which record none, apart). The same however many invocations
+/// the root took, and when the figures are drawn alone.
+fn training_time(plan: &Plan) -> String {
+    let own = plan.jobs.iter().filter(|p| !p.shipped && p.status != Status::Fresh);
+    let seconds: Vec<f64> = own.map(|p| p.recorded("Time")).filter(|&t| t > 0.0).collect();
+    if seconds.is_empty() {
+        return String::new();
+    }
+    let runs = if seconds.len() == 1 { "1 job" } else { &format!("{} jobs", seconds.len()) };
+    format!("; {runs} trained here for {} in all, by their own clocks", super::plan::human(seconds.iter().sum()))
+}
+
 /// Rows of the per-rollout table a hierarchy run writes.
 fn rollouts_table(csv: &Path) -> Option<Vec<BTreeMap<String, f64>>> {
     let text = std::fs::read_to_string(csv).ok()?;
@@ -46,7 +60,7 @@ fn rollouts_table(csv: &Path) -> Option<Vec<BTreeMap<String, f64>>> {
 
 /// Draws every figure of `experiment` from the finished jobs of `plan` (made after the runs), writes `NAME/summary.md` and
 /// `NAME/report.html`, and returns the summary.
-pub fn render(experiment: &Experiment, plan: &Plan, threads: usize, wall: Option<f64>) -> Result<String> {
+pub fn render(experiment: &Experiment, plan: &Plan, threads: usize) -> Result<String> {
     let out = plan.root.join(experiment.name);
     std::fs::create_dir_all(&out)?;
     let finished = |id: &str| plan.get(id).is_some_and(|p| p.status == Status::Finished);
@@ -67,7 +81,7 @@ pub fn render(experiment: &Experiment, plan: &Plan, threads: usize, wall: Option
         plan.scale,
         plan.jobs.len(),
         total,
-        wall.map(|w| format!("; this invocation ran for {}", super::plan::human(w))).unwrap_or_default()
+        training_time(plan)
     );
     let mut figures: Vec<(String, PathBuf)> = Vec::new();
     let mut both: BTreeMap<String, (usize, usize)> = BTreeMap::new();
@@ -275,4 +289,44 @@ pub fn render(experiment: &Experiment, plan: &Plan, threads: usize, wall: Option
         &out.join("report.html"),
     )?;
     Ok(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::catalog;
+    use super::super::plan::{Options, Plan, Status};
+    use super::training_time;
+
+    #[test]
+    fn the_training_time_is_what_the_roots_own_runs_recorded() {
+        let experiment = catalog::find("maze0").unwrap();
+        let root = std::env::temp_dir().join(format!("snn4hrl-training-time-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        let mut plan = Plan::new(&experiment, &root, &Options::at(1e-8)).unwrap();
+        assert_eq!(training_time(&plan), "", "nothing has run");
+        let at = |plan: &Plan, id: &str| plan.jobs.iter().position(|p| p.job.id == id).unwrap();
+        let write = |dir: &std::path::Path, csv: &str| {
+            std::fs::create_dir_all(dir).unwrap();
+            std::fs::write(dir.join("progress.csv"), csv).unwrap();
+        };
+        // A CoM run resumed once: its clock goes on, so its last row is what it cost.
+        let com = at(&plan, "swimmer-maze0/com-seed1");
+        write(&plan.jobs[com].dir, "Iteration,EnvSteps,Time\n0,2000,20.0\n1,4000,45.5\n");
+        plan.jobs[com].status = Status::Finished;
+        // A Multi-policy set, interrupted: its members' clocks add up.
+        let set = at(&plan, "pretrain/swimmer-multipolicy");
+        for (i, t) in [(0, "30.0"), (1, "4.5")] {
+            write(&plan.jobs[set].dir.join(format!("policy{i}")), &format!("Iteration,EnvSteps,Time\n0,100,{t}\n"));
+        }
+        plan.jobs[set].status = Status::Partial(200);
+        // Shipped skills were trained elsewhere, and a fresh job's leftovers are redone: neither counts.
+        let shipped = at(&plan, "pretrain/swimmer-snn-bilinear-a0.01-s10");
+        write(&plan.jobs[shipped].dir, "Iteration,EnvSteps,Time\n0,100,1000.0\n");
+        plan.jobs[shipped].status = Status::Finished;
+        plan.jobs[shipped].shipped = true;
+        let fresh = at(&plan, "swimmer-maze0/com-seed2");
+        write(&plan.jobs[fresh].dir, "Iteration,EnvSteps,Time\n0,100,1000.0\n");
+        assert_eq!(training_time(&plan), "; 2 jobs trained here for 1m 20s in all, by their own clocks");
+        std::fs::remove_dir_all(&root).unwrap();
+    }
 }

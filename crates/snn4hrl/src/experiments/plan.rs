@@ -55,6 +55,28 @@ impl Planned {
             Status::Finished => 0,
         }
     }
+
+    /// The sum over the job's runs (its directory's and, for a Multi-policy set, its `policy*`
+    /// members') of `column` in the last row of each `progress.csv`: the robot steps
+    /// (`EnvSteps`) or the seconds of training (`Time`, which a resumed run carries on) recorded
+    /// so far; 0 where nothing is recorded.
+    pub fn recorded(&self, column: &str) -> f64 {
+        recorded_in(&self.dir, column)
+    }
+}
+
+/// [`Planned::recorded`] for the job in `dir`.
+pub(crate) fn recorded_in(dir: &Path, column: &str) -> f64 {
+    let one = |csv: &Path| -> Option<f64> { Table::read(csv).ok()?.last()?.get(column).copied() };
+    let mut total = one(&dir.join("progress.csv")).unwrap_or(0.0);
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        for e in entries.flatten() {
+            if e.file_name().to_string_lossy().starts_with("policy") {
+                total += one(&e.path().join("progress.csv")).unwrap_or(0.0);
+            }
+        }
+    }
+    total
 }
 
 /// The jobs of an experiment, deduplicated and in dependency order.

@@ -24,8 +24,7 @@ use nix::sys::signal::{Signal, kill};
 use nix::unistd::Pid;
 
 use super::JobKind;
-use super::plan::{Plan, Planned, Status, human, visit_rollouts};
-use crate::progress::Table;
+use super::plan::{Plan, Planned, Status, human, recorded_in, visit_rollouts};
 use crate::stop::{self, Stopped};
 
 /// A job that did not finish.
@@ -111,20 +110,6 @@ fn args(p: &Planned, plan: &Plan, threads: usize) -> Vec<OsString> {
         }
     }
     a
-}
-
-/// Robot steps recorded so far by the run(s) in `dir` (the last EnvSteps of each progress.csv).
-fn steps_on_disk(dir: &Path) -> u64 {
-    let one = |csv: &Path| -> Option<u64> { Some(Table::read(csv).ok()?.last()?.get("EnvSteps").copied()? as u64) };
-    let mut total = one(&dir.join("progress.csv")).unwrap_or(0);
-    if let Ok(entries) = std::fs::read_dir(dir) {
-        for e in entries.flatten() {
-            if e.file_name().to_string_lossy().starts_with("policy") {
-                total += one(&e.path().join("progress.csv")).unwrap_or(0);
-            }
-        }
-    }
-    total
 }
 
 /// Opens (appends to) the log file `log`, creating its directory.
@@ -278,7 +263,12 @@ pub fn run(
                 n_started += 1;
                 let what = if matches!(p.status, Status::Partial(_)) { "resuming" } else { "starting" };
                 watcher.say(format!("[{n_started}/{n_todo}] {what} {} (log: {})", p.job.id, log.display()));
-                running.push(Running { index, child, started: Instant::now(), steps_at_start: steps_on_disk(&p.dir) });
+                running.push(Running {
+                    index,
+                    child,
+                    started: Instant::now(),
+                    steps_at_start: recorded_in(&p.dir, "EnvSteps") as u64,
+                });
                 continue;
             }
             i += 1;
@@ -308,8 +298,10 @@ pub fn run(
             }
         }
         if watcher.shows_progress() {
-            let live: u64 =
-                running.iter().map(|r| steps_on_disk(&plan.jobs[r.index].dir).saturating_sub(r.steps_at_start)).sum();
+            let live: u64 = running
+                .iter()
+                .map(|r| (recorded_in(&plan.jobs[r.index].dir, "EnvSteps") as u64).saturating_sub(r.steps_at_start))
+                .sum();
             let names: Vec<&str> = running.iter().map(|r| plan.jobs[r.index].job.id.as_str()).collect();
             watcher.progress((finished_steps + live).min(total_steps), total_steps, &names);
         }

@@ -11,10 +11,14 @@
 //!
 //! The update is modelled from the sizes of the policy network and the baseline
 //! ([`update_seconds_per_policy_step`]).
+//!
+//! Every speed is timed on this process's CPU clock ([`CpuClock`]), not the wall clock: on a
+//! machine whose cores are busy with other work (the runs of another root, say) the wall clock
+//! also counts the time the measurement waited for a core, and the expected times came out a
+//! quarter longer than on the idle machine. So they are the machine's, whatever runs beside.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 use snn4hrl_algo::Trainer;
 use snn4hrl_algo::hierarchy::HierarchicalEnv;
@@ -27,6 +31,26 @@ use crate::config::{ExperimentConfig, RunParams};
 use crate::setup;
 use crate::train::manager::hier_envs;
 use crate::train::{fine_tuned, flat, manager};
+
+/// This process's CPU time since [`CpuClock::start`]: the clock every speed here is timed on.
+struct CpuClock(f64);
+
+impl CpuClock {
+    fn now() -> anyhow::Result<f64> {
+        let t = nix::time::clock_gettime(nix::time::ClockId::CLOCK_PROCESS_CPUTIME_ID)
+            .map_err(|e| anyhow::anyhow!("cannot read this process's CPU clock: {e}"))?;
+        Ok(t.tv_sec() as f64 + t.tv_nsec() as f64 * 1e-9)
+    }
+
+    fn start() -> anyhow::Result<Self> {
+        Ok(CpuClock(Self::now()?))
+    }
+
+    /// CPU seconds since the start (at least a nanosecond, so that a rate stays finite).
+    fn seconds(&self) -> anyhow::Result<f64> {
+        Ok((Self::now()? - self.0).max(1e-9))
+    }
+}
 
 /// Robot steps per second of one thread on each kind of job, measured now (cached per kind).
 pub struct Throughput {
@@ -144,13 +168,13 @@ impl Throughput {
         };
         let rate = if params.config.fine_tune == "joint" {
             let mut tuner = fine_tuned::trained(&dir, 1, one_path_per_lane)?.1;
-            let start = Instant::now();
+            let start = CpuClock::start()?;
             let batch = tuner.sample(tuner.iteration);
-            batch.low_level_steps as f64 / start.elapsed().as_secs_f64()
+            batch.low_level_steps as f64 / start.seconds()?
         } else if params.skills.is_some() {
-            sampling_rate(&mut manager::trained(&dir, 1, one_path_per_lane)?.1)
+            sampling_rate(&mut manager::trained(&dir, 1, one_path_per_lane)?.1)?
         } else {
-            sampling_rate(&mut flat::trained(&dir, 1, one_path_per_lane)?.1)
+            sampling_rate(&mut flat::trained(&dir, 1, one_path_per_lane)?.1)?
         };
         self.cache.insert(key, rate);
         Ok(Some(rate))
@@ -190,9 +214,9 @@ impl Throughput {
         for (env, obs) in envs.iter_mut().zip(obs.chunks_exact_mut(od)) {
             env.reset(&mut rng, obs);
         }
-        let start = Instant::now();
+        let start = CpuClock::start()?;
         let mut n = 0u64;
-        while n < 500 || start.elapsed().as_secs_f64() < 0.15 {
+        while n < 500 || start.seconds()? < 0.15 {
             actions.iter_mut().for_each(|a| *a = rng.normal());
             let mut group: Vec<&mut TaskEnv> = envs.iter_mut().collect();
             TaskEnv::step_all(&mut group, &actions, &mut obs, &mut steps);
@@ -203,7 +227,7 @@ impl Throughput {
             }
             n += lanes as u64;
         }
-        let rate = n as f64 / start.elapsed().as_secs_f64();
+        let rate = n as f64 / start.seconds()?;
         self.cache.insert(key, rate);
         Ok(rate)
     }
@@ -229,7 +253,7 @@ impl Throughput {
         for (env, obs) in envs.iter_mut().zip(obs.chunks_exact_mut(od)) {
             env.reset(&mut rng, obs);
         }
-        let start = Instant::now();
+        let start = CpuClock::start()?;
         let mut steps = 0;
         while steps < config.max_path_length.max(1) * lanes {
             choices.fill(0.0);
@@ -245,17 +269,17 @@ impl Throughput {
                 }
             }
         }
-        let rate = steps as f64 / start.elapsed().as_secs_f64();
+        let rate = steps as f64 / start.seconds()?;
         self.cache.insert(key, rate);
         Ok(rate)
     }
 }
 
 /// Robot steps per second of one batch that `trainer` samples at its iteration.
-fn sampling_rate<E: Env, P: TrainablePolicy>(trainer: &mut Trainer<E, P>) -> f64 {
-    let start = Instant::now();
+fn sampling_rate<E: Env, P: TrainablePolicy>(trainer: &mut Trainer<E, P>) -> anyhow::Result<f64> {
+    let start = CpuClock::start()?;
     let batch = trainer.sample(trainer.iteration);
-    batch.low_level_steps as f64 / start.elapsed().as_secs_f64()
+    Ok(batch.low_level_steps as f64 / start.seconds()?)
 }
 
 /// The kind of job a committed run stands for: its task setting, its preset and, for a
@@ -327,6 +351,22 @@ fn collect_runs(dir: &Path, depth: usize, out: &mut Vec<PathBuf>) {
 mod tests {
     use super::*;
     use crate::presets;
+
+    #[test]
+    fn the_clock_of_the_speeds_does_not_count_waiting() {
+        // A measurement that waits for a core (here: sleeps) is not slowed by the wait, as it
+        // would be on the wall clock; work is counted.
+        let clock = CpuClock::start().unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(300));
+        let waited = clock.seconds().unwrap();
+        assert!(waited < 0.1, "{waited} CPU seconds for a 0.3 s sleep");
+        let mut x = 0u64;
+        for _ in 0..20_000_000 {
+            x = x.wrapping_mul(6364136223846793005).wrapping_add(std::hint::black_box(1));
+        }
+        std::hint::black_box(x);
+        assert!(clock.seconds().unwrap() > waited, "20 million multiplications took no CPU time");
+    }
 
     #[test]
     fn each_kind_of_committed_run_stands_in_for_its_jobs() {

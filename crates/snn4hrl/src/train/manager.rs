@@ -101,6 +101,20 @@ pub(crate) fn skills_for(config: &ExperimentConfig, skills_dir: &Path) -> Result
     Ok(loaded)
 }
 
+/// Where the transition run in `skills_dir` practised its switches at another switch time than
+/// `config`'s hierarchy makes them, the clause that says so (else nothing): the transition is
+/// used all the same, but the states it meets after a switch are not those it learned from.
+fn practised_elsewhere(skills_dir: &Path, config: &ExperimentConfig) -> Result<String> {
+    let every = RunParams::load(skills_dir)?.config.transition_every;
+    Ok(match config.switch() {
+        SwitchTime::Fixed(t) if t == every => String::new(),
+        SwitchTime::Fixed(t) => {
+            format!(" (practised with a switch every {every} robot steps, not this hierarchy's {t})")
+        }
+        _ => format!(" (practised with a switch every {every} robot steps, not at this hierarchy's switch times)"),
+    })
+}
+
 /// The manager's trainer: T-step chunks over `threads` task environments, with a line that says
 /// what it runs over (for the run's output).
 pub(crate) fn build(
@@ -177,9 +191,10 @@ pub(crate) fn build(
     .check()?;
     let transition = match workers[0][0].transition() {
         Some(t) => format!(
-            " with its transition policy{} for the first {} robot steps after a switch",
+            " with its transition policy{} for the first {} robot steps after a switch{}",
             if t.corrects_the_next_skill() { " (a correction to the next skill's mean action)" } else { "" },
-            t.steps()
+            t.steps(),
+            practised_elsewhere(skills_dir, config)?
         ),
         None => String::new(),
     };
