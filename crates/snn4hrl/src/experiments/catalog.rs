@@ -1170,6 +1170,12 @@ fn ant() -> Experiment {
     }
 }
 
+/// The manager seeds of each Ant Gather curve beyond the paper (`ant-switching`,
+/// `ant-transition-start`). Five a side, the fewest with which the rank test can decide even
+/// if one run is lost: its smallest two-sided p is 0.33 with two runs a side, 0.10 with three,
+/// 0.029 with four, 0.008 with five (0.016 with four against five).
+const ANT_MANAGER_SEEDS: [u64; 5] = [1, 2, 3, 4, 5];
+
 /// The Ant hierarchy on Gather with manager seed `seed` over `skills`: the `ant` experiment's SNN
 /// (α_H = 0.05, seed 10), one pre-trained the same way but with a fresh latent every 100 steps
 /// of a rollout, or a transition job over the first.
@@ -1186,7 +1192,7 @@ fn ant_gather_hier(label: &str, skills: &Job, seed: u64) -> Job {
 /// Issue 26 item 5, an Ant that survives its switches, both ways against the paper's Ant
 /// hierarchy (the `ant` experiment's SNN and its hierarchy, the same jobs): switching during
 /// pre-training (the released code's `switch_lat_every`), and a transition policy trained over
-/// the paper's SNN; two manager seeds each.
+/// the paper's SNN; [`ANT_MANAGER_SEEDS`] each.
 fn ant_switching() -> Experiment {
     let once = snn("ant", "bilinear", 0.05, 10);
     let switching = Job {
@@ -1203,7 +1209,7 @@ fn ant_switching() -> Experiment {
         seed: 1,
         sets: vec![],
     };
-    let seeds = [1, 2];
+    let seeds = ANT_MANAGER_SEEDS;
     let hiers = |label: &str, skills: &Job| seeds.map(|seed| ant_gather_hier(label, skills, seed));
     let (h_once, h_switching, h_transition) =
         (hiers("snn10", &once), hiers("snn10-switching", &switching), hiers("snn10-transition", &transition));
@@ -1212,7 +1218,7 @@ fn ant_switching() -> Experiment {
         "SNN with a fresh latent every 100 steps",
         "SNN with a transition policy after each switch",
     );
-    let ids = |h: &[Job; 2]| h.iter().map(|j| j.id.clone()).collect::<Vec<_>>();
+    let ids = |h: &[Job]| h.iter().map(|j| j.id.clone()).collect::<Vec<_>>();
     let variants = vec![
         Variant { label: paper.into(), runs: ids(&h_once) },
         Variant { label: switched.into(), runs: ids(&h_switching) },
@@ -1256,7 +1262,7 @@ fn ant_switching() -> Experiment {
 /// Issue 26 item 5, the transition that starts as the skills alone (`transition_start =
 /// next-skill`), chosen after the fresh transition fell more often than the skills alone in its
 /// own practice: its Ant Gather hierarchy against the paper's and against the fresh
-/// transition's (`ant-switching`'s jobs, the same names), two manager seeds each.
+/// transition's (`ant-switching`'s jobs, the same names), [`ANT_MANAGER_SEEDS`] each.
 fn ant_transition_start() -> Experiment {
     let once = snn("ant", "bilinear", 0.05, 10);
     let transition = |name: &str, preset: &str| Job {
@@ -1270,7 +1276,7 @@ fn ant_transition_start() -> Experiment {
         transition("ant-transition-snn10", "ant-transition"),
         transition("ant-transition-next-skill-snn10", "ant-transition-next-skill"),
     );
-    let seeds = [1, 2];
+    let seeds = ANT_MANAGER_SEEDS;
     let hiers = |label: &str, skills: &Job| seeds.map(|seed| ant_gather_hier(label, skills, seed));
     let (h_once, h_fresh, h_corrected) =
         (hiers("snn10", &once), hiers("snn10-transition", &fresh), hiers("snn10-transition-next-skill", &corrected));
@@ -1279,7 +1285,7 @@ fn ant_transition_start() -> Experiment {
         "SNN with a fresh transition policy",
         "SNN with a transition that starts as the skills",
     );
-    let ids = |h: &[Job; 2]| h.iter().map(|j| j.id.clone()).collect::<Vec<_>>();
+    let ids = |h: &[Job]| h.iter().map(|j| j.id.clone()).collect::<Vec<_>>();
     let variants = vec![
         Variant { label: paper.into(), runs: ids(&h_once) },
         Variant { label: started_fresh.into(), runs: ids(&h_fresh) },
@@ -1719,24 +1725,35 @@ mod tests {
         let shared: BTreeMap<String, Job> =
             find("ant-switching").unwrap().jobs.into_iter().map(|j| (j.id.clone(), j)).collect();
         let [once, fresh, corrected, hiers @ ..] = &e.jobs[..] else { panic!("three skill jobs first") };
-        let [h_once, h_fresh, h_corrected, h_once_2, h_fresh_2, h_corrected_2] = hiers else {
-            panic!("seed 1 of each variant, then seed 2")
-        };
-        // The paper's SNN and hierarchies and the fresh transition's are `ant-switching`'s jobs.
-        for j in [once, fresh, h_once, h_fresh, h_once_2, h_fresh_2] {
+        // Seed 1 of each variant (the paper's, the fresh transition's, the corrected one's), then
+        // seed 2, and so on: five manager seeds.
+        assert_eq!(hiers.len(), 3 * 5);
+        let (mut h_once, mut h_fresh, mut h_corrected) = (Vec::new(), Vec::new(), Vec::new());
+        for (i, group) in hiers.chunks(3).enumerate() {
+            let seed = i as u64 + 1;
+            let [o, f, c] = group else { unreachable!() };
+            // The paper's SNN and hierarchies and the fresh transition's are `ant-switching`'s jobs.
+            for j in [o, f] {
+                assert_eq!(shared.get(&j.id), Some(j), "{}", j.id);
+            }
+            assert_eq!(c.kind, JobKind::Hier { skills: corrected.id.clone() });
+            assert_eq!((&c.preset, c.seed, &c.sets), (&o.preset, seed, &o.sets));
+            assert_eq!((o.seed, f.seed), (seed, seed));
+            h_once.push(o.id.clone());
+            h_fresh.push(f.id.clone());
+            h_corrected.push(c.id.clone());
+        }
+        for j in [once, fresh] {
             assert_eq!(shared.get(&j.id), Some(j), "{}", j.id);
         }
         // The new transition differs from the fresh one only in its start.
         assert_eq!((corrected.seed, &corrected.sets, &corrected.kind), (fresh.seed, &fresh.sets, &fresh.kind));
         let config = |j: &Job| presets::find(&j.preset).unwrap().config;
         assert_eq!(config(corrected).overrides_from(&config(fresh)), ["transition_start=next-skill"]);
-        for (h, seed) in [(h_corrected, 1), (h_corrected_2, 2)] {
-            assert_eq!(h.kind, JobKind::Hier { skills: corrected.id.clone() });
-            assert_eq!((&h.preset, h.seed, &h.sets), (&h_once.preset, seed, &h_once.sets));
-        }
         let [(_, variants), (_, same)] = curves(&e)[..] else { panic!("two curve figures") };
         assert_eq!(variants, same);
-        assert_eq!(variants[2].runs, [h_corrected.id.clone(), h_corrected_2.id.clone()]);
+        let runs: Vec<&Vec<String>> = variants.iter().map(|v| &v.runs).collect();
+        assert_eq!(runs, [&h_once, &h_fresh, &h_corrected]);
         let against: Vec<(&str, &str)> =
             e.claims.iter().map(|c| (c.curves[0].as_str(), c.curves[1].as_str())).collect();
         let label = |i: usize| variants[i].label.as_str();
@@ -1748,11 +1765,8 @@ mod tests {
         let e = find("ant-switching").unwrap();
         let ant: BTreeMap<String, Job> = find("ant").unwrap().jobs.into_iter().map(|j| (j.id.clone(), j)).collect();
         let [once, switching, transition, hiers @ ..] = &e.jobs[..] else { panic!("three skill jobs first") };
-        let [h_once, h_switching, h_transition, h_once_2, h_switching_2, h_transition_2] = hiers else {
-            panic!("seed 1 of each variant, then seed 2")
-        };
-        // The paper's SNN and its hierarchy are the `ant` experiment's own jobs.
-        for j in [once, h_once] {
+        // The paper's SNN and its first hierarchy are the `ant` experiment's own jobs.
+        for j in [once, &hiers[0]] {
             assert_eq!(ant.get(&j.id), Some(j), "{}", j.id);
         }
         // The switching SNN differs from it only in its preset, which only switches the latent.
@@ -1762,26 +1776,20 @@ mod tests {
         // The transition is trained over the paper's SNN, for the hierarchy's T.
         assert_eq!(transition.kind, JobKind::Transition { skills: once.id.clone() });
         let t = presets::find(&transition.preset).unwrap().config;
-        assert_eq!(t.transition_every, presets::find(&h_once.preset).unwrap().config.switch_time);
-        for (h, skills) in [(h_switching, switching), (h_transition, transition), (h_once_2, once)] {
-            assert_eq!(h.kind, JobKind::Hier { skills: skills.id.clone() });
-        }
-        for h in [h_switching, h_transition] {
-            assert_eq!((&h.preset, h.seed, &h.sets), (&h_once.preset, 1, &h_once.sets));
-        }
-        for h in [h_once_2, h_switching_2, h_transition_2] {
-            assert_eq!((&h.preset, h.seed), (&h_once.preset, 2));
+        assert_eq!(t.transition_every, presets::find(&hiers[0].preset).unwrap().config.switch_time);
+        // Seed 1 of each variant, then seed 2, and so on: five manager seeds, the same hierarchy.
+        assert_eq!(hiers.len(), 3 * 5);
+        let mut runs = vec![Vec::new(), Vec::new(), Vec::new()];
+        for (i, group) in hiers.chunks(3).enumerate() {
+            for ((h, skills), runs) in group.iter().zip([once, switching, transition]).zip(&mut runs) {
+                assert_eq!(h.kind, JobKind::Hier { skills: skills.id.clone() });
+                assert_eq!((&h.preset, h.seed, &h.sets), (&hiers[0].preset, i as u64 + 1, &hiers[0].sets));
+                runs.push(h.id.clone());
+            }
         }
         let [(_, variants), (_, same)] = curves(&e)[..] else { panic!("two curve figures") };
         assert_eq!(variants, same, "the return and the paths per batch of the same runs");
-        assert_eq!(
-            variants.iter().map(|v| v.runs.clone()).collect::<Vec<_>>(),
-            [
-                vec![h_once.id.clone(), h_once_2.id.clone()],
-                vec![h_switching.id.clone(), h_switching_2.id.clone()],
-                vec![h_transition.id.clone(), h_transition_2.id.clone()]
-            ]
-        );
+        assert_eq!(variants.iter().map(|v| v.runs.clone()).collect::<Vec<_>>(), runs);
         // Both ways are set against the paper's curve: a higher return, fewer paths (falls).
         let against: Vec<(&str, &str, &str)> =
             e.claims.iter().map(|c| (c.figure.as_str(), c.curves[0].as_str(), c.curves[1].as_str())).collect();

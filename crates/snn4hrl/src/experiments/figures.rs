@@ -29,7 +29,7 @@ fn mean_std(v: &[f64]) -> (f64, f64) {
     (crate::stats::mean(v), crate::stats::std(v))
 }
 
-/// What the root's own runs cost: `; N runs trained here for T in all, by their own clocks`, the
+/// What the root's own runs cost: `; N jobs trained here for T in all, by their own clocks`, the
 /// sum of each finished or interrupted job's recorded training time (shipped skill sets, trained
 /// elsewhere, and explorations, which record none, apart). The same however many invocations
 /// the root took, and when the figures are drawn alone.
