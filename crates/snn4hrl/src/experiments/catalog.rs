@@ -68,13 +68,25 @@ fn released_snn(robot: &str, seed: u64) -> Job {
     }
 }
 
-/// A bilinear SNN pre-training job with the MLP posterior in the MI bonus (issue 26).
+/// A bilinear SNN pre-training job with the MLP posterior in the MI bonus (issue 26), its
+/// classifier reading the CoM.
 fn mlp_posterior_snn(robot: &str, seed: u64) -> Job {
+    mlp_snn(robot, seed, "")
+}
+
+/// [`mlp_posterior_snn`] with the classifier reading the robot's heading beside its CoM
+/// (`mi_posterior_input = com-heading`).
+fn mlp_heading_posterior_snn(robot: &str, seed: u64) -> Job {
+    mlp_snn(robot, seed, "-heading")
+}
+
+/// The MLP-posterior SNN of the preset `ROBOT-snn-bilinear-mi-mlpREADS` at the paper's α_H.
+fn mlp_snn(robot: &str, seed: u64, reads: &str) -> Job {
     let paper_alpha = crate::presets::paper_alpha(robot);
     Job {
-        id: format!("pretrain/{robot}-snn-bilinear-mlp-a{paper_alpha}-s{seed}"),
+        id: format!("pretrain/{robot}-snn-bilinear-mlp{reads}-a{paper_alpha}-s{seed}"),
         kind: JobKind::Pretrain,
-        preset: format!("{robot}-snn-bilinear-mi-mlp"),
+        preset: format!("{robot}-snn-bilinear-mi-mlp{reads}"),
         seed,
         sets: vec![],
     }
@@ -541,6 +553,7 @@ fn mlp_posterior() -> Experiment {
     let without = "bilinear, α_H = 0";
     let grid = "bilinear, α_H = 0.01, grid posterior (the paper's)";
     let mlp = "bilinear, α_H = 0.01, MLP posterior";
+    let heading = "bilinear, α_H = 0.01, MLP posterior on the CoM and heading";
     let settings = vec![
         SpanSetting {
             label: without.into(),
@@ -560,6 +573,12 @@ fn mlp_posterior() -> Experiment {
             reference: Some(without.into()),
             claim: None,
         },
+        SpanSetting {
+            label: heading.into(),
+            runs: seeds.iter().map(|&s| mlp_heading_posterior_snn("swimmer", s).id).collect(),
+            reference: Some(without.into()),
+            claim: None,
+        },
     ];
     let mut jobs = Vec::new();
     for &s in &seeds {
@@ -567,11 +586,17 @@ fn mlp_posterior() -> Experiment {
         jobs.push(snn("swimmer", "bilinear", 0.01, s));
         jobs.push(mlp_posterior_snn("swimmer", s));
     }
+    // After every CoM-only run, so that a root that has those runs goes on where it stopped.
+    jobs.extend(seeds.iter().map(|&s| mlp_heading_posterior_snn("swimmer", s)));
     Experiment {
         name: "mi-posterior",
-        paper: "§4.3's alternative posterior (beyond the paper's experiments): Swimmer bilinear SNNs at α_H = 0.01 with the MI bonus's p̂(z | c) from an MLP classifier fitted by maximum likelihood, against the grid's, 10 seeds each",
+        paper: "§4.3's alternative posterior (beyond the paper's experiments): Swimmer bilinear SNNs at α_H = 0.01 with the MI bonus's p̂(z | c) from an MLP classifier fitted by maximum likelihood, on the CoM and on the CoM and heading, against the grid's, 10 seeds each",
         jobs,
-        figures: vec![Figure::Span { settings, contrasts: vec![(mlp.into(), grid.into())], choice: None }],
+        figures: vec![Figure::Span {
+            settings,
+            contrasts: vec![(mlp.into(), grid.into()), (heading.into(), grid.into()), (heading.into(), mlp.into())],
+            choice: None,
+        }],
         // The paper names the option and does not run it: the question is this project's.
         claim: None,
         claims: vec![],
@@ -1466,24 +1491,35 @@ mod tests {
         let [Figure::Span { settings, contrasts, choice: None }] = e.figures.as_slice() else {
             panic!("one span figure, no choice")
         };
-        let [without, grid, mlp] = &settings[..] else { panic!("three settings") };
-        for (set, shared) in [(without, true), (grid, true), (mlp, false)] {
+        let [without, grid, mlp, heading] = &settings[..] else { panic!("four settings") };
+        let own_preset = [(mlp, "swimmer-snn-bilinear-mi-mlp"), (heading, "swimmer-snn-bilinear-mi-mlp-heading")];
+        for (set, preset) in [(without, None), (grid, None)].into_iter().chain(own_preset.map(|(s, p)| (s, Some(p)))) {
             assert_eq!(set.runs.len(), 10, "{}", set.label);
             for (run, seed) in set.runs.iter().zip((1..=10).map(|i| 10 * i)) {
                 let job = e.jobs.iter().find(|j| &j.id == run).unwrap();
                 assert_eq!(job.seed, seed, "{run}");
                 // The grid's SNNs are skill-span's jobs (one root trains them once); the MLP's
                 // differ from the grid's only in the preset that sets the posterior.
-                assert_eq!(span.get(run) == Some(job), shared, "{run}");
-                if !shared {
-                    assert_eq!((job.preset.as_str(), job.sets.len()), ("swimmer-snn-bilinear-mi-mlp", 0));
+                assert_eq!(span.get(run) == Some(job), preset.is_none(), "{run}");
+                if let Some(preset) = preset {
+                    assert_eq!((job.preset.as_str(), job.sets.len()), (preset, 0));
                 }
             }
         }
-        assert_eq!(grid.reference.as_deref(), Some(without.label.as_str()));
-        assert_eq!(mlp.reference.as_deref(), Some(without.label.as_str()));
-        assert_eq!(contrasts, &[(mlp.label.clone(), grid.label.clone())]);
-        assert_eq!(e.jobs.len(), 30);
+        // The two MLP presets differ from each other in what the classifier reads, only.
+        let config = |p: &str| presets::find(p).unwrap().config;
+        assert_eq!(
+            config(own_preset[1].1).overrides_from(&config(own_preset[0].1)),
+            ["mi_posterior_input=com-heading"]
+        );
+        for set in [grid, mlp, heading] {
+            assert_eq!(set.reference.as_deref(), Some(without.label.as_str()));
+        }
+        let pair = |a: &SpanSetting, b: &SpanSetting| (a.label.clone(), b.label.clone());
+        assert_eq!(contrasts, &[pair(mlp, grid), pair(heading, grid), pair(heading, mlp)]);
+        // The CoM-only runs first, as before the heading's were added.
+        assert_eq!(e.jobs.len(), 40);
+        assert!(e.jobs[30..].iter().all(|j| j.preset == own_preset[1].1));
     }
 
     /// The jobs of the experiments `names`, by id.
