@@ -20,9 +20,9 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use snn4hrl_algo::Trainer;
 use snn4hrl_algo::hierarchy::HierarchicalEnv;
 use snn4hrl_algo::trainable::TrainablePolicy;
+use snn4hrl_algo::{MiPosterior, Trainer};
 use snn4hrl_core::{Env, Rng, Step};
 use snn4hrl_envs::{ObservationKind, TaskEnv};
 use snn4hrl_nn::LatentIntegration;
@@ -79,16 +79,44 @@ pub const UPDATE_SECONDS_PER_MULTIPLY_ADD: f64 = 3.71e-9;
 /// Maze 0 CoM baseline's fit, 0.501 s for 316,228 steps and 5,050 entries.
 pub const BASELINE_SECONDS_PER_GRAM_ENTRY: f64 = 3.14e-10;
 
+/// Seconds of the MLP posterior's fit (`mi_posterior = mlp`) per L-BFGS step, per row it fits
+/// and per multiply-add of one forward pass of the classifier on one row, on one thread.
+/// Calibrated on the real workload: the ten Swimmer SNNs of `mi-posterior` in
+/// `results/skill-span` (α_H = 0.01, the CoM, 2×32 over 6 latents: 1,280 multiply-adds a row;
+/// 20 steps over 10,000 rows) had a median `UpdateTime` 1.28 s above that of the grid SNNs of
+/// the same seeds (median over the ten pairs of each run's median): 1.28 s / (20 · 10,000 ·
+/// 1,280). Their whole runs took 2.3 times the grid runs' (median of the pairs).
+pub const POSTERIOR_FIT_SECONDS_PER_MULTIPLY_ADD: f64 = 5.0e-9;
+
+/// Seconds per iteration of the MLP posterior's fit in `config`'s update, 0 with the grid
+/// ([`POSTERIOR_FIT_SECONDS_PER_MULTIPLY_ADD`]).
+fn posterior_fit_seconds(config: &ExperimentConfig) -> anyhow::Result<f64> {
+    let MiPosterior::Mlp(fit) = config.resolve()?.trainer.mi_posterior else {
+        return Ok(0.0);
+    };
+    let mut widths = vec![fit.input.width()];
+    widths.extend(&fit.hidden);
+    widths.push(config.num_skills);
+    let multiply_adds: usize = widths.windows(2).map(|w| w[0] * w[1]).sum();
+    let rows = config.batch_size.min(fit.max_fit_rows);
+    Ok((fit.fit_steps * rows * multiply_adds) as f64 * POSTERIOR_FIT_SECONDS_PER_MULTIPLY_ADD)
+}
+
 /// Seconds of TRPO update (MI bonus, advantages, baseline, CG, line search) per policy step of
 /// `config` on one thread, from the size of its policy network and of its baseline's features
 /// ([`UPDATE_SECONDS_PER_MULTIPLY_ADD`], [`BASELINE_SECONDS_PER_GRAM_ENTRY`]). A hierarchy's
 /// policy steps are its manager's decisions, one per switch; with its skills fine-tuned they
 /// are its robot steps, each a row of the skills' network
 /// ([`ExperimentConfig::update_rows_per_robot_step`]). With MuJoCo the update was a tenth
-/// of an iteration; with the planar solver it is close to half, so it is counted apart.
+/// of an iteration; with the planar solver it is close to half, so it is counted apart. An MLP
+/// posterior's fit, a fixed cost per iteration ([`posterior_fit_seconds`]), is spread over the
+/// batch's steps.
 pub fn update_seconds_per_policy_step(config: &ExperimentConfig) -> anyhow::Result<f64> {
     let (multiply_adds, gram_entries) = update_sizes(config)?;
-    Ok(multiply_adds as f64 * UPDATE_SECONDS_PER_MULTIPLY_ADD + gram_entries as f64 * BASELINE_SECONDS_PER_GRAM_ENTRY)
+    let fit = posterior_fit_seconds(config)? / config.batch_size.max(1) as f64;
+    Ok(multiply_adds as f64 * UPDATE_SECONDS_PER_MULTIPLY_ADD
+        + gram_entries as f64 * BASELINE_SECONDS_PER_GRAM_ENTRY
+        + fit)
 }
 
 /// The multiply-adds of one forward pass of `config`'s policy network on one row (the first
@@ -452,5 +480,26 @@ mod tests {
         assert_eq!(sizes("swimmer-gather-hier-fine-tune"), (17 * 32 + 32 * 32 + 32 * 2, 60 * 61 / 2));
         let rows = |preset: &str| presets::find(preset).unwrap().config.update_rows_per_robot_step();
         assert_eq!((rows("swimmer-gather-hier"), rows("swimmer-gather-hier-fine-tune")), (0.1, 1.0));
+    }
+
+    #[test]
+    fn the_mlp_posteriors_fit_is_a_cost_per_iteration_of_its_size() {
+        let config = |preset: &str| presets::find(preset).unwrap().config;
+        let fit = |c: &ExperimentConfig| posterior_fit_seconds(c).unwrap();
+        assert_eq!(fit(&config("swimmer-snn-bilinear-mi")), 0.0, "the grid fits nothing");
+        // 20 L-BFGS steps over 10,000 of the batch's 50,000 rows, (2 → 32 → 32 → 6) and, with
+        // the heading, (4 → 32 → 32 → 6).
+        let com = config("swimmer-snn-bilinear-mi-mlp");
+        let per_step = 20.0 * 10_000.0 * POSTERIOR_FIT_SECONDS_PER_MULTIPLY_ADD;
+        assert!((fit(&com) - per_step * (2.0 * 32.0 + 32.0 * 32.0 + 32.0 * 6.0)).abs() < 1e-12);
+        let heading = fit(&config("swimmer-snn-bilinear-mi-mlp-heading"));
+        assert!((heading - per_step * (4.0 * 32.0 + 32.0 * 32.0 + 32.0 * 6.0)).abs() < 1e-12);
+        // Spread over the batch: the update per policy step grows by it, and a smaller batch
+        // fits all of its rows.
+        let grid = update_seconds_per_policy_step(&config("swimmer-snn-bilinear-mi")).unwrap();
+        let mlp = update_seconds_per_policy_step(&com).unwrap();
+        assert!((mlp - grid - fit(&com) / 50_000.0).abs() < 1e-15, "{mlp} against {grid}");
+        let small = ExperimentConfig { batch_size: 5_000, ..com.clone() };
+        assert!((fit(&small) - fit(&com) / 2.0).abs() < 1e-12);
     }
 }
