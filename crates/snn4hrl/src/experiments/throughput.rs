@@ -27,7 +27,7 @@ use snn4hrl_core::{Env, Rng, Step};
 use snn4hrl_envs::{ObservationKind, TaskEnv};
 use snn4hrl_nn::LatentIntegration;
 
-use crate::config::{ExperimentConfig, RunParams};
+use crate::config::{ExperimentConfig, Resolved, RunParams};
 use crate::setup;
 use crate::train::manager::hier_envs;
 use crate::train::{fine_tuned, flat, manager};
@@ -90,16 +90,16 @@ pub const POSTERIOR_FIT_SECONDS_PER_MULTIPLY_ADD: f64 = 5.0e-9;
 
 /// Seconds per iteration of the MLP posterior's fit in `config`'s update, 0 with the grid
 /// ([`POSTERIOR_FIT_SECONDS_PER_MULTIPLY_ADD`]).
-fn posterior_fit_seconds(config: &ExperimentConfig) -> anyhow::Result<f64> {
-    let MiPosterior::Mlp(fit) = config.resolve()?.trainer.mi_posterior else {
-        return Ok(0.0);
+fn posterior_fit_seconds(config: &ExperimentConfig, resolved: &Resolved) -> f64 {
+    let MiPosterior::Mlp(fit) = &resolved.trainer.mi_posterior else {
+        return 0.0;
     };
     let mut widths = vec![fit.input.width()];
     widths.extend(&fit.hidden);
     widths.push(config.num_skills);
     let multiply_adds: usize = widths.windows(2).map(|w| w[0] * w[1]).sum();
     let rows = config.batch_size.min(fit.max_fit_rows);
-    Ok((fit.fit_steps * rows * multiply_adds) as f64 * POSTERIOR_FIT_SECONDS_PER_MULTIPLY_ADD)
+    (fit.fit_steps * rows * multiply_adds) as f64 * POSTERIOR_FIT_SECONDS_PER_MULTIPLY_ADD
 }
 
 /// Seconds of TRPO update (MI bonus, advantages, baseline, CG, line search) per policy step of
@@ -112,8 +112,9 @@ fn posterior_fit_seconds(config: &ExperimentConfig) -> anyhow::Result<f64> {
 /// posterior's fit, a fixed cost per iteration ([`posterior_fit_seconds`]), is spread over the
 /// batch's steps.
 pub fn update_seconds_per_policy_step(config: &ExperimentConfig) -> anyhow::Result<f64> {
-    let (multiply_adds, gram_entries) = update_sizes(config)?;
-    let fit = posterior_fit_seconds(config)? / config.batch_size.max(1) as f64;
+    let resolved = config.resolve()?;
+    let (multiply_adds, gram_entries) = update_sizes(config, &resolved);
+    let fit = posterior_fit_seconds(config, &resolved) / config.batch_size.max(1) as f64;
     Ok(multiply_adds as f64 * UPDATE_SECONDS_PER_MULTIPLY_ADD
         + gram_entries as f64 * BASELINE_SECONDS_PER_GRAM_ENTRY
         + fit)
@@ -121,8 +122,7 @@ pub fn update_seconds_per_policy_step(config: &ExperimentConfig) -> anyhow::Resu
 
 /// The multiply-adds of one forward pass of `config`'s policy network on one row (the first
 /// layer over the entries of its sparse input), and the entries of its baseline's Gram matrix.
-fn update_sizes(config: &ExperimentConfig) -> anyhow::Result<(usize, usize)> {
-    let resolved = config.resolve()?;
+fn update_sizes(config: &ExperimentConfig, resolved: &Resolved) -> (usize, usize) {
     // (entries of an input row the first layer multiplies, outputs, observation of the baseline)
     let (entries, outputs, obs) = if config.fine_tune == "joint" {
         // The skills at every robot step: a bilinear SNN over the robot's own observation, as
@@ -150,7 +150,7 @@ fn update_sizes(config: &ExperimentConfig) -> anyhow::Result<(usize, usize)> {
     widths.push(outputs);
     let multiply_adds: usize = widths.windows(2).map(|w| w[0] * w[1]).sum();
     let features = 2 * obs + 4;
-    Ok((multiply_adds, features * (features + 1) / 2))
+    (multiply_adds, features * (features + 1) / 2)
 }
 
 /// Speed-up per extra thread (`snn4hrl bench`: 1.90× on 2 threads).
@@ -467,7 +467,10 @@ mod tests {
 
     #[test]
     fn the_update_is_sized_by_the_policy_network_and_the_baseline() {
-        let sizes = |preset: &str| update_sizes(&presets::find(preset).unwrap().config).unwrap();
+        let sizes = |preset: &str| {
+            let config = presets::find(preset).unwrap().config;
+            update_sizes(&config, &config.resolve().unwrap())
+        };
         // Bilinear Swimmer SNN: 2·8 + 1 = 17 input entries → 32 → 32 → 2 actions; baseline
         // features 2·8 + 4 = 20, Gram 20·21/2 = 210.
         assert_eq!(sizes("swimmer-snn-bilinear-mi"), (17 * 32 + 32 * 32 + 32 * 2, 210));
@@ -485,7 +488,7 @@ mod tests {
     #[test]
     fn the_mlp_posteriors_fit_is_a_cost_per_iteration_of_its_size() {
         let config = |preset: &str| presets::find(preset).unwrap().config;
-        let fit = |c: &ExperimentConfig| posterior_fit_seconds(c).unwrap();
+        let fit = |c: &ExperimentConfig| posterior_fit_seconds(c, &c.resolve().unwrap());
         assert_eq!(fit(&config("swimmer-snn-bilinear-mi")), 0.0, "the grid fits nothing");
         // 20 L-BFGS steps over 10,000 of the batch's 50,000 rows, (2 → 32 → 32 → 6) and, with
         // the heading, (4 → 32 → 32 → 6).
