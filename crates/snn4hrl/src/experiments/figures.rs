@@ -29,10 +29,12 @@ fn mean_std(v: &[f64]) -> (f64, f64) {
     (crate::stats::mean(v), crate::stats::std(v))
 }
 
-/// What the root's own runs cost: `; N jobs trained here for T in all, by their own clocks`, the
-/// sum of each finished or interrupted job's recorded training time (shipped skill sets, trained
-/// elsewhere, and explorations, which record none, apart). The same however many invocations
-/// the root took, and when the figures are drawn alone.
+/// What the root's own runs cost: `; N jobs of this root trained for T in all, by their own
+/// clocks`, the sum of each finished or interrupted job's recorded training time (shipped skill
+/// sets, trained elsewhere, and explorations, which record none, apart). The same however many
+/// invocations the root took, and when the figures are drawn alone. A run copied in from another
+/// root carries the time it trained there: a run directory does not record where it ran, so the
+/// line says whose jobs they are, not where they trained.
 fn training_time(plan: &Plan) -> String {
     let own = plan.jobs.iter().filter(|p| !p.shipped && p.status != Status::Fresh);
     let seconds: Vec<f64> = own.map(|p| p.recorded("Time")).filter(|&t| t > 0.0).collect();
@@ -40,7 +42,10 @@ fn training_time(plan: &Plan) -> String {
         return String::new();
     }
     let runs = if seconds.len() == 1 { "1 job" } else { &format!("{} jobs", seconds.len()) };
-    format!("; {runs} trained here for {} in all, by their own clocks", super::plan::human(seconds.iter().sum()))
+    format!(
+        "; {runs} of this root trained for {} in all, by their own clocks",
+        super::plan::human(seconds.iter().sum())
+    )
 }
 
 /// Rows of the per-rollout table a hierarchy run writes.
@@ -326,7 +331,7 @@ mod tests {
         plan.jobs[shipped].shipped = true;
         let fresh = at(&plan, "swimmer-maze0/com-seed2");
         write(&plan.jobs[fresh].dir, "Iteration,EnvSteps,Time\n0,100,1000.0\n");
-        assert_eq!(training_time(&plan), "; 2 jobs trained here for 1m 20s in all, by their own clocks");
+        assert_eq!(training_time(&plan), "; 2 jobs of this root trained for 1m 20s in all, by their own clocks");
         std::fs::remove_dir_all(&root).unwrap();
     }
 }
