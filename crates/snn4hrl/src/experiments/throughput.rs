@@ -264,8 +264,12 @@ impl Throughput {
     /// skills in `skills`, skill networks included: one path's worth of robot steps from the
     /// start, a uniformly random skill every switch. Random actions barely move a robot, while
     /// trained skills swim into walls, and a substep with a wall contact costs several free ones
-    /// (cached per task setting, whichever skills come first).
+    /// (cached per task setting, whichever skills come first). With its skills fine-tuned, the
+    /// sampler's own ([`Self::fine_tuned_hierarchy`]).
     pub fn hierarchy(&mut self, config: &ExperimentConfig, skills: &Path) -> anyhow::Result<f64> {
+        if config.fine_tune == "joint" {
+            return self.fine_tuned_hierarchy(config, skills);
+        }
         let key = format!("hierarchy {}", Self::key(config));
         if let Some(r) = self.cache.get(&key) {
             return Ok(*r);
@@ -298,6 +302,31 @@ impl Throughput {
             }
         }
         let rate = steps as f64 / start.seconds()?;
+        self.cache.insert(key, rate);
+        Ok(rate)
+    }
+
+    /// Robot steps per second of one thread sampling `config`'s hierarchy with its skills
+    /// fine-tuned, over the SNN in `skills` as they start: one batch of a fresh fine-tuner (its
+    /// manager untrained), one path in each lane. Its sampler also keeps what the skills'
+    /// update needs at every robot step: on Maze 2 its runs sampled a quarter as fast as the
+    /// same SNNs' frozen hierarchies (11,099 against 45,949 robot steps a second, their whole
+    /// runs), so the frozen hierarchy's speed would promise a fine-tuned job in a fraction of
+    /// its time (cached per task setting apart from the frozen hierarchy's).
+    fn fine_tuned_hierarchy(&mut self, config: &ExperimentConfig, skills: &Path) -> anyhow::Result<f64> {
+        let key = format!("hierarchy fine-tuned {}", Self::key(config));
+        if let Some(r) = self.cache.get(&key) {
+            return Ok(*r);
+        }
+        let lanes = config.resolve()?.task.lanes();
+        let config = ExperimentConfig {
+            batch_size: config.batch_size.min(config.max_path_length.saturating_mul(lanes)),
+            ..config.clone()
+        };
+        let (mut tuner, _, _) = fine_tuned::build(&config.resolve()?, &config, skills, 1)?;
+        let start = CpuClock::start()?;
+        let batch = tuner.sample(0);
+        let rate = batch.low_level_steps as f64 / start.seconds()?;
         self.cache.insert(key, rate);
         Ok(rate)
     }
@@ -463,6 +492,24 @@ mod tests {
         assert_eq!(stand_in("pretrain/swimmer-snn-bilinear-a0.3-s10"), None);
         assert_eq!(stand_in("swimmer-maze0/com-seed1"), None);
         assert_eq!(Throughput::new().shipped_stand_in("pretrain/swimmer-multipolicy"), None);
+    }
+
+    #[test]
+    fn a_fine_tuned_hierarchy_without_runs_of_its_kind_is_timed_over_its_own_sampler() {
+        let skills = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../pretrained/swimmer-snn-bilinear-a0.01-s10");
+        let short = ["max_path_length=1000".to_string(), "batch_size=1000".to_string()];
+        let frozen = presets::configured("swimmer-maze2-hier", &short).unwrap();
+        let tuned = presets::configured("swimmer-maze2-hier", &[&short[..], &["fine_tune=joint".to_string()]].concat())
+            .unwrap();
+        assert_eq!((frozen.fine_tune.as_str(), tuned.fine_tune.as_str()), ("none", "joint"));
+        let mut tp = Throughput::new();
+        let rates = [tp.hierarchy(&frozen, &skills).unwrap(), tp.hierarchy(&tuned, &skills).unwrap()];
+        assert!(rates.iter().all(|r| r.is_finite() && *r > 0.0), "{rates:?}");
+        // Two speeds of one task setting: the fine-tuned one is not the frozen one's from the
+        // cache, and asking again measures nothing new.
+        assert_eq!(tp.measured(), (0, 2, 0));
+        assert_eq!(tp.hierarchy(&tuned, &skills).unwrap(), rates[1]);
+        assert_eq!(tp.measured(), (0, 2, 0));
     }
 
     #[test]
