@@ -48,6 +48,16 @@ fn training_time(plan: &Plan) -> String {
     )
 }
 
+/// Whether the run of `csv` never took a TRPO step: every iteration's line search rejected its
+/// step (`StepAccepted` 0 in every row), so its policy is still the one it started from. A
+/// hierarchy whose sparse reward was 0 in every path of every batch is one: with every advantage
+/// 0, no step improves the surrogate, and its curve says nothing about how it learns.
+fn never_stepped(csv: &Path) -> bool {
+    crate::progress::Table::read(csv)
+        .and_then(|t| t.column("StepAccepted", csv))
+        .is_ok_and(|accepted| !accepted.is_empty() && accepted.iter().all(|&a| a == 0.0))
+}
+
 /// Rows of the per-rollout table a hierarchy run writes.
 fn rollouts_table(csv: &Path) -> Option<Vec<BTreeMap<String, f64>>> {
     let text = std::fs::read_to_string(csv).ok()?;
@@ -136,9 +146,15 @@ pub fn render(experiment: &Experiment, plan: &Plan, threads: usize) -> Result<St
                     }
                     let c = curve(label, &csvs, key, x_column("steps")?)?;
                     let last = c.mean.len() - 1;
+                    let unmoved = match csvs.iter().filter(|csv| never_stepped(csv)).count() {
+                        0 => String::new(),
+                        n => format!(
+                            "; {n} of them never took a TRPO step, every line search rejected, so their policies are as they started"
+                        ),
+                    };
                     let _ = writeln!(
                         s,
-                        "  - {label}: {:.4} ± {:.4} after {} robot steps per run ({} of {} runs)",
+                        "  - {label}: {:.4} ± {:.4} after {} robot steps per run ({} of {} runs){unmoved}",
                         c.mean[last],
                         c.std[last],
                         c.x[last],
@@ -300,7 +316,8 @@ pub fn render(experiment: &Experiment, plan: &Plan, threads: usize) -> Result<St
 mod tests {
     use super::super::catalog;
     use super::super::plan::{Options, Plan, Status};
-    use super::training_time;
+    use super::{never_stepped, training_time};
+    use std::path::Path;
 
     #[test]
     fn the_training_time_is_what_the_roots_own_runs_recorded() {
@@ -333,5 +350,30 @@ mod tests {
         write(&plan.jobs[fresh].dir, "Iteration,EnvSteps,Time\n0,100,1000.0\n");
         assert_eq!(training_time(&plan), "; 2 jobs of this root trained for 1m 20s in all, by their own clocks");
         std::fs::remove_dir_all(&root).unwrap();
+    }
+
+    #[test]
+    fn a_run_whose_every_step_was_rejected_is_told_apart() {
+        let dir = std::env::temp_dir().join(format!("snn4hrl-never-stepped-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let csv = dir.join("progress.csv");
+        let cases = [
+            ("Iteration,StepAccepted\n0,0\n1,0\n", true),
+            ("Iteration,StepAccepted\n0,0\n1,1\n", false),
+            ("Iteration,StepAccepted\n", false),
+            ("Iteration,Time\n0,1.0\n", false),
+        ];
+        for (text, expected) in cases {
+            std::fs::write(&csv, text).unwrap();
+            assert_eq!(never_stepped(&csv), expected, "{text}");
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+        // The committed roots: every fine-tuned run of the rescue met only zero rewards and never
+        // moved; Maze 2's fine-tuned runs stepped.
+        let results = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../results");
+        let run = |path: &str| never_stepped(&results.join(path).join("progress.csv"));
+        assert!(run("fine-tune-rescue/runs/swimmer-maze0-fine-tuned/snn40-seed1"));
+        assert!(run("fine-tune-rescue/runs/swimmer-maze1-fine-tuned/snn50-seed2"));
+        assert!(!run("fine-tune-maze2-3/runs/swimmer-maze2-fine-tuned/snn10-seed1"));
     }
 }
