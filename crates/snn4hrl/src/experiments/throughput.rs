@@ -309,10 +309,11 @@ impl Throughput {
     /// Robot steps per second of one thread sampling `config`'s hierarchy with its skills
     /// fine-tuned, over the SNN in `skills` as they start: one batch of a fresh fine-tuner (its
     /// manager untrained), one path in each lane. Its sampler also keeps what the skills'
-    /// update needs at every robot step: on Maze 2 its runs sampled a quarter as fast as the
-    /// same SNNs' frozen hierarchies (11,099 against 45,949 robot steps a second, their whole
-    /// runs), so the frozen hierarchy's speed would promise a fine-tuned job in a fraction of
-    /// its time (cached per task setting apart from the frozen hierarchy's).
+    /// update needs at every robot step: on Maze 2 the fine-tuned run over seed 10 took 17.4 s
+    /// to sample an iteration against its frozen twin's 11.4 s (medians over their 100), so the
+    /// frozen hierarchy's speed would promise the sampling in two thirds of its time (cached per
+    /// task setting apart from the frozen hierarchy's). Its update, over every robot step, is
+    /// the update model's ([`update_seconds_per_policy_step`]).
     fn fine_tuned_hierarchy(&mut self, config: &ExperimentConfig, skills: &Path) -> anyhow::Result<f64> {
         let key = format!("hierarchy fine-tuned {}", Self::key(config));
         if let Some(r) = self.cache.get(&key) {
