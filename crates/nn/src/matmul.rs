@@ -90,6 +90,7 @@ fn mm_gemm(m: usize, k: usize, n: usize, a: &[f64], a_t: bool, b: &[f64], b_t: b
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fma_gemm::Fma;
 
     /// Values over many magnitudes and signs, with exact zeros, so that any change in the order
     /// or rounding of a sum shows in the bits.
@@ -122,6 +123,46 @@ mod tests {
                         let mut theirs: Vec<f64> = (0..m * n).map(|i| bias[i % n]).collect();
                         mm_gemm(m, k, n, &a, false, &b, false, 1.0, &mut theirs);
                         assert_eq!(bits(&ours), bits(&theirs), "bias: m {m} k {k} n {n}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn every_fma_set_of_this_cpu_gives_bitwise_matrixmultiply_numbers() {
+        // The test above runs the best set of the CPU; this one runs every set it has, so that a
+        // CPU with AVX-512 checks the AVX2 kernels too. The widths with kernels of their own (2
+        // and 32), row counts that fill their blocks of rows and leave one, two or more over,
+        // inner dimensions below, at and above KC, both layouts of A, and every start of C.
+        let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<u64>>();
+        let sets = match fma_gemm::detect() {
+            Some(Fma::Avx512) => vec![Fma::Avx512, Fma::Avx2],
+            Some(Fma::Avx2) => vec![Fma::Avx2],
+            None => Vec::new(),
+        };
+        for fma in sets {
+            for n in [2, 32] {
+                for (m, k) in [(1, 3), (2, 32), (3, 2), (8, 256), (11, 300), (32, 512), (35, 33), (512, 32)] {
+                    for a_t in [false, true] {
+                        let (a, b) = (awkward(m * k, (m * k + n) as u64), awkward(k * n, (k + 7 * n) as u64));
+                        let (c0, bias) = (awkward(m * n, (m + n) as u64), awkward(n, 99));
+                        for start in 0..3 {
+                            let (mut ours, mut theirs) = (c0.clone(), c0.clone());
+                            let init = match start {
+                                0 => Init::Zero,
+                                1 => Init::Keep,
+                                _ => {
+                                    theirs = (0..m * n).map(|i| bias[i % n]).collect();
+                                    Init::Bias(&bias)
+                                }
+                            };
+                            assert!(fma_gemm::gemm(fma, m, k, n, &a, a_t, &b, init, &mut ours));
+                            let beta = if start == 0 { 0.0 } else { 1.0 };
+                            mm_gemm(m, k, n, &a, a_t, &b, false, beta, &mut theirs);
+                            let case = format!("{fma:?} m {m} k {k} n {n} a_t {a_t} start {start}");
+                            assert_eq!(bits(&ours), bits(&theirs), "{case}");
+                        }
                     }
                 }
             }

@@ -13,12 +13,46 @@
 //! The first layer also takes [`Input::Sparse`] rows, multiplied entry by entry (32 wide, by the
 //! AVX-512 kernel of `sparse32.rs` where the CPU has it); every other product is a dense GEMM
 //! with `matrixmultiply`'s numbers (`matmul.rs`). Every path gives bitwise the same results.
+//! The batched passes are compiled twice, the second time with AVX2 for the CPUs that have it:
+//! the same operations in the same order (Rust fuses no multiply and add on its own), four
+//! doubles at a time instead of two.
 
 use snn4hrl_core::Rng;
 
 use crate::activation::tanh;
 use crate::input::Input;
 use crate::matmul::{gemm, gemm_bias};
+
+/// `pub fn $name(&self, args)` that runs `$portable`, the body, compiled with AVX2 where the CPU
+/// has it (`$avx2`, the same operations four doubles at a time: Rust fuses no multiply and add
+/// on its own, so the numbers are bitwise the same), else as it is. `$portable` must be
+/// `#[inline(always)]`, so that each caller compiles the body in.
+macro_rules! compiled_twice {
+    ($(#[$doc:meta])* pub fn $name:ident / $avx2:ident / $portable:ident ($($arg:ident: $ty:ty),* $(,)?)) => {
+        $(#[$doc])*
+        #[allow(clippy::too_many_arguments)]
+        pub fn $name(&self, $($arg: $ty),*) {
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU reports AVX2.
+                #[allow(unsafe_code)]
+                return unsafe { self.$avx2($($arg),*) };
+            }
+            self.$portable($($arg),*)
+        }
+
+        /// The body compiled with AVX2.
+        ///
+        /// # Safety
+        /// The CPU must have AVX2.
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2")]
+        #[allow(unsafe_code, clippy::too_many_arguments)]
+        unsafe fn $avx2(&self, $($arg: $ty),*) {
+            self.$portable($($arg),*)
+        }
+    };
+}
 
 /// Shape of an MLP; parameters are passed in as a flat slice.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -147,8 +181,14 @@ impl Mlp {
         }
     }
 
-    /// Batched forward pass over `n` rows of `input` (`n × d_in`), activations into `cache`.
-    pub fn forward(&self, params: &[f64], input: Input<'_>, n: usize, cache: &mut MlpCache) {
+    compiled_twice! {
+        /// Batched forward pass over `n` rows of `input` (`n × d_in`), activations into `cache`.
+        pub fn forward / forward_avx2 / forward_portable
+            (params: &[f64], input: Input<'_>, n: usize, cache: &mut MlpCache)
+    }
+
+    #[inline(always)]
+    fn forward_portable(&self, params: &[f64], input: Input<'_>, n: usize, cache: &mut MlpCache) {
         assert_eq!(params.len(), self.n_params, "MLP parameter count");
         assert_eq!(input.len(self.input_dim()), n, "MLP input rows");
         cache.n = n;
@@ -183,13 +223,27 @@ impl Mlp {
         self.vjp_rows(params, input, cache, 0..cache.n, d_out, grad, scratch);
     }
 
-    /// [`Mlp::vjp`] over rows `rows` of the forward pass in `cache` only, with `input` those
-    /// rows' inputs. Blocks of rows taken in order, each a multiple of 256 rows long but the last,
-    /// accumulate bitwise as one call over all of them: the weight gradients sum the rows in
-    /// blocks of 256 from the first (`matrixmultiply`'s inner blocks, and the kernels that
-    /// reproduce them), and the rest row by row.
+    compiled_twice! {
+        /// [`Mlp::vjp`] over rows `rows` of the forward pass in `cache` only, with `input` those
+        /// rows' inputs. Blocks of rows taken in order, each a multiple of 256 rows long but the last,
+        /// accumulate bitwise as one call over all of them: the weight gradients sum the rows in
+        /// blocks of 256 from the first (`matrixmultiply`'s inner blocks, and the kernels that
+        /// reproduce them), and the rest row by row.
+        pub fn vjp_rows / vjp_rows_avx2 / vjp_rows_portable
+            (
+            params: &[f64],
+            input: Input<'_>,
+            cache: &MlpCache,
+            rows: std::ops::Range<usize>,
+            d_out: &[f64],
+            grad: &mut [f64],
+            scratch: &mut MlpScratch,
+            )
+    }
+
+    #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    pub fn vjp_rows(
+    fn vjp_rows_portable(
         &self,
         params: &[f64],
         input: Input<'_>,
@@ -249,10 +303,24 @@ impl Mlp {
         self.jvp_rows(params, input, cache, 0..cache.n, v, d_out, scratch);
     }
 
-    /// [`Mlp::jvp`] over rows `rows` of the forward pass in `cache` only, with `input` those
-    /// rows' inputs; each row's tangent is its own, so blocks give bitwise one call's rows.
+    compiled_twice! {
+        /// [`Mlp::jvp`] over rows `rows` of the forward pass in `cache` only, with `input` those
+        /// rows' inputs; each row's tangent is its own, so blocks give bitwise one call's rows.
+        pub fn jvp_rows / jvp_rows_avx2 / jvp_rows_portable
+            (
+            params: &[f64],
+            input: Input<'_>,
+            cache: &MlpCache,
+            rows: std::ops::Range<usize>,
+            v: &[f64],
+            d_out: &mut [f64],
+            scratch: &mut MlpScratch,
+            )
+    }
+
+    #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    pub fn jvp_rows(
+    fn jvp_rows_portable(
         &self,
         params: &[f64],
         input: Input<'_>,

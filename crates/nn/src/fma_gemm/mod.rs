@@ -10,7 +10,19 @@
 //! without packing, with the output width a compile-time constant and the accumulators of a few
 //! rows of `C` in registers, and with the option of starting from a bias row instead of `C`
 //! (`acc + bias_j` is what `matrixmultiply` gives after the bias has been copied into `C`). The
-//! tests compare them with `matrixmultiply` bit for bit on every shape they cover.
+//! tests compare them with `matrixmultiply` bit for bit on every shape they cover, each FMA set
+//! the CPU has.
+//!
+//! The chains below, compiled for either set, cover every width. The two widths the networks
+//! spend their time in, the hidden layers' 32 and the Swimmer's output layer's 2, have kernels
+//! in intrinsics that keep more accumulators in registers: `avx512.rs` and `avx2.rs`. Without
+//! them an AVX2 CPU ran these products 3.2–7.7× slower (measured on the shapes of
+//! a Fisher-vector product's 512-row blocks), the same numbers.
+
+#[cfg(target_arch = "x86_64")]
+mod avx2;
+#[cfg(target_arch = "x86_64")]
+mod avx512;
 
 /// The block of the inner dimension after which `matrixmultiply` adds its partial sums into `C`
 /// (its `D_KC`).
@@ -102,14 +114,18 @@ pub(crate) fn gemm(
         assert!(detect().is_some_and(|d| d == fma || fma == Fma::Avx2), "{fma:?} is not available on this CPU");
         match fma {
             // SAFETY: the assert above: the CPU reports AVX-512F; the lengths are checked above.
-            Fma::Avx512 if n == 32 => unsafe { wide32::rows(m, k, a, a_t, b, init, c) },
+            Fma::Avx512 if n == 32 => unsafe { avx512::wide32::rows(m, k, a, a_t, b, init, c) },
             // SAFETY: as above.
             Fma::Avx512 if n == 2 && (!a_t || m.is_multiple_of(8)) => unsafe {
-                narrow2::rows(m, k, a, a_t, b, init, c)
+                avx512::narrow2::rows(m, k, a, a_t, b, init, c)
             },
             // SAFETY: the assert above: the CPU reports these instructions.
             Fma::Avx512 => unsafe { avx512(m, k, n, a, a_t, b, init, c) },
-            // SAFETY: as above (AVX-512F implies FMA and AVX2).
+            // SAFETY: the assert above: the CPU reports AVX2 and FMA (AVX-512F implies them).
+            Fma::Avx2 if n == 32 => unsafe { avx2::wide32::rows(m, k, a, a_t, b, init, c) },
+            // SAFETY: as above.
+            Fma::Avx2 if n == 2 && a_t => unsafe { avx2::narrow2_transposed::rows(m, k, a, b, init, c) },
+            // SAFETY: as above.
             Fma::Avx2 => unsafe { avx2(m, k, n, a, a_t, b, init, c) },
         }
     }
@@ -142,7 +158,7 @@ fn by_width(m: usize, k: usize, n: usize, a: &[f64], a_t: bool, b: &[f64], init:
 /// Puts one block's sum for column `j` into `c`: `c ← sum` (the first block, `β = 0`),
 /// `c ← sum + bias_j` (the first block from a bias) or `c ← sum + c`.
 #[inline(always)]
-fn add_block(first_block: bool, init: Init<'_>, j: usize, sum: f64, c: &mut f64) {
+pub(crate) fn add_block(first_block: bool, init: Init<'_>, j: usize, sum: f64, c: &mut f64) {
     *c = match (first_block, init) {
         (true, Init::Zero) => sum,
         (true, Init::Bias(bias)) => sum + bias[j],
@@ -174,7 +190,7 @@ fn rows<const N: usize, const R: usize, const A_T: bool>(
 /// Rows `i0 .. i0 + R` of `C`: per block of [`KC`], an FMA chain from zero for every element,
 /// then added to what `C` (or the bias) holds.
 #[inline(always)]
-fn row_block<const N: usize, const R: usize, const A_T: bool>(
+pub(crate) fn row_block<const N: usize, const R: usize, const A_T: bool>(
     i0: usize,
     m: usize,
     k: usize,
@@ -203,177 +219,5 @@ fn row_block<const N: usize, const R: usize, const A_T: bool>(
             }
         }
         start = end;
-    }
-}
-
-/// The width of the hidden layers (32), written with AVX-512 intrinsics so that the
-/// accumulators of four rows (sixteen registers) stay in registers: the same FMA chains as
-/// [`row_block`], element by element.
-#[cfg(target_arch = "x86_64")]
-#[allow(unsafe_code)]
-mod wide32 {
-    use std::arch::x86_64::*;
-
-    use super::{Init, KC};
-
-    /// Rows of `C` (`m × 32`) per step.
-    const R: usize = 4;
-
-    /// [`super::gemm`] for `n = 32`.
-    ///
-    /// # Safety
-    /// The CPU must have AVX-512F, and the slices the lengths [`super::gemm`] asserts.
-    #[target_feature(enable = "avx512f")]
-    pub(super) unsafe fn rows(m: usize, k: usize, a: &[f64], a_t: bool, b: &[f64], init: Init<'_>, c: &mut [f64]) {
-        let mut i = 0;
-        while i + R <= m {
-            // SAFETY: rows i .. i + R < m of C, columns < 32, k < k; the caller's lengths.
-            unsafe { block::<R>(i, m, k, a, a_t, b, init, c) };
-            i += R;
-        }
-        while i < m {
-            // SAFETY: as above, one row.
-            unsafe { block::<1>(i, m, k, a, a_t, b, init, c) };
-            i += 1;
-        }
-    }
-
-    /// Rows `i0 .. i0 + RR` of `C`.
-    ///
-    /// # Safety
-    /// As [`rows`], with `i0 + RR ≤ m`.
-    #[target_feature(enable = "avx512f")]
-    #[inline]
-    unsafe fn block<const RR: usize>(
-        i0: usize,
-        m: usize,
-        k: usize,
-        a: &[f64],
-        a_t: bool,
-        b: &[f64],
-        init: Init<'_>,
-        c: &mut [f64],
-    ) {
-        debug_assert!(i0 + RR <= m && a.len() >= m * k && b.len() >= k * 32 && c.len() >= m * 32);
-        let (a, b, c) = (a.as_ptr(), b.as_ptr(), c.as_mut_ptr());
-        let mut start = 0;
-        while start < k {
-            let end = (start + KC).min(k);
-            let mut acc = [[_mm512_setzero_pd(); 4]; RR];
-            for kk in start..end {
-                // SAFETY: row kk < k of B (k × 32).
-                let brow = unsafe { [0, 8, 16, 24].map(|o| _mm512_loadu_pd(b.add(kk * 32 + o))) };
-                for (r, acc_r) in acc.iter_mut().enumerate() {
-                    let at = if a_t { kk * m + i0 + r } else { (i0 + r) * k + kk };
-                    // SAFETY: at < m·k.
-                    let x = _mm512_set1_pd(unsafe { *a.add(at) });
-                    for g in 0..4 {
-                        acc_r[g] = _mm512_fmadd_pd(x, brow[g], acc_r[g]);
-                    }
-                }
-            }
-            for (r, acc_r) in acc.iter().enumerate() {
-                // SAFETY: row i0 + r < m of C (m × 32).
-                let crow = unsafe { c.add((i0 + r) * 32) };
-                for g in 0..4 {
-                    // SAFETY: columns 8g .. 8g + 8 of that row; the bias has 32 values.
-                    unsafe {
-                        let v = match (start == 0, init) {
-                            (true, Init::Zero) => acc_r[g],
-                            (true, Init::Bias(bias)) => {
-                                _mm512_add_pd(acc_r[g], _mm512_loadu_pd(bias.as_ptr().add(8 * g)))
-                            }
-                            _ => _mm512_add_pd(acc_r[g], _mm512_loadu_pd(crow.add(8 * g))),
-                        };
-                        _mm512_storeu_pd(crow.add(8 * g), v);
-                    }
-                }
-            }
-            start = end;
-        }
-    }
-}
-
-/// The width of the output layer of the Swimmer's policies (2), with AVX-512 intrinsics: eight
-/// rows of `C` in the lanes of a register (a gather of A's column when A is stored by rows; A's
-/// contiguous row when it is stored transposed), one register per output column. The same FMA
-/// chains as [`row_block`], element by element.
-#[cfg(target_arch = "x86_64")]
-#[allow(unsafe_code)]
-mod narrow2 {
-    use std::arch::x86_64::*;
-
-    use super::{Init, KC, add_block, row_block};
-
-    /// [`super::gemm`] for `n = 2` (with `a_t`, `m` a multiple of 8).
-    ///
-    /// # Safety
-    /// The CPU must have AVX-512F, and the slices the lengths [`super::gemm`] asserts.
-    #[target_feature(enable = "avx512f")]
-    pub(super) unsafe fn rows(m: usize, k: usize, a: &[f64], a_t: bool, b: &[f64], init: Init<'_>, c: &mut [f64]) {
-        debug_assert!(a.len() >= m * k && b.len() >= k * 2 && c.len() >= m * 2);
-        let mut i = 0;
-        while i + 8 <= m {
-            // SAFETY: rows i .. i + 8 ≤ m of C; the caller's lengths.
-            unsafe { block(i, m, k, a, a_t, b, init, c) };
-            i += 8;
-        }
-        // The rows left over (fewer than 8; only when A is stored by rows), one by one.
-        while i < m {
-            row_block::<2, 1, false>(i, m, k, a, b, init, c);
-            i += 1;
-        }
-    }
-
-    /// Rows `i0 .. i0 + 8` of `C`.
-    ///
-    /// # Safety
-    /// As [`rows`], with `i0 + 8 ≤ m`.
-    #[target_feature(enable = "avx512f")]
-    unsafe fn block(i0: usize, m: usize, k: usize, a: &[f64], a_t: bool, b: &[f64], init: Init<'_>, c: &mut [f64]) {
-        let (ap, bp) = (a.as_ptr(), b.as_ptr());
-        // Offsets of A[i0 + r][·] (stored by rows): r·k.
-        let stride = _mm512_setr_epi64(
-            0,
-            k as i64,
-            2 * k as i64,
-            3 * k as i64,
-            4 * k as i64,
-            5 * k as i64,
-            6 * k as i64,
-            7 * k as i64,
-        );
-        let mut start = 0;
-        while start < k {
-            let end = (start + KC).min(k);
-            let (mut acc0, mut acc1) = (_mm512_setzero_pd(), _mm512_setzero_pd());
-            for kk in start..end {
-                // SAFETY: A[i0 + r][kk] for r < 8, i0 + 8 ≤ m, kk < k: within m·k either way.
-                let x = unsafe {
-                    if a_t {
-                        _mm512_loadu_pd(ap.add(kk * m + i0))
-                    } else {
-                        _mm512_i64gather_pd::<8>(stride, ap.add(i0 * k + kk))
-                    }
-                };
-                // SAFETY: row kk < k of B (k × 2).
-                let (b0, b1) = unsafe { (_mm512_set1_pd(*bp.add(kk * 2)), _mm512_set1_pd(*bp.add(kk * 2 + 1))) };
-                acc0 = _mm512_fmadd_pd(x, b0, acc0);
-                acc1 = _mm512_fmadd_pd(x, b1, acc1);
-            }
-            let (mut col0, mut col1) = ([0.0f64; 8], [0.0f64; 8]);
-            // SAFETY: eight doubles each.
-            unsafe {
-                _mm512_storeu_pd(col0.as_mut_ptr(), acc0);
-                _mm512_storeu_pd(col1.as_mut_ptr(), acc1);
-            }
-            for r in 0..8 {
-                let row = &mut c[(i0 + r) * 2..(i0 + r) * 2 + 2];
-                for (j, sum) in [col0[r], col1[r]].into_iter().enumerate() {
-                    add_block(start == 0, init, j, sum, &mut row[j]);
-                }
-            }
-            start = end;
-        }
     }
 }
