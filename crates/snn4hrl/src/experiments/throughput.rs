@@ -20,6 +20,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use snn4hrl_algo::fine_tune::FineTuner;
 use snn4hrl_algo::hierarchy::HierarchicalEnv;
 use snn4hrl_algo::trainable::TrainablePolicy;
 use snn4hrl_algo::{MiPosterior, Trainer};
@@ -72,7 +73,10 @@ pub const SAMPLING_EFFICIENCY: f64 = 0.9;
 /// 50,000-step batch (the mean of six runs' medians over ten iterations each), 0.007 s of it the
 /// baseline fit, and 1,632 multiply-adds a row (17 input entries × 32, 32 × 32, 32 × 2):
 /// 0.303 s / 50,000 / 1,632. (`snn4hrl bench` (e), the best of three updates of one batch, gave
-/// 0.268–0.293 s in the same session.)
+/// 0.268–0.293 s in the same session.) That CPU had AVX-512. On the AVX2 machines of the
+/// twenty-first session, (e) gave 0.391–0.394 s with the AVX2 kernels of `snn4hrl-nn` (1.05–1.10
+/// s before them), so there the model promises the update of a kind with no committed runs in
+/// about three quarters of its time.
 pub const UPDATE_SECONDS_PER_MULTIPLY_ADD: f64 = 3.71e-9;
 /// Seconds of the baseline fit per policy step and per entry of its Gram matrix
 /// (`m(m + 1)/2` for its `m = 2·obs + 4` features), on one thread: `snn4hrl bench` part 4, the
@@ -191,14 +195,11 @@ impl Throughput {
         }
         let params = RunParams::load(&dir)?;
         let lanes = params.config.resolve()?.task.lanes();
-        let one_path_per_lane = |c: &mut ExperimentConfig| {
-            c.batch_size = c.batch_size.min(c.max_path_length.saturating_mul(lanes));
-        };
+        let one_path_per_lane = |c: &mut ExperimentConfig| one_path_per_lane(c, lanes);
         let rate = if params.config.fine_tune == "joint" {
             let mut tuner = fine_tuned::trained(&dir, 1, one_path_per_lane)?.1;
-            let start = CpuClock::start()?;
-            let batch = tuner.sample(tuner.iteration);
-            batch.low_level_steps as f64 / start.seconds()?
+            let iteration = tuner.iteration;
+            fine_tuned_sampling_rate(&mut tuner, iteration)?
         } else if params.skills.is_some() {
             sampling_rate(&mut manager::trained(&dir, 1, one_path_per_lane)?.1)?
         } else {
@@ -320,17 +321,27 @@ impl Throughput {
             return Ok(*r);
         }
         let lanes = config.resolve()?.task.lanes();
-        let config = ExperimentConfig {
-            batch_size: config.batch_size.min(config.max_path_length.saturating_mul(lanes)),
-            ..config.clone()
-        };
+        let mut config = config.clone();
+        one_path_per_lane(&mut config, lanes);
+        // Resolved again: the cut batch is part of what it resolves.
         let (mut tuner, _, _) = fine_tuned::build(&config.resolve()?, &config, skills, 1)?;
-        let start = CpuClock::start()?;
-        let batch = tuner.sample(0);
-        let rate = batch.low_level_steps as f64 / start.seconds()?;
+        let rate = fine_tuned_sampling_rate(&mut tuner, 0)?;
         self.cache.insert(key, rate);
         Ok(rate)
     }
+}
+
+/// Cuts `config`'s batch to one path in each of a sampler worker's `lanes`: a plan's measurement
+/// of a job's speed samples that much.
+fn one_path_per_lane(config: &mut ExperimentConfig, lanes: usize) {
+    config.batch_size = config.batch_size.min(config.max_path_length.saturating_mul(lanes));
+}
+
+/// Robot steps per second of one batch that a fine-tuner samples at `iteration`.
+fn fine_tuned_sampling_rate<E: Env>(tuner: &mut FineTuner<E>, iteration: u64) -> anyhow::Result<f64> {
+    let start = CpuClock::start()?;
+    let batch = tuner.sample(iteration);
+    Ok(batch.low_level_steps as f64 / start.seconds()?)
 }
 
 /// Robot steps per second of one batch that `trainer` samples at its iteration.
