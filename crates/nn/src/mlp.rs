@@ -11,11 +11,11 @@
 //!   `ẏ = ẋ W + x dW + db`, `ẋ_{l+1} = ẏ ⊙ (1 − x_{l+1}²)` (identity on the output).
 //!
 //! The first layer also takes [`Input::Sparse`] rows, multiplied entry by entry (32 wide, by the
-//! AVX-512 kernel of `sparse32.rs` where the CPU has it); every other product is a dense GEMM
-//! with `matrixmultiply`'s numbers (`matmul.rs`). Every path gives bitwise the same results.
-//! The batched passes are compiled twice, the second time with AVX2 for the CPUs that have it:
-//! the same operations in the same order (Rust fuses no multiply and add on its own), four
-//! doubles at a time instead of two.
+//! kernels of `sparse32.rs` where the CPU has them: AVX-512, or AVX2 for the forward pass);
+//! every other product is a dense GEMM with `matrixmultiply`'s numbers (`matmul.rs`). Every path
+//! gives bitwise the same results. The batched passes are compiled twice, the second time with
+//! AVX2 for the CPUs that have it: the same operations in the same order (Rust fuses no multiply
+//! and add on its own), four doubles at a time instead of two.
 
 use snn4hrl_core::Rng;
 
@@ -435,7 +435,7 @@ fn bias_plus_times_weights(x: Input<'_>, n: usize, din: usize, dout: usize, b: &
     match x {
         Input::Dense(x) => gemm_bias(n, din, dout, x, w, b, y),
         #[cfg(target_arch = "x86_64")]
-        Input::Sparse { nnz, index, value } if dout == 32 && crate::sparse32::available() => {
+        Input::Sparse { nnz, index, value } if dout == 32 && crate::sparse32::forward_available() => {
             crate::sparse32::bias_plus_sparse_times(n, nnz, index, value, din, b, w, y)
         }
         sparse => {
@@ -568,6 +568,14 @@ mod tests {
         let mut portable: Vec<f64> = (0..n * 32).map(|i| b[i % 32]).collect();
         times_weights(rows.view(), n, 62, 32, &w, &mut portable);
         assert_eq!(bits(&ours), bits(&portable));
+        // The AVX2 forward kernel, which a CPU with AVX-512 does not take on its own.
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            let Input::Sparse { nnz, index, value } = rows.view() else { unreachable!() };
+            let mut avx2 = vec![0.0; n * 32];
+            crate::sparse32::bias_plus_sparse_times_avx2(n, nnz, index, value, 62, &b, &w, &mut avx2);
+            assert_eq!(bits(&avx2), bits(&portable));
+        }
         // VJP: the weight gradient accumulated onto a non-zero start.
         #[cfg(target_arch = "x86_64")]
         if crate::sparse32::available() {

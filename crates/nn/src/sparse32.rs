@@ -1,17 +1,30 @@
-//! The first layer of an SNN over sparse inputs, 32 wide, with AVX-512, computed as the portable
-//! loops in `mlp.rs` compute it, bit for bit (the tests there compare them):
+//! The first layer of an SNN over sparse inputs, 32 wide, with AVX-512 (and its forward pass with
+//! AVX2 too), computed as the portable loops in `mlp.rs` compute it, bit for bit (the tests there
+//! compare them):
 //!
 //! * forward and JVP, `y_r = b + Σ_j v_rj · W[c_rj]` for every row `r`: the sum taken entry by
 //!   entry in stored order, each term rounded and then added (a multiply, then an add: no fused
-//!   multiply-add); here two rows' accumulators stay in registers instead of going through
-//!   memory after every entry;
+//!   multiply-add); here the accumulators of two rows (AVX-512) or one (AVX2, eight registers)
+//!   stay in registers instead of going through memory after every entry;
 //! * VJP, `G[c_rj] += v_rj · δ_r` for rows in order and entries in stored order, eight doubles
 //!   at a time with `δ_r` loaded once per row (the portable loop runs two at a time); the rows
 //!   of `G` at the observation's columns stay in registers from one input row to the next.
 
 #![allow(unsafe_code)]
 
-/// Whether this CPU runs [`bias_plus_sparse_times`].
+/// Whether this CPU runs [`bias_plus_sparse_times`]: with AVX-512F, or with AVX2.
+pub(crate) fn forward_available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        available() || std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// Whether this CPU runs [`add_sparse_transposed_times`] (and the AVX-512 forward kernel).
 pub(crate) fn available() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
@@ -24,8 +37,9 @@ pub(crate) fn available() -> bool {
 }
 
 /// `y = b + x · w` for `n` sparse rows of `nnz` entries (`index`, `value`), `w` is `din × 32`,
-/// `y` is `n × 32`. The CPU must have AVX-512F ([`available`]).
+/// `y` is `n × 32`, with AVX-512F where the CPU has it, else with AVX2 ([`forward_available`]).
 #[cfg(target_arch = "x86_64")]
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn bias_plus_sparse_times(
     n: usize,
     nnz: usize,
@@ -36,12 +50,74 @@ pub(crate) fn bias_plus_sparse_times(
     w: &[f64],
     y: &mut [f64],
 ) {
-    assert!(available(), "AVX-512F is not available on this CPU");
+    if !available() {
+        return bias_plus_sparse_times_avx2(n, nnz, index, value, din, b, w, y);
+    }
+    check_forward(n, nnz, index, value, din, b, w, y);
+    // SAFETY: AVX-512F checked above, the lengths by `check_forward`, and the kernel checks each
+    // column against `din` before it reads that row of `w`.
+    unsafe { kernel(n, nnz, index, value, din, b, w, y) }
+}
+
+/// [`bias_plus_sparse_times`] with AVX2 whatever else the CPU has. The CPU must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn bias_plus_sparse_times_avx2(
+    n: usize,
+    nnz: usize,
+    index: &[u32],
+    value: &[f64],
+    din: usize,
+    b: &[f64],
+    w: &[f64],
+    y: &mut [f64],
+) {
+    assert!(std::arch::is_x86_feature_detected!("avx2"), "AVX2 is not available on this CPU");
+    check_forward(n, nnz, index, value, din, b, w, y);
+    // SAFETY: AVX2 checked above, the lengths by `check_forward`, and the kernel checks each
+    // column against `din` before it reads that row of `w`.
+    unsafe { kernel_avx2(n, nnz, index, value, din, b, w, y) }
+}
+
+/// The lengths the forward kernels read and write.
+#[allow(clippy::too_many_arguments)]
+fn check_forward(n: usize, nnz: usize, index: &[u32], value: &[f64], din: usize, b: &[f64], w: &[f64], y: &[f64]) {
     assert!(index.len() >= n * nnz && value.len() >= n * nnz && b.len() >= 32 && w.len() >= din * 32);
     assert!(y.len() >= n * 32);
-    // SAFETY: AVX-512F checked above, the lengths above, and the kernel checks each column
-    // against `din` before it reads that row of `w`.
-    unsafe { kernel(n, nnz, index, value, din, b, w, y) }
+}
+
+/// The forward kernel with AVX2: one row at a time, its 32 sums in eight registers.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn kernel_avx2(
+    n: usize,
+    nnz: usize,
+    index: &[u32],
+    value: &[f64],
+    din: usize,
+    b: &[f64],
+    w: &[f64],
+    y: &mut [f64],
+) {
+    use std::arch::x86_64::*;
+    let (w, y) = (w.as_ptr(), y.as_mut_ptr());
+    // SAFETY (all loads and stores below): b has 32 values, W has a row of 32 at every column
+    // index below din (checked by [`column`]), and y has 32 values per row r < n.
+    let bias: [__m256d; 8] = std::array::from_fn(|g| unsafe { _mm256_loadu_pd(b.as_ptr().add(4 * g)) });
+    for r in 0..n {
+        let mut acc = bias;
+        for e in r * nnz..(r + 1) * nnz {
+            let row = unsafe { w.add(column(index[e], din) * 32) };
+            let v = _mm256_set1_pd(value[e]);
+            for (g, a) in acc.iter_mut().enumerate() {
+                *a = _mm256_add_pd(*a, _mm256_mul_pd(v, unsafe { _mm256_loadu_pd(row.add(4 * g)) }));
+            }
+        }
+        for (g, a) in acc.iter().enumerate() {
+            unsafe { _mm256_storeu_pd(y.add(r * 32 + 4 * g), *a) };
+        }
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
