@@ -80,6 +80,7 @@ pub(crate) fn bias_plus_sparse_times_avx2(
 }
 
 /// The lengths the forward kernels read and write.
+#[cfg(target_arch = "x86_64")]
 #[allow(clippy::too_many_arguments)]
 fn check_forward(n: usize, nnz: usize, index: &[u32], value: &[f64], din: usize, b: &[f64], w: &[f64], y: &[f64]) {
     assert!(index.len() >= n * nnz && value.len() >= n * nnz && b.len() >= 32 && w.len() >= din * 32);

@@ -1,12 +1,12 @@
 //! The kernels of [`crate::fma_gemm`] written with AVX2 intrinsics (four doubles a register, and
 //! sixteen registers), for the widths the networks spend their time in: the hidden layers' 32
-//! and the Swimmer's output layer's 2 (its weight gradient). Each element is the same FMA chain as
-//! [`crate::fma_gemm::row_block`]'s; only which elements share the registers differs.
+//! and the Swimmer's output layer's 2 (its weight gradient). Each element is the same FMA chain
+//! as [`crate::fma_gemm::row_block`]'s; only which elements share the registers differs.
 #![allow(unsafe_code)]
 
-/// `n = 32`: the rows of `C` three at a time (the one or two left over together), and each row in two halves of 16 columns, so that
-/// a step of the inner dimension holds twelve accumulators, three broadcasts of `A` and one
-/// row piece of `B` in the sixteen registers.
+/// `n = 32`: the rows of `C` three at a time (the one or two left over together), and each row
+/// in two halves of 16 columns, so that a step of the inner dimension holds twelve accumulators,
+/// three broadcasts of `A` and one row piece of `B` in the sixteen registers.
 pub(super) mod wide32 {
     use std::arch::x86_64::*;
 
