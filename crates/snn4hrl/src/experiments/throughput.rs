@@ -74,9 +74,9 @@ pub const SAMPLING_EFFICIENCY: f64 = 0.9;
 /// baseline fit, and 1,632 multiply-adds a row (17 input entries × 32, 32 × 32, 32 × 2):
 /// 0.303 s / 50,000 / 1,632. (`snn4hrl bench` (e), the best of three updates of one batch, gave
 /// 0.268–0.293 s in the same session.) That CPU had AVX-512. On the AVX2 machines of the
-/// twenty-first session, (e) gave 0.391–0.394 s with the AVX2 kernels of `snn4hrl-nn` (1.05–1.10
+/// twenty-first session, (e) gave 0.338–0.344 s with the AVX2 kernels of `snn4hrl-nn` (1.05–1.10
 /// s before them), so there the model promises the update of a kind with no committed runs in
-/// about three quarters of its time.
+/// about four fifths of its time.
 pub const UPDATE_SECONDS_PER_MULTIPLY_ADD: f64 = 3.71e-9;
 /// Seconds of the baseline fit per policy step and per entry of its Gram matrix
 /// (`m(m + 1)/2` for its `m = 2·obs + 4` features), on one thread: `snn4hrl bench` part 4, the
