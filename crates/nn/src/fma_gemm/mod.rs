@@ -103,12 +103,14 @@ pub(crate) fn gemm(
     }
     #[cfg(target_arch = "x86_64")]
     {
+        // The portable chains compiled for each set (the modules `avx512` and `avx2` hold the
+        // kernels in intrinsics).
         #[target_feature(enable = "avx512f,fma")]
-        fn avx512(m: usize, k: usize, n: usize, a: &[f64], a_t: bool, b: &[f64], init: Init<'_>, c: &mut [f64]) {
+        fn chains_avx512(m: usize, k: usize, n: usize, a: &[f64], a_t: bool, b: &[f64], init: Init<'_>, c: &mut [f64]) {
             by_width(m, k, n, a, a_t, b, init, c)
         }
         #[target_feature(enable = "avx2,fma")]
-        fn avx2(m: usize, k: usize, n: usize, a: &[f64], a_t: bool, b: &[f64], init: Init<'_>, c: &mut [f64]) {
+        fn chains_avx2(m: usize, k: usize, n: usize, a: &[f64], a_t: bool, b: &[f64], init: Init<'_>, c: &mut [f64]) {
             by_width(m, k, n, a, a_t, b, init, c)
         }
         assert!(detect().is_some_and(|d| d == fma || fma == Fma::Avx2), "{fma:?} is not available on this CPU");
@@ -120,13 +122,13 @@ pub(crate) fn gemm(
                 avx512::narrow2::rows(m, k, a, a_t, b, init, c)
             },
             // SAFETY: the assert above: the CPU reports these instructions.
-            Fma::Avx512 => unsafe { avx512(m, k, n, a, a_t, b, init, c) },
+            Fma::Avx512 => unsafe { chains_avx512(m, k, n, a, a_t, b, init, c) },
             // SAFETY: the assert above: the CPU reports AVX2 and FMA (AVX-512F implies them).
             Fma::Avx2 if n == 32 => unsafe { avx2::wide32::rows(m, k, a, a_t, b, init, c) },
             // SAFETY: as above.
             Fma::Avx2 if n == 2 && a_t => unsafe { avx2::narrow2_transposed::rows(m, k, a, b, init, c) },
             // SAFETY: as above.
-            Fma::Avx2 => unsafe { avx2(m, k, n, a, a_t, b, init, c) },
+            Fma::Avx2 => unsafe { chains_avx2(m, k, n, a, a_t, b, init, c) },
         }
     }
     #[cfg(not(target_arch = "x86_64"))]
