@@ -16,6 +16,7 @@
 //!
 //! Environments never see a policy; hierarchies wrap environments in `snn4hrl-algo`.
 
+mod capsule_poses;
 mod error;
 mod lanes;
 mod physics;

@@ -8,6 +8,7 @@ use std::sync::Arc;
 use mujoco_rs::prelude::{MjData, MjModel};
 
 use crate::EnvError;
+use crate::capsule_poses::CapsulePoses;
 use crate::planar::{Handoff, PlanarModel, PlanarSolver, Substep};
 
 /// The engine behind a [`crate::Sim`].
@@ -129,18 +130,23 @@ pub(crate) struct PlanarStepper {
     ctrl: Vec<f64>,
     /// The last substep was planar, so MuJoCo's warm start must come from its `qacc`.
     last_planar: bool,
+    /// The capsules' placement before a wall-contact substep's narrowphase (`None`: by
+    /// `mj_kinematics`).
+    poses: Option<CapsulePoses>,
 }
 
 impl PlanarStepper {
     pub(crate) fn new(model: &MjModel) -> Result<Self, EnvError> {
         let planar = PlanarModel::from_mujoco(model).map_err(EnvError::Planar)?;
         let (nq, nv) = (model.ffi().nq as usize, model.ffi().nv as usize);
+        let poses = CapsulePoses::new(model, planar.capsules.iter().map(|c| c.geom));
         Ok(PlanarStepper {
             solver: PlanarSolver::new(Arc::new(planar)),
             qpos: vec![0.0; nq],
             qvel: vec![0.0; nv],
             ctrl: vec![0.0; model.ffi().nu as usize],
             last_planar: false,
+            poses,
         })
     }
 
@@ -186,7 +192,7 @@ impl PlanarStepper {
         counts: &mut SubstepCounts,
         planar_time: &mut f64,
     ) {
-        let mut narrow = MujocoNarrowphase { data: &mut *data };
+        let mut narrow = MujocoNarrowphase { data: &mut *data, poses: self.poses.as_mut() };
         match self.solver.substep_with(&mut self.qpos, &mut self.qvel, &self.ctrl, Some(&mut narrow)) {
             Substep::Smooth => counts.smooth += 1,
             Substep::Limit => counts.limit += 1,
@@ -254,6 +260,8 @@ impl PlanarStepper {
 /// it (world geoms never move).
 pub(crate) struct MujocoNarrowphase<'a> {
     pub(crate) data: &'a mut MjData<Arc<MjModel>>,
+    /// Places the capsules alone; without it, `mj_kinematics` places the whole model.
+    pub(crate) poses: Option<&'a mut CapsulePoses>,
 }
 
 #[allow(unsafe_code)]
@@ -271,6 +279,10 @@ unsafe extern "C" {
 
 impl crate::planar::Narrowphase for MujocoNarrowphase<'_> {
     fn place(&mut self, qpos: &[f64]) {
+        if let Some(poses) = self.poses.as_deref_mut() {
+            poses.place(self.data, qpos);
+            return;
+        }
         self.data.qpos_mut().copy_from_slice(qpos);
         let model: *const mujoco_rs::mujoco_c::mjModel = self.data.model().ffi();
         // SAFETY: the model is the data's own, alive as long as the data.
@@ -287,6 +299,9 @@ impl crate::planar::Narrowphase for MujocoNarrowphase<'_> {
         pair: &crate::planar::WallPair,
         out: &mut Vec<crate::planar::Contact>,
     ) {
+        if let Some(poses) = self.poses.as_deref() {
+            poses.place_box(self.data, pair.box_geom);
+        }
         let model: *const mujoco_rs::mujoco_c::mjModel = self.data.model().ffi();
         let mut buf: [mujoco_rs::mujoco_c::mjPreContact; 8] = std::array::from_fn(|_| {
             mujoco_rs::mujoco_c::mjPreContact { dist: 0.0, pos: [0.0; 3], normal: [0.0; 3], tangent: [0.0; 3] }
@@ -329,9 +344,14 @@ mod contact_tests {
                 let model = TaskConfig::Maze(MazeConfig::paper(robot, maze)).model().unwrap();
                 let planar = Arc::new(PlanarModel::from_mujoco(&model).unwrap());
                 let mut solver = PlanarSolver::new(planar.clone());
-                let mut portable = PlanarSolver::new(planar);
+                let mut portable = PlanarSolver::new(planar.clone());
                 portable.set_avx2(false);
                 let (mut data, mut scratch) = (MjData::new(model.clone()), MjData::new(model.clone()));
+                // The first solver's narrowphase places the capsules alone, on an `MjData` that
+                // no MuJoCo stage ever runs on; the second's runs `mj_kinematics`.
+                let mut placed = MjData::new(model.clone());
+                let capsule_geoms = planar.capsules.iter().map(|c| c.geom);
+                let mut poses = CapsulePoses::new(&model, capsule_geoms).unwrap();
                 let (nv, nu) = (model.ffi().nv as usize, model.ffi().nu as usize);
                 let reach = if robot == Robot::Swimmer { 1.5 } else { 5.0 };
                 let mut rng = Rng::new(5);
@@ -352,21 +372,31 @@ mod contact_tests {
                     data.ctrl_mut().copy_from_slice(&ctrl);
                     data.forward();
                     let ncon = data.ffi().ncon;
-                    // A whole substep, in the AVX2 build where the CPU has it and in the portable one.
+                    // A whole substep, in the AVX2 build where the CPU has it with the capsules
+                    // placed alone, and in the portable one with `mj_kinematics`.
                     let (mut q, mut v) = (qpos.clone(), qvel.clone());
-                    let kind =
-                        solver.substep_with(&mut q, &mut v, &ctrl, Some(&mut MujocoNarrowphase { data: &mut scratch }));
+                    let kind = solver.substep_with(
+                        &mut q,
+                        &mut v,
+                        &ctrl,
+                        Some(&mut MujocoNarrowphase { data: &mut placed, poses: Some(&mut poses) }),
+                    );
                     if ncon == 0 {
                         assert_ne!(kind, Substep::Contact, "{robot:?} {maze:?}: no contact in MuJoCo");
                         continue;
                     }
                     assert_eq!(kind, Substep::Contact, "{robot:?} {maze:?}: {ncon} contacts in MuJoCo");
                     let (mut qp, mut vp) = (qpos.clone(), qvel.clone());
-                    portable.substep_with(&mut qp, &mut vp, &ctrl, Some(&mut MujocoNarrowphase { data: &mut scratch }));
+                    portable.substep_with(
+                        &mut qp,
+                        &mut vp,
+                        &ctrl,
+                        Some(&mut MujocoNarrowphase { data: &mut scratch, poses: None }),
+                    );
                     let bits = |x: &[f64]| x.iter().map(|a| a.to_bits()).collect::<Vec<_>>();
                     assert!(
                         bits(&q) == bits(&qp) && bits(&v) == bits(&vp),
-                        "{robot:?} {maze:?}: the compilations differ"
+                        "{robot:?} {maze:?}: the compilations (and placements) differ"
                     );
                     let (ours, theirs) = (&solver.data().qacc()[..nv], data.qacc());
                     let size = theirs.iter().fold(1.0f64, |m, x| m.max(x.abs()));

@@ -32,7 +32,7 @@ mod walls;
 pub(crate) use contacts::{Contact, Narrowphase};
 pub use dynamics::PlanarData;
 pub(crate) use lane_solver::{LaneSolver, LaneVector, lane, put};
-pub(crate) use model::MAX_DOF;
+pub(crate) use model::{MAX_DOF, quat_to_mat};
 pub use model::{PlanarModel, Unsupported};
 pub(crate) use model::{WallCapsule, WallPair};
 pub(crate) use simd::Lanes;
