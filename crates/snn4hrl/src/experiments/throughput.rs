@@ -80,7 +80,10 @@ pub const SAMPLING_EFFICIENCY: f64 = 0.9;
 pub const UPDATE_SECONDS_PER_MULTIPLY_ADD: f64 = 3.71e-9;
 /// Seconds of the baseline fit per policy step and per entry of its Gram matrix
 /// (`m(m + 1)/2` for its `m = 2·obs + 4` features), on one thread: `snn4hrl bench` part 4, the
-/// Maze 0 CoM baseline's fit, 0.501 s for 316,228 steps and 5,050 entries.
+/// Maze 0 CoM baseline's fit, 0.501 s for 316,228 steps and 5,050 entries. On the AVX2
+/// machines of the twenty-second session the same fit took 0.355–0.397 s for 200,000 steps
+/// (3.5–3.9e-10 an entry) before the normal equations were taken in blocks, and 0.228 s
+/// (2.3e-10) after; not recalibrated, so the plan's fit is about a third long there.
 pub const BASELINE_SECONDS_PER_GRAM_ENTRY: f64 = 3.14e-10;
 
 /// Seconds of the MLP posterior's fit (`mi_posterior = mlp`) per L-BFGS step, per row it fits
