@@ -83,7 +83,7 @@ pub const UPDATE_SECONDS_PER_MULTIPLY_ADD: f64 = 3.71e-9;
 /// Maze 0 CoM baseline's fit, 0.501 s for 316,228 steps and 5,050 entries. On the AVX2
 /// machines of the twenty-second session the same fit took 0.355–0.397 s for 200,000 steps
 /// (3.5–3.9e-10 an entry) before the normal equations were taken in blocks, and 0.228 s
-/// (2.3e-10) after; not recalibrated, so the plan's fit is about a third long there.
+/// (2.3e-10) after; not recalibrated, so the plan gives the fit about 40 % too long there.
 pub const BASELINE_SECONDS_PER_GRAM_ENTRY: f64 = 3.14e-10;
 
 /// Seconds of the MLP posterior's fit (`mi_posterior = mlp`) per L-BFGS step, per row it fits
