@@ -256,8 +256,9 @@ impl PlanarStepper {
 }
 
 /// MuJoCo's capsule–box narrowphase on an `MjData`: the capsule's pose written into its
-/// `geom_xpos` and `geom_xmat` (the next MuJoCo stage rewrites them), the box's as MuJoCo left
-/// it (world geoms never move).
+/// `geom_xpos` and `geom_xmat` (the next MuJoCo stage rewrites them), the box's as MuJoCo placed
+/// it (world geoms never move; with `poses`, written back from the copy taken when they were
+/// built).
 pub(crate) struct MujocoNarrowphase<'a> {
     pub(crate) data: &'a mut MjData<Arc<MjModel>>,
     /// Places the capsules alone; without it, `mj_kinematics` places the whole model.
