@@ -22,8 +22,8 @@
 //! MuJoCo is built without fused multiply-adds and Rust fuses none on its own, and the sines go
 //! to the same C library, so the numbers are MuJoCo's; the test holds them against
 //! `mj_kinematics` on random poses. Models whose bodies this does not cover (a free or ball
-//! joint, a mocap body) give `None`, and their
-//! substeps place the geoms by `mj_kinematics` as before.
+//! joint, a mocap body) give `None`, and their substeps place the geoms by `mj_kinematics` as
+//! before.
 //!
 //! The walls are the world's geoms, so their poses are `mj_kinematics`' once and for all: they
 //! are taken when the placement is built and written back with each pair's narrowphase
@@ -271,9 +271,7 @@ impl CapsulePoses {
             data.geom_xmat_mut()[capsule.geom] = mat;
         }
     }
-}
 
-impl CapsulePoses {
     /// Writes the pose of the world's geom `geom` (a wall) into `data`, as `mj_kinematics` left
     /// it.
     ///
