@@ -65,43 +65,16 @@ struct Body {
     joints: Vec<Joint>,
 }
 
-/// Where a frame fixed in a body (a geom's, or the body's inertial frame) is placed from
-/// (MuJoCo's `mjtSameFrame`).
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum SameFrame {
-    /// Its own offset and rotation in the body.
-    None,
-    /// The body's frame.
-    Body,
-    /// The body's inertial frame.
-    Inertia,
-    /// Its own offset, the body's rotation.
-    BodyRotation,
-    /// Its own offset, the inertial frame's rotation.
-    InertiaRotation,
+/// Whether a frame placed by `frame` reads the body's inertial frame.
+fn needs_inertia(frame: mjtSameFrame) -> bool {
+    matches!(frame, mjtSameFrame::mjSAMEFRAME_INERTIA | mjtSameFrame::mjSAMEFRAME_INERTIAROT)
 }
 
-impl SameFrame {
-    fn of(frame: mjtSameFrame) -> Self {
-        match frame {
-            mjtSameFrame::mjSAMEFRAME_NONE => SameFrame::None,
-            mjtSameFrame::mjSAMEFRAME_BODY => SameFrame::Body,
-            mjtSameFrame::mjSAMEFRAME_INERTIA => SameFrame::Inertia,
-            mjtSameFrame::mjSAMEFRAME_BODYROT => SameFrame::BodyRotation,
-            mjtSameFrame::mjSAMEFRAME_INERTIAROT => SameFrame::InertiaRotation,
-        }
-    }
-
-    /// Whether the placement reads the body's inertial frame.
-    fn needs_inertia(self) -> bool {
-        matches!(self, SameFrame::Inertia | SameFrame::InertiaRotation)
-    }
-}
-
-/// A frame fixed in a body: its offset and rotation there, and what MuJoCo places it from.
+/// A frame fixed in a body (a geom's, or the body's inertial frame): its offset and rotation
+/// there, and what MuJoCo places it from (its `geom_sameframe` or `body_sameframe`).
 #[derive(Clone, Copy, Debug)]
 struct Local {
-    frame: SameFrame,
+    frame: mjtSameFrame,
     pos: [f64; 3],
     quat: [f64; 4],
 }
@@ -115,15 +88,19 @@ impl Local {
     #[inline(always)]
     fn place(&self, x: [f64; 3], q: [f64; 4], r: &[f64; 9], inertia: Option<&Pose>) -> Pose {
         let inertia = || inertia.expect("the inertial frame is placed first");
+        use mjtSameFrame::{
+            mjSAMEFRAME_BODY as BODY, mjSAMEFRAME_BODYROT as BODYROT, mjSAMEFRAME_INERTIA as INERTIA,
+            mjSAMEFRAME_INERTIAROT as INERTIAROT, mjSAMEFRAME_NONE as NONE,
+        };
         let pos = match self.frame {
-            SameFrame::None | SameFrame::BodyRotation | SameFrame::InertiaRotation => add(mul_mat_vec(r, self.pos), x),
-            SameFrame::Body => x,
-            SameFrame::Inertia => inertia().0,
+            NONE | BODYROT | INERTIAROT => add(mul_mat_vec(r, self.pos), x),
+            BODY => x,
+            INERTIA => inertia().0,
         };
         let mat = match self.frame {
-            SameFrame::None => quat_to_mat(mul_quat(q, self.quat)),
-            SameFrame::Body | SameFrame::BodyRotation => *r,
-            SameFrame::Inertia | SameFrame::InertiaRotation => inertia().1,
+            NONE => quat_to_mat(mul_quat(q, self.quat)),
+            BODY | BODYROT => *r,
+            INERTIA | INERTIAROT => inertia().1,
         };
         (pos, mat)
     }
@@ -197,22 +174,19 @@ impl CapsulePoses {
             .into_iter()
             .map(|g| {
                 let body = model.geom_bodyid()[g] as usize;
-                let local = Local {
-                    frame: SameFrame::of(model.geom_sameframe()[g]),
-                    pos: model.geom_pos()[g],
-                    quat: model.geom_quat()[g],
-                };
+                let local =
+                    Local { frame: model.geom_sameframe()[g], pos: model.geom_pos()[g], quat: model.geom_quat()[g] };
                 let inertia = Local {
-                    frame: SameFrame::of(model.body_sameframe()[body]),
+                    frame: model.body_sameframe()[body],
                     pos: model.body_ipos()[body],
                     quat: model.body_iquat()[body],
                 };
                 // A body's inertial frame is placed from the body's frame alone.
-                let usable = body > 0 && !inertia.frame.needs_inertia();
+                let usable = body > 0 && !needs_inertia(inertia.frame);
                 usable.then_some(Capsule {
                     geom: g,
                     body,
-                    inertia: local.frame.needs_inertia().then_some(inertia),
+                    inertia: needs_inertia(local.frame).then_some(inertia),
                     local,
                 })
             })
