@@ -79,12 +79,13 @@ struct Point {
     deriv: [f64; 2],
 }
 
-/// The iterate and everything MuJoCo keeps with it.
-struct State<'a> {
-    nv: usize,
-    mass: &'a Matrix,
-    qfrc_smooth: &'a [f64; MAX_DOF],
-    rows: &'a [Row],
+/// The iterate and everything MuJoCo keeps with it, and the factor of the zero-iteration test:
+/// kept from solve to solve (a solver's own), so that a solve zeroes nothing. A solve writes
+/// every entry before it reads it: the rows' entries from the rows, the vectors' first `nv` from
+/// the start (the rest stay as [`Workspace::new`] left them), the lower triangle of `H` and of
+/// the factor from the mass matrix.
+#[derive(Clone, Debug)]
+pub(crate) struct Workspace {
     /// `D = 1/R` per row.
     d: [f64; MAX_ROWS],
     qacc: [f64; MAX_DOF],
@@ -95,8 +96,12 @@ struct State<'a> {
     grad: [f64; MAX_DOF],
     /// `H⁻¹ grad`.
     mgrad: [f64; MAX_DOF],
-    /// The factor of `H`.
+    /// The factor of `H`, and the active set it was built for (valid while `factored`).
     hessian: Matrix,
+    factored_for: [bool; MAX_ROWS],
+    factored: bool,
+    /// The factor of `M`, for the test before any iteration.
+    mass_factor: Matrix,
     search: [f64; MAX_DOF],
     mv: [f64; MAX_DOF],
     jv: [f64; MAX_ROWS],
@@ -106,88 +111,149 @@ struct State<'a> {
     quad_gauss: [f64; 3],
 }
 
+impl Workspace {
+    pub(crate) fn new() -> Self {
+        Workspace {
+            d: [0.0; MAX_ROWS],
+            qacc: [0.0; MAX_DOF],
+            ma: [0.0; MAX_DOF],
+            jaref: [0.0; MAX_ROWS],
+            active: [false; MAX_ROWS],
+            qfrc_constraint: [0.0; MAX_DOF],
+            grad: [0.0; MAX_DOF],
+            mgrad: [0.0; MAX_DOF],
+            hessian: [0.0; MAX_DOF * MAX_DOF],
+            factored_for: [false; MAX_ROWS],
+            factored: false,
+            mass_factor: [0.0; MAX_DOF * MAX_DOF],
+            search: [0.0; MAX_DOF],
+            mv: [0.0; MAX_DOF],
+            jv: [0.0; MAX_ROWS],
+            quad: [[0.0; 3]; MAX_ROWS],
+            quad_gauss: [0.0; 3],
+        }
+    }
+}
+
+/// One solve: its inputs and the workspace it runs in.
+struct State<'a> {
+    nv: usize,
+    mass: &'a Matrix,
+    qfrc_smooth: &'a [f64; MAX_DOF],
+    rows: &'a [Row],
+    w: &'a mut Workspace,
+}
+
+#[inline(always)]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
+#[inline(always)]
 fn mul_mass(mass: &Matrix, nv: usize, v: &[f64; MAX_DOF], out: &mut [f64; MAX_DOF]) {
     for i in 0..nv {
         out[i] = dot(&mass[i * MAX_DOF..i * MAX_DOF + nv], &v[..nv]);
     }
 }
 
+/// Entries of a matrix row taken together in [`State::make_hessian`] (a register's worth).
+const CHUNK: usize = 4;
+
 impl State<'_> {
     /// `mj_constraintUpdate` for limit rows and the constraint force in joint space (MuJoCo's
     /// `PrimalUpdateConstraint`; its total cost is not needed: the line search works with cost
     /// changes and the termination with the line search's improvement).
+    #[inline(always)]
     fn update_constraint(&mut self) {
-        self.qfrc_constraint = [0.0; MAX_DOF];
+        let w = &mut *self.w;
+        w.qfrc_constraint = [0.0; MAX_DOF];
         for (i, r) in self.rows.iter().enumerate() {
-            self.active[i] = self.jaref[i] < 0.0;
-            if self.active[i] {
-                let f = -self.d[i] * self.jaref[i];
+            w.active[i] = w.jaref[i] < 0.0;
+            if w.active[i] {
+                let f = -w.d[i] * w.jaref[i];
                 for k in 0..self.nv {
-                    self.qfrc_constraint[k] += r.j[k] * f;
+                    w.qfrc_constraint[k] += r.j[k] * f;
                 }
             }
         }
     }
 
+    #[inline(always)]
     fn update_grad(&mut self) {
+        let w = &mut *self.w;
         for i in 0..self.nv {
-            self.grad[i] = self.ma[i] - self.qfrc_smooth[i] - self.qfrc_constraint[i];
+            w.grad[i] = w.ma[i] - self.qfrc_smooth[i] - w.qfrc_constraint[i];
         }
     }
 
-    /// Factors `H = M + Σ_active D JᵀJ` for the current active set. Only the lower triangle
-    /// and the diagonal are built: they are all that [`ldl_factor`] reads (row `a` of the sum
-    /// takes `D Jₐ J_b` for `b ≤ a`, rows in order, as the full square would).
+    /// Factors `H = M + Σ_active D JᵀJ` for the current active set, unless the factor at hand
+    /// was built for the same set in this solve (it is then the same, bit for bit: `M`, `D`
+    /// and `J` do not change within a solve). [`ldl_factor`] reads the lower triangle and the
+    /// diagonal only. Entry `(a, b)` takes `(D Jₐ) J_b` from each active row in order (none
+    /// where `D Jₐ` is zero); the entries of a row are updated a few `b` at a time, up to the
+    /// diagonal's chunk (those past the diagonal are never read).
+    #[inline(always)]
     fn make_hessian(&mut self) {
-        let nv = self.nv;
+        let (nv, n, w) = (self.nv, self.rows.len(), &mut *self.w);
+        if w.factored && w.factored_for[..n] == w.active[..n] {
+            return;
+        }
+        w.factored_for[..n].copy_from_slice(&w.active[..n]);
+        w.factored = true;
         for a in 0..nv {
-            let row = a * MAX_DOF..a * MAX_DOF + a + 1;
-            self.hessian[row.clone()].copy_from_slice(&self.mass[row]);
+            let chunks = a * MAX_DOF..a * MAX_DOF + (a / CHUNK + 1) * CHUNK;
+            w.hessian[chunks.clone()].copy_from_slice(&self.mass[chunks]);
         }
         for (i, r) in self.rows.iter().enumerate() {
-            if self.active[i] {
-                for a in 0..nv {
-                    let dja = self.d[i] * r.j[a];
-                    if dja != 0.0 {
-                        for b in 0..=a {
-                            self.hessian[a * MAX_DOF + b] += dja * r.j[b];
-                        }
+            if !w.active[i] {
+                continue;
+            }
+            for a in 0..nv {
+                let dja = w.d[i] * r.j[a];
+                if dja == 0.0 {
+                    continue;
+                }
+                for c in 0..a / CHUNK + 1 {
+                    let (h, j) = (&mut w.hessian[a * MAX_DOF + c * CHUNK..][..CHUNK], &r.j[c * CHUNK..][..CHUNK]);
+                    for k in 0..CHUNK {
+                        h[k] += dja * j[k];
                     }
                 }
             }
         }
-        ldl_factor(&mut self.hessian, nv);
+        ldl_factor(&mut w.hessian, nv);
     }
 
+    #[inline(always)]
     fn update_mgrad(&mut self) {
-        self.mgrad = self.grad;
-        ldl_solve(&self.hessian, self.nv, &mut self.mgrad);
+        let w = &mut *self.w;
+        w.mgrad = w.grad;
+        ldl_solve(&w.hessian, self.nv, &mut w.mgrad);
     }
 
     /// The quadratics of the line search along `search` (MuJoCo's `PrimalPrepare`).
+    #[inline(always)]
     fn prepare(&mut self) {
-        let nv = self.nv;
-        self.quad_gauss[1] = dot(&self.search[..nv], &self.ma[..nv]) - dot(&self.qfrc_smooth[..nv], &self.search[..nv]);
-        self.quad_gauss[2] = 0.5 * dot(&self.search[..nv], &self.mv[..nv]);
+        let (nv, w) = (self.nv, &mut *self.w);
+        w.quad_gauss[1] = dot(&w.search[..nv], &w.ma[..nv]) - dot(&self.qfrc_smooth[..nv], &w.search[..nv]);
+        w.quad_gauss[2] = 0.5 * dot(&w.search[..nv], &w.mv[..nv]);
         for i in 0..self.rows.len() {
-            let (d, jaref, jv) = (self.d[i], self.jaref[i], self.jv[i]);
+            let (d, jaref, jv) = (w.d[i], w.jaref[i], w.jv[i]);
             let dj0 = d * jaref;
-            self.quad[i] = [0.5 * (jaref * dj0), jv * dj0, 0.5 * (jv * d * jv)];
+            w.quad[i] = [0.5 * (jaref * dj0), jv * dj0, 0.5 * (jv * d * jv)];
         }
     }
 
     /// The cost change and its derivatives at `alpha` along `search` (MuJoCo's `PrimalEval`).
+    #[inline(always)]
     fn eval(&self, alpha: f64, count: &mut usize) -> Point {
+        let w = &*self.w;
         let mut cost = 0.0;
-        let mut total = [0.0, self.quad_gauss[1], self.quad_gauss[2]];
+        let mut total = [0.0, w.quad_gauss[1], w.quad_gauss[2]];
         for i in 0..self.rows.len() {
-            let start = self.jaref[i];
-            let x = start + alpha * self.jv[i];
-            let quad = &self.quad[i];
+            let start = w.jaref[i];
+            let x = start + alpha * w.jv[i];
+            let quad = &w.quad[i];
             let cost0 = if start < 0.0 { quad[0] } else { 0.0 };
             if x < 0.0 {
                 total[0] += quad[0] - cost0;
@@ -207,17 +273,18 @@ impl State<'_> {
     }
 
     /// MuJoCo's `PrimalSearch`: the step along `search` and the cost improvement it brings.
+    #[inline(always)]
     fn line_search(&mut self, tolerance: f64, ls_iterations: usize, scale: f64) -> (f64, f64) {
         let nv = self.nv;
-        let snorm = dot(&self.search[..nv], &self.search[..nv]).sqrt();
+        let snorm = dot(&self.w.search[..nv], &self.w.search[..nv]).sqrt();
         if snorm < MJ_MINVAL {
             return (0.0, 0.0);
         }
         let gtol = tolerance * snorm / scale;
-        let search = self.search;
-        mul_mass(self.mass, nv, &search, &mut self.mv);
+        let w = &mut *self.w;
+        mul_mass(self.mass, nv, &w.search, &mut w.mv);
         for (i, r) in self.rows.iter().enumerate() {
-            self.jv[i] = r.dot(&search, nv);
+            w.jv[i] = r.dot(&w.search, nv);
         }
         self.prepare();
         let mut n = 0;
@@ -271,6 +338,7 @@ impl State<'_> {
 
     /// MuJoCo's `updateBracket`: moves the bracket end `p` to the candidate with the derivative
     /// of its sign closest to zero, and evaluates the Newton point from there.
+    #[inline(always)]
     fn update_bracket(&self, p: &mut Point, candidates: &[Point; 3], next: &mut Point, n: &mut usize) -> bool {
         let mut moved = false;
         for c in candidates {
@@ -289,10 +357,13 @@ impl State<'_> {
 }
 
 /// MuJoCo's Newton iterations for the one-sided `rows` from `qacc_smooth`, with the dense mass
-/// matrix `mass` (both halves) and `qfrc_smooth`: the acceleration into `qacc` and the
-/// constraint force into `qfrc_constraint`.
+/// matrix `mass` (both halves) and `qfrc_smooth`, in `workspace`: the acceleration into `qacc`
+/// and the constraint force into `qfrc_constraint`. Inlined, so that it is compiled with the
+/// substep that calls it (the AVX2 one's three-operand instructions; the same operations).
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 pub(crate) fn solve(
+    workspace: &mut Workspace,
     nv: usize,
     mass: &Matrix,
     qfrc_smooth: &[f64; MAX_DOF],
@@ -303,34 +374,16 @@ pub(crate) fn solve(
     qfrc_constraint: &mut [f64; MAX_DOF],
 ) {
     let rows = &rows[..rows.len().min(MAX_ROWS)];
-    let mut d = [0.0; MAX_ROWS];
     for (i, r) in rows.iter().enumerate() {
-        d[i] = 1.0 / r.r;
+        workspace.d[i] = 1.0 / r.r;
     }
-    let mut s = State {
-        nv,
-        mass,
-        qfrc_smooth,
-        rows,
-        d,
-        qacc: *qacc_smooth,
-        ma: [0.0; MAX_DOF],
-        jaref: [0.0; MAX_ROWS],
-        active: [false; MAX_ROWS],
-        qfrc_constraint: [0.0; MAX_DOF],
-        grad: [0.0; MAX_DOF],
-        mgrad: [0.0; MAX_DOF],
-        hessian: [0.0; MAX_DOF * MAX_DOF],
-        search: [0.0; MAX_DOF],
-        mv: [0.0; MAX_DOF],
-        jv: [0.0; MAX_ROWS],
-        quad: [[0.0; 3]; MAX_ROWS],
-        quad_gauss: [0.0; 3],
-    };
-    let start = s.qacc;
-    mul_mass(mass, nv, &start, &mut s.ma);
+    workspace.qacc = *qacc_smooth;
+    workspace.factored = false;
+    let mut s = State { nv, mass, qfrc_smooth, rows, w: workspace };
+    let start = s.w.qacc;
+    mul_mass(mass, nv, &start, &mut s.w.ma);
     for (i, r) in rows.iter().enumerate() {
-        s.jaref[i] = r.dot(&s.qacc, nv) - r.aref;
+        s.w.jaref[i] = r.dot(&s.w.qacc, nv) - r.aref;
     }
     s.update_constraint();
     s.update_grad();
@@ -342,23 +395,26 @@ pub(crate) fn solve(
     let norm = |v: &[f64; MAX_DOF]| dot(&v[..nv], &v[..nv]).sqrt();
     // The zero-iteration exits: the duality gap (with M) and the gradient, then the Newton
     // decrement (with H) and the gradient.
-    let flg_gradient = scale * norm(&s.grad) < tol;
+    let flg_gradient = scale * norm(&s.w.grad) < tol;
     let mut done = false;
     if flg_gradient {
-        let mut mgrad = s.grad;
-        let mut factor = *mass;
-        ldl_factor(&mut factor, nv);
-        ldl_solve(&factor, nv, &mut mgrad);
-        done = (0.5 * scale * dot(&s.grad[..nv], &mgrad[..nv])).max(0.0) < tol;
+        let mut mgrad = s.w.grad;
+        let factor = &mut s.w.mass_factor;
+        for a in 0..nv {
+            factor[a * MAX_DOF..a * MAX_DOF + a + 1].copy_from_slice(&mass[a * MAX_DOF..a * MAX_DOF + a + 1]);
+        }
+        ldl_factor(factor, nv);
+        ldl_solve(factor, nv, &mut mgrad);
+        done = (0.5 * scale * dot(&s.w.grad[..nv], &mgrad[..nv])).max(0.0) < tol;
     }
     if !done {
         s.make_hessian();
         s.update_mgrad();
-        done = flg_gradient && (0.5 * scale * dot(&s.grad[..nv], &s.mgrad[..nv])).max(0.0) < tol;
+        done = flg_gradient && (0.5 * scale * dot(&s.w.grad[..nv], &s.w.mgrad[..nv])).max(0.0) < tol;
     }
     if !done {
         for i in 0..nv {
-            s.search[i] = -s.mgrad[i];
+            s.w.search[i] = -s.w.mgrad[i];
         }
     }
     let mut iter = 0;
@@ -367,30 +423,31 @@ pub(crate) fn solve(
         if alpha == 0.0 {
             break;
         }
+        let w = &mut *s.w;
         for i in 0..nv {
-            s.qacc[i] += alpha * s.search[i];
-            s.ma[i] += alpha * s.mv[i];
+            w.qacc[i] += alpha * w.search[i];
+            w.ma[i] += alpha * w.mv[i];
         }
         for i in 0..rows.len() {
-            s.jaref[i] += alpha * s.jv[i];
+            w.jaref[i] += alpha * w.jv[i];
         }
         s.update_constraint();
         s.make_hessian();
         s.update_grad();
         s.update_mgrad();
         let improvement = scale * ls_improvement;
-        let gradient = scale * norm(&s.grad);
-        let decrement = (0.5 * scale * dot(&s.grad[..nv], &s.mgrad[..nv])).max(0.0);
+        let gradient = scale * norm(&s.w.grad);
+        let decrement = (0.5 * scale * dot(&s.w.grad[..nv], &s.w.mgrad[..nv])).max(0.0);
         iter += 1;
         if (improvement > 0.0 && improvement < tol) || gradient < tol || decrement < tol {
             break;
         }
         for i in 0..nv {
-            s.search[i] = -s.mgrad[i];
+            s.w.search[i] = -s.w.mgrad[i];
         }
     }
-    *qacc = s.qacc;
-    *qfrc_constraint = s.qfrc_constraint;
+    *qacc = s.w.qacc;
+    *qfrc_constraint = s.w.qfrc_constraint;
 }
 
 #[cfg(test)]
@@ -416,7 +473,7 @@ mod tests {
         (tau[0], a0[0]) = (-10.0, -5.0);
         let rows = [Row::from(&LimitRow { dof: 0, jac: 1.0, r: 0.25, aref: 1.0 })];
         let (mut qacc, mut qfrc) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
-        solve(1, &mass, &tau, &a0, &rows, &SETTINGS, &mut qacc, &mut qfrc);
+        solve(&mut Workspace::new(), 1, &mass, &tau, &a0, &rows, &SETTINGS, &mut qacc, &mut qfrc);
         assert!((qacc[0] + 1.0).abs() < 1e-14 && (qfrc[0] - 8.0).abs() < 1e-13, "{} {}", qacc[0], qfrc[0]);
     }
 
@@ -432,14 +489,64 @@ mod tests {
         let (mut tau, mut a0) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
         (tau[0], tau[1], a0[0], a0[1]) = (-4.0, -4.0, -4.0, -4.0);
         let (mut qacc, mut qfrc) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
+        let mut workspace = Workspace::new();
         let mut rows =
             [LimitRow { dof: 0, jac: 1.0, r: 1.0, aref: 0.0 }, LimitRow { dof: 1, jac: 1.0, r: 1.0, aref: -3.5 }]
                 .map(|l| Row::from(&l));
-        solve(2, &mass, &tau, &a0, &rows, &SETTINGS, &mut qacc, &mut qfrc);
+        solve(&mut workspace, 2, &mass, &tau, &a0, &rows, &SETTINGS, &mut qacc, &mut qfrc);
         assert!((qacc[0] + 2.0).abs() < 1e-14 && (qacc[1] + 3.75).abs() < 1e-14, "{qacc:?}");
         rows[1].aref = -5.0;
-        solve(2, &mass, &tau, &a0, &rows, &SETTINGS, &mut qacc, &mut qfrc);
+        solve(&mut workspace, 2, &mass, &tau, &a0, &rows, &SETTINGS, &mut qacc, &mut qfrc);
         assert!((qacc[0] + 2.0).abs() < 1e-14 && (qacc[1] + 4.0).abs() < 1e-14, "{qacc:?}");
         assert_eq!(qfrc[1], 0.0);
+    }
+
+    #[test]
+    fn a_workspace_kept_from_other_solves_gives_a_fresh_ones_bits() {
+        // Random problems, one after the other in one workspace, each against a fresh
+        // workspace: nothing of an earlier solve may leak into a later one (the factor of `H`
+        // is reused within a solve only). Every other problem has all its rows pushing from
+        // the start, so that problems of the same size meet the same active set.
+        let mut rng = snn4hrl_core::Rng::new(3);
+        let mut kept = Workspace::new();
+        let mut changed = 0;
+        for problem in 0..400 {
+            let nv = [2, 5, 7][rng.below(3)];
+            let mut a = [0.0; MAX_DOF * MAX_DOF];
+            for x in a.iter_mut() {
+                *x = rng.normal();
+            }
+            let mut mass = [0.0; MAX_DOF * MAX_DOF];
+            for i in 0..nv {
+                for j in 0..nv {
+                    let aat: f64 = (0..nv).map(|k| a[i * MAX_DOF + k] * a[j * MAX_DOF + k]).sum();
+                    mass[i * MAX_DOF + j] = aat + if i == j { nv as f64 } else { 0.0 };
+                }
+            }
+            let (mut tau, mut a0) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
+            for i in 0..nv {
+                (tau[i], a0[i]) = (5.0 * rng.normal(), 5.0 * rng.normal());
+            }
+            let pushing = problem % 2 == 0;
+            let rows: Vec<Row> = (0..[4, 8, 12][rng.below(3)])
+                .map(|_| {
+                    let mut j = [0.0; MAX_DOF];
+                    for x in &mut j[..nv] {
+                        *x = rng.normal();
+                    }
+                    let aref = if pushing { 100.0 } else { 5.0 * rng.normal() };
+                    Row { j, r: rng.uniform_range(0.05, 2.0), aref }
+                })
+                .collect();
+            let solve_in = |workspace: &mut Workspace| {
+                let (mut qacc, mut qfrc) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
+                solve(workspace, nv, &mass, &tau, &a0, &rows, &SETTINGS, &mut qacc, &mut qfrc);
+                (qacc.map(f64::to_bits), qfrc.map(f64::to_bits))
+            };
+            assert_eq!(solve_in(&mut kept), solve_in(&mut Workspace::new()), "problem {problem}");
+            let active_at_start = rows.iter().filter(|r| r.dot(&a0, nv) - r.aref < 0.0).count();
+            changed += (kept.active[..rows.len()].iter().filter(|&&x| x).count() != active_at_start) as usize;
+        }
+        assert!(changed > 50, "{changed} problems whose active set changed within the solve");
     }
 }

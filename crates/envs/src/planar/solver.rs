@@ -55,6 +55,8 @@ pub struct PlanarSolver {
     rows: Vec<LimitRow>,
     /// The rows of a Newton replay (limits, then contact-cone edges).
     replay: Vec<newton::Row>,
+    /// The Newton replay's arrays, kept from substep to substep.
+    newton: newton::Workspace,
     contacts: Vec<Contact>,
     /// Which declared pairs may touch, on a substep near a wall.
     walls: WallReach,
@@ -76,6 +78,7 @@ impl PlanarSolver {
             data,
             rows: Vec::new(),
             replay: Vec::new(),
+            newton: newton::Workspace::new(),
             contacts: Vec::new(),
             walls,
             scratch: LimitScratch::default(),
@@ -219,7 +222,7 @@ impl PlanarSolver {
                 }
                 self.replay.clear();
                 self.replay.extend(self.rows.iter().map(newton::Row::from));
-                replay(model, data, &self.replay, &mut qacc, &mut self.qfrc_constraint);
+                replay(model, data, &self.replay, &mut self.newton, &mut qacc, &mut self.qfrc_constraint);
                 (Substep::LimitIterated, qacc)
             } else {
                 return Substep::Handoff(Handoff::Limit);
@@ -251,7 +254,7 @@ impl PlanarSolver {
             return Substep::Handoff(Handoff::Contact);
         }
         let mut qacc = [0.0; MAX_DOF];
-        replay(model, data, &self.replay, &mut qacc, &mut self.qfrc_constraint);
+        replay(model, data, &self.replay, &mut self.newton, &mut qacc, &mut self.qfrc_constraint);
         if !in_range(&qacc[..model.nv]) {
             return Substep::Handoff(Handoff::OutOfRange);
         }
@@ -356,10 +359,12 @@ fn replay(
     model: &PlanarModel,
     data: &PlanarData,
     rows: &[newton::Row],
+    workspace: &mut newton::Workspace,
     qacc: &mut [f64; MAX_DOF],
     qfrc_constraint: &mut [f64; MAX_DOF],
 ) {
     newton::solve(
+        workspace,
         model.nv,
         &data.mass,
         &data.qfrc_smooth,

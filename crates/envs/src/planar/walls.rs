@@ -78,8 +78,7 @@ impl WallReach {
             let (_, l, h) = place(capsule, model, data);
             grow_bounds(&mut low, &mut high, &l, &h);
         }
-        let near: [bool; W] =
-            std::array::from_fn(|l| self.near_some_box(model, low.map(|x| x.lane(l)), high.map(|x| x.lane(l))));
+        let near = self.near_some_box_in_lanes(model, low, high);
         if !near.contains(&true) {
             return near;
         }
@@ -111,6 +110,30 @@ impl WallReach {
                 | (high[1] + reach < wall.aabb[1])
                 | (low[1] - reach > wall.aabb[3]))
         })
+    }
+
+    /// [`Self::near_some_box`] in every lane at once: the same sums and comparisons, lane by
+    /// lane, each box held against all the lanes together.
+    #[inline(always)]
+    fn near_some_box_in_lanes<const W: usize>(
+        &self,
+        model: &PlanarModel,
+        low: [Lanes<W>; 2],
+        high: [Lanes<W>; 2],
+    ) -> [bool; W] {
+        let reach = self.reach;
+        let (right, top) = (high[0].0.map(|x| x + reach), high[1].0.map(|x| x + reach));
+        let (left, bottom) = (low[0].0.map(|x| x - reach), low[1].0.map(|x| x - reach));
+        let mut near = [false; W];
+        for wall in &model.boxes {
+            for l in 0..W {
+                near[l] |= !((right[l] < wall.aabb[0])
+                    | (left[l] > wall.aabb[2])
+                    | (top[l] < wall.aabb[1])
+                    | (bottom[l] > wall.aabb[3]));
+            }
+        }
+        near
     }
 
     /// Whether MuJoCo's pair `k` may touch, at the state of the last [`Self::test`] that returned
