@@ -6,7 +6,7 @@
 //! (the Gumbel-max trick). Its relaxation is `z = softmax((l + g) / τ)`, a point of the simplex
 //! that tends to the one-hot of `k` as the temperature `τ → 0`:
 //! * `∂z/∂l = (diag(z) − z zᵀ) / τ`, so a cotangent `ḡ` of `z` gives `z ⊙ (ḡ − ⟨z, ḡ⟩) / τ`
-//!   ([`relaxed_vjp`]);
+//!   ([`add_relaxed_vjp`]);
 //! * the noise of a choice already made is drawn after it ([`perturbed_given_choice`]): the
 //!   largest of the perturbed logits `x = l + g` is `logsumexp(l) + G` with `G` standard
 //!   Gumbel, and every other `x_i` is Gumbel about `l_i` truncated below that largest one,
