@@ -103,17 +103,12 @@ impl WallReach {
     /// Whether bounds `low`–`high`, grown by the reach, meet some box's bounds.
     #[inline(always)]
     fn near_some_box(&self, model: &PlanarModel, low: [f64; 2], high: [f64; 2]) -> bool {
-        let reach = self.reach;
-        model.boxes.iter().fold(false, |near, wall| {
-            near | !((high[0] + reach < wall.aabb[0])
-                | (low[0] - reach > wall.aabb[2])
-                | (high[1] + reach < wall.aabb[1])
-                | (low[1] - reach > wall.aabb[3]))
-        })
+        let [near] = self.near_some_box_in_lanes::<1>(model, low.map(|x| Lanes([x])), high.map(|x| Lanes([x])));
+        near
     }
 
-    /// [`Self::near_some_box`] in every lane at once: the same sums and comparisons, lane by
-    /// lane, each box held against all the lanes together.
+    /// [`Self::near_some_box`] in every lane at once, each box held against all the lanes
+    /// together.
     #[inline(always)]
     fn near_some_box_in_lanes<const W: usize>(
         &self,
