@@ -275,6 +275,7 @@ fn bad_input_is_a_clear_error_with_exit_code_2_and_changes_nothing() {
         (vec!["pretrain", "--preset", "swimmer-trpo", "--set", "n_iterations=0"], "n_iterations must be in 1..="),
         (vec!["pretrain", "--preset", "swimmer-trpo", "--threads", "100000"], "--threads 100000 is more than"),
         (vec!["visit", dir.to_str().unwrap(), "--threads", "100000"], "--threads 100000 is more than"),
+        (vec!["train", "--preset", "swimmer-maze0-com", "--visit-rollouts", "0"], "--visit-rollouts must be ≥ 1"),
         // Refused before any work: 10⁸ steps of batch would need hundreds of GiB.
         (vec!["pretrain", "--preset", "swimmer-trpo", "--set", "batch_size=100000000"], "this run needs about"),
         (

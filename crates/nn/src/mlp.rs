@@ -11,7 +11,7 @@
 //!   `ẏ = ẋ W + x dW + db`, `ẋ_{l+1} = ẏ ⊙ (1 − x_{l+1}²)` (identity on the output).
 //!
 //! The first layer also takes [`Input::Sparse`] rows, multiplied entry by entry (32 wide, by the
-//! kernels of `sparse32.rs` where the CPU has them: AVX-512, or AVX2 for the forward pass);
+//! kernels of `sparse32.rs` where the CPU has them: AVX-512, or AVX2);
 //! every other product is a dense GEMM with `matrixmultiply`'s numbers (`matmul.rs`). Every path
 //! gives bitwise the same results. The batched passes are compiled twice, the second time with
 //! AVX2 for the CPUs that have it: the same operations in the same order (Rust fuses no multiply
@@ -435,7 +435,7 @@ fn bias_plus_times_weights(x: Input<'_>, n: usize, din: usize, dout: usize, b: &
     match x {
         Input::Dense(x) => gemm_bias(n, din, dout, x, w, b, y),
         #[cfg(target_arch = "x86_64")]
-        Input::Sparse { nnz, index, value } if dout == 32 && crate::sparse32::forward_available() => {
+        Input::Sparse { nnz, index, value } if dout == 32 && crate::sparse32::available() => {
             crate::sparse32::bias_plus_sparse_times(n, nnz, index, value, din, b, w, y)
         }
         sparse => {
@@ -576,16 +576,19 @@ mod tests {
             crate::sparse32::bias_plus_sparse_times_avx2(n, nnz, index, value, 62, &b, &w, &mut avx2);
             assert_eq!(bits(&avx2), bits(&portable));
         }
-        // VJP: the weight gradient accumulated onto a non-zero start.
+        // VJP: the weight gradient accumulated onto a non-zero start, by the kernel this CPU
+        // takes and by the AVX2 one, which a CPU with AVX-512 does not take on its own.
         #[cfg(target_arch = "x86_64")]
-        if crate::sparse32::available() {
-            let (delta, g0) = (awkward(n * 32), awkward(62 * 32));
-            let (mut ours, mut portable) = (g0.clone(), g0.clone());
+        {
+            type Kernel = fn(usize, usize, &[u32], &[f64], usize, &[f64], &mut [f64]);
+            let mut kernels: Vec<(&str, Kernel)> = Vec::new();
+            if crate::sparse32::available() {
+                kernels.push(("this CPU's", crate::sparse32::add_sparse_transposed_times));
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                kernels.push(("AVX2", crate::sparse32::add_sparse_transposed_times_avx2));
+            }
             let Input::Sparse { nnz, index, value } = rows.view() else { unreachable!() };
-            crate::sparse32::add_sparse_transposed_times(n, nnz, index, value, 62, &delta, &mut ours);
-            add_transposed_times(rows.view(), n, 62, 32, &delta, &mut portable);
-            assert_eq!(bits(&ours), bits(&portable));
-            assert_ne!(bits(&ours), bits(&g0), "the gradient moved");
             // Rows that break the observation-first layout, among rows that keep it: an entry
             // back at a leading column, a leading column out of place, a repeated column.
             let mut broken = index.to_vec();
@@ -597,11 +600,38 @@ mod tests {
                     _ => {}
                 }
             }
-            let (mut ours, mut portable) = (g0.clone(), g0.clone());
-            crate::sparse32::add_sparse_transposed_times(n, nnz, &broken, value, 62, &delta, &mut ours);
-            let broken_rows = Input::Sparse { nnz, index: &broken, value };
-            add_transposed_times(broken_rows, n, 62, 32, &delta, &mut portable);
-            assert_eq!(bits(&ours), bits(&portable));
+            // A flat policy's rows (every entry at its own column, 48 of them: the Maze 0 CoM
+            // baseline's width), and the same with one late entry back at column 40 in one row.
+            let flat = crate::GaussianPolicy::new(crate::PolicySpec {
+                obs_dim: 48,
+                action_dim: 2,
+                hidden: vec![32, 32],
+                latent_dim: 0,
+                integration: crate::LatentIntegration::None,
+            });
+            let mut flat_rows = crate::SparseRows::default();
+            flat.build_sparse_inputs(&awkward(n * 48), &vec![0; n], &mut flat_rows);
+            let mut flat_cut = flat_rows.index.clone();
+            flat_cut[100 * 48 + 45] = 40;
+            // (name, columns, values, entries per row, input width)
+            type Case<'a> = (&'a str, &'a [u32], &'a [f64], usize, usize);
+            let cases: [Case; 4] = [
+                ("bilinear", index, value, nnz, 62),
+                ("broken", &broken, value, nnz, 62),
+                ("flat", &flat_rows.index, &flat_rows.value, 48, 48),
+                ("flat, cut", &flat_cut, &flat_rows.value, 48, 48),
+            ];
+            let delta = awkward(n * 32);
+            for (name, kernel) in &kernels {
+                for &(case, index, value, nnz, din) in &cases {
+                    let g0 = awkward(din * 32);
+                    let (mut ours, mut portable) = (g0.clone(), g0.clone());
+                    kernel(n, nnz, index, value, din, &delta, &mut ours);
+                    add_transposed_times(Input::Sparse { nnz, index, value }, n, din, 32, &delta, &mut portable);
+                    assert_eq!(bits(&ours), bits(&portable), "{name} kernel, {case} rows");
+                    assert_ne!(bits(&ours), bits(&g0), "the gradient moved");
+                }
+            }
         }
     }
 

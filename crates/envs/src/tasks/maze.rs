@@ -17,8 +17,8 @@ use mujoco_rs::prelude::MjModel;
 use snn4hrl_core::{Env, Rng, Step};
 
 use crate::robots::{compile, mjcf_with};
-use crate::tasks::maze_layout::{MazeId, MazeLayout, Rect};
-use crate::tasks::sensors::maze_readings;
+use crate::tasks::maze_layout::{MazeId, MazeLayout};
+use crate::tasks::sensors::{RectColumns, maze_readings};
 use crate::{EnvError, ObservationKind, Physics, Robot, Sim};
 
 /// Wall height as a fraction of the cell size (SPEC §6.1).
@@ -103,8 +103,8 @@ impl MazeConfig {
 pub struct MazeEnv {
     config: MazeConfig,
     layout: MazeLayout,
-    walls: Vec<Rect>,
-    goal: [Rect; 1],
+    walls: RectColumns,
+    goal: RectColumns,
     sim: Sim,
 }
 
@@ -113,7 +113,8 @@ impl MazeEnv {
     pub fn with_model(config: MazeConfig, model: Arc<MjModel>) -> Result<Self, EnvError> {
         let sim = config.robot.sim(model, config.physics)?;
         let layout = MazeLayout::new(config.maze, config.cell_size);
-        Ok(MazeEnv { walls: layout.walls(), goal: [layout.goal()], layout, config, sim })
+        let (walls, goal) = (RectColumns::new(&layout.walls()), RectColumns::new(&[layout.goal()]));
+        Ok(MazeEnv { walls, goal, layout, config, sim })
     }
 
     /// Compiles the model and builds the environment.

@@ -370,6 +370,12 @@ impl Built {
                 (Box::new(trainer), shape, Some(line), 0)
             }
             None => {
+                if visit_rollouts == 0 {
+                    // A hierarchy draws an empty plot; a flat policy's table needs rollouts.
+                    return Err(
+                        InputError::new("--visit-rollouts must be ≥ 1 for a flat policy's visitation plot").into()
+                    );
+                }
                 flat::check_memory(&resolved, threads, visit_rollouts)?;
                 let trainer = setup::trainer(&resolved, threads)?;
                 let shape = Shape::from(trainer.policy.spec());
