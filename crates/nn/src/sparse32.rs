@@ -1,5 +1,6 @@
-//! The first layer of an SNN over sparse inputs, 32 wide, with AVX-512 or AVX2, computed as the
-//! portable loops in `mlp.rs` compute it, bit for bit (the tests there compare them):
+//! A policy network's first layer over sparse inputs (an SNN's, and a flat policy's, whose rows
+//! store every column), 32 wide, with AVX-512 or AVX2, computed as the portable loops in `mlp.rs`
+//! compute it, bit for bit (the tests there compare them):
 //!
 //! * forward and JVP, `y_r = b + Σ_j v_rj · W[c_rj]` for every row `r`: the sum taken entry by
 //!   entry in stored order, each term rounded and then added (a multiply, then an add: no fused
